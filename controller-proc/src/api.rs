@@ -1,0 +1,86 @@
+//! The contract between a joint controller and the lockstep shell.
+//!
+//! A controller never reads a clock and never talks to the transport. The shell calls it at
+//! rendezvous only: [`JointController::begin_iteration`] at the start of each leg step
+//! iteration (the plant has just reset the joint to rest, (3.8)), and
+//! [`JointController::on_sample`] at each sample instant the controller asked for. Times are
+//! offsets from the start of the current iteration: integer nanoseconds for rendezvous,
+//! `f64` seconds for switching instants (which may fall anywhere, not on a grid).
+
+/// What the plant applies to one joint from the rendezvous at which it is returned.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Program {
+    /// Keep applying the current program.
+    Keep,
+    /// On-off drive (3.12): `initial_on` holds from now; each instant in `toggles_s`
+    /// (seconds after now, non-decreasing, finite, >= 0) flips the level; after the last
+    /// toggle the level persists until the next program.
+    OnOff { initial_on: bool, toggles_s: Vec<f64> },
+    /// Analog drive: hold `volts` (clamped by the plant to [0, u_max]) until the next program.
+    Analog { volts: f64 },
+}
+
+/// Sample instants a controller asks for in one iteration: `count` samples at
+/// `first_ns + i * period_ns` after the iteration start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SamplePlan {
+    pub first_ns: u64,
+    pub period_ns: u64,
+    pub count: u32,
+}
+
+impl SamplePlan {
+    pub const NONE: SamplePlan = SamplePlan {
+        first_ns: 0,
+        period_ns: 0,
+        count: 0,
+    };
+
+    /// Offset of sample `i` after the iteration start.
+    pub fn offset_ns(&self, i: u32) -> u64 {
+        self.first_ns + u64::from(i) * self.period_ns
+    }
+}
+
+/// The program and sample requests for one iteration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IterationPlan {
+    pub program: Program,
+    pub samples: SamplePlan,
+}
+
+/// What a controller reports about the iteration that just ended (called by the shell right
+/// before `begin_iteration` of the next one, and at the end of the run).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct IterationReport {
+    /// 1-based iteration index the report is about.
+    pub iteration: u64,
+    /// The controller's own cost for that iteration ((3.19) for HA, (3.41) for SAA, mean
+    /// squared tracking error for LQG/PWM), NaN when it took no measurement.
+    pub cost: f64,
+    /// The controller's error measure for convergence (HA: max(|y_p − r|, |y_s − y_p|,
+    /// |y_d − r|); SAA: |y_f − r|; LQG/PWM: |y(t_end) − r|), NaN when not measured.
+    pub error: f64,
+    /// Whether the controller asked for measurements in that iteration.
+    pub sensing_on: bool,
+    /// Whether the convergence criterion held at the end of that iteration.
+    pub converged: bool,
+    /// Measurements used in that iteration.
+    pub measurements: u32,
+}
+
+/// One on-off adaptive (or baseline) controller of one leg joint.
+pub trait JointController: Send {
+    /// Short name for reports: "ha", "saa", "lqg", "pwm", "open-loop".
+    fn kind(&self) -> &'static str;
+    /// Start iteration `k` (1-based).
+    fn begin_iteration(&mut self, k: u64) -> IterationPlan;
+    /// Sample `index` (0-based within the iteration) measured `offset_ns` after the iteration
+    /// start with value `y` (output units, noise included). Returns what to apply from now.
+    fn on_sample(&mut self, index: u32, offset_ns: u64, y: f64) -> Program;
+    /// Report about the last finished iteration (see [`IterationReport`]).
+    fn report(&self) -> IterationReport;
+    /// Switching instants of the current schedule (seconds after iteration start), for
+    /// `iterations.csv`. Empty for analog controllers.
+    fn schedule_s(&self) -> Vec<f64>;
+}

@@ -1,0 +1,80 @@
+//! A controller process: hosts the joint controllers of one or more legs and wires iceoryx2
+//! to [`controller_proc::shell::serve`]. Started by `piezogait run`.
+//!
+//! Usage: `piezogait-controller --host HOST.json --out DIR`
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use controller_proc::host::{ControllerHost, build_leg, write_outcomes};
+use controller_proc::shell::{HostPorts, HostedLeg, Jitter, serve};
+use iceoryx2::prelude::ipc;
+use ipc_types::services::RunServices;
+use ipc_types::transport::iox::{self, StreamShape};
+use ipc_types::{Command, ControllerStatus, Observation};
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("piezogait-controller: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn arg(args: &[String], flag: &str) -> Result<PathBuf> {
+    args.windows(2)
+        .find(|w| w[0] == flag)
+        .map(|w| PathBuf::from(&w[1]))
+        .with_context(|| format!("missing {flag}"))
+}
+
+fn run() -> Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let host_path = arg(&args, "--host")?;
+    let out = arg(&args, "--out")?;
+    let host: ControllerHost = serde_json::from_str(
+        &std::fs::read_to_string(&host_path).with_context(|| format!("reading {host_path:?}"))?,
+    )?;
+    let run = &host.run;
+    let p = host.proc_index;
+    iox::quiet_logs();
+    let names = RunServices::new(&run.run_id).map_err(anyhow::Error::msg)?;
+    let node = iox::create_node::<ipc::Service>(&format!("piezogait-controller-{p}"))?;
+    let timeout = run.timeout();
+
+    let mut legs = Vec::new();
+    let mut keep = Vec::new();
+    for leg in run.legs_of(p) {
+        let o = iox::in_stream::<_, Observation>(&node, &names.observations(leg), StreamShape::LOCKSTEP)?;
+        let c = iox::out_stream::<_, Command>(&node, &names.commands(leg), StreamShape::LOCKSTEP)?;
+        iox::wait_for_publishers(&o.factory, &names.observations(leg), 1, timeout)?;
+        iox::wait_for_subscribers(&c.factory, &names.commands(leg), 1, timeout)?;
+        legs.push(HostedLeg {
+            leg,
+            joints: build_leg(&host, leg)?,
+            observations: o.stream,
+            commands: c.stream,
+        });
+        keep.push((o.factory, c.factory));
+    }
+    let status = iox::out_stream::<_, ControllerStatus>(&node, &names.status(p), StreamShape::BULK)?;
+    iox::wait_for_subscribers(&status.factory, &names.status(p), 1, timeout)?;
+    let (f1, doorbell) = iox::doorbell(&node, &names.controller_wake(p))?;
+    let (f2, plant_bell) = iox::bell(&node, &names.plant_wake())?;
+    let (f3, monitor_bell) = iox::bell(&node, &names.monitor_wake())?;
+    let mut ports = HostPorts {
+        doorbell,
+        plant_bell,
+        status: status.stream,
+        monitor_bell,
+    };
+    let jitter = (run.jitter_us > 0).then(|| Jitter::new(Duration::from_micros(run.jitter_us)));
+    let outcomes = serve(legs, &mut ports, run.wait_mode(), timeout, jitter)?;
+    write_outcomes(&out, p, &outcomes).context("writing the controller's results")?;
+    drop((keep, status.factory, f1, f2, f3));
+    Ok(())
+}

@@ -1,0 +1,577 @@
+//! Stochastic approximation adaptive (SAA) on-off controller, §3.4.
+//!
+//! `Q` switching instants τ (3.38), each toggling the input level (3.40); the level on
+//! `[0, τ1)` is `initial_on` (default off: (3.40) puts u = 1 on `[τ(2q−1), τ(2q))`, and
+//! starting off also puts the reported optimum [0.5, 0.89, 1.27] ms closest to 0.3 rad; the
+//! text never states the initial level, so it is a scenario option). At `t_f` the program
+//! turns the input off if it is on (end of motion). One measurement per motion, at `t_f`.
+//!
+//! Every perturbed evaluation is one real motion: iteration k applies `τ̂_k + c_k σ_k`
+//! (Step 4), measures `y_f` (Step 5), forms `Y = ½(y_f − r)²` (3.41)/(3.44) and updates τ̂.
+//!
+//! * `variant = "plain"`: one-measurement SPSA, `ĝ = Y/(c_k σ)` (3.43),
+//!   `τ̂ ← τ̂ − a_k ĝ` (3.42).
+//! * `variant = "secant"` (default): the same perturbed motions and single measurement, but
+//!   the measurements of all motions so far feed a Gaussian local linear model
+//!   `y_f(τ̂ + Δ) ≈ y₀ + gᵀΔ` ([`LocalLinearModel`]); τ̂ takes the step that minimizes the
+//!   expected squared error of the next motion (a secant/Newton step on the scalar `y_f`,
+//!   shrunk by the gradient uncertainty, limited to `max_step_s`), and once the slope is
+//!   known the probe `c_k` shrinks so that it moves `y_f` by about `probe_snr · noise_std`.
+//!
+//! After each update: clamp to `[0, t_f]`, sort (the toggle set, hence the motion, is the
+//! same), and apply (3.46) (`τ̂ ≤ τ¹` componentwise when the first measured `y_f > r`).
+//! Step 9: terminate when the step `‖Δτ̂‖∞ < step_bound_s` or after `max_iterations`
+//! perturbed motions; then replay τ̂ unperturbed (sensing off, see [`crate::sensing_off`]).
+
+use nalgebra::DMatrix;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use serde::Deserialize;
+
+use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
+use crate::config::{ConfigError, Fields, s_to_ns};
+use crate::open_loop::OnOffSchedule;
+use crate::sensing_off::{ConvergenceStats, Mode, SensingOff, SensingOffParams, Verdict};
+use crate::spsa::{self, GainSequence, LocalLinearModel};
+
+/// Which update rule SAA uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SaaVariant {
+    /// One-measurement SPSA (3.42)–(3.44) as in the dissertation.
+    Plain,
+    /// Same motions and single measurement; local linear model + expected-Newton step.
+    #[default]
+    Secant,
+}
+
+/// `[controller.saa]`. Times in seconds.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SaaParams {
+    /// Target output at `t_f` (output units), finite. Default 0.3.
+    pub r: f64,
+    /// Initial switching instants τ¹ (s), 1..=64 of them, non-decreasing in `[0, t_f]`.
+    /// Default [0.7e-3, 1.1e-3, 1.7e-3] (§3.4.3).
+    pub tau_init_s: Vec<f64>,
+    /// Final (measurement) time `t_f` (s), (0, 10]. Default 0.002.
+    pub t_f_s: f64,
+    /// Input level on `[0, τ1)`. Default `false` (see the module doc).
+    pub initial_on: bool,
+    /// Update rule. Default `secant`.
+    pub variant: SaaVariant,
+    /// `a` of (3.42) (s² per unit cost), (0, 1]. Omitted: chosen by (3.45) after
+    /// `calibration_motions` (plain variant only). Default omitted; §3.4.3 uses 1.3e-5.
+    pub a: Option<f64>,
+    /// `c` of (3.43) (s), (0, t_f]. Default 5e-5.
+    pub c: f64,
+    /// `A_g` of (3.42) (iterations), [0, 1e9]. Default 2000.
+    pub a_g: f64,
+    /// α of (3.42), (0, 2]. Default 0.602.
+    pub alpha: f64,
+    /// γ of (3.43), [0, 2]. Default 0.101.
+    pub gamma: f64,
+    /// (3.45): smallest desired change of τ̂ at k = 1 (s), (0, t_f]. Default 1e-5.
+    pub desired_change_s: f64,
+    /// (3.45): perturbed motions (at τ̂¹, no step) whose least-squares gradient fit gives
+    /// `max|g⁰|`, [Q + 1, 1000]. Default 4.
+    pub calibration_motions: u32,
+    /// Step 9: stop when `‖Δτ̂‖∞` falls below this (s), [0, t_f]; 0 disables. Default 0.
+    pub step_bound_s: f64,
+    /// Step 9: stop after this many perturbed motions, [1, 1e9]. Default 1e6.
+    pub max_iterations: u64,
+    /// Apply constraint (3.46). Default `true`.
+    pub constrain_346: bool,
+    /// Secant: assumed measurement noise standard deviation (output units), (0, 10].
+    /// Default 0.01 (§3.4.3).
+    pub noise_std: f64,
+    /// Secant: prior standard deviation of each `∂y_f/∂τ_i` (output units per s), > 0.
+    /// Omitted: `3 · max(|r|, noise_std) / t_f`. Default omitted.
+    pub gradient_prior: Option<f64>,
+    /// Secant: forgetting factor per motion, (0, 1]. Default 0.995.
+    pub forgetting: f64,
+    /// Secant: largest step of any τ̂ component per motion (s), (0, t_f]. Default 2e-4.
+    pub max_step_s: f64,
+    /// Secant: probe size once the slope is known, as a multiple of `noise_std` of the
+    /// expected output change, (0, 100]. Default 0.3.
+    pub probe_snr: f64,
+    /// Secant: smallest probe `c_k` (s), (0, c]. Default 2e-6.
+    pub c_min_s: f64,
+    /// Sensing off after convergence.
+    pub sensing_off: SensingOffParams,
+}
+
+impl Default for SaaParams {
+    fn default() -> Self {
+        SaaParams {
+            r: 0.3,
+            tau_init_s: vec![0.7e-3, 1.1e-3, 1.7e-3],
+            t_f_s: 2e-3,
+            initial_on: false,
+            variant: SaaVariant::Secant,
+            a: None,
+            c: 5e-5,
+            a_g: 2000.0,
+            alpha: 0.602,
+            gamma: 0.101,
+            desired_change_s: 1e-5,
+            calibration_motions: 4,
+            step_bound_s: 0.0,
+            max_iterations: 1_000_000,
+            constrain_346: true,
+            noise_std: 0.01,
+            gradient_prior: None,
+            forgetting: 0.995,
+            max_step_s: 2e-4,
+            probe_snr: 0.3,
+            c_min_s: 2e-6,
+            sensing_off: SensingOffParams::default(),
+        }
+    }
+}
+
+impl SaaParams {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let f = Fields("controller.saa");
+        f.finite("r", self.r)?;
+        f.open_closed("t_f_s", self.t_f_s, 0.0, 10.0)?;
+        let tf = self.t_f_s;
+        let q = self.tau_init_s.len();
+        f.int("tau_init_s (length)", q as u64, 1, 64)?;
+        let mut prev = 0.0;
+        for &t in &self.tau_init_s {
+            f.closed("tau_init_s", t, prev, tf)?;
+            prev = t;
+        }
+        if let Some(a) = self.a {
+            f.open_closed("a", a, 0.0, 1.0)?;
+        }
+        f.open_closed("c", self.c, 0.0, tf)?;
+        f.closed("a_g", self.a_g, 0.0, 1e9)?;
+        f.open_closed("alpha", self.alpha, 0.0, 2.0)?;
+        f.closed("gamma", self.gamma, 0.0, 2.0)?;
+        f.open_closed("desired_change_s", self.desired_change_s, 0.0, tf)?;
+        f.int("calibration_motions", u64::from(self.calibration_motions), q as u64 + 1, 1000)?;
+        f.closed("step_bound_s", self.step_bound_s, 0.0, tf)?;
+        f.int("max_iterations", self.max_iterations, 1, 1_000_000_000)?;
+        f.open_closed("noise_std", self.noise_std, 0.0, 10.0)?;
+        if let Some(g) = self.gradient_prior {
+            f.open_closed("gradient_prior", g, 0.0, 1e12)?;
+        }
+        f.open_closed("forgetting", self.forgetting, 0.0, 1.0)?;
+        f.open_closed("max_step_s", self.max_step_s, 0.0, tf)?;
+        f.open_closed("probe_snr", self.probe_snr, 0.0, 100.0)?;
+        f.open_closed("c_min_s", self.c_min_s, 0.0, self.c)?;
+        self.sensing_off.validate("controller.saa.sensing_off")
+    }
+
+    /// The schedule (3.40) for instants `tau` (sorted, within `[0, t_f]`), off after `t_f`.
+    pub fn schedule(&self, tau: &[f64]) -> OnOffSchedule {
+        let mut s = OnOffSchedule {
+            initial_on: self.initial_on,
+            toggles_s: tau.to_vec(),
+        };
+        s.ensure_off_at(self.t_f_s);
+        s
+    }
+
+    fn gains(&self, a: f64) -> GainSequence {
+        GainSequence {
+            a,
+            big_a: self.a_g,
+            alpha: self.alpha,
+            c: self.c,
+            gamma: self.gamma,
+        }
+    }
+}
+
+/// The SAA controller: immutable [`SaaParams`], its seeded ChaCha8 perturbation stream and
+/// its adaptation state.
+#[derive(Debug, Clone)]
+pub struct SaaController {
+    params: SaaParams,
+    rng: ChaCha8Rng,
+    tau_hat: Vec<f64>,
+    upper: Option<Vec<f64>>,
+    first_seen: bool,
+    k: u64,
+    sigma: Vec<f64>,
+    balanced: spsa::BalancedBernoulli,
+    c_k: f64,
+    applied: Vec<f64>,
+    a: Option<f64>,
+    calibration: Vec<(Vec<f64>, f64)>,
+    model: LocalLinearModel,
+    terminated: bool,
+    last_y: f64,
+    sensing: SensingOff,
+    report: IterationReport,
+}
+
+impl SaaController {
+    /// With an explicit perturbation stream.
+    pub fn new(params: SaaParams, rng: ChaCha8Rng) -> Result<Self, ConfigError> {
+        params.validate()?;
+        let q = params.tau_init_s.len();
+        let g_std = params
+            .gradient_prior
+            .unwrap_or(3.0 * params.r.abs().max(params.noise_std) / params.t_f_s);
+        let y0_std = 10.0 * (params.r.abs() + params.noise_std);
+        let model = LocalLinearModel::new(
+            q,
+            0.0,
+            y0_std,
+            g_std,
+            params.noise_std * params.noise_std,
+            params.forgetting,
+        );
+        Ok(SaaController {
+            rng,
+            tau_hat: params.tau_init_s.clone(),
+            upper: None,
+            first_seen: false,
+            k: 0,
+            sigma: vec![0.0; q],
+            balanced: spsa::BalancedBernoulli::new(q),
+            c_k: 0.0,
+            applied: params.tau_init_s.clone(),
+            a: params.a,
+            calibration: Vec::new(),
+            model,
+            terminated: false,
+            last_y: f64::NAN,
+            sensing: SensingOff::new(params.sensing_off),
+            report: IterationReport::default(),
+            params,
+        })
+    }
+
+    /// With `ChaCha8Rng::seed_from_u64(seed)`.
+    pub fn with_seed(params: SaaParams, seed: u64) -> Result<Self, ConfigError> {
+        Self::new(params, ChaCha8Rng::seed_from_u64(seed))
+    }
+
+    pub fn params(&self) -> &SaaParams {
+        &self.params
+    }
+
+    /// Current estimate τ̂ (s).
+    pub fn tau_hat(&self) -> &[f64] {
+        &self.tau_hat
+    }
+
+    /// Instants applied in the current iteration (τ̂ + c_k σ, projected; or τ̂ when replaying).
+    pub fn applied(&self) -> &[f64] {
+        &self.applied
+    }
+
+    /// Perturbed motions so far (the SPSA index k).
+    pub fn spsa_iterations(&self) -> u64 {
+        self.k
+    }
+
+    /// The gain `a` in use (None while (3.45) is still calibrating; secant never uses it).
+    pub fn gain_a(&self) -> Option<f64> {
+        self.a
+    }
+
+    /// Secant: the local model's gradient estimate `∂y_f/∂τ` (output units per s).
+    pub fn gradient_estimate(&self) -> Vec<f64> {
+        self.model.gradient()
+    }
+
+    /// Secant: the local model (anchored at τ̂).
+    pub fn local_model(&self) -> &LocalLinearModel {
+        &self.model
+    }
+
+    /// Whether Step 9 terminated the search.
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+
+    /// Last measured `y_f`.
+    pub fn last_measurement(&self) -> f64 {
+        self.last_y
+    }
+
+    pub fn stats(&self) -> ConvergenceStats {
+        self.sensing.stats()
+    }
+
+    /// Clamp to `[0, t_f]`, sort, then (3.46) if active.
+    fn project(&self, tau: &mut [f64]) {
+        let tf = self.params.t_f_s;
+        for t in tau.iter_mut() {
+            *t = t.clamp(0.0, tf);
+        }
+        tau.sort_by(f64::total_cmp);
+        if let Some(up) = &self.upper {
+            for (t, u) in tau.iter_mut().zip(up) {
+                *t = t.min(*u);
+            }
+        }
+    }
+
+    fn probe_size(&self) -> f64 {
+        let plain = self.params.gains(0.0).c_k(self.k);
+        if self.params.variant == SaaVariant::Plain {
+            return plain;
+        }
+        let g = self.model.gradient();
+        let g2: f64 = g.iter().map(|x| x * x).sum();
+        let q = g.len();
+        let p = self.model.covariance();
+        let var: f64 = (1..=q).map(|i| p[(i, i)]).sum();
+        if g2 > 0.0 && var < 0.25 * g2 {
+            let c = self.params.probe_snr * self.params.noise_std / g2.sqrt();
+            c.clamp(self.params.c_min_s, plain)
+        } else {
+            plain
+        }
+    }
+
+    fn step_plain(&mut self, y_cost: f64) -> Option<Vec<f64>> {
+        let q = self.tau_hat.len();
+        let Some(a) = self.a else {
+            let delta: Vec<f64> = (0..q).map(|i| self.applied[i] - self.tau_hat[i]).collect();
+            self.calibration.push((delta, y_cost));
+            if self.calibration.len() >= self.params.calibration_motions as usize {
+                self.a = Some(self.choose_a());
+            }
+            return None;
+        };
+        let mut g = vec![0.0; q];
+        spsa::one_measurement_gradient(y_cost, self.c_k, &self.sigma, &mut g);
+        let ak = self.params.gains(a).a_k(self.k);
+        Some(g.iter().map(|gi| -ak * gi).collect())
+    }
+
+    /// (3.45) with `max|g⁰|` from the least-squares fit of the calibration motions; falls
+    /// back to the mean `|Y|/c_k` (the one-measurement estimate's magnitude) if the fit fails.
+    fn choose_a(&self) -> f64 {
+        let (d, v): (Vec<Vec<f64>>, Vec<f64>) = self.calibration.iter().cloned().unzip();
+        let g_max = spsa::fit_gradient(&d, &v)
+            .map(|g| g.iter().fold(0.0_f64, |m, x| m.max(x.abs())))
+            .filter(|m| *m > 0.0 && m.is_finite())
+            .unwrap_or_else(|| v.iter().map(|y| y.abs()).sum::<f64>() / v.len() as f64 / self.params.c);
+        let p = &self.params;
+        let a = spsa::gain_from_desired_change(p.desired_change_s, g_max.max(1e-12), p.a_g, p.alpha);
+        a.clamp(f64::MIN_POSITIVE, 1.0)
+    }
+
+    fn step_secant(&mut self, delta: &[f64], y: f64) -> Option<Vec<f64>> {
+        self.model.update(delta, y);
+        if self.k < self.tau_hat.len() as u64 + 1 {
+            // Identification: the first Q + 1 (balanced) probes fix y₀ and g.
+            return None;
+        }
+        Some(self.constrained_step())
+    }
+
+    /// The feasible constraints `nᵀτ ≤ b`: `τ1 ≥ 0`, ordering, `τQ ≤ t_f`, (3.46).
+    fn constraints(&self) -> Vec<(Vec<f64>, f64)> {
+        let q = self.tau_hat.len();
+        let unit = |i: usize, v: f64| {
+            let mut n = vec![0.0; q];
+            n[i] = v;
+            n
+        };
+        let mut c = vec![(unit(0, -1.0), 0.0), (unit(q - 1, 1.0), self.params.t_f_s)];
+        for i in 0..q - 1 {
+            let mut n = unit(i, 1.0);
+            n[i + 1] = -1.0;
+            c.push((n, 0.0));
+        }
+        if let Some(up) = &self.upper {
+            c.extend(up.iter().enumerate().map(|(i, u)| (unit(i, 1.0), *u)));
+        }
+        c
+    }
+
+    /// Expected-Newton step with an active set: constraints the step would cross while they
+    /// are (nearly) active are held active (the step stays on them); otherwise the step stops
+    /// at the first one it hits. Then the trust region `max_step_s`.
+    fn constrained_step(&self) -> Vec<f64> {
+        let q = self.tau_hat.len();
+        let cons = self.constraints();
+        let mut active: Vec<usize> = Vec::new();
+        let mut step = vec![0.0; q];
+        for _ in 0..=cons.len() {
+            let z = null_space(&active.iter().map(|&j| cons[j].0.clone()).collect::<Vec<_>>(), q);
+            let Some(mut d) = self.model.expected_newton_step_in(self.params.r, &z) else {
+                break;
+            };
+            let max = d.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+            if max > self.params.max_step_s {
+                let s = self.params.max_step_s / max;
+                d.iter_mut().for_each(|x| *x *= s);
+            }
+            let mut block: Option<(f64, usize)> = None;
+            for (j, (n, b)) in cons.iter().enumerate() {
+                let nd: f64 = n.iter().zip(&d).map(|(a, x)| a * x).sum();
+                if active.contains(&j) || nd <= 0.0 {
+                    continue;
+                }
+                let slack = b - n.iter().zip(&self.tau_hat).map(|(a, t)| a * t).sum::<f64>();
+                let alpha = slack.max(0.0) / nd;
+                if alpha < 1.0 && block.is_none_or(|(a, _)| alpha < a) {
+                    block = Some((alpha, j));
+                }
+            }
+            match block {
+                None => return d,
+                Some((alpha, j)) if alpha * d.iter().fold(0.0_f64, |m, x| m.max(x.abs())) < 1e-9 => {
+                    active.push(j);
+                    step = vec![0.0; q];
+                }
+                Some((alpha, _)) => {
+                    return d.iter().map(|x| x * alpha).collect();
+                }
+            }
+        }
+        step
+    }
+
+    /// Applies `step` to τ̂ (projected) and returns `‖Δτ̂‖∞`.
+    fn apply_step(&mut self, step: &[f64]) -> f64 {
+        let mut next: Vec<f64> = self.tau_hat.iter().zip(step).map(|(t, s)| t + s).collect();
+        self.project(&mut next);
+        let actual: Vec<f64> = next.iter().zip(&self.tau_hat).map(|(n, t)| n - t).collect();
+        self.model.shift(&actual);
+        self.tau_hat = next;
+        actual.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+    }
+
+    fn adapt(&mut self, y: f64) {
+        let q = self.tau_hat.len();
+        let delta: Vec<f64> = (0..q).map(|i| self.applied[i] - self.tau_hat[i]).collect();
+        let cost = 0.5 * (y - self.params.r).powi(2);
+        let step = match self.params.variant {
+            SaaVariant::Plain => self.step_plain(cost),
+            SaaVariant::Secant => self.step_secant(&delta, y),
+        };
+        let moved = step.map(|s| self.apply_step(&s));
+        let p = &self.params;
+        let small = moved.is_some_and(|m| p.step_bound_s > 0.0 && m < p.step_bound_s);
+        if small || self.k >= p.max_iterations {
+            self.terminated = true;
+            self.sensing.force_off(self.report.iteration);
+        }
+    }
+}
+
+/// Orthonormal basis (columns) of `{δ : nᵀδ = 0 for every n in rows}`.
+fn null_space(rows: &[Vec<f64>], q: usize) -> DMatrix<f64> {
+    if rows.is_empty() {
+        return DMatrix::identity(q, q);
+    }
+    let n = DMatrix::from_fn(rows.len(), q, |i, j| rows[i][j]);
+    let proj = DMatrix::<f64>::identity(q, q)
+        - n.transpose() * (&n * n.transpose()).pseudo_inverse(1e-12).unwrap_or_else(|_| DMatrix::zeros(rows.len(), rows.len())) * &n;
+    let eig = proj.symmetric_eigen();
+    let cols: Vec<_> = (0..q)
+        .filter(|&i| eig.eigenvalues[i] > 0.5)
+        .map(|i| eig.eigenvectors.column(i).into_owned())
+        .collect();
+    if cols.is_empty() {
+        DMatrix::zeros(q, 0)
+    } else {
+        DMatrix::from_columns(&cols)
+    }
+}
+
+impl JointController for SaaController {
+    fn kind(&self) -> &'static str {
+        "saa"
+    }
+
+    fn begin_iteration(&mut self, k: u64) -> IterationPlan {
+        let mode = self.sensing.begin();
+        if mode == Mode::Adapt {
+            self.k += 1;
+            match self.params.variant {
+                SaaVariant::Plain => spsa::bernoulli(&mut self.rng, &mut self.sigma),
+                SaaVariant::Secant => self.balanced.next(&mut self.rng, &mut self.sigma),
+            }
+            self.c_k = self.probe_size();
+            let mut tau: Vec<f64> = (self.tau_hat.iter().zip(&self.sigma))
+                .map(|(t, s)| t + self.c_k * s)
+                .collect();
+            let tf = self.params.t_f_s;
+            tau.iter_mut().for_each(|t| *t = t.clamp(0.0, tf));
+            tau.sort_by(f64::total_cmp);
+            self.applied = tau;
+        } else {
+            self.applied = self.tau_hat.clone();
+        }
+        let measure = mode != Mode::Replay;
+        self.report = IterationReport {
+            iteration: k,
+            cost: f64::NAN,
+            error: f64::NAN,
+            sensing_on: measure,
+            converged: self.sensing.is_off(),
+            measurements: 0,
+        };
+        let tf_ns = s_to_ns(self.params.t_f_s);
+        IterationPlan {
+            program: self.params.schedule(&self.applied).to_program(),
+            samples: if measure {
+                SamplePlan {
+                    first_ns: tf_ns,
+                    period_ns: tf_ns.max(1),
+                    count: 1,
+                }
+            } else {
+                SamplePlan::NONE
+            },
+        }
+    }
+
+    fn on_sample(&mut self, index: u32, _offset_ns: u64, y: f64) -> Program {
+        if !self.report.sensing_on || index != 0 || self.report.measurements > 0 {
+            return Program::Keep;
+        }
+        self.report.measurements = 1;
+        self.sensing.count_measurements(1);
+        self.last_y = y;
+        let r = self.params.r;
+        let error = (y - r).abs();
+        self.report.error = error;
+        self.report.cost = 0.5 * (y - r) * (y - r);
+        if !y.is_finite() {
+            return Program::Keep;
+        }
+        if !self.first_seen {
+            // (3.46) is decided by the first measured motion y_f¹.
+            self.first_seen = true;
+            if self.params.constrain_346 && y > r {
+                self.upper = Some(self.params.tau_init_s.clone());
+            }
+        }
+        let mode = self.sensing.mode();
+        match self.sensing.record(self.report.iteration, error) {
+            Verdict::Adapt if mode == Mode::Adapt => self.adapt(y),
+            Verdict::Resume => {
+                self.terminated = false;
+                if self.params.variant == SaaVariant::Secant {
+                    self.applied = self.tau_hat.clone();
+                    self.adapt(y);
+                }
+            }
+            _ => {}
+        }
+        self.report.converged = self.sensing.is_off();
+        Program::Keep
+    }
+
+    fn report(&self) -> IterationReport {
+        self.report
+    }
+
+    fn schedule_s(&self) -> Vec<f64> {
+        self.params.schedule(&self.applied).toggles_s
+    }
+}

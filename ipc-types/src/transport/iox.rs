@@ -1,0 +1,365 @@
+//! The multi-process transport: iceoryx2 publish-subscribe and event services.
+//!
+//! iceoryx2's default *safe overflow* overwrites the oldest sample when a subscriber's buffer
+//! is full: silent loss. Every service here is created with safe overflow disabled and every
+//! publisher with `RetryUntilDelivered`, so a full buffer makes the sender wait. A send that
+//! reaches no subscriber is an error, and [`wait_for_subscribers`] makes every process wait
+//! until its peers are connected before the first send (history is 0, so a sample sent
+//! earlier would be lost).
+//!
+//! The adapters are generic over the iceoryx2 service type: `ipc::Service` between processes,
+//! `local::Service` for tests of the same code in one process.
+
+use std::fmt::Debug;
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+
+use super::{Bell, Doorbell, RawReceiver, RawSender, TransportError};
+
+/// Quiets iceoryx2's start-up chatter (the "no config file" warning); errors still show.
+pub fn quiet_logs() {
+    set_log_level(LogLevel::Error);
+}
+
+/// Buffer and port limits of one publish-subscribe service. Every process that opens the
+/// service passes the same values (on open they are minimum requirements).
+#[derive(Debug, Clone, Copy)]
+pub struct StreamShape {
+    pub buffer: usize,
+    pub max_publishers: usize,
+    pub max_subscribers: usize,
+}
+
+impl StreamShape {
+    /// Lockstep streams hold at most a couple of messages in flight.
+    pub const LOCKSTEP: StreamShape = StreamShape {
+        buffer: 16,
+        max_publishers: 1,
+        max_subscribers: 2,
+    };
+    /// Streams the plant fills faster than the monitor may drain them.
+    pub const BULK: StreamShape = StreamShape {
+        buffer: 512,
+        max_publishers: 1,
+        max_subscribers: 2,
+    };
+}
+
+fn io(stream: &str, e: impl Debug) -> TransportError {
+    TransportError::Io {
+        stream: stream.to_owned(),
+        detail: format!("{e:?}"),
+    }
+}
+
+pub fn create_node<S: Service>(name: &str) -> Result<Node<S>, TransportError> {
+    let node_name = NodeName::new(name).map_err(|e| io(name, e))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<S>()
+        .map_err(|e| io(name, e))
+}
+
+/// Opens (or creates) a lossless publish-subscribe service.
+pub fn open_stream<S: Service, M: Debug + ZeroCopySend + 'static>(
+    node: &Node<S>,
+    name: &str,
+    shape: StreamShape,
+) -> Result<PubSubFactory<S, M, ()>, TransportError> {
+    let service_name = ServiceName::new(name).map_err(|e| io(name, e))?;
+    node.service_builder(&service_name)
+        .publish_subscribe::<M>()
+        .enable_safe_overflow(false)
+        .history_size(0)
+        .subscriber_max_buffer_size(shape.buffer)
+        .max_publishers(shape.max_publishers)
+        .max_subscribers(shape.max_subscribers)
+        .open_or_create()
+        .map_err(|e| io(name, e))
+}
+
+pub struct IoxSender<S: Service, M: Debug + ZeroCopySend + 'static> {
+    publisher: Publisher<S, M, ()>,
+}
+
+impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> IoxSender<S, M> {
+    pub fn new(factory: &PubSubFactory<S, M, ()>, name: &str) -> Result<Self, TransportError> {
+        let publisher = factory
+            .publisher_builder()
+            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            .create()
+            .map_err(|e| io(name, e))?;
+        Ok(IoxSender { publisher })
+    }
+}
+
+impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> RawSender<M> for IoxSender<S, M> {
+    fn send(&mut self, m: &M) -> Result<(), String> {
+        match self.publisher.send_copy(*m) {
+            Ok(0) => Err("no subscriber is connected: the message would be lost".to_owned()),
+            Ok(_) => Ok(()),
+            Err(e) => Err(format!("send failed: {e:?}")),
+        }
+    }
+}
+
+pub struct IoxReceiver<S: Service, M: Debug + ZeroCopySend + 'static> {
+    subscriber: Subscriber<S, M, ()>,
+}
+
+impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> IoxReceiver<S, M> {
+    pub fn new(factory: &PubSubFactory<S, M, ()>, name: &str) -> Result<Self, TransportError> {
+        let subscriber = factory
+            .subscriber_builder()
+            .create()
+            .map_err(|e| io(name, e))?;
+        Ok(IoxReceiver { subscriber })
+    }
+}
+
+impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> RawReceiver<M> for IoxReceiver<S, M> {
+    fn try_recv(&mut self) -> Result<Option<M>, String> {
+        match self.subscriber.receive() {
+            Ok(Some(sample)) => Ok(Some(*sample)),
+            Ok(None) => Ok(None),
+            Err(e) => Err(format!("receive failed: {e:?}")),
+        }
+    }
+}
+
+/// Blocks until `factory` has at least `n` subscribers (peers connect in any order).
+pub fn wait_for_subscribers<S: Service, M: Debug + ZeroCopySend + 'static>(
+    factory: &PubSubFactory<S, M, ()>,
+    name: &str,
+    n: usize,
+    timeout: Duration,
+) -> Result<(), TransportError> {
+    wait_until(name, timeout, || {
+        factory.dynamic_config().number_of_subscribers() >= n
+    })
+}
+
+/// Blocks until `factory` has at least `n` publishers.
+pub fn wait_for_publishers<S: Service, M: Debug + ZeroCopySend + 'static>(
+    factory: &PubSubFactory<S, M, ()>,
+    name: &str,
+    n: usize,
+    timeout: Duration,
+) -> Result<(), TransportError> {
+    wait_until(name, timeout, || {
+        factory.dynamic_config().number_of_publishers() >= n
+    })
+}
+
+fn wait_until(
+    name: &str,
+    timeout: Duration,
+    mut ready: impl FnMut() -> bool,
+) -> Result<(), TransportError> {
+    let start = Instant::now();
+    while !ready() {
+        if start.elapsed() > timeout {
+            return Err(TransportError::Timeout {
+                what: format!("peers to connect to {name}"),
+                waited: start.elapsed(),
+            });
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    Ok(())
+}
+
+pub type EventFactory<S> = iceoryx2::service::port_factory::event::PortFactory<S>;
+
+pub fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<EventFactory<S>, TransportError> {
+    let service_name = ServiceName::new(name).map_err(|e| io(name, e))?;
+    node.service_builder(&service_name)
+        .event()
+        .max_notifiers(crate::MAX_CONTROLLER_PROCS + 4)
+        .max_listeners(2)
+        .open_or_create()
+        .map_err(|e| io(name, e))
+}
+
+pub struct IoxBell<S: Service> {
+    notifier: Notifier<S>,
+}
+
+impl<S: Service> IoxBell<S> {
+    pub fn new(factory: &EventFactory<S>, name: &str) -> Result<Self, TransportError> {
+        let notifier = factory.notifier_builder().create().map_err(|e| io(name, e))?;
+        Ok(IoxBell { notifier })
+    }
+}
+
+impl<S: Service> Bell for IoxBell<S> {
+    fn ring(&mut self) -> Result<(), String> {
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| format!("notify failed: {e:?}"))
+    }
+}
+
+pub struct IoxDoorbell<S: Service> {
+    listener: Listener<S>,
+}
+
+impl<S: Service> IoxDoorbell<S> {
+    pub fn new(factory: &EventFactory<S>, name: &str) -> Result<Self, TransportError> {
+        let listener = factory.listener_builder().create().map_err(|e| io(name, e))?;
+        Ok(IoxDoorbell { listener })
+    }
+}
+
+impl<S: Service> Doorbell for IoxDoorbell<S> {
+    fn wait(&mut self, timeout: Duration) -> Result<(), String> {
+        // Sleeps in the kernel until a notifier rings; drains every pending ring at once.
+        self.listener
+            .timed_wait(|_| {}, timeout)
+            .map(|_| ())
+            .map_err(|e| format!("wait failed: {e:?}"))
+    }
+}
+
+/// An open stream whose service must outlive its port.
+pub struct Opened<S: Service, M: Debug + ZeroCopySend + 'static, T> {
+    pub factory: PubSubFactory<S, M, ()>,
+    pub stream: T,
+}
+
+/// Opens `name` and a sending [`OutStream`] on it.
+pub fn out_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySend>(
+    node: &Node<S>,
+    name: &str,
+    shape: StreamShape,
+) -> Result<Opened<S, M, super::OutStream<M>>, TransportError> {
+    let factory = open_stream::<S, M>(node, name, shape)?;
+    let raw = IoxSender::new(&factory, name)?;
+    Ok(Opened {
+        factory,
+        stream: super::OutStream::new(name, Box::new(raw)),
+    })
+}
+
+/// Opens `name` and a receiving [`InStream`] on it.
+pub fn in_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySend>(
+    node: &Node<S>,
+    name: &str,
+    shape: StreamShape,
+) -> Result<Opened<S, M, super::InStream<M>>, TransportError> {
+    let factory = open_stream::<S, M>(node, name, shape)?;
+    let raw = IoxReceiver::new(&factory, name)?;
+    Ok(Opened {
+        factory,
+        stream: super::InStream::new(name, Box::new(raw)),
+    })
+}
+
+/// A bell ringing the event service `name`.
+pub fn bell<S: Service>(node: &Node<S>, name: &str) -> Result<(EventFactory<S>, Box<dyn Bell>), TransportError>
+where
+    S: 'static,
+{
+    let f = open_event(node, name)?;
+    let b = IoxBell::new(&f, name)?;
+    Ok((f, Box::new(b)))
+}
+
+/// The doorbell of the event service `name`.
+pub fn doorbell<S: Service>(node: &Node<S>, name: &str) -> Result<(EventFactory<S>, Box<dyn Doorbell>), TransportError>
+where
+    S: 'static,
+{
+    let f = open_event(node, name)?;
+    let d = IoxDoorbell::new(&f, name)?;
+    Ok((f, Box::new(d)))
+}
+
+/// Removes what dead nodes (e.g. a SIGKILLed process) left in shared memory. Returns how many
+/// dead nodes were cleaned.
+pub fn cleanup_dead_nodes<S: Service>() -> usize {
+    let mut cleaned = 0;
+    let _ = Node::<S>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state
+            && view.try_remove_stale_resources().is_ok()
+        {
+            cleaned += 1;
+        }
+        CallbackProgression::Continue
+    });
+    cleaned
+}
+
+/// Names of the live iceoryx2 services of one run (matched by their `piezogait/<run>/`
+/// prefix); empty when the run left nothing behind.
+pub fn services_of_run<S: Service>(run_id: &str) -> Vec<String> {
+    let prefix = format!("piezogait/{run_id}/");
+    let mut names = Vec::new();
+    let _ = S::list(Config::global_config(), |details| {
+        let name = details.static_details.name().to_string();
+        if name.starts_with(&prefix) {
+            names.push(name);
+        }
+        CallbackProgression::Continue
+    });
+    names
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::messages::{Header, Observation};
+    use crate::transport::{InStream, OutStream};
+
+    fn obs(t_ns: u64) -> Observation {
+        Observation {
+            header: Header::at(t_ns),
+            leg: 0,
+            kind: 2,
+            iteration: 1,
+            offset_ns: t_ns,
+            sample_index: 0,
+            n_joints: 1,
+            y: [0.5; crate::MAX_JOINTS_PER_LEG],
+        }
+    }
+
+    #[test]
+    fn local_service_streams_are_ordered_and_lossless() {
+        let node = create_node::<local::Service>("iox-test").unwrap();
+        let name = "piezogait/iox-unit-test/leg/0/obs";
+        let f = open_stream::<_, Observation>(&node, name, StreamShape::LOCKSTEP).unwrap();
+        let rx = IoxReceiver::new(&f, name).unwrap();
+        let tx = IoxSender::new(&f, name).unwrap();
+        wait_for_subscribers(&f, name, 1, Duration::from_secs(1)).unwrap();
+        let mut out = OutStream::new(name, Box::new(tx));
+        let mut inp = InStream::new(name, Box::new(rx));
+        for t in 0..10 {
+            out.send(obs(t)).unwrap();
+        }
+        for t in 0..10 {
+            let m = inp.try_recv().unwrap().expect("message");
+            assert_eq!(m.header.t_ns, t);
+            assert_eq!(m.header.seq, t);
+        }
+        assert!(inp.try_recv().unwrap().is_none());
+    }
+
+    #[test]
+    fn send_without_subscriber_fails_loudly() {
+        let node = create_node::<local::Service>("iox-test-2").unwrap();
+        let name = "piezogait/iox-unit-test/lonely";
+        let f = open_stream::<_, Observation>(&node, name, StreamShape::LOCKSTEP).unwrap();
+        let mut tx = IoxSender::new(&f, name).unwrap();
+        let e = tx.send(&obs(0)).unwrap_err();
+        assert!(e.contains("no subscriber"), "{e}");
+    }
+}

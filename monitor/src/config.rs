@@ -1,0 +1,239 @@
+//! The monitor's power configuration (the `monitor` section of a scenario) and its validation.
+//!
+//! All fields are SI (F, V, J, A, W, s). Unknown keys are rejected; missing keys take defaults.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::models::actuator::{ActuatorSwitchingModel, AnalogActuatorModel};
+use crate::models::analog_drive::AnalogDriveParams;
+use crate::models::battery::{DEFAULT_BATTERY_J, DEFAULT_BUDGET_W};
+use crate::models::sensing::{DEFAULT_IQ_A, SensingModel};
+use crate::models::switching_drive::E_SWITCH_J;
+
+/// Which sensing circuit is charged per sample (TOML: `"eq2_31"` or `"state_of_the_art"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensingKind {
+    /// (2.31) with Table 2.1 and [`PowerConfig::sensing_iq_a`].
+    #[default]
+    Eq2_31,
+    /// §6.1.1: 1.6·(1/T_s)^0.65 µW.
+    StateOfTheArt,
+}
+
+/// Power-model parameters of the monitor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PowerConfig {
+    /// Actuator capacitance C_act, F. Default 1 nF (§2.4).
+    pub actuator_capacitance_f: f64,
+    /// Switching drive 'ON' voltage V, V. Default 20 V (§2.4).
+    pub drive_voltage_v: f64,
+    /// Switching drive energy per switch E_switch, J. Default 0.15 µJ (§2.2.2, (2.17)).
+    pub e_switch_j: f64,
+    /// Actuator energy per switch. Default ½·C·V² per switch (reproduces Tables 5.1/5.2).
+    pub actuator_model: ActuatorSwitchingModel,
+    /// Sensing circuit model. Default (2.31).
+    pub sensing: SensingKind,
+    /// Sensing op-amp quiescent current I_q,op for (2.31), A. Default 47.6 µA.
+    pub sensing_iq_a: f64,
+    /// Analog amplifier (2.4): supply ±20 V and quiescent current 10 µA by default (≈ 400 µW).
+    pub analog: AnalogDriveParams,
+    /// Actuator energy of analog drive. Default (2.1a) from the voltage history.
+    pub analog_actuator_model: AnalogActuatorModel,
+    /// Motion period T_act of (2.1a), s. Default 1 s (§2.4 assumes 1 Hz stepping motion).
+    pub analog_motion_period_s: f64,
+    /// Power budget, W. Default 1 mW (§1.1 range 0.4–4 mW).
+    pub budget_w: f64,
+    /// Battery energy, J. Default 2.88 J = 0.8 mW·h (§1.1).
+    pub battery_j: f64,
+}
+
+impl Default for PowerConfig {
+    fn default() -> Self {
+        Self {
+            actuator_capacitance_f: 1e-9,
+            drive_voltage_v: 20.0,
+            e_switch_j: E_SWITCH_J,
+            actuator_model: ActuatorSwitchingModel::default(),
+            sensing: SensingKind::default(),
+            sensing_iq_a: DEFAULT_IQ_A,
+            analog: AnalogDriveParams::default(),
+            analog_actuator_model: AnalogActuatorModel::default(),
+            analog_motion_period_s: 1.0,
+            budget_w: DEFAULT_BUDGET_W,
+            battery_j: DEFAULT_BATTERY_J,
+        }
+    }
+}
+
+/// A configuration value outside its allowed range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field} = {value} is invalid: must be finite and in {range}")]
+pub struct ConfigError {
+    /// Dotted field name, e.g. `monitor.analog.iq_a`.
+    pub field: &'static str,
+    /// The rejected value.
+    pub value: f64,
+    /// Allowed range with unit, e.g. `(0, 1000] V`.
+    pub range: &'static str,
+}
+
+/// `Ok` if `v` is finite and `lo (<|≤) v ≤ hi`.
+fn check(
+    field: &'static str,
+    v: f64,
+    lo: f64,
+    lo_open: bool,
+    hi: f64,
+    range: &'static str,
+) -> Result<(), ConfigError> {
+    let above = if lo_open { v > lo } else { v >= lo };
+    if v.is_finite() && above && v <= hi {
+        Ok(())
+    } else {
+        Err(ConfigError {
+            field,
+            value: v,
+            range,
+        })
+    }
+}
+
+impl PowerConfig {
+    /// Rejects NaN, infinities, negatives and implausible magnitudes; the error names the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(
+            "monitor.actuator_capacitance_f",
+            self.actuator_capacitance_f,
+            0.0,
+            true,
+            1e-3,
+            "(0, 1e-3] F",
+        )?;
+        check(
+            "monitor.drive_voltage_v",
+            self.drive_voltage_v,
+            0.0,
+            true,
+            1e3,
+            "(0, 1000] V",
+        )?;
+        check(
+            "monitor.e_switch_j",
+            self.e_switch_j,
+            0.0,
+            false,
+            1.0,
+            "[0, 1] J",
+        )?;
+        check(
+            "monitor.sensing_iq_a",
+            self.sensing_iq_a,
+            0.0,
+            false,
+            1.0,
+            "[0, 1] A",
+        )?;
+        check(
+            "monitor.analog.supply_v",
+            self.analog.supply_v,
+            0.0,
+            false,
+            1e3,
+            "[0, 1000] V",
+        )?;
+        check(
+            "monitor.analog.iq_a",
+            self.analog.iq_a,
+            0.0,
+            false,
+            1.0,
+            "[0, 1] A",
+        )?;
+        check(
+            "monitor.analog_motion_period_s",
+            self.analog_motion_period_s,
+            0.0,
+            true,
+            1e6,
+            "(0, 1e6] s",
+        )?;
+        check(
+            "monitor.budget_w",
+            self.budget_w,
+            0.0,
+            true,
+            1e3,
+            "(0, 1000] W",
+        )?;
+        check(
+            "monitor.battery_j",
+            self.battery_j,
+            0.0,
+            true,
+            1e9,
+            "(0, 1e9] J",
+        )?;
+        Ok(())
+    }
+
+    /// The sensing model this configuration selects.
+    pub fn sensing_model(&self) -> SensingModel {
+        match self.sensing {
+            SensingKind::Eq2_31 => SensingModel::Eq2_31 {
+                iq_a: self.sensing_iq_a,
+            },
+            SensingKind::StateOfTheArt => SensingModel::StateOfTheArt,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_valid() {
+        assert_eq!(PowerConfig::default().validate(), Ok(()));
+    }
+
+    #[test]
+    fn rejects_nan_negative_and_inf_naming_the_field() {
+        type Case = (fn(&mut PowerConfig), &'static str);
+        let cases: [Case; 5] = [
+            (|c| c.drive_voltage_v = f64::NAN, "monitor.drive_voltage_v"),
+            (
+                |c| c.actuator_capacitance_f = -1e-9,
+                "monitor.actuator_capacitance_f",
+            ),
+            (|c| c.analog.iq_a = -1.0, "monitor.analog.iq_a"),
+            (|c| c.sensing_iq_a = f64::INFINITY, "monitor.sensing_iq_a"),
+            (|c| c.battery_j = 0.0, "monitor.battery_j"),
+        ];
+        for (set, field) in cases {
+            let mut c = PowerConfig::default();
+            set(&mut c);
+            let err = c.validate().unwrap_err();
+            assert_eq!(err.field, field);
+            let msg = err.to_string();
+            assert!(msg.starts_with(field) && msg.contains(err.range), "{msg}");
+        }
+    }
+
+    #[test]
+    fn toml_partial_and_unknown_fields() {
+        let c: PowerConfig = toml::from_str(
+            "drive_voltage_v = 30.0\nsensing = \"state_of_the_art\"\nactuator_model = \"eq2_1b\"\n[analog]\niq_a = 1e-8\n",
+        )
+        .unwrap();
+        assert_eq!(c.drive_voltage_v, 30.0);
+        assert_eq!(c.analog.iq_a, 1e-8);
+        assert_eq!(c.analog.supply_v, 20.0);
+        assert_eq!(c.sensing_model(), SensingModel::StateOfTheArt);
+        assert_eq!(c.actuator_model, ActuatorSwitchingModel::Eq2_1b);
+        assert!(toml::from_str::<PowerConfig>("drive_voltage = 1.0").is_err());
+        assert!(toml::from_str::<PowerConfig>("[analog]\nsupply = 1.0").is_err());
+    }
+}

@@ -1,0 +1,8 @@
+//! The power monitor's pure logic: Chapter 2 power models (`models`) and the energy ledger
+//! (`ledger`). The binary in `src/bin/` only wires iceoryx2 to it.
+
+pub mod config;
+pub mod ledger;
+pub mod host;
+pub mod models;
+pub mod shell;

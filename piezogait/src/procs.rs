@@ -1,0 +1,170 @@
+//! Child processes of a run: spawning them, watching them, and stopping them all when one
+//! fails, naming the one that did.
+
+use std::os::unix::process::ExitStatusExt;
+use std::path::{Path, PathBuf};
+use std::process::{ExitStatus, Stdio};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use iceoryx2::prelude::ipc;
+use ipc_types::transport::iox;
+
+use crate::summary::ProcessInfo;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    Plant,
+    Controller(usize),
+    Monitor,
+}
+
+impl Role {
+    fn binary(self) -> &'static str {
+        match self {
+            Role::Plant => "piezogait-plant",
+            Role::Controller(_) => "piezogait-controller",
+            Role::Monitor => "piezogait-monitor",
+        }
+    }
+
+    pub fn role(self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Controller(_) => "controller",
+            Role::Monitor => "monitor",
+        }
+    }
+
+    fn file_stem(self) -> String {
+        match self {
+            Role::Controller(i) => format!("controller-{i}"),
+            r => r.role().to_owned(),
+        }
+    }
+}
+
+pub struct Child {
+    role: Role,
+    legs: Vec<usize>,
+    proc: std::process::Child,
+    stderr: PathBuf,
+    done: bool,
+}
+
+impl Child {
+    pub fn info(&self) -> ProcessInfo {
+        ProcessInfo {
+            role: self.role.role().to_owned(),
+            legs: self.legs.clone(),
+            pid: self.proc.id(),
+        }
+    }
+
+    fn describe(&self) -> String {
+        let legs = match self.role {
+            Role::Controller(_) => format!(" of legs {:?}", self.legs),
+            _ => String::new(),
+        };
+        format!("{}{legs} (pid {})", self.role.file_stem(), self.proc.id())
+    }
+}
+
+/// Where the process binaries are: `$PIEZOGAIT_BIN_DIR`, else next to this executable.
+pub fn bin_dir() -> Result<PathBuf> {
+    if let Some(d) = std::env::var_os("PIEZOGAIT_BIN_DIR") {
+        return Ok(PathBuf::from(d));
+    }
+    let exe = std::env::current_exe().context("locating the piezogait executable")?;
+    Ok(exe.parent().map(Path::to_path_buf).unwrap_or_default())
+}
+
+pub fn spawn(role: Role, legs: Vec<usize>, host: &Path, dir: &Path) -> Result<Child> {
+    let bin = bin_dir()?.join(role.binary());
+    let stderr = dir.join(format!("{}.stderr", role.file_stem()));
+    let err_file = std::fs::File::create(&stderr)?;
+    let proc = std::process::Command::new(&bin)
+        .arg("--host")
+        .arg(host)
+        .arg("--out")
+        .arg(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(err_file)
+        .spawn()
+        .with_context(|| {
+            format!(
+                "starting {} ({bin:?}); build it with `cargo build --release` or set PIEZOGAIT_BIN_DIR",
+                role.file_stem()
+            )
+        })?;
+    Ok(Child {
+        role,
+        legs,
+        proc,
+        stderr,
+        done: false,
+    })
+}
+
+pub fn kill_all(children: &mut [Child]) {
+    for c in children.iter_mut().filter(|c| !c.done) {
+        let _ = c.proc.kill();
+    }
+    for c in children.iter_mut().filter(|c| !c.done) {
+        let _ = c.proc.wait();
+        c.done = true;
+    }
+}
+
+fn status_text(s: ExitStatus) -> String {
+    match (s.code(), s.signal()) {
+        (Some(code), _) => format!("exited with status {code}"),
+        (None, Some(9)) => "was killed (SIGKILL)".into(),
+        (None, Some(sig)) => format!("was killed by signal {sig}"),
+        _ => format!("ended: {s}"),
+    }
+}
+
+fn tail(path: &Path, lines: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let all: Vec<&str> = text.lines().collect();
+    all[all.len().saturating_sub(lines)..].join("\n")
+}
+
+/// Waits for every child. The first one to fail is named (with the tail of its stderr), the
+/// others are stopped, and what dead processes left in shared memory is removed.
+pub fn supervise(children: &mut [Child]) -> Result<()> {
+    loop {
+        let mut failed = None;
+        for (i, c) in children.iter_mut().enumerate().filter(|(_, c)| !c.done) {
+            if let Some(status) = c.proc.try_wait()? {
+                c.done = true;
+                if !status.success() {
+                    failed = Some((i, status));
+                    break;
+                }
+            }
+        }
+        if let Some((i, status)) = failed {
+            kill_all(children);
+            iox::cleanup_dead_nodes::<ipc::Service>();
+            let c = &children[i];
+            let t = tail(&c.stderr, 20);
+            let t = if t.is_empty() {
+                "(no output on stderr)".to_owned()
+            } else {
+                t
+            };
+            bail!(
+                "{} {}; stopped the other processes.\n--- last lines of its stderr ---\n{t}",
+                c.describe(),
+                status_text(status)
+            );
+        }
+        if children.iter().all(|c| c.done) {
+            return Ok(());
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}

@@ -1,0 +1,272 @@
+//! Scenario files: TOML with unknown keys refused, `--set key=value` overrides applied before
+//! validation, and every error naming the dotted key and the allowed range.
+
+use std::path::Path;
+
+use controller_proc::config::{ControllerConfig, ControllerKind};
+use controller_proc::host::{NominalWire, parse_controller};
+use monitor::config::PowerConfig;
+use plant_proc::config::PlantConfig;
+use serde::Deserialize;
+
+/// `[run]`: how the processes run (never what they compute, except `seed`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSection {
+    /// Root seed of every random stream (plant draws, noise, SPSA perturbations).
+    pub seed: u64,
+    /// `"blocking"` (sleep on iceoryx2 events; default) or `"spin"` (lowest latency, one busy
+    /// core per process). Both give identical results.
+    pub wait: String,
+    /// A peer silent for longer than this (wall clock, s) fails the run. Default 10 s.
+    pub timeout_s: f64,
+    /// Legs hosted by one controller process (default 1: one process per leg).
+    pub legs_per_process: usize,
+}
+
+impl Default for RunSection {
+    fn default() -> Self {
+        RunSection {
+            seed: 1,
+            wait: "blocking".into(),
+            timeout_s: 10.0,
+            legs_per_process: 1,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    description: Option<String>,
+    #[serde(default)]
+    run: RunSection,
+    plant: PlantConfig,
+    controller: toml::Table,
+    #[serde(default)]
+    monitor: PowerConfig,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    pub run: RunSection,
+    pub plant: PlantConfig,
+    pub controller: ControllerConfig,
+    /// The `[controller]` table as TOML text, for the controller processes.
+    pub controller_toml: String,
+    pub monitor: PowerConfig,
+    /// The resolved scenario (overrides applied) as TOML, written next to the results.
+    pub resolved_toml: String,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read scenario {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("scenario {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("--set {arg}: {message}")]
+    Set { arg: String, message: String },
+    #[error("scenario {path}: {message}")]
+    Invalid { path: String, message: String },
+}
+
+impl Scenario {
+    /// Loads `path`, applies `sets` (`key.path=value`, value in TOML syntax or a bare string),
+    /// and validates everything.
+    pub fn load(path: &Path, sets: &[String]) -> Result<Scenario, ScenarioError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: p.clone(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        Self::from_str(&text, &p, &stem, sets)
+    }
+
+    pub fn from_str(
+        text: &str,
+        path: &str,
+        default_name: &str,
+        sets: &[String],
+    ) -> Result<Scenario, ScenarioError> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+        for s in sets {
+            apply_set(&mut table, s)?;
+        }
+        let resolved_toml = toml::to_string(&table).unwrap_or_default();
+        let invalid = |message: String| ScenarioError::Invalid {
+            path: path.to_owned(),
+            message,
+        };
+        let file: ScenarioFile =
+            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+                let key = e.path().to_string();
+                invalid(format!("{key}: {}", e.into_inner()))
+            })?;
+        file.plant.validate().map_err(|e| invalid(e.to_string()))?;
+        file.monitor.validate().map_err(|e| invalid(e.to_string()))?;
+        validate_run(&file.run).map_err(invalid)?;
+        let controller_toml = toml::to_string(&file.controller).unwrap_or_default();
+        let controller = parse_controller(&controller_toml).map_err(invalid)?;
+        Ok(Scenario {
+            name: file.name.unwrap_or_else(|| default_name.to_owned()),
+            description: file.description.unwrap_or_default(),
+            run: file.run,
+            plant: file.plant,
+            controller,
+            controller_toml,
+            monitor: file.monitor,
+            resolved_toml,
+        })
+    }
+
+    pub fn controller_kind(&self) -> &'static str {
+        match self.controller.kind {
+            ControllerKind::Ha => "ha",
+            ControllerKind::Saa => "saa",
+            ControllerKind::Lqg => "lqg",
+            ControllerKind::Pwm => "pwm",
+            ControllerKind::OpenLoop => "open-loop",
+        }
+    }
+
+    /// The nominal model of the scenario's joint, for the controllers.
+    pub fn nominal(&self) -> NominalWire {
+        let p = self.plant.preset().expect("validated");
+        let m = &p.model;
+        let n = m.order();
+        NominalWire {
+            a: (0..n).map(|i| (0..n).map(|j| m.a[(i, j)]).collect()).collect(),
+            b: m.b.iter().copied().collect(),
+            c: m.c.iter().copied().collect(),
+            u_max_v: p.u_max_v,
+        }
+    }
+}
+
+fn validate_run(r: &RunSection) -> Result<(), String> {
+    if ipc_types::transport::WaitMode::parse(&r.wait).is_none() {
+        return Err(format!(
+            "run.wait: is {:?}; allowed: \"spin\" or \"blocking\"",
+            r.wait
+        ));
+    }
+    if !(r.timeout_s.is_finite() && (0.1..=3600.0).contains(&r.timeout_s)) {
+        return Err(format!(
+            "run.timeout_s: is {}; allowed: a finite number in [0.1, 3600] s",
+            r.timeout_s
+        ));
+    }
+    if r.legs_per_process == 0 || r.legs_per_process > ipc_types::MAX_LEGS {
+        return Err(format!(
+            "run.legs_per_process: is {}; allowed: 1..={}",
+            r.legs_per_process,
+            ipc_types::MAX_LEGS
+        ));
+    }
+    Ok(())
+}
+
+/// Applies one `a.b.c=value` override to the table, creating tables on the way.
+fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
+    let err = |message: String| ScenarioError::Set {
+        arg: arg.to_owned(),
+        message,
+    };
+    let (key, raw) = arg
+        .split_once('=')
+        .ok_or_else(|| err("expected key=value, e.g. plant.iterations=20".into()))?;
+    let keys: Vec<&str> = key.trim().split('.').collect();
+    if keys.iter().any(|k| k.is_empty()) {
+        return Err(err(format!("{key:?} is not a dotted key")));
+    }
+    let value = parse_value(raw.trim());
+    let (last, parents) = keys.split_last().expect("non-empty");
+    let mut t = table;
+    for k in parents {
+        let entry = t
+            .entry(k.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| err(format!("{k} is not a table")))?;
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
+}
+
+/// A TOML value (`20`, `0.5`, `true`, `[1, 2]`, `"x"`), or else the raw text as a string.
+fn parse_value(raw: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_owned()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const OK: &str = r#"
+        [plant]
+        preset = "mems-leg"
+        iterations = 3
+        [controller]
+        kind = "open-loop"
+    "#;
+
+    fn load(text: &str, sets: &[&str]) -> Result<Scenario, ScenarioError> {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Scenario::from_str(text, "test.toml", "test", &sets)
+    }
+
+    #[test]
+    fn a_minimal_scenario_loads_with_defaults() {
+        let s = load(OK, &[]).unwrap();
+        assert_eq!(s.run.seed, 1);
+        assert_eq!(s.plant.iterations, 3);
+        assert_eq!(s.name, "test");
+    }
+
+    #[test]
+    fn unknown_keys_are_refused_by_name() {
+        let e = load(&format!("{OK}\n[monitor]\nbogus = 1\n"), &[]).unwrap_err();
+        assert!(e.to_string().contains("bogus"), "{e}");
+        let e = load(OK, &["plant.itterations=3"]).unwrap_err();
+        assert!(e.to_string().contains("itterations"), "{e}");
+    }
+
+    #[test]
+    fn sets_override_and_are_validated() {
+        let s = load(OK, &["plant.iterations=7", "run.wait=spin"]).unwrap();
+        assert_eq!(s.plant.iterations, 7);
+        assert_eq!(s.run.wait, "spin");
+        let e = load(OK, &["plant.step_period_s=-1"]).unwrap_err().to_string();
+        assert!(e.contains("plant.step_period_s") && e.contains("allowed"), "{e}");
+        let e = load(OK, &["run.wait=fast"]).unwrap_err().to_string();
+        assert!(e.contains("run.wait"), "{e}");
+        assert!(load(OK, &["plant.iterations"]).is_err());
+    }
+
+    #[test]
+    fn nan_is_refused_naming_the_key() {
+        let e = load(OK, &["plant.step_period_s=nan"]).unwrap_err().to_string();
+        assert!(e.contains("plant.step_period_s") && e.contains("NaN"), "{e}");
+    }
+}

@@ -1,0 +1,86 @@
+//! `summary.json`: the run's machine-readable result, merged from what the plant, the
+//! controllers and the monitor wrote. Field names are a contract; add, never rename.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use controller_proc::host::LegResult;
+use ipc_types::run::RunParams;
+use monitor::host::MonitorSummary;
+use plant_proc::host::PlantSummary;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use crate::scenario::Scenario;
+
+/// Version of the `summary.json` layout.
+pub const SCHEMA_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ProcessInfo {
+    pub role: String,
+    pub legs: Vec<usize>,
+    pub pid: u32,
+}
+
+fn read<T: for<'de> Deserialize<'de>>(dir: &Path, name: &str) -> Result<T> {
+    let p = dir.join(name);
+    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {p:?}"))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {p:?}"))
+}
+
+pub fn merge(
+    s: &Scenario,
+    run: &RunParams,
+    dir: &Path,
+    processes: Vec<ProcessInfo>,
+    in_process: bool,
+    wall_time_s: f64,
+) -> Result<serde_json::Value> {
+    let plant: PlantSummary = read(dir, "plant.json")?;
+    let mon: MonitorSummary = read(dir, "monitor.json")?;
+    let mut legs: Vec<LegResult> = Vec::new();
+    for p in 0..run.controller_procs() {
+        legs.extend(read::<Vec<LegResult>>(dir, &format!("controller-{p}.json"))?);
+    }
+    legs.sort_by_key(|l| l.leg);
+    if mon.plant_trajectory_hash != plant.trajectory_hash {
+        bail!(
+            "the monitor saw trajectory hash {} but the plant reported {}",
+            mon.plant_trajectory_hash,
+            plant.trajectory_hash
+        );
+    }
+    let power_name = ipc_types::services::RunServices::new(&run.run_id)
+        .map_err(anyhow::Error::msg)?
+        .power();
+    let plant_power = plant.messages.get(&power_name).copied().unwrap_or(0);
+    let monitor_power = mon.received.get(&power_name).copied().unwrap_or(0);
+    let counts_match = plant_power == monitor_power;
+    let lost = mon.lost_messages + plant_power.saturating_sub(monitor_power);
+    Ok(json!({
+        "schema_version": SCHEMA_VERSION,
+        "run_id": run.run_id,
+        "scenario": s.name,
+        "seed": run.seed,
+        "mode": if in_process { "in-process" } else { "multi-process" },
+        "wait": run.wait,
+        "controller": s.controller_kind(),
+        "preset": s.plant.preset,
+        "processes": processes,
+        "sim_time_s": plant.sim_time_s,
+        "wall_time_s": wall_time_s,
+        "realtime_factor": if wall_time_s > 0.0 { plant.sim_time_s / wall_time_s } else { 0.0 },
+        "trajectory_hash": plant.trajectory_hash,
+        "rendezvous_count": plant.rendezvous_count,
+        "messages": plant.messages,
+        "monitor_received": mon.received,
+        "monitor_counts_match": counts_match,
+        "lost_messages": lost,
+        "ipc_round_trip_us": plant.ipc_round_trip_us,
+        "edges": plant.edges,
+        "samples": plant.samples,
+        "legs": legs,
+        "power": mon.power,
+    }))
+}

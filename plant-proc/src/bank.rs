@@ -1,0 +1,91 @@
+//! The `model = "joint"` plant: independent piezo joints, one per leg (and joint slot), each a
+//! true plant (3.2) driven by its own [`JointDrive`].
+
+use crate::drive::{DriveEvent, JointDrive};
+use crate::joint::{JointState, TruePlant};
+
+/// Physics the lockstep engine can advance: every joint's output between rendezvous.
+pub trait PlantBody {
+    fn legs(&self) -> usize;
+    fn joints_per_leg(&self) -> usize;
+    fn u_max_v(&self, leg: usize, joint: usize) -> f64;
+    /// Advances every joint from `from_ns` to `to_ns` under `drives` (indexed
+    /// `leg * joints_per_leg + joint`), reporting the edges crossed.
+    fn advance(
+        &mut self,
+        from_ns: u64,
+        to_ns: u64,
+        drives: &mut [JointDrive],
+        events: &mut dyn FnMut(usize, DriveEvent),
+    );
+    /// Noise-free output C·x of one joint now.
+    fn output(&self, leg: usize, joint: usize) -> f64;
+    /// Puts a leg's joints back at rest (3.8).
+    fn reset_leg(&mut self, leg: usize);
+}
+
+/// Independent joints.
+pub struct JointBank {
+    legs: usize,
+    joints_per_leg: usize,
+    plants: Vec<TruePlant>,
+    states: Vec<JointState>,
+}
+
+impl JointBank {
+    /// `plants` indexed `leg * joints_per_leg + joint`.
+    pub fn new(legs: usize, joints_per_leg: usize, plants: Vec<TruePlant>) -> Self {
+        assert_eq!(plants.len(), legs * joints_per_leg);
+        let states = plants.iter().map(TruePlant::rest_state).collect();
+        JointBank {
+            legs,
+            joints_per_leg,
+            plants,
+            states,
+        }
+    }
+}
+
+impl PlantBody for JointBank {
+    fn legs(&self) -> usize {
+        self.legs
+    }
+
+    fn joints_per_leg(&self) -> usize {
+        self.joints_per_leg
+    }
+
+    fn u_max_v(&self, leg: usize, joint: usize) -> f64 {
+        self.plants[leg * self.joints_per_leg + joint].u_max_v()
+    }
+
+    fn advance(
+        &mut self,
+        from_ns: u64,
+        to_ns: u64,
+        drives: &mut [JointDrive],
+        events: &mut dyn FnMut(usize, DriveEvent),
+    ) {
+        for (i, drive) in drives.iter_mut().enumerate() {
+            let (plant, state) = (&self.plants[i], &mut self.states[i]);
+            drive.run(
+                from_ns,
+                to_ns,
+                |u, dt| plant.advance(state, u, dt),
+                |e| events(i, e),
+            );
+        }
+    }
+
+    fn output(&self, leg: usize, joint: usize) -> f64 {
+        let i = leg * self.joints_per_leg + joint;
+        self.plants[i].output(&self.states[i])
+    }
+
+    fn reset_leg(&mut self, leg: usize) {
+        for j in 0..self.joints_per_leg {
+            let i = leg * self.joints_per_leg + j;
+            self.states[i] = self.plants[i].rest_state();
+        }
+    }
+}

@@ -1,0 +1,497 @@
+//! The lockstep barrier: the one place where simulation time advances.
+//!
+//! # Contract
+//!
+//! * **The plant owns simulation time**, in integer nanoseconds since the run started.
+//!   Controllers never read a clock.
+//! * A **rendezvous** is a simulation instant at which some leg's controller must see a
+//!   measurement or must supply its next command: the start of a leg step iteration
+//!   ([`ObservationKind::IterationStart`]), a sample instant the controller asked for
+//!   ([`ObservationKind::Sample`]), or the end of the run ([`ObservationKind::Shutdown`]).
+//! * Between rendezvous the plant integrates on its own, exactly through every switching
+//!   instant (see [`crate::drive`]).
+//! * At a rendezvous `t` the plant first integrates every joint up to `t`, then publishes, in
+//!   leg order, one [`Observation`] for each leg due at `t`, and **does not advance until every
+//!   such leg has answered for exactly that instant**: the [`Command`]'s `t_ns` must equal `t`
+//!   and its `answers_seq` the observation's sequence number, or the run fails naming the leg.
+//! * Answers are applied in leg order, whatever order they arrived in. Together with seeded
+//!   per-leg noise streams this makes every result independent of process scheduling: the
+//!   trajectory hash covers every rendezvous, observation and applied command, in order.
+//! * Waiting uses the wall clock for liveness only (a peer silent past the timeout is an
+//!   error); it never changes what is computed.
+
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+use hdrhistogram::Histogram;
+use ipc_types::hash::TrajectoryHasher;
+use ipc_types::transport::{Bell, Doorbell, InStream, OutStream, TransportError, WaitMode, idle};
+use ipc_types::{
+    Command, EndOfRun, Header, MAX_JOINTS_PER_LEG, Observation, ObservationKind,
+    PowerBatch,
+};
+
+use crate::bank::PlantBody;
+use crate::drive::JointDrive;
+use crate::sensing::SensorNoise;
+use crate::truth::{PowerTruth, Truth};
+
+/// The plant's ends of every stream.
+pub struct PlantPorts {
+    /// Per leg.
+    pub observations: Vec<OutStream<Observation>>,
+    /// Per leg.
+    pub commands: Vec<InStream<Command>>,
+    /// Per controller process; `leg_host[leg]` indexes it.
+    pub controller_bells: Vec<Box<dyn Bell>>,
+    pub leg_host: Vec<usize>,
+    pub doorbell: Box<dyn Doorbell>,
+    pub power: OutStream<PowerBatch>,
+    pub end: OutStream<EndOfRun>,
+    pub monitor_bell: Box<dyn Bell>,
+}
+
+/// When iterations happen and how long the run lasts.
+#[derive(Debug, Clone)]
+pub struct Timeline {
+    /// Leg step iterations per leg.
+    pub iterations: u64,
+    /// Iteration period (1 / stepping rate), ns.
+    pub period_ns: u64,
+    /// Start of leg `i`'s first iteration, ns (gait phase offsets; 0 for single joints).
+    pub leg_offset_ns: Vec<u64>,
+    /// Reset each joint to rest at each iteration start (3.8).
+    pub reset_each_iteration: bool,
+}
+
+/// What the plant reports at the end.
+#[derive(Debug, Clone)]
+pub struct PlantReport {
+    pub sim_time_ns: u64,
+    pub rendezvous: u64,
+    pub trajectory_hash: (u64, u64),
+    /// Messages sent or received per stream name.
+    pub messages: BTreeMap<String, u64>,
+    /// Publish-to-answer wall time per rendezvous, ns.
+    pub round_trip_ns: Histogram<u64>,
+    pub truth: Truth,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct LegClock {
+    iteration: u64,
+    iter_start_ns: u64,
+    first_ns: u64,
+    period_ns: u64,
+    count: u32,
+    next_sample: u32,
+    done: bool,
+}
+
+/// The plant side of the lockstep, generic over the physics.
+pub struct Lockstep<B: PlantBody> {
+    body: B,
+    drives: Vec<JointDrive>,
+    noise: Vec<SensorNoise>,
+    timeline: Timeline,
+    wait: WaitMode,
+    timeout: Duration,
+    clocks: Vec<LegClock>,
+    hasher: TrajectoryHasher,
+    truth: PowerTruth,
+    now_ns: u64,
+    rendezvous: u64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LockstepError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error("leg {leg}: {detail}")]
+    Protocol { leg: usize, detail: String },
+    #[error(
+        "leg {legs:?}: no answer to the rendezvous at t = {t_ns} ns within {timeout:?} \
+         (controller process hung or dead?)"
+    )]
+    NoAnswer {
+        legs: Vec<usize>,
+        t_ns: u64,
+        timeout: Duration,
+    },
+}
+
+impl<B: PlantBody> Lockstep<B> {
+    pub fn new(
+        body: B,
+        noise: Vec<SensorNoise>,
+        timeline: Timeline,
+        wait: WaitMode,
+        timeout: Duration,
+    ) -> Self {
+        let (legs, jpl) = (body.legs(), body.joints_per_leg());
+        assert_eq!(noise.len(), legs * jpl);
+        assert_eq!(timeline.leg_offset_ns.len(), legs);
+        let drives = (0..legs * jpl)
+            .map(|i| JointDrive::new(body.u_max_v(i / jpl, i % jpl)))
+            .collect();
+        let clocks = vec![
+            LegClock {
+                iteration: 0,
+                iter_start_ns: 0,
+                first_ns: 0,
+                period_ns: 0,
+                count: 0,
+                next_sample: 0,
+                done: false,
+            };
+            legs
+        ];
+        Lockstep {
+            truth: PowerTruth::new(legs, jpl),
+            body,
+            drives,
+            noise,
+            timeline,
+            wait,
+            timeout,
+            clocks,
+            hasher: TrajectoryHasher::default(),
+            now_ns: 0,
+            rendezvous: 0,
+        }
+    }
+
+    pub fn body(&self) -> &B {
+        &self.body
+    }
+
+    fn end_ns(&self, leg: usize) -> u64 {
+        self.timeline.leg_offset_ns[leg] + self.timeline.iterations * self.timeline.period_ns
+    }
+
+    /// The next rendezvous of `leg` and its kind.
+    fn next_of(&self, leg: usize) -> Option<(u64, ObservationKind)> {
+        let c = &self.clocks[leg];
+        if c.done {
+            return None;
+        }
+        let next_iter = if c.iteration == 0 {
+            self.timeline.leg_offset_ns[leg]
+        } else {
+            c.iter_start_ns + self.timeline.period_ns
+        };
+        if c.iteration > 0 && c.next_sample < c.count {
+            let t = c.iter_start_ns + c.first_ns + u64::from(c.next_sample) * c.period_ns;
+            if t < next_iter {
+                return Some((t, ObservationKind::Sample));
+            }
+        }
+        if next_iter >= self.end_ns(leg) && c.iteration > 0 {
+            Some((self.end_ns(leg), ObservationKind::Shutdown))
+        } else {
+            Some((next_iter, ObservationKind::IterationStart))
+        }
+    }
+
+    /// Runs the whole scenario.
+    pub fn run(mut self, ports: &mut PlantPorts) -> Result<PlantReport, LockstepError> {
+        let legs = self.body.legs();
+        let mut rtt = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3)
+            .expect("valid histogram bounds");
+        let mut due: Vec<(usize, ObservationKind)> = Vec::with_capacity(legs);
+        loop {
+            let Some(t) = (0..legs).filter_map(|l| self.next_of(l)).map(|(t, _)| t).min()
+            else {
+                break;
+            };
+            due.clear();
+            due.extend(
+                (0..legs).filter_map(|l| self.next_of(l).filter(|n| n.0 == t).map(|n| (l, n.1))),
+            );
+            self.advance_to(t);
+            self.rendezvous += 1;
+            let mut pending = Vec::with_capacity(due.len());
+            for &(leg, kind) in &due {
+                let obs = self.observe(leg, kind, t);
+                let seq = ports.observations[leg].send(obs)?;
+                pending.push((leg, kind, seq, Instant::now()));
+            }
+            self.flush_power(ports, false)?;
+            for &(leg, ..) in &pending {
+                ports.controller_bells[ports.leg_host[leg]]
+                    .ring()
+                    .map_err(|detail| TransportError::Io {
+                        stream: format!("controller wake of leg {leg}"),
+                        detail,
+                    })?;
+            }
+            let answers = self.collect(ports, &pending, t, &mut rtt)?;
+            for (leg, kind, cmd) in answers {
+                self.apply(leg, kind, t, &cmd)?;
+            }
+        }
+        self.finish(ports, rtt)
+    }
+
+    fn advance_to(&mut self, t: u64) {
+        let from = self.now_ns;
+        if t > from {
+            let truth = &mut self.truth;
+            let jpl = self.body.joints_per_leg();
+            self.body.advance(from, t, &mut self.drives, &mut |i, e| {
+                truth.drive(i / jpl, i % jpl, e)
+            });
+            self.now_ns = t;
+        }
+    }
+
+    fn observe(&mut self, leg: usize, kind: ObservationKind, t: u64) -> Observation {
+        let jpl = self.body.joints_per_leg();
+        let c = self.clocks[leg];
+        let mut y = [f64::NAN; MAX_JOINTS_PER_LEG];
+        let (mut iteration, mut offset, mut index) = (c.iteration, t - c.iter_start_ns, 0);
+        match kind {
+            ObservationKind::IterationStart | ObservationKind::Shutdown => {
+                if c.iteration > 0 {
+                    self.truth.iteration_end(leg, c.iteration, t);
+                }
+                if kind == ObservationKind::IterationStart {
+                    iteration += 1;
+                    offset = 0;
+                    if self.timeline.reset_each_iteration {
+                        self.body.reset_leg(leg);
+                    }
+                }
+            }
+            ObservationKind::Sample => {
+                index = c.next_sample;
+                let period_ns = if c.period_ns > 0 { c.period_ns } else { c.first_ns };
+                for (j, yj) in y.iter_mut().enumerate().take(jpl) {
+                    let truth = self.body.output(leg, j);
+                    let measured = truth + self.noise[leg * jpl + j].sample();
+                    *yj = measured;
+                    self.truth.sample(leg, j, t, period_ns, truth, measured);
+                }
+                self.clocks[leg].next_sample += 1;
+            }
+        }
+        let obs = Observation {
+            header: Header::at(t),
+            leg: leg as u32,
+            kind: kind as u32,
+            iteration,
+            offset_ns: offset,
+            sample_index: index,
+            n_joints: jpl as u32,
+            y,
+        };
+        let h = &mut self.hasher;
+        h.u64(t);
+        h.u32(leg as u32);
+        h.u32(kind as u32);
+        h.u64(iteration);
+        h.u32(index);
+        h.f64s(&y[..jpl]);
+        obs
+    }
+
+    /// Waits until every pending leg answered for `t`; returns the answers in leg order.
+    fn collect(
+        &mut self,
+        ports: &mut PlantPorts,
+        pending: &[(usize, ObservationKind, u64, Instant)],
+        t: u64,
+        rtt: &mut Histogram<u64>,
+    ) -> Result<Vec<(usize, ObservationKind, Command)>, LockstepError> {
+        let mut got: Vec<Option<Command>> = vec![None; pending.len()];
+        let mut left = pending.len();
+        let start = Instant::now();
+        while left > 0 {
+            for (slot, &(leg, _, seq, sent_at)) in got.iter_mut().zip(pending) {
+                if slot.is_some() {
+                    continue;
+                }
+                if let Some(cmd) = ports.commands[leg].try_recv()? {
+                    rtt.saturating_record(sent_at.elapsed().as_nanos() as u64);
+                    check_answer(leg, t, seq, &cmd)?;
+                    *slot = Some(cmd);
+                    left -= 1;
+                }
+            }
+            if left == 0 {
+                break;
+            }
+            let waited = start.elapsed();
+            if waited > self.timeout {
+                let legs = got
+                    .iter()
+                    .zip(pending)
+                    .filter(|(g, _)| g.is_none())
+                    .map(|(_, p)| p.0)
+                    .collect();
+                return Err(LockstepError::NoAnswer {
+                    legs,
+                    t_ns: t,
+                    timeout: self.timeout,
+                });
+            }
+            idle(
+                ports.doorbell.as_mut(),
+                self.wait,
+                self.timeout - waited,
+                "plant wake",
+            )?;
+        }
+        Ok(pending
+            .iter()
+            .zip(got)
+            .map(|(p, c)| (p.0, p.1, c.expect("all answered")))
+            .collect())
+    }
+
+    fn apply(
+        &mut self,
+        leg: usize,
+        kind: ObservationKind,
+        t: u64,
+        cmd: &Command,
+    ) -> Result<(), LockstepError> {
+        let jpl = self.body.joints_per_leg();
+        let h = &mut self.hasher;
+        for (j, p) in cmd.joints.iter().enumerate().take(jpl) {
+            h.u32(p.action);
+            h.u32(p.initial_on);
+            h.f64s(p.toggles());
+            h.f64(p.volts);
+            let event = self.drives[leg * jpl + j]
+                .apply(t, p)
+                .map_err(|detail| LockstepError::Protocol {
+                    leg,
+                    detail: format!("joint {j}: {detail}"),
+                })?;
+            if let Some(e) = event {
+                self.truth.drive(leg, j, e);
+            }
+        }
+        match kind {
+            ObservationKind::IterationStart => self.start_iteration(leg, t, cmd),
+            ObservationKind::Shutdown => {
+                self.clocks[leg].done = true;
+                Ok(())
+            }
+            ObservationKind::Sample => Ok(()),
+        }
+    }
+
+    fn start_iteration(&mut self, leg: usize, t: u64, cmd: &Command) -> Result<(), LockstepError> {
+        let (first, period, count) = (cmd.sample_first_ns, cmd.sample_period_ns, cmd.sample_count);
+        let h = &mut self.hasher;
+        h.u64(first);
+        h.u64(period);
+        h.u32(count);
+        if count > 0 {
+            let last = first + u64::from(count - 1) * period;
+            if first == 0 || (count > 1 && period == 0) || last >= self.timeline.period_ns {
+                return Err(LockstepError::Protocol {
+                    leg,
+                    detail: format!(
+                        "sample plan (first {first} ns, period {period} ns, count {count}) must \
+                         lie strictly inside the iteration (0, {}) ns with a period > 0",
+                        self.timeline.period_ns
+                    ),
+                });
+            }
+        }
+        let c = &mut self.clocks[leg];
+        *c = LegClock {
+            iteration: c.iteration + 1,
+            iter_start_ns: t,
+            first_ns: first,
+            period_ns: period,
+            count,
+            next_sample: 0,
+            done: false,
+        };
+        Ok(())
+    }
+
+    fn flush_power(&mut self, ports: &mut PlantPorts, all: bool) -> Result<(), LockstepError> {
+        let mut sent = false;
+        while let Some(batch) = self.truth.take_batch(self.now_ns, all) {
+            ports.power.send(batch)?;
+            sent = true;
+        }
+        if sent {
+            ports
+                .monitor_bell
+                .ring()
+                .map_err(|detail| TransportError::Io {
+                    stream: "monitor wake".into(),
+                    detail,
+                })?;
+        }
+        Ok(())
+    }
+
+    fn finish(
+        mut self,
+        ports: &mut PlantPorts,
+        rtt: Histogram<u64>,
+    ) -> Result<PlantReport, LockstepError> {
+        self.flush_power(ports, true)?;
+        let (lo, hi) = self.hasher.digest();
+        let end = EndOfRun {
+            header: Header::at(self.now_ns),
+            power_batches: ports.power.sent(),
+            power_events: self.truth.events_sent(),
+            rendezvous: self.rendezvous,
+            hash_lo: lo,
+            hash_hi: hi,
+        };
+        ports.end.send(end)?;
+        ports
+            .monitor_bell
+            .ring()
+            .map_err(|detail| TransportError::Io {
+                stream: "monitor wake".into(),
+                detail,
+            })?;
+        let mut messages = BTreeMap::new();
+        for s in &ports.observations {
+            messages.insert(s.name().to_owned(), s.sent());
+        }
+        for s in &ports.commands {
+            messages.insert(s.name().to_owned(), s.received());
+        }
+        messages.insert(ports.power.name().to_owned(), ports.power.sent());
+        messages.insert(ports.end.name().to_owned(), ports.end.sent());
+        Ok(PlantReport {
+            sim_time_ns: self.now_ns,
+            rendezvous: self.rendezvous,
+            trajectory_hash: (lo, hi),
+            messages,
+            round_trip_ns: rtt,
+            truth: self.truth.into_truth(),
+        })
+    }
+}
+
+fn check_answer(leg: usize, t: u64, seq: u64, cmd: &Command) -> Result<(), LockstepError> {
+    let bad = |detail: String| Err(LockstepError::Protocol { leg, detail });
+    if cmd.leg as usize != leg {
+        return bad(format!("answer names leg {} on leg {leg}'s stream", cmd.leg));
+    }
+    if cmd.header.t_ns != t {
+        return bad(format!(
+            "answer is for t = {} ns but the rendezvous is at t = {t} ns",
+            cmd.header.t_ns
+        ));
+    }
+    if cmd.answers_seq != seq {
+        return bad(format!(
+            "answer is for observation {} but observation {seq} is pending",
+            cmd.answers_seq
+        ));
+    }
+    Ok(())
+}

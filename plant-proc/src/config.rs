@@ -1,0 +1,241 @@
+//! The `[plant]` section of a scenario, and what the plant process is handed at start.
+
+use serde::{Deserialize, Serialize};
+
+use crate::joint::{self, Deviations, JointPreset, LinearModel, UncertaintySpec};
+
+/// Which plant family member each joint runs against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum UncertaintyKind {
+    /// The nominal model (3.1).
+    #[default]
+    None,
+    /// A seeded draw from the bounded family (3.2)–(3.4), independent per joint.
+    Draw,
+    /// Corner `(corner + leg) mod 8` of ±stiffness × ±gain × ±damping.
+    Corners,
+    /// The deviations in `[plant.deviations]`.
+    Explicit,
+}
+
+/// A custom nominal model, instead of a preset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CustomModel {
+    /// State matrix A, row by row (s⁻¹ units of the states).
+    pub a: Vec<Vec<f64>>,
+    /// Input matrix B per unit of normalised input.
+    pub b: Vec<f64>,
+    /// Output row C.
+    pub c: Vec<f64>,
+    /// The 'on' voltage (V).
+    pub u_max_v: f64,
+}
+
+/// `[plant]`: the physics of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantConfig {
+    /// `"joint"`: independent piezo joints, one per leg.
+    #[serde(default = "default_model")]
+    pub model: String,
+    /// A joint preset name (`macro-testbed`, `mems-leg`) or `custom` (then `[plant.custom]`).
+    pub preset: String,
+    #[serde(default)]
+    pub custom: Option<CustomModel>,
+    /// Legs (independent joints for `model = "joint"`), 1..=MAX_LEGS.
+    #[serde(default = "one")]
+    pub legs: usize,
+    /// Leg step iterations per leg, >= 1.
+    pub iterations: u64,
+    /// Iteration period (s): 1 / stepping rate. Default 0.2 s (5 motions per second).
+    #[serde(default = "default_period")]
+    pub step_period_s: f64,
+    /// Put each joint back at rest at every iteration start (3.8). Default true.
+    #[serde(default = "yes")]
+    pub reset_each_iteration: bool,
+    #[serde(default)]
+    pub uncertainty: UncertaintyKind,
+    /// First corner for `uncertainty = "corners"`, 0..=7.
+    #[serde(default)]
+    pub corner: usize,
+    #[serde(default)]
+    pub deviations: Option<ExplicitDeviations>,
+    /// Measurement noise σ in output units (zero-mean Gaussian d_v of (3.5)); 0 = none.
+    #[serde(default)]
+    pub noise_sigma: f64,
+}
+
+/// `[plant.deviations]` for `uncertainty = "explicit"` (see [`Deviations`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExplicitDeviations {
+    pub stiffness: f64,
+    pub damping: f64,
+    pub gain: f64,
+    pub hardening: f64,
+    pub hysteresis: f64,
+}
+
+fn default_model() -> String {
+    "joint".into()
+}
+fn one() -> usize {
+    1
+}
+fn yes() -> bool {
+    true
+}
+fn default_period() -> f64 {
+    0.2
+}
+
+/// A scenario error naming the field and what is allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {problem}")]
+pub struct FieldError {
+    pub field: String,
+    pub problem: String,
+}
+
+pub fn field_error(field: &str, problem: impl Into<String>) -> FieldError {
+    FieldError {
+        field: field.to_owned(),
+        problem: problem.into(),
+    }
+}
+
+/// Errors unless `v` is finite and in `[lo, hi]`.
+pub fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), FieldError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(field_error(
+            field,
+            format!("is {v}; allowed: a finite number in [{lo}, {hi}] {unit}"),
+        ))
+    }
+}
+
+impl PlantConfig {
+    pub fn validate(&self) -> Result<(), FieldError> {
+        if self.model != "joint" {
+            return Err(field_error(
+                "plant.model",
+                format!("is {:?}; allowed: \"joint\"", self.model),
+            ));
+        }
+        self.preset()?;
+        if self.legs == 0 || self.legs > ipc_types::MAX_LEGS {
+            return Err(field_error(
+                "plant.legs",
+                format!("is {}; allowed: 1..={}", self.legs, ipc_types::MAX_LEGS),
+            ));
+        }
+        if self.iterations == 0 || self.iterations > 1_000_000 {
+            return Err(field_error(
+                "plant.iterations",
+                format!("is {}; allowed: 1..=1000000", self.iterations),
+            ));
+        }
+        check_range("plant.step_period_s", self.step_period_s, 1e-6, 3600.0, "s")?;
+        check_range("plant.noise_sigma", self.noise_sigma, 0.0, 1e3, "output units")?;
+        if self.corner >= joint::CORNER_COUNT {
+            return Err(field_error(
+                "plant.corner",
+                format!("is {}; allowed: 0..={}", self.corner, joint::CORNER_COUNT - 1),
+            ));
+        }
+        if self.uncertainty == UncertaintyKind::Explicit && self.deviations.is_none() {
+            return Err(field_error(
+                "plant.deviations",
+                "is missing; uncertainty = \"explicit\" needs [plant.deviations]",
+            ));
+        }
+        if let Some(d) = &self.deviations {
+            let p = self.preset()?;
+            let limits = joint::limits(&p).map_err(|e| field_error("plant.deviations", e.to_string()))?;
+            to_deviations(d)
+                .check(&limits)
+                .map_err(|e| field_error("plant.deviations", e.to_string()))?;
+        }
+        if self.uncertainty != UncertaintyKind::None && self.preset == "custom" {
+            return Err(field_error(
+                "plant.uncertainty",
+                "a custom model has no uncertainty bounds; allowed: \"none\"",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The joint preset (or the custom model wrapped as one, without bounds).
+    pub fn preset(&self) -> Result<JointPreset, FieldError> {
+        if self.preset == "custom" {
+            let c = self.custom.as_ref().ok_or_else(|| {
+                field_error("plant.custom", "is missing; preset = \"custom\" needs [plant.custom]")
+            })?;
+            return custom_preset(c);
+        }
+        joint::preset(&self.preset).ok_or_else(|| {
+            field_error(
+                "plant.preset",
+                format!(
+                    "is {:?}; allowed: {} or \"custom\"",
+                    self.preset,
+                    joint::PRESET_NAMES
+                        .iter()
+                        .map(|n| format!("{n:?}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        })
+    }
+
+    /// The plant-family member of `leg`.
+    pub fn spec_for(&self, leg: usize) -> UncertaintySpec {
+        match self.uncertainty {
+            UncertaintyKind::None => UncertaintySpec::None,
+            UncertaintyKind::Draw => UncertaintySpec::Draw,
+            UncertaintyKind::Corners => {
+                UncertaintySpec::Corner((self.corner + leg) % joint::CORNER_COUNT)
+            }
+            UncertaintyKind::Explicit => {
+                UncertaintySpec::Explicit(to_deviations(&self.deviations.unwrap_or_default()))
+            }
+        }
+    }
+}
+
+fn to_deviations(d: &ExplicitDeviations) -> Deviations {
+    Deviations {
+        stiffness: d.stiffness,
+        damping: d.damping,
+        gain: d.gain,
+        hardening: d.hardening,
+        hysteresis: d.hysteresis,
+    }
+}
+
+fn custom_preset(c: &CustomModel) -> Result<JointPreset, FieldError> {
+    use nalgebra::{DMatrix, DVector, RowDVector};
+    let m = c.b.len();
+    if m == 0 || c.a.len() != m || c.a.iter().any(|r| r.len() != m) || c.c.len() != m {
+        return Err(field_error(
+            "plant.custom",
+            format!("needs a square a (M×M), b of length M and c of length M; got b of length {m}"),
+        ));
+    }
+    check_range("plant.custom.u_max_v", c.u_max_v, 1e-3, 1e4, "V")?;
+    let a = DMatrix::from_row_iterator(m, m, c.a.iter().flatten().copied());
+    let model = LinearModel::new(a, DVector::from_vec(c.b.clone()), RowDVector::from_vec(c.c.clone()))
+        .map_err(|e| field_error("plant.custom", e.to_string()))?;
+    Ok(JointPreset {
+        name: "custom",
+        bounds: joint::UncertaintyBounds::zero(m),
+        model,
+        u_max_v: c.u_max_v,
+        output_unit: "1",
+    })
+}

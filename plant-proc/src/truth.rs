@@ -1,0 +1,152 @@
+//! Truth for the monitor: every input edge, analog update and sample the plant actually
+//! applied or took, batched for the power stream and kept whole for the run's CSVs. Power
+//! accounting uses these, never the controllers' intentions.
+
+use std::collections::VecDeque;
+
+use ipc_types::{Header, POWER_EVENTS_PER_MSG, PowerBatch, PowerEvent, PowerEventKind};
+
+use crate::drive::DriveEvent;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EdgeRecord {
+    pub time_s: f64,
+    pub leg: u32,
+    pub joint: u32,
+    pub on: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnalogRecord {
+    pub time_s: f64,
+    pub leg: u32,
+    pub joint: u32,
+    pub volts: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleRecord {
+    pub t_ns: u64,
+    pub leg: u32,
+    pub joint: u32,
+    /// The sample period the sensing circuit ran at for this sample (s).
+    pub period_s: f64,
+    /// Noise-free output C·x.
+    pub truth: f64,
+    /// What the controller received.
+    pub measured: f64,
+}
+
+/// Everything applied or sampled, in simulation-time order per leg.
+#[derive(Debug, Clone, Default)]
+pub struct Truth {
+    pub edges: Vec<EdgeRecord>,
+    pub analog: Vec<AnalogRecord>,
+    pub samples: Vec<SampleRecord>,
+    /// (leg, iteration, end time ns).
+    pub iteration_ends: Vec<(u32, u64, u64)>,
+}
+
+/// Collects truth and cuts it into [`PowerBatch`]es.
+pub struct PowerTruth {
+    queue: VecDeque<PowerEvent>,
+    flush_due: bool,
+    sent: u64,
+    truth: Truth,
+}
+
+impl PowerTruth {
+    pub fn new(_legs: usize, _joints_per_leg: usize) -> Self {
+        PowerTruth {
+            queue: VecDeque::with_capacity(4 * POWER_EVENTS_PER_MSG),
+            flush_due: false,
+            sent: 0,
+            truth: Truth::default(),
+        }
+    }
+
+    fn push(&mut self, kind: PowerEventKind, leg: usize, joint: usize, time_s: f64, value: f64) {
+        self.queue.push_back(PowerEvent {
+            kind: kind as u32,
+            leg: leg as u32,
+            joint: joint as u32,
+            _reserved: 0,
+            time_s,
+            value,
+        });
+    }
+
+    pub fn drive(&mut self, leg: usize, joint: usize, e: DriveEvent) {
+        let (l, j) = (leg as u32, joint as u32);
+        match e {
+            DriveEvent::Edge { time_s, on } => {
+                self.truth.edges.push(EdgeRecord {
+                    time_s,
+                    leg: l,
+                    joint: j,
+                    on,
+                });
+                self.push(PowerEventKind::Edge, leg, joint, time_s, f64::from(u8::from(on)));
+            }
+            DriveEvent::Analog { time_s, volts } => {
+                self.truth.analog.push(AnalogRecord {
+                    time_s,
+                    leg: l,
+                    joint: j,
+                    volts,
+                });
+                self.push(PowerEventKind::Analog, leg, joint, time_s, volts);
+            }
+        }
+    }
+
+    pub fn sample(&mut self, leg: usize, joint: usize, t_ns: u64, period_ns: u64, truth: f64, measured: f64) {
+        let period_s = period_ns as f64 * 1e-9;
+        self.truth.samples.push(SampleRecord {
+            t_ns,
+            leg: leg as u32,
+            joint: joint as u32,
+            period_s,
+            truth,
+            measured,
+        });
+        self.push(PowerEventKind::Sample, leg, joint, t_ns as f64 * 1e-9, period_s);
+    }
+
+    pub fn iteration_end(&mut self, leg: usize, iteration: u64, t_ns: u64) {
+        self.truth.iteration_ends.push((leg as u32, iteration, t_ns));
+        self.push(PowerEventKind::IterationEnd, leg, 0, t_ns as f64 * 1e-9, iteration as f64);
+        self.flush_due = true;
+    }
+
+    /// The next batch to publish: full batches always; a partial one at iteration ends (so the
+    /// monitor's live view keeps up) or when `all`.
+    pub fn take_batch(&mut self, now_ns: u64, all: bool) -> Option<PowerBatch> {
+        if self.queue.is_empty() {
+            self.flush_due = false;
+            return None;
+        }
+        let full = self.queue.len() >= POWER_EVENTS_PER_MSG;
+        if !(full || all || self.flush_due) {
+            return None;
+        }
+        let mut b = PowerBatch::empty();
+        b.header = Header::at(now_ns);
+        let n = self.queue.len().min(POWER_EVENTS_PER_MSG);
+        for (slot, e) in b.events.iter_mut().zip(self.queue.drain(..n)) {
+            *slot = e;
+        }
+        b.n = n as u32;
+        self.sent += n as u64;
+        Some(b)
+    }
+
+    /// Events published so far.
+    pub fn events_sent(&self) -> u64 {
+        self.sent
+    }
+
+    pub fn into_truth(self) -> Truth {
+        self.truth
+    }
+}
