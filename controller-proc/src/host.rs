@@ -72,6 +72,8 @@ pub struct LegResult {
     pub final_error: f64,
     /// First iteration (1-based) after which the controller reported convergence; null if never.
     pub iterations_to_converge: Option<u64>,
+    /// Switching instants of the last iteration's schedule (the summary replaces this with
+    /// the switches the plant applied per iteration).
     pub switches_per_iteration: usize,
     pub samples_per_iteration: u32,
     pub measurements_used: u64,
@@ -96,7 +98,7 @@ pub fn leg_result(o: &LegOutcome) -> LegResult {
             .clone()
             .find(|r| r.report.converged)
             .map(|r| r.report.iteration),
-        switches_per_iteration: o.switches_last_iteration.first().copied().unwrap_or(0),
+        switches_per_iteration: last.map_or(0, |r| r.schedule_s.len()),
         samples_per_iteration: o.samples_last_iteration,
         measurements_used: o
             .iterations

@@ -37,7 +37,12 @@ pub struct NominalModel {
     pub u_max_v: f64,
 }
 
-/// Named weight sets (§5.2.1, §5.3.1, and the tuned ones).
+/// Named weight sets (§5.2.1, §5.3.1, and the tuned ones). In SI units the paper's weights
+/// give a nearly open-loop, extremely slow closed loop (see the crate's test report): with
+/// diag[200, 400] the velocity weight dominates and K cancels most of the stiffness
+/// (closed-loop radius 0.9993 at 1 ms for (3.31), 0.99994 for (3.58)), so the output barely
+/// moves within a step window. With Ru this small relative to Qx the gains are in the
+/// cheap-control regime and depend on the ratio Qx11/Qx22 only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LqgPreset {
@@ -45,9 +50,14 @@ pub enum LqgPreset {
     PaperMacroTestbed,
     /// §5.3.1 for (3.58): Qx diag[0, 1], Ru 1e-4, Qk 0, Rk 1e-4.
     PaperMemsLeg,
-    /// Tuned for (3.31) at 1 ms: see [`LqgWeights::preset`].
+    /// Tuned for (3.31) at 1 ms: Qx diag[1e4, 0.1], Ru 0.01, Qk 1e-4, Rk 1e-4, q_dist 1e-3.
+    /// Rises in ≈ 10 ms with ≈ 8 % overshoot; offset-free within ±10 % stiffness/gain and
+    /// ±20 % damping (§5.2.1's uncertainty), error ≲ 0.015 with N(0, 0.01²) sensor noise.
     TunedMacroTestbed,
-    /// Tuned for (3.58) at 1 ms: see [`LqgWeights::preset`].
+    /// Tuned for (3.58) at 1 ms: Qx diag[1e4, 1e-2], Ru 1e-4, Qk 1e-6, Rk 1e-4, q_dist 3e-4.
+    /// No overshoot nominally, settles in ≈ 3 samples. A held step needs r ≤ the DC gain at
+    /// u = 1, 0.2255 rad for (3.58): r = 0.3 rad cannot be held (SAA only passes through it
+    /// at t_f), so use e.g. r = 0.15–0.2 rad.
     TunedMemsLeg,
 }
 
@@ -78,8 +88,8 @@ impl LqgWeights {
         match p {
             LqgPreset::PaperMacroTestbed => w(vec![200.0, 400.0], 0.2, 1e-4, 1e-4, 0.0),
             LqgPreset::PaperMemsLeg => w(vec![0.0, 1.0], 1e-4, 0.0, 1e-4, 0.0),
-            LqgPreset::TunedMacroTestbed => w(vec![200.0, 400.0], 0.2, 1e-4, 1e-4, 0.0),
-            LqgPreset::TunedMemsLeg => w(vec![0.0, 1.0], 1e-4, 0.0, 1e-4, 0.0),
+            LqgPreset::TunedMacroTestbed => w(vec![1e4, 0.1], 0.01, 1e-4, 1e-4, 1e-3),
+            LqgPreset::TunedMemsLeg => w(vec![1e4, 1e-2], 1e-4, 1e-6, 1e-4, 3e-4),
         }
     }
 }

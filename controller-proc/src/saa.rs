@@ -71,10 +71,10 @@ pub struct SaaParams {
     pub alpha: f64,
     /// γ of (3.43), [0, 2]. Default 0.101.
     pub gamma: f64,
-    /// (3.45): smallest desired change of τ̂ at k = 1 (s), (0, t_f]. Default 1e-5.
+    /// (3.45): smallest desired change of τ̂ at k = 1 (s), (0, t_f]. Default 5e-6.
     pub desired_change_s: f64,
     /// (3.45): perturbed motions (at τ̂¹, no step) whose least-squares gradient fit gives
-    /// `max|g⁰|`, [Q + 1, 1000]. Default 4.
+    /// `max|g⁰|`, [Q + 1, 1000]. Default 8.
     pub calibration_motions: u32,
     /// Step 9: stop when `‖Δτ̂‖∞` falls below this (s), [0, t_f]; 0 disables. Default 0.
     pub step_bound_s: f64,
@@ -114,8 +114,8 @@ impl Default for SaaParams {
             a_g: 2000.0,
             alpha: 0.602,
             gamma: 0.101,
-            desired_change_s: 1e-5,
-            calibration_motions: 4,
+            desired_change_s: 5e-6,
+            calibration_motions: 8,
             step_bound_s: 0.0,
             max_iterations: 1_000_000,
             constrain_346: true,

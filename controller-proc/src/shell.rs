@@ -77,7 +77,6 @@ pub struct LegOutcome {
     pub controllers: Vec<&'static str>,
     pub iterations: Vec<IterationRecord>,
     pub compute_ns: Histogram<u64>,
-    pub switches_last_iteration: Vec<usize>,
     pub samples_last_iteration: u32,
 }
 
@@ -173,7 +172,6 @@ pub fn serve(
         .map(|(l, s)| LegOutcome {
             leg: l.leg,
             controllers: l.joints.iter().map(|c| c.kind()).collect(),
-            switches_last_iteration: s.schedules.iter().map(Vec::len).collect(),
             samples_last_iteration: s.samples,
             iterations: s.records,
             compute_ns: s.compute,

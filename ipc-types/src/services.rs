@@ -66,6 +66,11 @@ impl RunServices {
     pub fn monitor_wake(&self) -> String {
         self.name("monitor/wake")
     }
+    /// Event the monitor rings once it has read every message: publishers to the monitor
+    /// stay alive until then.
+    pub fn monitor_done(&self) -> String {
+        self.name("monitor/done")
+    }
     /// Runtime disturbance injection (robot runs).
     pub fn inject(&self) -> String {
         self.name("inject")

@@ -58,6 +58,25 @@ pub fn merge(
     let monitor_power = mon.received.get(&power_name).copied().unwrap_or(0);
     let counts_match = plant_power == monitor_power;
     let lost = mon.lost_messages + plant_power.saturating_sub(monitor_power);
+    let prefix = format!("piezogait/{}/", run.run_id);
+    let strip = |m: &std::collections::BTreeMap<String, u64>| -> std::collections::BTreeMap<String, u64> {
+        m.iter()
+            .map(|(k, v)| (k.strip_prefix(&prefix).unwrap_or(k).to_owned(), *v))
+            .collect()
+    };
+    let legs: Vec<serde_json::Value> = legs
+        .iter()
+        .map(|l| {
+            let mut v = serde_json::to_value(l).unwrap_or_default();
+            if let Some(p) = plant.legs.iter().find(|p| p.leg == l.leg) {
+                // Switches the plant actually applied, per iteration (truth, not intent).
+                let per = p.edges as f64 / p.iterations.max(1) as f64;
+                v["switches_per_iteration"] = json!(per);
+                v["samples"] = json!(p.samples);
+            }
+            v
+        })
+        .collect();
     Ok(json!({
         "schema_version": SCHEMA_VERSION,
         "run_id": run.run_id,
@@ -73,8 +92,8 @@ pub fn merge(
         "realtime_factor": if wall_time_s > 0.0 { plant.sim_time_s / wall_time_s } else { 0.0 },
         "trajectory_hash": plant.trajectory_hash,
         "rendezvous_count": plant.rendezvous_count,
-        "messages": plant.messages,
-        "monitor_received": mon.received,
+        "messages": strip(&plant.messages),
+        "monitor_received": strip(&mon.received),
         "monitor_counts_match": counts_match,
         "lost_messages": lost,
         "ipc_round_trip_us": plant.ipc_round_trip_us,

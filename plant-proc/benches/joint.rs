@@ -24,7 +24,11 @@ fn spans(initial_on: bool, instants: &[f64], samples: &[f64]) -> Vec<Span> {
     events.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (mut t, mut on, mut out) = (0.0, initial_on, Vec::new());
     for (te, sample) in events {
-        out.push(Span { u: if on { 1.0 } else { 0.0 }, dt: te - t, sample });
+        out.push(Span {
+            u: if on { 1.0 } else { 0.0 },
+            dt: te - t,
+            sample,
+        });
         t = te;
         if !sample {
             on = !on;
@@ -74,12 +78,23 @@ fn bench(c: &mut Criterion) {
 
     // The convenience wrapper, which allocates its output and sorts samples.
     c.bench_function("mems-leg SAA via simulate_on_off", |b| {
-        b.iter(|| simulate_on_off(&mems, false, black_box(&[0.5e-3, 0.89e-3, 1.27e-3]), &[2e-3]))
+        b.iter(|| {
+            simulate_on_off(
+                &mems,
+                false,
+                black_box(&[0.5e-3, 0.89e-3, 1.27e-3]),
+                &[2e-3],
+            )
+        })
     });
 
     // Nonlinear members take the adaptive solver; no target, shown for scale.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let d = Deviations { hardening: 0.7, hysteresis: -0.5, ..Deviations::ZERO };
+    let d = Deviations {
+        hardening: 0.7,
+        hysteresis: -0.5,
+        ..Deviations::ZERO
+    };
     let spec = UncertaintySpec::Explicit(d);
     let mems_nl = TruePlant::from_spec(&preset("mems-leg").unwrap(), &spec, &mut rng).unwrap();
     let mut state = mems_nl.rest_state();

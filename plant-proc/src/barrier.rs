@@ -265,7 +265,8 @@ impl<B: PlantBody> Lockstep<B> {
             }
             ObservationKind::Sample => {
                 index = c.next_sample;
-                let period_ns = if c.period_ns > 0 { c.period_ns } else { c.first_ns };
+                // One sample per iteration: the sensing circuit runs over the time up to it.
+                let period_ns = if c.count > 1 { c.period_ns } else { c.first_ns };
                 for (j, yj) in y.iter_mut().enumerate().take(jpl) {
                     let truth = self.body.output(leg, j);
                     let measured = truth + self.noise[leg * jpl + j].sample();

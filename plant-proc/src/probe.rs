@@ -82,8 +82,15 @@ mod tests {
     #[test]
     fn same_seed_same_draw() {
         let run = |seed| {
-            probe("mems-leg", &[0.5e-3, 0.89e-3], false, &[2e-3], &UncertaintySpec::Draw, seed)
-                .unwrap()[0]
+            probe(
+                "mems-leg",
+                &[0.5e-3, 0.89e-3],
+                false,
+                &[2e-3],
+                &UncertaintySpec::Draw,
+                seed,
+            )
+            .unwrap()[0]
                 .1
         };
         assert_eq!(run(7).to_bits(), run(7).to_bits());

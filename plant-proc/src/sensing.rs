@@ -50,7 +50,12 @@ impl SensorNoise {
     }
 
     /// [`Self::new`], returning an error for an invalid σ.
-    pub fn try_new(run_seed: u64, leg: u32, joint: u32, spec: NoiseSpec) -> Result<Self, NoiseError> {
+    pub fn try_new(
+        run_seed: u64,
+        leg: u32,
+        joint: u32,
+        spec: NoiseSpec,
+    ) -> Result<Self, NoiseError> {
         let sigma = match spec {
             NoiseSpec::None => 0.0,
             NoiseSpec::Sigma(s) if s.is_finite() && s >= 0.0 => s,
@@ -174,7 +179,8 @@ mod tests {
         let xs: Vec<f64> = (0..100_000).map(|_| n.sample()).collect();
         let mean = xs.iter().sum::<f64>() / xs.len() as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
-        let kurt = xs.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / xs.len() as f64 / var.powi(2);
+        let kurt =
+            xs.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / xs.len() as f64 / var.powi(2);
         assert!(mean.abs() < 0.015 && (var - 1.0).abs() < 0.02 && (kurt - 3.0).abs() < 0.1);
     }
 }

@@ -1,1 +1,77 @@
+//! Helpers for piezogait's integration tests: they run the real `piezogait` binary, which
+//! starts real processes over real iceoryx2 services.
 
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ sits in the workspace")
+        .to_path_buf()
+}
+
+/// Builds (once per test binary) and returns the release `piezogait` launcher; its process
+/// binaries sit next to it.
+pub fn piezogait() -> PathBuf {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let status = Command::new(cargo)
+            .current_dir(root())
+            .args([
+                "build", "--release", "--quiet", "-p", "piezogait", "-p", "plant-proc", "-p",
+                "controller-proc", "-p", "monitor", "--bins",
+            ])
+            .status()
+            .expect("running cargo build");
+        assert!(status.success(), "building the piezogait binaries failed");
+        let target = std::env::var_os("CARGO_TARGET_DIR")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root().join("target"));
+        target.join("release").join("piezogait")
+    })
+    .clone()
+}
+
+/// A fresh, empty scratch directory for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("piezogait-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `piezogait ARGS`.
+pub fn piezogait_cmd(args: &[&str]) -> Output {
+    Command::new(piezogait())
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("running piezogait")
+}
+
+/// Runs `piezogait run SCENARIO --out OUT EXTRA...`, asserts success, returns summary.json.
+pub fn run_ok(scenario: &str, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["run", scenario, "--out", out.to_str().unwrap(), "--quiet"];
+    args.extend_from_slice(extra);
+    let o = piezogait_cmd(&args);
+    assert!(
+        o.status.success(),
+        "piezogait {args:?} failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    summary(out)
+}
+
+pub fn summary(out: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("summary.json is JSON")
+}
+
+/// Trajectory hash of a summary.
+pub fn hash(s: &serde_json::Value) -> String {
+    s["trajectory_hash"].as_str().expect("trajectory_hash").to_owned()
+}

@@ -51,21 +51,25 @@ fn run() -> Result<()> {
     for leg in run.legs_of(p) {
         let o = iox::in_stream::<_, Observation>(&node, &names.observations(leg), StreamShape::LOCKSTEP)?;
         let c = iox::out_stream::<_, Command>(&node, &names.commands(leg), StreamShape::LOCKSTEP)?;
-        iox::wait_for_publishers(&o.factory, &names.observations(leg), 1, timeout)?;
-        iox::wait_for_subscribers(&c.factory, &names.commands(leg), 1, timeout)?;
         legs.push(HostedLeg {
             leg,
             joints: build_leg(&host, leg)?,
             observations: o.stream,
             commands: c.stream,
         });
-        keep.push((o.factory, c.factory));
+        keep.push((leg, o.factory, c.factory));
     }
     let status = iox::out_stream::<_, ControllerStatus>(&node, &names.status(p), StreamShape::BULK)?;
-    iox::wait_for_subscribers(&status.factory, &names.status(p), 1, timeout)?;
     let (f1, doorbell) = iox::doorbell(&node, &names.controller_wake(p))?;
-    let (f2, plant_bell) = iox::bell(&node, &names.plant_wake())?;
     let (f3, monitor_bell) = iox::bell(&node, &names.monitor_wake())?;
+    let (f4, mut monitor_done) = iox::doorbell(&node, &names.monitor_done())?;
+    for (leg, o, c) in &keep {
+        iox::wait_for_publishers(o, &names.observations(*leg), 1, timeout)?;
+        iox::wait_for_subscribers(c, &names.commands(*leg), 1, timeout)?;
+    }
+    iox::wait_for_subscribers(&status.factory, &names.status(p), 1, timeout)?;
+    // Created last: the plant starts the lockstep once every controller's bell exists.
+    let (f2, plant_bell) = iox::bell(&node, &names.plant_wake())?;
     let mut ports = HostPorts {
         doorbell,
         plant_bell,
@@ -74,7 +78,8 @@ fn run() -> Result<()> {
     };
     let jitter = (run.jitter_us > 0).then(|| Jitter::new(Duration::from_micros(run.jitter_us)));
     let outcomes = serve(legs, &mut ports, run.wait_mode(), timeout, jitter)?;
+    iox::await_monitor(monitor_done.as_mut(), timeout)?;
     write_outcomes(&out, p, &outcomes).context("writing the controller's results")?;
-    drop((keep, status.factory, f1, f2, f3));
+    drop((keep, status.factory, f1, f2, f3, f4));
     Ok(())
 }

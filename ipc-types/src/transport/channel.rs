@@ -29,8 +29,9 @@ impl<M> RawReceiver<M> for ChannelReceiver<M> {
     fn try_recv(&mut self) -> Result<Option<M>, String> {
         match self.0.try_recv() {
             Ok(m) => Ok(Some(m)),
-            Err(TryRecvError::Empty) => Ok(None),
-            Err(TryRecvError::Disconnected) => Err("the sending thread has gone away".to_owned()),
+            // A finished sender is not an error: its messages were all delivered first. A
+            // failed peer is caught by its own error and by the waiters' timeouts.
+            Err(TryRecvError::Empty | TryRecvError::Disconnected) => Ok(None),
         }
     }
 }
@@ -57,9 +58,9 @@ impl Bell for ChannelBell {
 }
 
 impl Doorbell for ChannelDoorbell {
-    fn wait(&mut self, timeout: Duration) -> Result<(), String> {
-        let _ = self.0.recv_timeout(timeout);
+    fn wait(&mut self, timeout: Duration) -> Result<bool, String> {
+        let rung = self.0.recv_timeout(timeout).is_ok();
         while self.0.try_recv().is_ok() {}
-        Ok(())
+        Ok(rung)
     }
 }

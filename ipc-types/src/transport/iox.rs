@@ -158,6 +158,17 @@ pub fn wait_for_publishers<S: Service, M: Debug + ZeroCopySend + 'static>(
     })
 }
 
+/// Blocks until the event service behind `factory` has at least `n` notifiers: the last
+/// port a peer creates, so its presence means the peer is ready.
+pub fn wait_for_notifiers<S: Service>(
+    factory: &EventFactory<S>,
+    name: &str,
+    n: usize,
+    timeout: Duration,
+) -> Result<(), TransportError> {
+    wait_until(name, timeout, || factory.dynamic_config().number_of_notifiers() >= n)
+}
+
 fn wait_until(
     name: &str,
     timeout: Duration,
@@ -183,7 +194,7 @@ pub fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<EventFactory
     node.service_builder(&service_name)
         .event()
         .max_notifiers(crate::MAX_CONTROLLER_PROCS + 4)
-        .max_listeners(2)
+        .max_listeners(crate::MAX_CONTROLLER_PROCS + 4)
         .open_or_create()
         .map_err(|e| io(name, e))
 }
@@ -220,11 +231,11 @@ impl<S: Service> IoxDoorbell<S> {
 }
 
 impl<S: Service> Doorbell for IoxDoorbell<S> {
-    fn wait(&mut self, timeout: Duration) -> Result<(), String> {
+    fn wait(&mut self, timeout: Duration) -> Result<bool, String> {
         // Sleeps in the kernel until a notifier rings; drains every pending ring at once.
         self.listener
             .timed_wait(|_| {}, timeout)
-            .map(|_| ())
+            .map(|n| n > 0)
             .map_err(|e| format!("wait failed: {e:?}"))
     }
 }
@@ -281,6 +292,11 @@ where
     let f = open_event(node, name)?;
     let d = IoxDoorbell::new(&f, name)?;
     Ok((f, Box::new(d)))
+}
+
+/// Blocks until the monitor rings `monitor/done` (see [`super::await_ring`]).
+pub fn await_monitor(done: &mut dyn Doorbell, timeout: Duration) -> Result<(), TransportError> {
+    super::await_ring(done, "the monitor's confirmation that it read every message", timeout)
 }
 
 /// Removes what dead nodes (e.g. a SIGKILLed process) left in shared memory. Returns how many

@@ -91,8 +91,8 @@ pub trait Bell {
 
 /// Where a blocking process sleeps until a peer rings (or the timeout passes).
 pub trait Doorbell {
-    /// Returns after a ring (draining all pending rings) or after `timeout`.
-    fn wait(&mut self, timeout: Duration) -> Result<(), String>;
+    /// Returns after a ring (draining all pending rings; `true`) or after `timeout` (`false`).
+    fn wait(&mut self, timeout: Duration) -> Result<bool, String>;
 }
 
 /// A sending stream: stamps protocol version and sequence number.
@@ -238,10 +238,34 @@ pub fn idle(
         // Short slices so a lost wake-up costs at most one slice, never a hang.
         WaitMode::Blocking => bell
             .wait(remaining.min(Duration::from_millis(50)))
+            .map(|_| ())
             .map_err(|detail| TransportError::Io {
                 stream: what.to_owned(),
                 detail,
             }),
+    }
+}
+
+/// Waits until `bell` rings once, or fails after `timeout`. Used at the end of a run: a
+/// process that published to the monitor stays alive until the monitor confirms it has read
+/// everything (an iceoryx2 publisher's unread samples go away with it).
+pub fn await_ring(bell: &mut dyn Doorbell, what: &str, timeout: Duration) -> Result<(), TransportError> {
+    let start = Instant::now();
+    loop {
+        let waited = start.elapsed();
+        if waited >= timeout {
+            return Err(TransportError::Timeout {
+                what: what.to_owned(),
+                waited,
+            });
+        }
+        let rung = bell.wait(timeout - waited).map_err(|detail| TransportError::Io {
+            stream: what.to_owned(),
+            detail,
+        })?;
+        if rung {
+            return Ok(());
+        }
     }
 }
 

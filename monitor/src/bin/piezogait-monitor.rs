@@ -55,6 +55,7 @@ fn run() -> Result<()> {
         statuses.push(s.stream);
     }
     let (f1, doorbell) = iox::doorbell(&node, &names.monitor_wake())?;
+    let (f2, mut done) = iox::bell(&node, &names.monitor_done())?;
     let mut ports = MonitorPorts {
         power: power.stream,
         end: end.stream,
@@ -64,7 +65,9 @@ fn run() -> Result<()> {
     let ledger = Ledger::new(host.power, run.legs, run.joints_per_leg);
     // The monitor is off the lockstep's critical path: it always sleeps between batches.
     let outcome = monitor(ledger, &mut ports, WaitMode::Blocking, timeout, None)?;
+    // Everything is read: the publishers may go (their unread samples would go with them).
+    done.ring().map_err(anyhow::Error::msg)?;
     write_outcome(&out, &outcome).context("writing the monitor's results")?;
-    drop((power.factory, end.factory, keep, f1));
+    drop((power.factory, end.factory, keep, f1, f2));
     Ok(())
 }

@@ -62,6 +62,7 @@ fn run() -> Result<()> {
     }
     let (f1, doorbell) = iox::doorbell(&node, &names.plant_wake())?;
     let (f2, monitor_bell) = iox::bell(&node, &names.monitor_wake())?;
+    let (f3, mut monitor_done) = iox::doorbell(&node, &names.monitor_done())?;
 
     // History is 0: wait until every peer is connected before the first message.
     for (leg, (o, c)) in obs.iter().zip(&cmd).enumerate() {
@@ -70,6 +71,8 @@ fn run() -> Result<()> {
     }
     iox::wait_for_subscribers(&power.factory, &names.power(), 1, timeout)?;
     iox::wait_for_subscribers(&end.factory, &names.end_of_run(), 1, timeout)?;
+    // Each controller creates its plant bell last: once all are there, all are serving.
+    iox::wait_for_notifiers(&f1, &names.plant_wake(), run.controller_procs(), timeout)?;
 
     let (obs_f, obs_s): (Vec<_>, Vec<_>) = obs.into_iter().map(|o| (o.factory, o.stream)).unzip();
     let (cmd_f, cmd_s): (Vec<_>, Vec<_>) = cmd.into_iter().map(|c| (c.factory, c.stream)).unzip();
@@ -84,9 +87,10 @@ fn run() -> Result<()> {
         monitor_bell,
     };
     let report = lockstep.run(&mut ports)?;
+    iox::await_monitor(monitor_done.as_mut(), timeout)?;
     let summary = summarize(&report, run.legs);
     write_truth(&out, &report.truth).context("writing the plant's CSVs")?;
     std::fs::write(out.join("plant.json"), serde_json::to_vec_pretty(&summary)?)?;
-    drop((obs_f, cmd_f, power.factory, end.factory, keep_events, f1, f2));
+    drop((obs_f, cmd_f, power.factory, end.factory, keep_events, f1, f2, f3));
     Ok(())
 }

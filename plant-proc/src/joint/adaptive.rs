@@ -154,7 +154,11 @@ where
         let mut sum = 0.0;
         for j in 0..n {
             let e = step
-                * (E[0] * k1[j] + E[2] * k3[j] + E[3] * k4[j] + E[4] * k5[j] + E[5] * k6[j]
+                * (E[0] * k1[j]
+                    + E[2] * k3[j]
+                    + E[3] * k4[j]
+                    + E[4] * k5[j]
+                    + E[5] * k6[j]
                     + E[6] * k7[j]);
             let sc = tol.atol[j] + tol.rtol * y[j].abs().max(y1[j].abs());
             sum += (e / sc) * (e / sc);
@@ -173,7 +177,11 @@ where
             let proposal = step * factor;
             if is_last {
                 // A final step shortened to fit says little about the step the dynamics allow.
-                *h = if step < h_try { proposal.max(h_try) } else { proposal };
+                *h = if step < h_try {
+                    proposal.max(h_try)
+                } else {
+                    proposal
+                };
                 return stats;
             }
             h_try = proposal;
@@ -212,10 +220,15 @@ where
 {
     let n = y.len() as f64;
     let sc = |j: usize| tol.atol[j] + tol.rtol * y[j].abs();
-    let rms = |v: &dyn Fn(usize) -> f64| ((0..y.len()).map(|j| v(j).powi(2)).sum::<f64>() / n).sqrt();
+    let rms =
+        |v: &dyn Fn(usize) -> f64| ((0..y.len()).map(|j| v(j).powi(2)).sum::<f64>() / n).sqrt();
     let d0 = rms(&|j| y[j] / sc(j));
     let d1 = rms(&|j| f0[j] / sc(j));
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
     let h0 = h0.min(duration);
     for j in 0..y.len() {
         ytmp[j] = y[j] + h0 * f0[j];
@@ -246,7 +259,14 @@ mod tests {
         let mut y = [1.0];
         let mut h = 0.0;
         let mut work = RkWork::new(1);
-        let stats = integrate(|y, d| d[0] = -3.0 * y[0], &mut y, 2.0, &mut h, &tol(1), &mut work);
+        let stats = integrate(
+            |y, d| d[0] = -3.0 * y[0],
+            &mut y,
+            2.0,
+            &mut h,
+            &tol(1),
+            &mut work,
+        );
         assert!((y[0] - (-6.0f64).exp()).abs() < 1e-11, "{}", y[0]);
         assert!(stats.accepted > 10 && h > 0.0);
     }

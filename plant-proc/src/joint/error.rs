@@ -47,7 +47,9 @@ pub enum ModelError {
         reason: &'static str,
     },
     /// The drawn-plant family needs a structure this model does not have.
-    #[error("no uncertainty family for this model: {reason}; only `UncertaintySpec::None` is allowed")]
+    #[error(
+        "no uncertainty family for this model: {reason}; only `UncertaintySpec::None` is allowed"
+    )]
     NoFamily {
         /// Which structural requirement failed.
         reason: &'static str,

@@ -113,7 +113,10 @@ fn check_shape(
 
 /// Errors unless every eigenvalue of `a` has a strictly negative real part.
 pub(crate) fn check_stable(what: &'static str, a: &DMatrix<f64>) -> Result<(), ModelError> {
-    match eigenvalues(a).into_iter().find(|l| !(l.re < 0.0)) {
+    match eigenvalues(a)
+        .into_iter()
+        .find(|l| l.re >= 0.0 || l.re.is_nan())
+    {
         Some(l) => Err(ModelError::Unstable {
             what,
             re: l.re,

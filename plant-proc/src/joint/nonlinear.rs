@@ -51,11 +51,12 @@
 //!
 //! At an equilibrium ẋ1 = x2 = 0, where the damping and hysteresis terms vanish (q(0) = 0), so
 //! ẋ2 = 0 reads φ(x1) = b u with φ(x1) = (a1 + k − g u) x1 + κ (x1 − p(x1)). For u ∈ [0, 1],
-//! φ′ ≥ a1 − |k| − |κ| − |g| ≥ a1 − m1 − mu > 0, which [`Family::of`] requires, so φ is strictly
-//! increasing and onto: exactly one equilibrium per input level, x = 0 for u = 0 (l0(0) = 0)
-//! and x = (r_eq, 0) for u = 1. Its linearisation is [[0, 1], [−k_eff, −c_eff]] with
-//! k_eff = φ′ > 0 and c_eff ≥ a2 − m2 − |η|/ω_n ≥ a2 − m2 − min(m1/2, s2 ω_n) > 0 (also
-//! required), so each equilibrium is locally asymptotically stable. All terms are globally
+//! φ′ ≥ a1 − |k| − |κ| − |g| ≥ a1 − m1 − mu > 0, which the family requires of the bounds
+//! (else `ModelError::InvalidBounds`), so φ is strictly increasing and onto: exactly one
+//! equilibrium per input level, x = 0 for u = 0 (l0(0) = 0) and x = (r_eq, 0) for u = 1. Its
+//! linearisation is [[0, 1], [−k_eff, −c_eff]] with k_eff = φ′ > 0 and
+//! c_eff ≥ a2 − m2 − |η|/ω_n ≥ a2 − m2 − min(m1/(2ω_n), s2) > 0 (also required), so each
+//! equilibrium is locally asymptotically stable. All terms are globally
 //! Lipschitz, so solutions exist for all time and the adaptive solver never meets a blow-up.
 
 use nalgebra::DMatrix;
@@ -99,7 +100,6 @@ impl Family {
         let m2 = e(&bounds.c_xb, 1, 1).min(e(&bounds.c_xb_prime, 1, 1));
         let mu = e(&bounds.c_u, 1, 0).min(e(&bounds.c_u_prime, 1, 0));
         let s2 = e(&bounds.c_xb_prime, 1, 1) - m2;
-        // A stable companion matrix has a1 > 0 and a2 > 0.
         let fam = Self {
             a1: -a[(1, 0)],
             a2: -a[(1, 1)],
@@ -109,13 +109,20 @@ impl Family {
             mu,
             s2,
         };
-        if !(fam.a1 > m1 + mu) {
+        // LinearModel's fields are public, so do not rely on `new` having checked them.
+        let stable = fam.a1 > 0.0 && fam.a2 > 0.0 && (fam.a1 + fam.a2 + fam.b).is_finite();
+        if !stable {
+            return Err(ModelError::NoFamily {
+                reason: "a1 and a2 must be finite and positive (a stable model)",
+            });
+        }
+        if fam.a1 <= m1 + mu {
             return Err(ModelError::InvalidBounds {
                 what: "C_xb/C_u",
                 reason: "C_xb(2,1) + C_u(2,1) must be below a1 so each input level keeps one equilibrium (3.7)",
             });
         }
-        if !(fam.a2 > m2 + fam.hysteresis_slope_max()) {
+        if fam.a2 <= m2 + fam.hysteresis_slope_max() {
             return Err(ModelError::InvalidBounds {
                 what: "C_xb/C_xb'",
                 reason: "damping bounds must stay below a2 so the equilibria stay stable",

@@ -97,7 +97,12 @@ impl TruePlant {
             }
         };
         let terms = family.terms(&d);
-        Ok(Self::build(preset.model.clone(), preset.u_max_v, d, Some(terms)))
+        Ok(Self::build(
+            preset.model.clone(),
+            preset.u_max_v,
+            d,
+            Some(terms),
+        ))
     }
 
     fn build(
@@ -218,7 +223,11 @@ impl TruePlant {
     /// # Panics
     /// If `x` does not have length [`Self::order`].
     pub fn vector_field(&self, x: &DVector<f64>, u: f64) -> DVector<f64> {
-        assert_eq!(x.len(), self.order(), "state length differs from plant order");
+        assert_eq!(
+            x.len(),
+            self.order(),
+            "state length differs from plant order"
+        );
         if self.order() == 2 {
             let mut dx = DVector::zeros(2);
             self.field2(u).eval(x.as_slice(), dx.as_mut_slice());
@@ -261,7 +270,12 @@ impl TruePlant {
 
     /// The noise-free output z = C x_b of (3.5).
     pub fn output(&self, state: &JointState) -> f64 {
-        self.model.c.iter().zip(state.x.iter()).map(|(c, x)| c * x).sum()
+        self.model
+            .c
+            .iter()
+            .zip(state.x.iter())
+            .map(|(c, x)| c * x)
+            .sum()
     }
 
     /// The 'on' voltage u_max (V).

@@ -73,7 +73,7 @@ pub fn validate_schedule(instants_s: &[f64], sample_times_s: &[f64]) -> Result<(
     }
 }
 
-/// Runs one motion from the rest state (3.8): the input is `initial_on` on [0, instants[0]) and
+/// Runs one motion from the rest state (3.8): the input is `initial_on` on `[0, instants[0])` and
 /// every instant toggles it (so `initial_on = false` is the SAA input of (3.40) and `true` the
 /// HA input of (3.14)). Returns the noise-free output C x_b at each sample time, in the order
 /// given; the integration is split exactly at every instant and sample time.

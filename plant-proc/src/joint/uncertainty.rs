@@ -104,7 +104,7 @@ impl Deviations {
             ("hardening", self.hardening, 1.0),
             ("hysteresis", self.hysteresis, 1.0),
         ] {
-            if !(value.abs() <= max) {
+            if value.is_nan() || value.abs() > max {
                 return Err(ModelError::DeviationOutOfRange { name, value, max });
             }
         }
@@ -114,6 +114,11 @@ impl Deviations {
 
 /// The largest relative parameter deviations a preset's bounds allow
 /// (|stiffness| ≤ C_xb(2,1)/a1, |damping| ≤ C_xb(2,2)/a2, |gain| ≤ C_u(2,1)/a1).
+///
+/// For the presets: `macro-testbed` 4.77 %, 19.8 %, 0.578 %; `mems-leg` 1.99 %, 19.6 %, 0.915 %.
+/// A constant relative change of B is not in the family at all: (3.4) forces f_u(0) = 0, so the
+/// gain deviation can only be the position-dependent f_u = g x1. The "5 % uncertainty in gain"
+/// of §3.3.3 is what the 5 % stiffness bound does to the static gain b/a1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeviationLimits {
     /// Max |relative stiffness deviation|.

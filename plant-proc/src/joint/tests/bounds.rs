@@ -4,7 +4,9 @@ use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use rand::SeedableRng;
 
-use crate::joint::{Deviations, JointPreset, PRESET_NAMES, TruePlant, UncertaintySpec, limits, preset};
+use crate::joint::{
+    Deviations, JointPreset, PRESET_NAMES, TruePlant, UncertaintySpec, limits, preset,
+};
 
 /// Rounding allowance of a bound check: relative 1e-12 plus a tiny absolute floor.
 fn within(value: f64, bound: f64) -> bool {
@@ -24,10 +26,13 @@ fn fraction() -> impl Strategy<Value = f64> {
 
 /// A state coordinate spanning many decades either side of `scale`, and exact zero.
 fn coordinate(scale: f64) -> impl Strategy<Value = f64> {
-    prop_oneof![Just(0.0), (-6.0..3.0f64, any::<bool>()).prop_map(move |(e, neg)| {
-        let v = scale * 10f64.powf(e);
-        if neg { -v } else { v }
-    })]
+    prop_oneof![
+        Just(0.0),
+        (-6.0..3.0f64, any::<bool>()).prop_map(move |(e, neg)| {
+            let v = scale * 10f64.powf(e);
+            if neg { -v } else { v }
+        })
+    ]
 }
 
 fn plant(p: &JointPreset, f: [f64; 5]) -> TruePlant {
@@ -47,7 +52,10 @@ fn plant(p: &JointPreset, f: [f64; 5]) -> TruePlant {
 fn f_parts(pl: &TruePlant, x: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
     let t = pl.terms().unwrap();
     let x = [x[0], x[1]];
-    (DVector::from_row_slice(&t.f_xb(x)), DVector::from_row_slice(&t.f_u(x)))
+    (
+        DVector::from_row_slice(&t.f_xb(x)),
+        DVector::from_row_slice(&t.f_u(x)),
+    )
 }
 
 fn preset_and_state() -> impl Strategy<Value = (usize, [f64; 5], [f64; 4], f64)> {
@@ -61,7 +69,12 @@ fn preset_and_state() -> impl Strategy<Value = (usize, [f64; 5], [f64; 4], f64)>
         (
             Just(i),
             [fraction(), fraction(), fraction(), fraction(), fraction()],
-            [coordinate(x_ref), coordinate(v_ref), coordinate(x_ref), coordinate(v_ref)],
+            [
+                coordinate(x_ref),
+                coordinate(v_ref),
+                coordinate(x_ref),
+                coordinate(v_ref),
+            ],
             0.0..=1.0f64,
         )
     })
@@ -113,7 +126,11 @@ fn on_equilibrium_is_stationary() {
     // Bisection on the monotone force of `equilibria_are_unique` finds r_eq; the field vanishes
     // there and r_eq moves with the gain deviation as documented: b(1 + gain) at x1 = b/a1.
     let p = preset("mems-leg").unwrap();
-    for f in [[1.0, 0.0, 1.0, 1.0, -1.0], [-1.0, 1.0, -1.0, -1.0, 1.0], [0.3, -0.2, 0.5, 0.7, 0.9]] {
+    for f in [
+        [1.0, 0.0, 1.0, 1.0, -1.0],
+        [-1.0, 1.0, -1.0, -1.0, 1.0],
+        [0.3, -0.2, 0.5, 0.7, 0.9],
+    ] {
         let pl = plant(&p, f);
         let force = |v: f64| pl.vector_field(&DVector::from_column_slice(&[v, 0.0]), 1.0)[1];
         let (mut lo, mut hi) = (0.0, 1.0);
@@ -123,12 +140,16 @@ fn on_equilibrium_is_stationary() {
         }
         let r_eq = 0.5 * (lo + hi);
         let nominal = p.model.static_gain();
-        assert!((r_eq - nominal).abs() < 0.04 * nominal, "{r_eq} vs {nominal}");
+        assert!(
+            (r_eq - nominal).abs() < 0.04 * nominal,
+            "{r_eq} vs {nominal}"
+        );
         assert!(force(r_eq).abs() < 1e-6 * p.model.b[1]);
     }
     let gain_only = plant(&p, [0.0, 0.0, 1.0, 0.0, 0.0]);
     let x_full = DVector::from_column_slice(&[p.model.static_gain(), 0.0]);
-    let actuation = gain_only.vector_field(&x_full, 1.0)[1] - gain_only.vector_field(&x_full, 0.0)[1];
+    let actuation =
+        gain_only.vector_field(&x_full, 1.0)[1] - gain_only.vector_field(&x_full, 0.0)[1];
     let l = limits(&p).unwrap();
     assert!((actuation / p.model.b[1] - (1.0 + l.gain)).abs() < 1e-12);
 }

@@ -31,7 +31,8 @@ impl Oscillator {
             return 0.0;
         }
         let decay = (-self.sigma * t).exp();
-        self.gain * (1.0 - decay * ((self.wd * t).cos() + self.sigma / self.wd * (self.wd * t).sin()))
+        self.gain
+            * (1.0 - decay * ((self.wd * t).cos() + self.sigma / self.wd * (self.wd * t).sin()))
     }
 
     /// Impulse response C e^{At} B.
@@ -58,7 +59,10 @@ fn mems_saa_output_matches_hand_closed_form() {
     let osc = Oscillator::of_mems();
     let expected = osc.response(&SAA_INSTANTS, T_F);
     let got = y_f(&SAA_INSTANTS);
-    assert!((got - expected).abs() < 1e-9, "got {got}, expected {expected}");
+    assert!(
+        (got - expected).abs() < 1e-9,
+        "got {got}, expected {expected}"
+    );
     // Sanity: the reported optimum lands near, not exactly on, the 0.3 rad target.
     assert!((got - 0.3).abs() < 0.05, "{got}");
 }
@@ -85,7 +89,11 @@ fn switching_time_derivatives_match_impulse_response() {
         );
         // Smooth: forward and backward slopes agree to first order in h.
         let (fwd, bwd) = ((hi - mid) / h, (mid - lo) / h);
-        assert!((fwd - bwd).abs() < 1e-2 * analytic.abs(), "tau_{}: {fwd} vs {bwd}", q + 1);
+        assert!(
+            (fwd - bwd).abs() < 1e-2 * analytic.abs(),
+            "tau_{}: {fwd} vs {bwd}",
+            q + 1
+        );
     }
 }
 
@@ -95,6 +103,13 @@ fn step_response_peak_is_the_quoted_maximum_displacement() {
     // response (static gain 0.2255 rad), near 1.8 ms.
     let times: Vec<f64> = (0..4000).map(|i| i as f64 * 1e-6).collect();
     let y = simulate_on_off(&nominal("mems-leg"), true, &[], &times);
-    let (i, peak) = y.iter().enumerate().fold((0, 0.0), |m, (i, &v)| if v > m.1 { (i, v) } else { m });
-    assert!((peak - 0.44).abs() < 0.01 && (times[i] - 1.8e-3).abs() < 0.1e-3, "{peak} at {}", times[i]);
+    let (i, peak) = y
+        .iter()
+        .enumerate()
+        .fold((0, 0.0), |m, (i, &v)| if v > m.1 { (i, v) } else { m });
+    assert!(
+        (peak - 0.44).abs() < 0.01 && (times[i] - 1.8e-3).abs() < 0.1e-3,
+        "{peak} at {}",
+        times[i]
+    );
 }

@@ -7,7 +7,12 @@ use super::{SAA_INSTANTS, T_F};
 
 fn draw(seed: u64, leg: u32, joint: u32) -> TruePlant {
     let mut rng = stream_rng(seed, PLANT_DRAW_STREAM, leg, joint);
-    TruePlant::from_spec(&preset("mems-leg").unwrap(), &UncertaintySpec::Draw, &mut rng).unwrap()
+    TruePlant::from_spec(
+        &preset("mems-leg").unwrap(),
+        &UncertaintySpec::Draw,
+        &mut rng,
+    )
+    .unwrap()
 }
 
 fn bits(d: Deviations) -> [u64; 5] {
@@ -47,17 +52,26 @@ fn streams_are_pinned() {
         noise(1, 0, 0, 1)[0].to_bits(),
         bits(draw(1, 0, 0).deviations())[0],
     );
-    assert_eq!(got, (PINNED_SEED_WORD, PINNED_FIRST_NOISE, PINNED_FIRST_STIFFNESS), "{got:#x?}");
+    assert_eq!(
+        got,
+        (PINNED_SEED_WORD, PINNED_FIRST_NOISE, PINNED_FIRST_STIFFNESS),
+        "{got:#x?}"
+    );
 }
 
-const PINNED_SEED_WORD: u64 = 0;
-const PINNED_FIRST_NOISE: u64 = 0;
-const PINNED_FIRST_STIFFNESS: u64 = 0;
+const PINNED_SEED_WORD: u64 = 0x2db5_2f70_d2d6_7fc2;
+// Box–Muller uses ln and sin_cos: pinned for this platform's libm (x86_64 glibc).
+const PINNED_FIRST_NOISE: u64 = 0xbf48_4e1b_94a0_2c3b;
+const PINNED_FIRST_STIFFNESS: u64 = 0x3f83_03ac_dd2f_6350;
 
 #[test]
 fn legs_joints_and_streams_are_independent() {
     let base = noise(7, 0, 0, 10_000);
-    let others = [noise(7, 1, 0, 10_000), noise(7, 0, 1, 10_000), noise(8, 0, 0, 10_000)];
+    let others = [
+        noise(7, 1, 0, 10_000),
+        noise(7, 0, 1, 10_000),
+        noise(8, 0, 0, 10_000),
+    ];
     for o in &others {
         assert_ne!(o[0].to_bits(), base[0].to_bits());
         // 10k independent pairs: |r| has standard deviation 0.01.

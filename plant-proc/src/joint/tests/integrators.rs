@@ -7,7 +7,12 @@ use crate::joint::{Deviations, TruePlant, UncertaintySpec, preset, simulate_on_o
 
 fn explicit(name: &str, d: Deviations) -> TruePlant {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-    TruePlant::from_spec(&preset(name).unwrap(), &UncertaintySpec::Explicit(d), &mut rng).unwrap()
+    TruePlant::from_spec(
+        &preset(name).unwrap(),
+        &UncertaintySpec::Explicit(d),
+        &mut rng,
+    )
+    .unwrap()
 }
 
 fn drawn(name: &str, seed: u64) -> TruePlant {
@@ -39,7 +44,10 @@ fn adaptive_matches_exact_on_linear_draws() {
             let rk = walk(&plant, on, &instants, &samples, TruePlant::advance_adaptive);
             let scale = plant.model().static_gain();
             for (e, r) in exact.iter().zip(&rk) {
-                assert!((e - r).abs() < 1e-9 * scale, "{name} seed {seed}: {e} vs {r}");
+                assert!(
+                    (e - r).abs() < 1e-9 * scale,
+                    "{name} seed {seed}: {e} vs {r}"
+                );
             }
         }
     }
@@ -59,7 +67,13 @@ fn zero_smooth_terms_reduce_to_the_exact_linear_path() {
     assert_eq!((t.kappa, t.eta), (0.0, 0.0));
     // `advance` takes the exact path: bit-identical to `advance_exact`.
     let a = walk(&plant, false, &SAA_INSTANTS, &[T_F], TruePlant::advance);
-    let b = walk(&plant, false, &SAA_INSTANTS, &[T_F], TruePlant::advance_exact);
+    let b = walk(
+        &plant,
+        false,
+        &SAA_INSTANTS,
+        &[T_F],
+        TruePlant::advance_exact,
+    );
     assert_eq!(a[0].to_bits(), b[0].to_bits());
     // And it is the linear model with A, B perturbed by k, c, g, computed by hand.
     let m = plant.model();
@@ -84,10 +98,19 @@ fn nominal_is_the_zero_member() {
 
 #[test]
 fn small_smooth_terms_perturb_continuously() {
-    let lin = simulate_on_off(&explicit("mems-leg", Deviations::ZERO), false, &SAA_INSTANTS, &[T_F])[0];
+    let lin = simulate_on_off(
+        &explicit("mems-leg", Deviations::ZERO),
+        false,
+        &SAA_INSTANTS,
+        &[T_F],
+    )[0];
     let mut last = 0.0;
     for eps in [1e-6, 1e-4, 1e-2, 1.0] {
-        let d = Deviations { hardening: eps, hysteresis: eps, ..Deviations::ZERO };
+        let d = Deviations {
+            hardening: eps,
+            hysteresis: eps,
+            ..Deviations::ZERO
+        };
         let plant = explicit("mems-leg", d);
         assert!(!plant.is_linear());
         let diff = (simulate_on_off(&plant, false, &SAA_INSTANTS, &[T_F])[0] - lin).abs();
@@ -102,7 +125,11 @@ fn small_smooth_terms_perturb_continuously() {
 fn nonlinear_solution_is_independent_of_how_time_is_split() {
     let plant = explicit(
         "macro-testbed",
-        Deviations { hardening: 0.8, hysteresis: -0.6, ..Deviations::ZERO },
+        Deviations {
+            hardening: 0.8,
+            hysteresis: -0.6,
+            ..Deviations::ZERO
+        },
     );
     let whole = simulate_on_off(&plant, true, &ha_instants(), &ha_samples());
     let fine: Vec<f64> = (1..=500).map(|i| i as f64 * 1e-4).collect();
@@ -112,7 +139,9 @@ fn nonlinear_solution_is_independent_of_how_time_is_split() {
         // re-sampling exactly there with the extra split points in place.
         let mut times = fine.clone();
         times.push(ha_samples()[n]);
-        let y_split = *simulate_on_off(&plant, true, &ha_instants(), &times).last().unwrap();
+        let y_split = *simulate_on_off(&plant, true, &ha_instants(), &times)
+            .last()
+            .unwrap();
         assert!((y - y_split).abs() < 1e-9, "sample {n}: {y} vs {y_split}");
     }
     assert_eq!(split.len(), 500);
@@ -120,12 +149,23 @@ fn nonlinear_solution_is_independent_of_how_time_is_split() {
 
 #[test]
 fn cloned_state_replays_bit_for_bit() {
-    let plant = explicit("mems-leg", Deviations { hardening: 0.5, hysteresis: 0.5, ..Deviations::ZERO });
+    let plant = explicit(
+        "mems-leg",
+        Deviations {
+            hardening: 0.5,
+            hysteresis: 0.5,
+            ..Deviations::ZERO
+        },
+    );
     let mut s = plant.rest_state();
     plant.advance(&mut s, 1.0, 0.7e-3);
     let mut copy = s.clone();
     plant.advance(&mut s, 0.0, 0.6e-3);
     plant.advance(&mut copy, 0.0, 0.6e-3);
     assert_eq!(s, copy);
-    assert!(s.x.iter().zip(copy.x.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(
+        s.x.iter()
+            .zip(copy.x.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    );
 }

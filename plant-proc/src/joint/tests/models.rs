@@ -14,7 +14,10 @@ fn rel(a: f64, b: f64) -> f64 {
 #[test]
 fn preset_modes_and_gains_follow_their_matrix_entries() {
     // (name, the dissertation's rounded fn [Hz], ζ, static gain) — loose sanity only.
-    let quoted = [("macro-testbed", 31.3, 0.031, 0.837), ("mems-leg", 278.0, 0.0146, 0.2255)];
+    let quoted = [
+        ("macro-testbed", 31.3, 0.031, 0.837),
+        ("mems-leg", 278.0, 0.0146, 0.2255),
+    ];
     for (name, f_q, z_q, g_q) in quoted {
         let p = preset(name).unwrap();
         let m = &p.model;
@@ -26,16 +29,25 @@ fn preset_modes_and_gains_follow_their_matrix_entries() {
         assert!(rel(modes[0].natural_frequency_hz, f_n) < 1e-12, "{name}");
         assert!(rel(modes[0].damping_ratio, zeta) < 1e-9, "{name}");
         assert!(rel(m.static_gain(), b / a1) < 1e-12, "{name}");
-        assert!(rel(f_n, f_q) < 0.005 && rel(zeta, z_q) < 0.01 && rel(b / a1, g_q) < 0.001, "{name}");
+        assert!(
+            rel(f_n, f_q) < 0.005 && rel(zeta, z_q) < 0.01 && rel(b / a1, g_q) < 0.001,
+            "{name}"
+        );
         assert_eq!(m.order(), 2);
     }
 }
 
 #[test]
 fn presets_carry_their_units_and_voltages() {
-    let names: Vec<_> = PRESET_NAMES.iter().map(|n| preset(n).unwrap().name).collect();
+    let names: Vec<_> = PRESET_NAMES
+        .iter()
+        .map(|n| preset(n).unwrap().name)
+        .collect();
     assert_eq!(names, PRESET_NAMES);
-    let (mac, mems) = (preset("macro-testbed").unwrap(), preset("mems-leg").unwrap());
+    let (mac, mems) = (
+        preset("macro-testbed").unwrap(),
+        preset("mems-leg").unwrap(),
+    );
     assert_eq!((mac.u_max_v, mac.output_unit), (15.0, "1"));
     assert_eq!((mems.u_max_v, mems.output_unit), (20.0, "rad"));
     // Table 3.2's per-volt f_u bounds, scaled by u_max to per unit input.
@@ -69,16 +81,29 @@ fn model_validation_names_the_problem() {
     let b = DVector::from_column_slice(&[0.0, 1.0]);
     let c = RowDVector::from_row_slice(&[1.0, 0.0]);
     let err = |r: Result<LinearModel, ModelError>| r.unwrap_err().to_string();
-    assert!(err(LinearModel::new(a.clone(), DVector::zeros(3), c.clone())).contains("B has shape 3x1, expected 2x1"));
-    assert!(err(LinearModel::new(a.clone(), b.clone(), RowDVector::zeros(1))).contains("C has shape"));
-    assert!(err(LinearModel::new(DMatrix::zeros(2, 3), b.clone(), c.clone())).contains("A has shape"));
+    assert!(
+        err(LinearModel::new(a.clone(), DVector::zeros(3), c.clone()))
+            .contains("B has shape 3x1, expected 2x1")
+    );
+    assert!(
+        err(LinearModel::new(a.clone(), b.clone(), RowDVector::zeros(1))).contains("C has shape")
+    );
+    assert!(
+        err(LinearModel::new(DMatrix::zeros(2, 3), b.clone(), c.clone())).contains("A has shape")
+    );
     let mut nan = a.clone();
     nan[(1, 1)] = f64::NAN;
     assert!(err(LinearModel::new(nan, b.clone(), c.clone())).contains("A contains a non-finite"));
     let unstable = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, 0.0]);
-    assert!(err(LinearModel::new(unstable, b.clone(), c.clone())).contains("not asymptotically stable"));
+    assert!(
+        err(LinearModel::new(unstable, b.clone(), c.clone())).contains("not asymptotically stable")
+    );
     assert!(matches!(
-        LinearModel::new(DMatrix::zeros(0, 0), DVector::zeros(0), RowDVector::zeros(0)),
+        LinearModel::new(
+            DMatrix::zeros(0, 0),
+            DVector::zeros(0),
+            RowDVector::zeros(0)
+        ),
         Err(ModelError::EmptyModel)
     ));
     assert!(LinearModel::new(a, b, c).is_ok());
@@ -99,9 +124,19 @@ fn third_order_modes_and_gain() {
     let m = third_order();
     let modes = m.modes();
     assert_eq!(modes.len(), 2);
-    assert!(rel(modes[0].natural_frequency_hz, 20.0 / (2.0 * std::f64::consts::PI)) < 1e-12);
+    assert!(
+        rel(
+            modes[0].natural_frequency_hz,
+            20.0 / (2.0 * std::f64::consts::PI)
+        ) < 1e-12
+    );
     assert!(rel(modes[0].damping_ratio, 0.1) < 1e-10);
-    assert!(rel(modes[1].natural_frequency_hz, 50.0 / (2.0 * std::f64::consts::PI)) < 1e-12);
+    assert!(
+        rel(
+            modes[1].natural_frequency_hz,
+            50.0 / (2.0 * std::f64::consts::PI)
+        ) < 1e-12
+    );
     assert_eq!(modes[1].damping_ratio, 1.0);
     assert!(rel(m.static_gain(), 1.0 + 0.5) < 1e-12);
 }
@@ -140,7 +175,10 @@ fn models_without_a_family_only_allow_the_nominal_plant() {
     let e = TruePlant::from_spec(&custom, &UncertaintySpec::Draw, &mut rng).unwrap_err();
     assert!(e.to_string().contains("second-order"), "{e}");
     assert!(corners(&custom).is_err());
-    let bad_u = JointPreset { u_max_v: 0.0, ..custom };
+    let bad_u = JointPreset {
+        u_max_v: 0.0,
+        ..custom
+    };
     assert!(matches!(
         TruePlant::from_spec(&bad_u, &UncertaintySpec::None, &mut rng),
         Err(ModelError::InvalidUMax(_))
