@@ -108,7 +108,8 @@ impl Fields<'_> {
         lo_min: f64,
         hi_max: f64,
     ) -> Result<(), ConfigError> {
-        let ok = v.iter().all(|x| x.is_finite()) && lo_min <= v[0] && v[0] <= v[1] && v[1] <= hi_max;
+        let ok =
+            v.iter().all(|x| x.is_finite()) && lo_min <= v[0] && v[0] <= v[1] && v[1] <= hi_max;
         if ok {
             Ok(())
         } else {
@@ -185,9 +186,7 @@ impl ControllerConfig {
                 let m = model.ok_or(ConfigError::MissingModel { kind: "pwm" })?;
                 Box::new(PwmController::new(self.lqg.clone(), self.pwm.clone(), m)?)
             }
-            ControllerKind::OpenLoop => {
-                Box::new(OpenLoopController::new(self.open_loop.clone())?)
-            }
+            ControllerKind::OpenLoop => Box::new(OpenLoopController::new(self.open_loop.clone())?),
         })
     }
 }

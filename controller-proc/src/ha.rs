@@ -102,7 +102,12 @@ impl HaParams {
         f.closed("gamma_s", self.gamma_s, 0.0, 1.0)?;
         f.closed("gamma_d_eff_s", self.gamma_d_eff_s, 0.0, 1.0)?;
         let max_ts = s_to_ns(t_n) / 3;
-        f.int("sample_period_ns", self.sample_period_ns, 1000, max_ts.max(1000))?;
+        f.int(
+            "sample_period_ns",
+            self.sample_period_ns,
+            1000,
+            max_ts.max(1000),
+        )?;
         if self.sample_count() < 3 {
             return Err(ConfigError::invalid(
                 f.name("sample_period_ns"),

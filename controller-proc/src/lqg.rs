@@ -152,17 +152,31 @@ impl LqgParams {
     pub fn weights(&self) -> Result<LqgWeights, ConfigError> {
         let f = Fields("controller.lqg");
         let base = self.preset.map(LqgWeights::preset);
-        let need = |name: &str| ConfigError::invalid(f.name(name), "required (or set controller.lqg.preset)");
+        let need = |name: &str| {
+            ConfigError::invalid(f.name(name), "required (or set controller.lqg.preset)")
+        };
         let w = LqgWeights {
             q_x: match (&self.q_x, &base) {
                 (Some(q), _) => q.clone(),
                 (None, Some(b)) => b.q_x.clone(),
                 _ => return Err(need("q_x")),
             },
-            r_u: self.r_u.or(base.as_ref().map(|b| b.r_u)).ok_or_else(|| need("r_u"))?,
-            q_k: self.q_k.or(base.as_ref().map(|b| b.q_k)).ok_or_else(|| need("q_k"))?,
-            r_k: self.r_k.or(base.as_ref().map(|b| b.r_k)).ok_or_else(|| need("r_k"))?,
-            q_dist: self.q_dist.or(base.as_ref().map(|b| b.q_dist)).unwrap_or(0.0),
+            r_u: self
+                .r_u
+                .or(base.as_ref().map(|b| b.r_u))
+                .ok_or_else(|| need("r_u"))?,
+            q_k: self
+                .q_k
+                .or(base.as_ref().map(|b| b.q_k))
+                .ok_or_else(|| need("q_k"))?,
+            r_k: self
+                .r_k
+                .or(base.as_ref().map(|b| b.r_k))
+                .ok_or_else(|| need("r_k"))?,
+            q_dist: self
+                .q_dist
+                .or(base.as_ref().map(|b| b.q_dist))
+                .unwrap_or(0.0),
         };
         for &q in &w.q_x {
             f.closed("q_x", q, 0.0, 1e12)?;
@@ -178,8 +192,18 @@ impl LqgParams {
         let f = Fields("controller.lqg");
         self.weights()?;
         f.finite("r", self.r)?;
-        f.int("sample_period_ns", self.sample_period_ns, 1000, 1_000_000_000)?;
-        f.open_closed("window_s", self.window_s, ns_to_s(self.sample_period_ns), 10.0)
+        f.int(
+            "sample_period_ns",
+            self.sample_period_ns,
+            1000,
+            1_000_000_000,
+        )?;
+        f.open_closed(
+            "window_s",
+            self.window_s,
+            ns_to_s(self.sample_period_ns),
+            10.0,
+        )
     }
 
     /// Samples per iteration: at 0, Ts, … ≤ window.
@@ -214,7 +238,10 @@ pub fn zoh(a: &DMatrix<f64>, b: &DVector<f64>, ts: f64) -> (DMatrix<f64>, DVecto
     m.view_mut((0, 0), (n, n)).copy_from(&(a * ts));
     m.view_mut((0, n), (n, 1)).copy_from(&(b * ts));
     let e = m.exp();
-    (e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, 1)).column(0).into_owned())
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, 1)).column(0).into_owned(),
+    )
 }
 
 /// The computed design: discrete model, gains, set point.
@@ -239,7 +266,12 @@ pub struct LqgDesign {
 }
 
 impl LqgDesign {
-    pub fn new(model: &NominalModel, w: &LqgWeights, ts_s: f64, r: f64) -> Result<Self, DesignError> {
+    pub fn new(
+        model: &NominalModel,
+        w: &LqgWeights,
+        ts_s: f64,
+        r: f64,
+    ) -> Result<Self, DesignError> {
         let n = model.a.nrows();
         if model.a.ncols() != n || model.b.len() != n || model.c.len() != n || w.q_x.len() != n {
             return Err(DesignError::Dimension);
@@ -263,7 +295,8 @@ impl LqgDesign {
         let mut ce = RowDVector::<f64>::zeros(ne);
         ce.columns_mut(0, n).copy_from(&model.c);
         let mut qe = DMatrix::<f64>::zeros(ne, ne);
-        qe.view_mut((0, 0), (n, n)).copy_from(&(&bd * bd.transpose() * w.q_k));
+        qe.view_mut((0, 0), (n, n))
+            .copy_from(&(&bd * bd.transpose() * w.q_k));
         if aug {
             ae.view_mut((0, n), (n, 1)).copy_from(&bd);
             ae[(n, n)] = 1.0;
@@ -309,7 +342,10 @@ impl LqgDesign {
         let ctrl = &self.ad - &self.bd * &self.k;
         let ne = self.ae.nrows();
         let est = (DMatrix::<f64>::identity(ne, ne) - &self.l * &self.ce) * &self.ae;
-        (riccati::spectral_radius(&ctrl), riccati::spectral_radius(&est))
+        (
+            riccati::spectral_radius(&ctrl),
+            riccati::spectral_radius(&est),
+        )
     }
 }
 
@@ -339,7 +375,11 @@ impl LqgCore {
     pub fn step(&mut self, y: f64) -> f64 {
         let d = &self.design;
         let n = d.ad.nrows();
-        let innovation = if y.is_finite() { y - d.ce.dot(&self.z_pred.transpose()) } else { 0.0 };
+        let innovation = if y.is_finite() {
+            y - d.ce.dot(&self.z_pred.transpose())
+        } else {
+            0.0
+        };
         let z = &self.z_pred + &d.l * innovation;
         let dist = if z.len() > n { z[n] } else { 0.0 };
         let dx = z.rows(0, n) - &d.x_ss;
@@ -365,7 +405,12 @@ impl LqgController {
     pub fn new(params: LqgParams, model: &NominalModel) -> Result<Self, ConfigError> {
         params.validate()?;
         Fields("controller.lqg").open_closed("u_max_v (model)", model.u_max_v, 0.0, 1e6)?;
-        let design = LqgDesign::new(model, &params.weights()?, ns_to_s(params.sample_period_ns), params.r)?;
+        let design = LqgDesign::new(
+            model,
+            &params.weights()?,
+            ns_to_s(params.sample_period_ns),
+            params.r,
+        )?;
         Ok(LqgController {
             core: LqgCore::new(design),
             u_max_v: model.u_max_v,
@@ -439,7 +484,11 @@ impl JointController for LqgController {
         let last = index + 1 >= self.params.sample_count();
         let i = index as usize;
         if self.replaying {
-            let v = if last { 0.0 } else { self.recorded.get(i).copied().unwrap_or(0.0) };
+            let v = if last {
+                0.0
+            } else {
+                self.recorded.get(i).copied().unwrap_or(0.0)
+            };
             return Program::Analog { volts: v };
         }
         self.report.measurements += 1;

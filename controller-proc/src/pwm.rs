@@ -85,7 +85,11 @@ pub struct PwmController {
 }
 
 impl PwmController {
-    pub fn new(lqg: LqgParams, params: PwmParams, model: &NominalModel) -> Result<Self, ConfigError> {
+    pub fn new(
+        lqg: LqgParams,
+        params: PwmParams,
+        model: &NominalModel,
+    ) -> Result<Self, ConfigError> {
         params.validate()?;
         let ts_s = ns_to_s(lqg.sample_period_ns);
         Ok(PwmController {

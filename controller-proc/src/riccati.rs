@@ -10,9 +10,11 @@
 //! `P = A P Aᵀ − A P Cᵀ (R + C P Cᵀ)⁻¹ C P Aᵀ + Q`.
 //!
 //! Method: the structured doubling algorithm (SDA, Chu–Fan–Lin 2005), which converges
-//! quadratically to the stabilizing solution, followed by Newton–Kleinman (Hewer) refinement
-//! steps, each solving the Stein (discrete Lyapunov) equation
-//! `X = A_clᵀ X A_cl + Q + Kᵀ R K` exactly through its Kronecker form. No gains are hard-coded.
+//! quadratically to the stabilizing solution when `(Q^½, A)` is detectable, followed by
+//! Newton–Kleinman (Hewer) refinement steps, each solving the Stein (discrete Lyapunov)
+//! equation `X = A_clᵀ X A_cl + Q + Kᵀ R K` exactly through its Kronecker form. When SDA's
+//! limit is not stabilizing (undetectable unstable modes), Newton starts from the SDA solution
+//! for `Q + εI` instead. No gains are hard-coded.
 
 use nalgebra::DMatrix;
 
@@ -45,7 +47,7 @@ pub struct DareSolution {
 }
 
 const MAX_DOUBLING: usize = 100;
-const REFINE_STEPS: usize = 3;
+const MAX_NEWTON: usize = 50;
 
 /// Control-form DARE with `Q` (n × n, symmetric ⪰ 0) and `R` (m × m, symmetric ≻ 0).
 pub fn solve_dare(
@@ -69,13 +71,27 @@ pub fn solve_dare(
     let q = symmetrize(q);
     let r = symmetrize(r);
     let r_inv = r.clone().try_inverse().ok_or(RiccatiError::Singular)?;
-    let mut x = doubling(a, &(b * &r_inv * b.transpose()), &q)?;
-    for _ in 0..REFINE_STEPS {
+    let g = b * &r_inv * b.transpose();
+    let mut x = doubling(a, &g, &q)?;
+    if spectral_radius(&(a - b * gain(a, b, &r, &x)?)) >= 1.0 {
+        // (Q^½, A) not detectable: SDA found a non-stabilizing solution (e.g. X = 0 for an
+        // unstable A with Q = 0). Start Newton from the stabilizing solution for Q + εI.
+        let eps = 1e-9 * (1.0 + q.norm() + g.norm());
+        x = doubling(a, &g, &(&q + DMatrix::<f64>::identity(n, n) * eps))?;
+    }
+    // Newton–Kleinman (Hewer) from a stabilizing X: monotone, quadratic near the solution.
+    for _ in 0..MAX_NEWTON {
         let k = gain(a, b, &r, &x)?;
         let acl = a - b * &k;
         let rhs = &q + k.transpose() * &r * &k;
         match stein(&acl, &rhs) {
-            Some(next) if finite(&next) => x = symmetrize(&next),
+            Some(next) if finite(&next) => {
+                let change = (&next - &x).norm();
+                x = symmetrize(&next);
+                if change <= 1e-15 * x.norm() {
+                    break;
+                }
+            }
             _ => break,
         }
     }

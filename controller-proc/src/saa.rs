@@ -151,7 +151,12 @@ impl SaaParams {
         f.open_closed("alpha", self.alpha, 0.0, 2.0)?;
         f.closed("gamma", self.gamma, 0.0, 2.0)?;
         f.open_closed("desired_change_s", self.desired_change_s, 0.0, tf)?;
-        f.int("calibration_motions", u64::from(self.calibration_motions), q as u64 + 1, 1000)?;
+        f.int(
+            "calibration_motions",
+            u64::from(self.calibration_motions),
+            q as u64 + 1,
+            1000,
+        )?;
         f.closed("step_bound_s", self.step_bound_s, 0.0, tf)?;
         f.int("max_iterations", self.max_iterations, 1, 1_000_000_000)?;
         f.open_closed("noise_std", self.noise_std, 0.0, 10.0)?;
@@ -355,9 +360,12 @@ impl SaaController {
         let g_max = spsa::fit_gradient(&d, &v)
             .map(|g| g.iter().fold(0.0_f64, |m, x| m.max(x.abs())))
             .filter(|m| *m > 0.0 && m.is_finite())
-            .unwrap_or_else(|| v.iter().map(|y| y.abs()).sum::<f64>() / v.len() as f64 / self.params.c);
+            .unwrap_or_else(|| {
+                v.iter().map(|y| y.abs()).sum::<f64>() / v.len() as f64 / self.params.c
+            });
         let p = &self.params;
-        let a = spsa::gain_from_desired_change(p.desired_change_s, g_max.max(1e-12), p.a_g, p.alpha);
+        let a =
+            spsa::gain_from_desired_change(p.desired_change_s, g_max.max(1e-12), p.a_g, p.alpha);
         a.clamp(f64::MIN_POSITIVE, 1.0)
     }
 
@@ -399,7 +407,13 @@ impl SaaController {
         let mut active: Vec<usize> = Vec::new();
         let mut step = vec![0.0; q];
         for _ in 0..=cons.len() {
-            let z = null_space(&active.iter().map(|&j| cons[j].0.clone()).collect::<Vec<_>>(), q);
+            let z = null_space(
+                &active
+                    .iter()
+                    .map(|&j| cons[j].0.clone())
+                    .collect::<Vec<_>>(),
+                q,
+            );
             let Some(mut d) = self.model.expected_newton_step_in(self.params.r, &z) else {
                 break;
             };
@@ -422,7 +436,9 @@ impl SaaController {
             }
             match block {
                 None => return d,
-                Some((alpha, j)) if alpha * d.iter().fold(0.0_f64, |m, x| m.max(x.abs())) < 1e-9 => {
+                Some((alpha, j))
+                    if alpha * d.iter().fold(0.0_f64, |m, x| m.max(x.abs())) < 1e-9 =>
+                {
                     active.push(j);
                     step = vec![0.0; q];
                 }
@@ -469,7 +485,11 @@ fn null_space(rows: &[Vec<f64>], q: usize) -> DMatrix<f64> {
     }
     let n = DMatrix::from_fn(rows.len(), q, |i, j| rows[i][j]);
     let proj = DMatrix::<f64>::identity(q, q)
-        - n.transpose() * (&n * n.transpose()).pseudo_inverse(1e-12).unwrap_or_else(|_| DMatrix::zeros(rows.len(), rows.len())) * &n;
+        - n.transpose()
+            * (&n * n.transpose())
+                .pseudo_inverse(1e-12)
+                .unwrap_or_else(|_| DMatrix::zeros(rows.len(), rows.len()))
+            * &n;
     let eig = proj.symmetric_eigen();
     let cols: Vec<_> = (0..q)
         .filter(|&i| eig.eigenvalues[i] > 0.5)

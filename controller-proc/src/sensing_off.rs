@@ -48,7 +48,12 @@ impl SensingOffParams {
     pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         let f = Fields(prefix);
         f.open_closed("tolerance", self.tolerance, 0.0, 10.0)?;
-        f.int("hold_iterations", u64::from(self.hold_iterations), 0, 1_000_000)?;
+        f.int(
+            "hold_iterations",
+            u64::from(self.hold_iterations),
+            0,
+            1_000_000,
+        )?;
         f.int("recheck_every", u64::from(self.recheck_every), 0, 1_000_000)
     }
 }

@@ -55,7 +55,10 @@ pub struct BalancedBernoulli {
 
 impl BalancedBernoulli {
     pub fn new(q: usize) -> Self {
-        BalancedBernoulli { q, block: Vec::new() }
+        BalancedBernoulli {
+            q,
+            block: Vec::new(),
+        }
     }
 
     /// Block length `2^m ≥ Q + 1`.
@@ -79,7 +82,11 @@ impl BalancedBernoulli {
                 .map(|r| {
                     (0..self.q)
                         .map(|i| {
-                            let h = if (r & (i + 1)).count_ones() % 2 == 0 { 1.0 } else { -1.0 };
+                            let h = if (r & (i + 1)).count_ones() % 2 == 0 {
+                                1.0
+                            } else {
+                                -1.0
+                            };
                             h * signs[i]
                         })
                         .collect()
@@ -146,7 +153,14 @@ pub struct LocalLinearModel {
 impl LocalLinearModel {
     /// Prior `y₀ ~ N(y0_mean, y0_std²)`, `g_i ~ N(0, g_std²)`; measurement noise variance
     /// `noise_var`; forgetting factor in (0, 1] applied at each measurement.
-    pub fn new(q: usize, y0_mean: f64, y0_std: f64, g_std: f64, noise_var: f64, forgetting: f64) -> Self {
+    pub fn new(
+        q: usize,
+        y0_mean: f64,
+        y0_std: f64,
+        g_std: f64,
+        noise_var: f64,
+        forgetting: f64,
+    ) -> Self {
         let mut p = DMatrix::<f64>::from_diagonal_element(q + 1, q + 1, g_std * g_std);
         p[(0, 0)] = y0_std * y0_std;
         let mut theta = DVector::<f64>::zeros(q + 1);

@@ -49,7 +49,10 @@ fn converge<P: Plant>(plant: &P, p: HaParams) -> (Option<u64>, f64) {
 fn ha_converges_nominal_and_at_every_corner_within_10_iterations() {
     let mut cases: Vec<(String, TruePlant)> = vec![("nominal".into(), nominal("macro-testbed"))];
     for (s, d, g) in sign_corners(0.05, 0.20, 0.05) {
-        cases.push((format!("stiff {s:+} damp {d:+} gain {g:+}"), scaled("macro-testbed", s, d, g)));
+        cases.push((
+            format!("stiff {s:+} damp {d:+} gain {g:+}"),
+            scaled("macro-testbed", s, d, g),
+        ));
     }
     let pre = preset("macro-testbed").unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -63,7 +66,9 @@ fn ha_converges_nominal_and_at_every_corner_within_10_iterations() {
     }
     for (name, plant) in &cases {
         let (first, late) = converge(plant, params());
-        println!("HA {name}: error < 0.01 first at iteration {first:?}; max error k=11..20 {late:.2e}");
+        println!(
+            "HA {name}: error < 0.01 first at iteration {first:?}; max error k=11..20 {late:.2e}"
+        );
         assert!(first.is_some_and(|k| k <= 10), "{name}: {first:?}");
         assert!(late < 0.01, "{name}: drifted out ({late})");
     }
@@ -72,7 +77,10 @@ fn ha_converges_nominal_and_at_every_corner_within_10_iterations() {
 #[test]
 fn ha_experiment_gain_is_slow() {
     // §3.3.4's experimental γd = 0.0002 read as γd/f_d: far slower (seed-reading.md).
-    let p = HaParams { gamma_d_eff_s: 0.0002, ..params() };
+    let p = HaParams {
+        gamma_d_eff_s: 0.0002,
+        ..params()
+    };
     let (first, _) = converge(&nominal("macro-testbed"), p);
     assert!(first.is_none_or(|k| k > 10), "{first:?}");
 }
@@ -108,17 +116,27 @@ fn ha_samples_and_measures() {
     assert!((m.error(0.5) - 0.1).abs() < 1e-15);
     assert!((m.cost(0.5) - (0.1 + 0.05 + 0.0) / 3.0).abs() < 1e-15);
     // (3.18) signs and (3.17) limits.
-    let q = HaParams { max_change_p_s: 1e-4, ..p.clone() };
+    let q = HaParams {
+        max_change_p_s: 1e-4,
+        ..p.clone()
+    };
     let t = q.adapt([0.002, 0.010, 0.001], &m);
     assert!((t[0] - 0.0021).abs() < 1e-15, "clamped by δτp,max");
-    assert!((t[1] - (0.010 + 0.008 * 0.05)).abs() < 1e-15, "τs += γs (y_s − y_p)");
+    assert!(
+        (t[1] - (0.010 + 0.008 * 0.05)).abs() < 1e-15,
+        "τs += γs (y_s − y_p)"
+    );
     assert!((t[2] - 0.001).abs() < 1e-15);
 }
 
 #[test]
 fn ha_sensing_off_after_convergence() {
     let p = HaParams {
-        sensing_off: SensingOffParams { tolerance: 0.01, hold_iterations: 3, recheck_every: 5 },
+        sensing_off: SensingOffParams {
+            tolerance: 0.01,
+            hold_iterations: 3,
+            recheck_every: 5,
+        },
         ..params()
     };
     let plant = nominal("macro-testbed");
@@ -145,7 +163,11 @@ fn ha_sensing_off_after_convergence() {
 #[test]
 fn ha_resumes_when_a_recheck_fails() {
     let p = HaParams {
-        sensing_off: SensingOffParams { tolerance: 0.01, hold_iterations: 2, recheck_every: 2 },
+        sensing_off: SensingOffParams {
+            tolerance: 0.01,
+            hold_iterations: 2,
+            recheck_every: 2,
+        },
         ..params()
     };
     let mut c = HaController::new(p).unwrap();

@@ -29,7 +29,8 @@ fn iterate_dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64) ->
     let mut x = q.clone();
     for it in 0..5_000_000 {
         let s = r + (b.transpose() * &x * b)[(0, 0)];
-        let next = a.transpose() * &x * a - a.transpose() * &x * b * (b.transpose() * &x * a) / s + q;
+        let next =
+            a.transpose() * &x * a - a.transpose() * &x * b * (b.transpose() * &x * a) / s + q;
         let change = (&next - &x).norm();
         x = next;
         if change <= 1e-15 * x.norm().max(1e-300) && it > 10 {
@@ -41,7 +42,12 @@ fn iterate_dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64) ->
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
     let n = b.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-300);
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt() / n
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+        / n
 }
 
 const PRESETS: [(LqgPreset, &str); 4] = [
@@ -72,7 +78,12 @@ fn gains_match_an_independent_riccati_solution_and_loops_are_stable() {
         let (ad, bd) = zoh_analytic(&m, TS);
         let bm = DMatrix::from_column_slice(2, 1, bd.as_slice());
         // LQR: K = (R + BᵀXB)⁻¹ BᵀXA.
-        let x = iterate_dare(&ad, &bm, &DMatrix::from_diagonal(&DVector::from_vec(w.q_x.clone())), w.r_u);
+        let x = iterate_dare(
+            &ad,
+            &bm,
+            &DMatrix::from_diagonal(&DVector::from_vec(w.q_x.clone())),
+            w.r_u,
+        );
         let k_ref = (bm.transpose() * &x * &ad) / (w.r_u + (bm.transpose() * &x * &bm)[(0, 0)]);
         let k_rel = rel(&c.lqr_gain(), k_ref.as_slice());
         // Kalman (filter form): L = P Cᵀ (C P Cᵀ + R)⁻¹ on the (augmented) estimator model.
@@ -81,7 +92,8 @@ fn gains_match_an_independent_riccati_solution_and_loops_are_stable() {
         let mut ae = DMatrix::<f64>::zeros(ne, ne);
         ae.view_mut((0, 0), (2, 2)).copy_from(&ad);
         let mut qe = DMatrix::<f64>::zeros(ne, ne);
-        qe.view_mut((0, 0), (2, 2)).copy_from(&(&bm * bm.transpose() * w.q_k));
+        qe.view_mut((0, 0), (2, 2))
+            .copy_from(&(&bm * bm.transpose() * w.q_k));
         if aug {
             ae.view_mut((0, 2), (2, 1)).copy_from(&bm);
             ae[(2, 2)] = 1.0;
@@ -113,12 +125,16 @@ fn gains_match_an_independent_riccati_solution_and_loops_are_stable() {
         let z_from_x = &lv * ce.view((0, 0), (2, 1)).transpose();
         let u_from_x = &gz * &z_from_x;
         let u_from_zp = &gz * &i_lc;
-        full.view_mut((0, 0), (2, 2)).copy_from(&(&ad + &bm * &u_from_x));
-        full.view_mut((0, 2), (2, ne)).copy_from(&(&bm * &u_from_zp));
+        full.view_mut((0, 0), (2, 2))
+            .copy_from(&(&ad + &bm * &u_from_x));
+        full.view_mut((0, 2), (2, ne))
+            .copy_from(&(&bm * &u_from_zp));
         let mut be = DMatrix::<f64>::zeros(ne, 1);
         be.view_mut((0, 0), (2, 1)).copy_from(&bm);
-        full.view_mut((2, 0), (ne, 2)).copy_from(&(&ae * &z_from_x + &be * &u_from_x));
-        full.view_mut((2, 2), (ne, ne)).copy_from(&(&ae * &i_lc + &be * &u_from_zp));
+        full.view_mut((2, 0), (ne, 2))
+            .copy_from(&(&ae * &z_from_x + &be * &u_from_x));
+        full.view_mut((2, 2), (ne, ne))
+            .copy_from(&(&ae * &i_lc + &be * &u_from_zp));
         let rf = spectral_radius(&full);
         println!(
             "LQG {preset:?}: K = {:?} (rel. diff {k_rel:.1e}), L = {:?} (rel. diff {l_rel:.1e}); \
@@ -141,7 +157,11 @@ fn step<P: Plant>(plant: &P, p: &LqgParams, m: &NominalModel, noise: &mut Noise)
     let late = &tr.samples[n / 2..];
     let tail = late.iter().map(|s| (s.1 - p.r).abs()).fold(0.0, f64::max);
     let rms = (late.iter().map(|s| (s.1 - p.r).powi(2)).sum::<f64>() / late.len() as f64).sqrt();
-    assert!(c.recorded_volts().iter().all(|&v| (0.0..=m.u_max_v).contains(&v)));
+    assert!(
+        c.recorded_volts()
+            .iter()
+            .all(|&v| (0.0..=m.u_max_v).contains(&v))
+    );
     (tail, rms)
 }
 
@@ -150,13 +170,32 @@ fn tuned_presets_hold_within_4_percent_of_the_maximum_angle() {
     // (preset, paper preset, r, window): macro r 0.4 over 50 ms (§5.2.1); MEMS r 0.15 rad over
     // 20 ms (r = 0.3 exceeds the DC gain 0.2255 rad and cannot be held).
     for (tuned, paper, name, r, window) in [
-        (LqgPreset::TunedMacroTestbed, LqgPreset::PaperMacroTestbed, "macro-testbed", 0.4, 0.05),
-        (LqgPreset::TunedMemsLeg, LqgPreset::PaperMemsLeg, "mems-leg", 0.15, 0.02),
+        (
+            LqgPreset::TunedMacroTestbed,
+            LqgPreset::PaperMacroTestbed,
+            "macro-testbed",
+            0.4,
+            0.05,
+        ),
+        (
+            LqgPreset::TunedMemsLeg,
+            LqgPreset::PaperMemsLeg,
+            "mems-leg",
+            0.15,
+            0.02,
+        ),
     ] {
         let m = nominal_model(name);
-        let dc = LqgController::new(LqgParams::with_preset(tuned), &m).unwrap().design().dc_gain;
+        let dc = LqgController::new(LqgParams::with_preset(tuned), &m)
+            .unwrap()
+            .design()
+            .dc_gain;
         let bound = 0.04 * dc;
-        let mk = |pr| LqgParams { r, window_s: window, ..LqgParams::with_preset(pr) };
+        let mk = |pr| LqgParams {
+            r,
+            window_s: window,
+            ..LqgParams::with_preset(pr)
+        };
         let mut cases = vec![(0.0, 0.0, 0.0)];
         cases.extend(sign_corners(0.10, 0.20, 0.10));
         let mut worst: f64 = 0.0;
@@ -178,7 +217,10 @@ fn tuned_presets_hold_within_4_percent_of_the_maximum_angle() {
         );
         assert!(worst <= bound, "{name} tuned: {worst}");
         assert!(noisy_med <= bound, "{name} tuned with noise: {noisy_med}");
-        assert!(worst_paper > bound, "paper weights are expected to fail in SI units");
+        assert!(
+            worst_paper > bound,
+            "paper weights are expected to fail in SI units"
+        );
     }
 }
 
@@ -194,7 +236,9 @@ fn lqg_program_and_sample_plan() {
     let n = plan.samples.count;
     for i in 0..n {
         let prog = c.on_sample(i, plan.samples.offset_ns(i), 0.0);
-        let Program::Analog { volts } = prog else { panic!("{prog:?}") };
+        let Program::Analog { volts } = prog else {
+            panic!("{prog:?}")
+        };
         assert!((0.0..=15.0).contains(&volts));
         if i + 1 == n {
             assert_eq!(volts, 0.0, "input off at the end of the window");
@@ -209,7 +253,10 @@ fn lqg_program_and_sample_plan() {
 #[test]
 fn lqg_replays_the_first_iteration_open_loop() {
     let m = nominal_model("macro-testbed");
-    let p = LqgParams { replay_after_first: true, ..LqgParams::with_preset(LqgPreset::TunedMacroTestbed) };
+    let p = LqgParams {
+        replay_after_first: true,
+        ..LqgParams::with_preset(LqgPreset::TunedMacroTestbed)
+    };
     let plant = nominal("macro-testbed");
     let mut c = LqgController::new(p.clone(), &m).unwrap();
     let t1 = run_iteration(&plant, &mut c, 1, &mut Noise::new(1, 0.01), m.u_max_v, 0.05);
@@ -228,11 +275,25 @@ fn lqg_replays_the_first_iteration_open_loop() {
 #[test]
 fn lqg_deterministic() {
     let m = nominal_model("mems-leg");
-    let p = LqgParams { r: 0.15, window_s: 0.02, ..LqgParams::with_preset(LqgPreset::TunedMemsLeg) };
+    let p = LqgParams {
+        r: 0.15,
+        window_s: 0.02,
+        ..LqgParams::with_preset(LqgPreset::TunedMemsLeg)
+    };
     let run = || {
         let mut c = LqgController::new(p.clone(), &m).unwrap();
-        run_iteration(&nominal("mems-leg"), &mut c, 1, &mut Noise::new(5, 0.01), 20.0, 0.02);
-        c.recorded_volts().iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        run_iteration(
+            &nominal("mems-leg"),
+            &mut c,
+            1,
+            &mut Noise::new(5, 0.01),
+            20.0,
+            0.02,
+        );
+        c.recorded_volts()
+            .iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
     };
     assert_eq!(run(), run());
 }

@@ -79,7 +79,8 @@ fn study<P: Plant>(plant: &P, p: &SaaParams, seeds: std::ops::Range<u64>, motion
         let y_hat = y_at(plant, p.initial_on, &p.schedule(c.tau_hat()).toggles_s, TF);
         st.end_ok += usize::from((y_hat - p.r).abs() <= 0.01);
         st.first_true.push(ft.map_or(f64::INFINITY, |x| x as f64));
-        st.first_measured.push(fm.map_or(f64::INFINITY, |x| x as f64));
+        st.first_measured
+            .push(fm.map_or(f64::INFINITY, |x| x as f64));
         st.runs += 1;
     }
     st.late_ok /= st.runs as f64;
@@ -91,9 +92,21 @@ fn saa_acceptance_100_runs_of_300_motions() {
     let plant = nominal("mems-leg");
     let p0 = params(SaaVariant::Plain);
     let y1 = y_at(&plant, false, &p0.schedule(&p0.tau_init_s).toggles_s, TF);
-    let opt = y_at(&plant, false, &p0.schedule(&[0.5e-3, 0.89e-3, 1.27e-3]).toggles_s, TF);
-    let opt_on = y_at(&plant, true, &p0.schedule(&[0.5e-3, 0.89e-3, 1.27e-3]).toggles_s, TF);
-    println!("SAA nominal y_f(τ¹) = {y1:.4}; reported optimum gives {opt:.4} (initially off), {opt_on:.4} (initially on)");
+    let opt = y_at(
+        &plant,
+        false,
+        &p0.schedule(&[0.5e-3, 0.89e-3, 1.27e-3]).toggles_s,
+        TF,
+    );
+    let opt_on = y_at(
+        &plant,
+        true,
+        &p0.schedule(&[0.5e-3, 0.89e-3, 1.27e-3]).toggles_s,
+        TF,
+    );
+    println!(
+        "SAA nominal y_f(τ¹) = {y1:.4}; reported optimum gives {opt:.4} (initially off), {opt_on:.4} (initially on)"
+    );
     for v in [SaaVariant::Plain, SaaVariant::Secant] {
         let st = study(&plant, &params(v), 0..100, 300);
         st.print(&format!("{v:?} nominal"));
@@ -111,10 +124,18 @@ fn saa_at_the_corners_and_on_nonlinear_draws() {
     let pre = preset("mems-leg").unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let mut plants: Vec<(String, TruePlant)> = (0..8)
-        .map(|i| (format!("corner {i}"), TruePlant::from_spec(&pre, &UncertaintySpec::Corner(i), &mut rng).unwrap()))
+        .map(|i| {
+            (
+                format!("corner {i}"),
+                TruePlant::from_spec(&pre, &UncertaintySpec::Corner(i), &mut rng).unwrap(),
+            )
+        })
         .collect();
     for i in 0..2 {
-        plants.push((format!("draw {i}"), TruePlant::from_spec(&pre, &UncertaintySpec::Draw, &mut rng).unwrap()));
+        plants.push((
+            format!("draw {i}"),
+            TruePlant::from_spec(&pre, &UncertaintySpec::Draw, &mut rng).unwrap(),
+        ));
     }
     for (name, plant) in &plants {
         for v in [SaaVariant::Plain, SaaVariant::Secant] {
@@ -132,7 +153,10 @@ fn saa_at_the_corners_and_on_nonlinear_draws() {
 #[test]
 fn saa_auto_gain_by_3_45() {
     let plant = nominal("mems-leg");
-    let p = SaaParams { a: None, ..params(SaaVariant::Plain) };
+    let p = SaaParams {
+        a: None,
+        ..params(SaaVariant::Plain)
+    };
     let c = {
         let mut c = SaaController::with_seed(p.clone(), 3).unwrap();
         let mut noise = Noise::new(3, 0.01);
@@ -158,15 +182,31 @@ fn saa_program_follows_3_40_and_ends_off() {
     let p = params(SaaVariant::Plain);
     let s = p.schedule(&[0.5e-3, 0.9e-3, 1.3e-3]);
     assert!(!s.initial_on);
-    assert_eq!(s.toggles_s, vec![0.5e-3, 0.9e-3, 1.3e-3, TF], "on at τ3 → off at t_f");
-    let on = SaaParams { initial_on: true, ..p.clone() };
-    assert_eq!(on.schedule(&[0.5e-3, 0.9e-3, 1.3e-3]).toggles_s, vec![0.5e-3, 0.9e-3, 1.3e-3]);
+    assert_eq!(
+        s.toggles_s,
+        vec![0.5e-3, 0.9e-3, 1.3e-3, TF],
+        "on at τ3 → off at t_f"
+    );
+    let on = SaaParams {
+        initial_on: true,
+        ..p.clone()
+    };
+    assert_eq!(
+        on.schedule(&[0.5e-3, 0.9e-3, 1.3e-3]).toggles_s,
+        vec![0.5e-3, 0.9e-3, 1.3e-3]
+    );
     // One perturbed motion, one sample at t_f.
     let mut c = SaaController::with_seed(p.clone(), 1).unwrap();
     let plan = c.begin_iteration(1);
     assert_eq!(plan.samples.count, 1);
     assert_eq!(plan.samples.first_ns, 2_000_000);
-    let Program::OnOff { initial_on, toggles_s } = plan.program else { panic!() };
+    let Program::OnOff {
+        initial_on,
+        toggles_s,
+    } = plan.program
+    else {
+        panic!()
+    };
     assert!(!initial_on);
     assert_eq!(toggles_s.len(), 4);
     for (a, t) in c.applied().iter().zip(&p.tau_init_s) {
@@ -179,14 +219,22 @@ fn saa_constraints_3_46_and_ordering() {
     // Start above the target: y_f¹ > r, so τ̂ stays in [0, τ¹] componentwise, ordered.
     let plant = nominal("mems-leg");
     for v in [SaaVariant::Plain, SaaVariant::Secant] {
-        let p = SaaParams { r: 0.12, ..params(v) };
+        let p = SaaParams {
+            r: 0.12,
+            ..params(v)
+        };
         let mut c = SaaController::with_seed(p.clone(), 5).unwrap();
         let mut noise = Noise::new(5, 0.01);
         for k in 1..=100 {
             run_iteration(&plant, &mut c, k, &mut noise, 20.0, TF);
             let t = c.tau_hat();
             assert!(t.windows(2).all(|w| w[0] <= w[1]), "{t:?}");
-            assert!(t.iter().zip(&p.tau_init_s).all(|(a, b)| *a >= 0.0 && a <= b), "{v:?} {t:?}");
+            assert!(
+                t.iter()
+                    .zip(&p.tau_init_s)
+                    .all(|(a, b)| *a >= 0.0 && a <= b),
+                "{v:?} {t:?}"
+            );
             assert!(c.applied().windows(2).all(|w| w[0] <= w[1]));
             assert!(c.applied().iter().all(|&a| (0.0..=TF).contains(&a)));
         }
@@ -221,7 +269,10 @@ fn saa_is_deterministic_per_seed() {
 #[test]
 fn saa_step_9_terminates_then_replays_unperturbed() {
     let plant = nominal("mems-leg");
-    let p = SaaParams { max_iterations: 30, ..params(SaaVariant::Secant) };
+    let p = SaaParams {
+        max_iterations: 30,
+        ..params(SaaVariant::Secant)
+    };
     let mut c = SaaController::with_seed(p, 8).unwrap();
     let mut noise = Noise::new(8, 0.01);
     for k in 1..=30 {
@@ -243,14 +294,20 @@ fn saa_step_9_terminates_then_replays_unperturbed() {
 fn saa_sensing_off_with_rechecks() {
     let plant = nominal("mems-leg");
     let p = SaaParams {
-        sensing_off: SensingOffParams { tolerance: 0.02, hold_iterations: 3, recheck_every: 10 },
+        sensing_off: SensingOffParams {
+            tolerance: 0.02,
+            hold_iterations: 3,
+            recheck_every: 10,
+        },
         ..params(SaaVariant::Secant)
     };
     let mut c = SaaController::with_seed(p.clone(), 2).unwrap();
     let mut noise = Noise::new(2, 0.01);
     let mut measured = 0;
     for k in 1..=100 {
-        measured += run_iteration(&plant, &mut c, k, &mut noise, 20.0, TF).samples.len();
+        measured += run_iteration(&plant, &mut c, k, &mut noise, 20.0, TF)
+            .samples
+            .len();
     }
     let st = c.stats();
     println!("SAA sensing-off: {st:?}");
@@ -261,4 +318,3 @@ fn saa_sensing_off_with_rechecks() {
     let y = y_at(&plant, false, &p.schedule(c.tau_hat()).toggles_s, TF);
     assert!((y - 0.3).abs() < 0.02, "{y}");
 }
-

@@ -1,6 +1,7 @@
 //! `piezogait`: run co-simulations of piezoelectric micro-robot joints under low-power on-off
 //! control, as real processes over iceoryx2 in deterministic lockstep.
 
+mod bench;
 mod inproc;
 mod iterations;
 mod launch;
@@ -69,6 +70,9 @@ fails.")]
     },
     /// Print the noise-free output of a joint preset under an on-off schedule, as JSON.
     Probe(probe::ProbeArgs),
+    /// Benchmarks (reported, never asserted in tests).
+    #[command(subcommand)]
+    Bench(bench::BenchCmd),
     /// List the shipped scenarios.
     Scenarios,
     /// Check a scenario (and overrides) without running it.
@@ -112,6 +116,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
             Ok(())
         }
         Cmd::Probe(args) => probe::run(&args),
+        Cmd::Bench(b) => bench::run(&b),
         Cmd::Scenarios => {
             for (name, text) in shipped::ALL {
                 let s = scenario::Scenario::from_str(text, name, name, &[])?;

@@ -157,7 +157,11 @@ impl Noise {
 
 #[derive(Debug, Clone)]
 enum Active {
-    OnOff { start: f64, initial_on: bool, toggles: Vec<f64> },
+    OnOff {
+        start: f64,
+        initial_on: bool,
+        toggles: Vec<f64>,
+    },
     Analog(f64),
 }
 
@@ -166,7 +170,11 @@ impl Active {
     fn at(&self, t: f64, u_max: f64) -> (f64, Option<f64>) {
         match self {
             Active::Analog(v) => ((v / u_max).clamp(0.0, 1.0), None),
-            Active::OnOff { start, initial_on, toggles } => {
+            Active::OnOff {
+                start,
+                initial_on,
+                toggles,
+            } => {
                 let mut level = *initial_on;
                 let mut next = None;
                 for &x in toggles {
@@ -215,7 +223,10 @@ pub fn run_iteration<P: Plant>(
 ) -> Trace {
     let plan = ctrl.begin_iteration(k);
     let mut prog = match plan.program {
-        Program::OnOff { initial_on, toggles_s } => Active::OnOff {
+        Program::OnOff {
+            initial_on,
+            toggles_s,
+        } => Active::OnOff {
             start: 0.0,
             initial_on,
             toggles: toggles_s,
@@ -240,7 +251,10 @@ pub fn run_iteration<P: Plant>(
         trace.samples.push((ts, y, ym));
         match ctrl.on_sample(i, off, ym) {
             Program::Keep => {}
-            Program::OnOff { initial_on, toggles_s } => {
+            Program::OnOff {
+                initial_on,
+                toggles_s,
+            } => {
                 prog = Active::OnOff {
                     start: ts,
                     initial_on,

@@ -1,0 +1,289 @@
+//! `piezogait bench ipc`: the lockstep's round trip (plant publishes an observation → the
+//! controller's answer arrives) for both wait strategies, next to a bare iceoryx2 ping-pong of
+//! the same message sizes between two processes, measured in the same run.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use hdrhistogram::Histogram;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use ipc_types::transport::iox;
+use ipc_types::{Command, Header, Observation};
+use serde_json::json;
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCmd {
+    /// Lockstep round trip vs bare iceoryx2 ping-pong, spin and blocking.
+    Ipc(IpcArgs),
+    /// (internal) The echo side of the bare ping-pong.
+    #[command(hide = true)]
+    Pong {
+        #[arg(long)]
+        prefix: String,
+        #[arg(long)]
+        spin: bool,
+        #[arg(long)]
+        count: u64,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct IpcArgs {
+    /// Round trips per measurement (after 10% warm-up).
+    #[arg(long, default_value_t = 20_000)]
+    rounds: u64,
+    /// Where to write the JSON report.
+    #[arg(long, default_value = "out/bench-ipc.json")]
+    out: PathBuf,
+}
+
+pub fn run(cmd: &BenchCmd) -> Result<()> {
+    match cmd {
+        BenchCmd::Ipc(a) => ipc(a),
+        BenchCmd::Pong {
+            prefix,
+            spin,
+            count,
+        } => pong(prefix, *spin, *count),
+    }
+}
+
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct Quantiles {
+    p50: f64,
+    p99: f64,
+    p999: f64,
+    max: f64,
+}
+
+fn quantiles(h: &Histogram<u64>) -> Quantiles {
+    let us = |v: u64| v as f64 / 1e3;
+    Quantiles {
+        p50: us(h.value_at_quantile(0.5)),
+        p99: us(h.value_at_quantile(0.99)),
+        p999: us(h.value_at_quantile(0.999)),
+        max: us(h.max()),
+    }
+}
+
+fn ipc(a: &IpcArgs) -> Result<()> {
+    if a.rounds < 100 {
+        bail!("--rounds {}: allowed >= 100", a.rounds);
+    }
+    let mut rows = Vec::new();
+    for wait in ["spin", "blocking"] {
+        let bare = bare_ping_pong(wait == "spin", a.rounds)?;
+        let lock = lockstep(wait, a.rounds)?;
+        rows.push(json!({
+            "wait": wait,
+            "bare_us": bare,
+            "lockstep_us": lock,
+            "ratio_p50": lock.p50 / bare.p50,
+            "ratio_p99": lock.p99 / bare.p99,
+        }));
+        println!(
+            "{wait:<9} bare  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}",
+            bare.p50, bare.p99, bare.p999, bare.max
+        );
+        println!(
+            "{wait:<9} lock  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}   (p50 ratio {:.2})",
+            lock.p50,
+            lock.p99,
+            lock.p999,
+            lock.max,
+            lock.p50 / bare.p50
+        );
+    }
+    let report = json!({
+        "observation_bytes": std::mem::size_of::<Observation>(),
+        "command_bytes": std::mem::size_of::<Command>(),
+        "rounds": a.rounds,
+        "results": rows,
+    });
+    if let Some(d) = a.out.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    std::fs::write(&a.out, serde_json::to_vec_pretty(&report)?)?;
+    println!("wrote {}", a.out.display());
+    Ok(())
+}
+
+/// The lockstep round trip of a real run: one leg, open loop, a sample every 20 µs of
+/// simulation time, so nearly every rendezvous is a sample.
+fn lockstep(wait: &str, rounds: u64) -> Result<Quantiles> {
+    let per_iter: u64 = 1000;
+    let iterations = rounds.div_ceil(per_iter);
+    let sets: Vec<String> = [
+        format!("run.wait={wait}"),
+        format!("plant.iterations={iterations}"),
+        "plant.step_period_s=0.025".into(),
+        format!("controller.open_loop.sample_count={per_iter}"),
+        "controller.open_loop.sample_first_ns=20000".into(),
+        "controller.open_loop.sample_period_ns=20000".into(),
+    ]
+    .into();
+    let s = crate::shipped::load("open-loop-mems", &sets)?;
+    let out = std::env::temp_dir().join(format!("piezogait-bench-{}", std::process::id()));
+    let r = crate::launch::run(
+        &s,
+        &crate::launch::RunOptions {
+            out: out.clone(),
+            in_process: false,
+            jitter_us: 0,
+        },
+    )?;
+    let q = &r.summary["ipc_round_trip_us"];
+    let get = |k: &str| q[k].as_f64().unwrap_or(f64::NAN);
+    let _ = std::fs::remove_dir_all(out);
+    Ok(Quantiles {
+        p50: get("p50"),
+        p99: get("p99"),
+        p999: get("p999"),
+        max: get("max"),
+    })
+}
+
+type ObsFactory =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Observation, ()>;
+
+struct Ends {
+    _node: Node<ipc::Service>,
+    obs_factory: ObsFactory,
+    obs: iceoryx2::port::publisher::Publisher<ipc::Service, Observation, ()>,
+    cmd: iceoryx2::port::subscriber::Subscriber<ipc::Service, Command, ()>,
+    wake_peer: Notifier<ipc::Service>,
+    wake_me: Listener<ipc::Service>,
+    _keep: Vec<Box<dyn std::any::Any>>,
+}
+
+fn open(prefix: &str, ping: bool) -> Result<Ends> {
+    let node = iox::create_node::<ipc::Service>(if ping { "bench-ping" } else { "bench-pong" })?;
+    let shape = iox::StreamShape::LOCKSTEP;
+    let fo = iox::open_stream::<_, Observation>(&node, &format!("{prefix}/obs"), shape)?;
+    let fc = iox::open_stream::<_, Command>(&node, &format!("{prefix}/cmd"), shape)?;
+    let (me, peer) = if ping { ("ping", "pong") } else { ("pong", "ping") };
+    let em = iox::open_event(&node, &format!("{prefix}/{me}"))?;
+    let ep = iox::open_event(&node, &format!("{prefix}/{peer}"))?;
+    let obs = fo.publisher_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let cmd = fc.subscriber_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let wake_me = em.listener_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let wake_peer = ep.notifier_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    Ok(Ends {
+        _node: node,
+        obs_factory: fo,
+        obs,
+        cmd,
+        wake_peer,
+        wake_me,
+        _keep: vec![Box::new(fc), Box::new(em), Box::new(ep)],
+    })
+}
+
+fn recv_cmd(e: &Ends, spin: bool) -> Result<Command> {
+    loop {
+        if let Some(s) = e.cmd.receive().map_err(|x| anyhow::anyhow!("{x:?}"))? {
+            return Ok(*s);
+        }
+        if spin {
+            std::hint::spin_loop();
+        } else {
+            e.wake_me
+                .timed_wait(|_| {}, Duration::from_millis(50))
+                .map_err(|x| anyhow::anyhow!("{x:?}"))?;
+        }
+    }
+}
+
+fn obs_msg(i: u64) -> Observation {
+    Observation {
+        header: Header::at(i),
+        leg: 0,
+        kind: 2,
+        iteration: 1,
+        offset_ns: i,
+        sample_index: 0,
+        n_joints: 1,
+        y: [0.0; ipc_types::MAX_JOINTS_PER_LEG],
+    }
+}
+
+/// The pinger: publishes an Observation-sized message, waits for a Command-sized echo.
+fn bare_ping_pong(spin: bool, rounds: u64) -> Result<Quantiles> {
+    iox::quiet_logs();
+    let prefix = format!("piezogait/bench-{}-{}", std::process::id(), u8::from(spin));
+    let e = open(&prefix, true)?;
+    let warm = rounds / 10;
+    let exe = std::env::current_exe()?;
+    let mut child = std::process::Command::new(exe)
+        .args(["bench", "pong", "--prefix", &prefix, "--count"])
+        .arg((rounds + warm).to_string())
+        .args(if spin { vec!["--spin"] } else { vec![] })
+        .spawn()
+        .context("starting the pong process")?;
+    let t0 = Instant::now();
+    while e.obs_factory.dynamic_config().number_of_subscribers() == 0 {
+        if t0.elapsed() > Duration::from_secs(10) {
+            let _ = child.kill();
+            bail!("the pong process never connected");
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let mut h = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3)?;
+    for i in 0..rounds + warm {
+        let start = Instant::now();
+        e.obs.send_copy(obs_msg(i)).map_err(|x| anyhow::anyhow!("{x:?}"))?;
+        if !spin {
+            e.wake_peer.notify().map_err(|x| anyhow::anyhow!("{x:?}"))?;
+        }
+        let _c = recv_cmd(&e, spin)?;
+        if i >= warm {
+            h.saturating_record(start.elapsed().as_nanos() as u64);
+        }
+    }
+    let status = child.wait()?;
+    if !status.success() {
+        bail!("the pong process failed: {status}");
+    }
+    Ok(quantiles(&h))
+}
+
+/// The echo side: answers every Observation with a Command.
+fn pong(prefix: &str, spin: bool, count: u64) -> Result<()> {
+    iox::quiet_logs();
+    let node = iox::create_node::<ipc::Service>("bench-pong")?;
+    let shape = iox::StreamShape::LOCKSTEP;
+    let fo = iox::open_stream::<_, Observation>(&node, &format!("{prefix}/obs"), shape)?;
+    let fc = iox::open_stream::<_, Command>(&node, &format!("{prefix}/cmd"), shape)?;
+    let em = iox::open_event(&node, &format!("{prefix}/pong"))?;
+    let ep = iox::open_event(&node, &format!("{prefix}/ping"))?;
+    let sub = fo.subscriber_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let publ = fc.publisher_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let listener = em.listener_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let notifier = ep.notifier_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    iox::wait_for_subscribers(&fc, "bench cmd", 1, Duration::from_secs(10))?;
+    let mut answered = 0;
+    while answered < count {
+        match sub.receive().map_err(|e| anyhow::anyhow!("{e:?}"))? {
+            Some(s) => {
+                let o: Observation = *s;
+                publ.send_copy(Command::keep(0, 1, o.header.t_ns, o.header.seq))
+                    .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+                if !spin {
+                    notifier.notify().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+                }
+                answered += 1;
+            }
+            None if spin => std::hint::spin_loop(),
+            None => {
+                listener
+                    .timed_wait(|_| {}, Duration::from_millis(50))
+                    .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            }
+        }
+    }
+    Ok(())
+}
