@@ -11,19 +11,41 @@
 //!
 //! * `variant = "plain"`: one-measurement SPSA, `ĝ = Y/(c_k σ)` (3.43),
 //!   `τ̂ ← τ̂ − a_k ĝ` (3.42).
-//! * `variant = "secant"` (default): the same perturbed motions and single measurement, but
-//!   the measurements of all motions so far feed a Gaussian local linear model
-//!   `y_f(τ̂ + Δ) ≈ y₀ + gᵀΔ` ([`LocalLinearModel`]); τ̂ takes the step that minimizes the
+//! * `variant = "secant"` (default): the same perturbed motions and one measurement each, but
+//!   all measurements so far feed a Gaussian local linear model `y_f(τ̂ + Δ) ≈ y₀ + gᵀΔ`
+//!   ([`LocalLinearModel`], recursive least squares with forgetting). The perturbations are
+//!   Bernoulli ±1 drawn in balanced (Hadamard) blocks ([`spsa::BalancedBernoulli`]); the first
+//!   Q + 1 motions only identify the model; from then on τ̂ takes the step minimizing the
 //!   expected squared error of the next motion (a secant/Newton step on the scalar `y_f`,
-//!   shrunk by the gradient uncertainty, limited to `max_step_s`), and once the slope is
-//!   known the probe `c_k` shrinks so that it moves `y_f` by about `probe_snr · noise_std`.
+//!   shrunk by the gradient uncertainty, ≤ `max_step_s`, active-set handling of the ordering
+//!   and (3.46) constraints, [`spsa::constrained_newton_step`]). Once the slope is known the
+//!   probe `c_k` shrinks so that it moves `y_f` by ≈ `probe_snr · noise_std`.
+//!
+//! What was tried (MEMS leg, r 0.3, τ¹ [0.7, 1.1, 1.7] ms, noise N(0, 0.01²), 100 seeds ×
+//! 300 motions; "reach" = first motion whose noise-free y_f is within 0.01, "late" = share of
+//! the last 50 motions within 0.01):
+//!
+//! | variant                                                  | reach median/p90 | late  |
+//! |----------------------------------------------------------|------------------|-------|
+//! | plain, a 1.3e-5, c 5e-5, A 2000                          | 32 / 58          | 49 %  |
+//! | secant, plain Bernoulli σ, steps from motion 1           | 7 / 27           | 71 %  |
+//! | + balanced σ, Q + 1 identification motions, active set   | 6 / 8            | 71 %  |
+//! | + forgetting 0.995 (was 0.95), probe_snr 0.3 (was 1)     | 6 / 7            | 100 % |
+//!
+//! (the last row is the default; the first and last are re-measured by `tests/saa.rs` on
+//! plant-proc's nominal `mems-leg`, the middle rows on the exact linear (3.58)).
+//!
+//! Repeated Bernoulli patterns identify nothing new, and a secant step along one random
+//! direction led some runs to τ2 ≈ τ3, where the step pushes two instants across each other
+//! and sorting undoes it (hence the active set). Stepping after 1–3 motions instead of Q + 1
+//! gave p90 9–10. With forgetting 0.95 the model's y₀ chases the noise. Both variants end
+//! with τ̂ within 0.01 in ≥ 99 % of runs; plain's perturbed motions stay ±0.01–0.03 off.
 //!
 //! After each update: clamp to `[0, t_f]`, sort (the toggle set, hence the motion, is the
 //! same), and apply (3.46) (`τ̂ ≤ τ¹` componentwise when the first measured `y_f > r`).
 //! Step 9: terminate when the step `‖Δτ̂‖∞ < step_bound_s` or after `max_iterations`
 //! perturbed motions; then replay τ̂ unperturbed (sensing off, see [`crate::sensing_off`]).
 
-use nalgebra::DMatrix;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use serde::Deserialize;
@@ -331,7 +353,7 @@ impl SaaController {
         let var: f64 = (1..=q).map(|i| p[(i, i)]).sum();
         if g2 > 0.0 && var < 0.25 * g2 {
             let c = self.params.probe_snr * self.params.noise_std / g2.sqrt();
-            c.clamp(self.params.c_min_s, plain)
+            c.min(plain).max(self.params.c_min_s.min(plain))
         } else {
             plain
         }
@@ -375,79 +397,18 @@ impl SaaController {
             // Identification: the first Q + 1 (balanced) probes fix y₀ and g.
             return None;
         }
-        Some(self.constrained_step())
-    }
-
-    /// The feasible constraints `nᵀτ ≤ b`: `τ1 ≥ 0`, ordering, `τQ ≤ t_f`, (3.46).
-    fn constraints(&self) -> Vec<(Vec<f64>, f64)> {
-        let q = self.tau_hat.len();
-        let unit = |i: usize, v: f64| {
-            let mut n = vec![0.0; q];
-            n[i] = v;
-            n
-        };
-        let mut c = vec![(unit(0, -1.0), 0.0), (unit(q - 1, 1.0), self.params.t_f_s)];
-        for i in 0..q - 1 {
-            let mut n = unit(i, 1.0);
-            n[i + 1] = -1.0;
-            c.push((n, 0.0));
-        }
-        if let Some(up) = &self.upper {
-            c.extend(up.iter().enumerate().map(|(i, u)| (unit(i, 1.0), *u)));
-        }
-        c
-    }
-
-    /// Expected-Newton step with an active set: constraints the step would cross while they
-    /// are (nearly) active are held active (the step stays on them); otherwise the step stops
-    /// at the first one it hits. Then the trust region `max_step_s`.
-    fn constrained_step(&self) -> Vec<f64> {
-        let q = self.tau_hat.len();
-        let cons = self.constraints();
-        let mut active: Vec<usize> = Vec::new();
-        let mut step = vec![0.0; q];
-        for _ in 0..=cons.len() {
-            let z = null_space(
-                &active
-                    .iter()
-                    .map(|&j| cons[j].0.clone())
-                    .collect::<Vec<_>>(),
-                q,
-            );
-            let Some(mut d) = self.model.expected_newton_step_in(self.params.r, &z) else {
-                break;
-            };
-            let max = d.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-            if max > self.params.max_step_s {
-                let s = self.params.max_step_s / max;
-                d.iter_mut().for_each(|x| *x *= s);
-            }
-            let mut block: Option<(f64, usize)> = None;
-            for (j, (n, b)) in cons.iter().enumerate() {
-                let nd: f64 = n.iter().zip(&d).map(|(a, x)| a * x).sum();
-                if active.contains(&j) || nd <= 0.0 {
-                    continue;
-                }
-                let slack = b - n.iter().zip(&self.tau_hat).map(|(a, t)| a * t).sum::<f64>();
-                let alpha = slack.max(0.0) / nd;
-                if alpha < 1.0 && block.is_none_or(|(a, _)| alpha < a) {
-                    block = Some((alpha, j));
-                }
-            }
-            match block {
-                None => return d,
-                Some((alpha, j))
-                    if alpha * d.iter().fold(0.0_f64, |m, x| m.max(x.abs())) < 1e-9 =>
-                {
-                    active.push(j);
-                    step = vec![0.0; q];
-                }
-                Some((alpha, _)) => {
-                    return d.iter().map(|x| x * alpha).collect();
-                }
-            }
-        }
-        step
+        let cons = spsa::schedule_constraints(
+            self.tau_hat.len(),
+            self.params.t_f_s,
+            self.upper.as_deref(),
+        );
+        Some(spsa::constrained_newton_step(
+            &self.model,
+            self.params.r,
+            &self.tau_hat,
+            &cons,
+            self.params.max_step_s,
+        ))
     }
 
     /// Applies `step` to τ̂ (projected) and returns `‖Δτ̂‖∞`.
@@ -475,30 +436,6 @@ impl SaaController {
             self.terminated = true;
             self.sensing.force_off(self.report.iteration);
         }
-    }
-}
-
-/// Orthonormal basis (columns) of `{δ : nᵀδ = 0 for every n in rows}`.
-fn null_space(rows: &[Vec<f64>], q: usize) -> DMatrix<f64> {
-    if rows.is_empty() {
-        return DMatrix::identity(q, q);
-    }
-    let n = DMatrix::from_fn(rows.len(), q, |i, j| rows[i][j]);
-    let proj = DMatrix::<f64>::identity(q, q)
-        - n.transpose()
-            * (&n * n.transpose())
-                .pseudo_inverse(1e-12)
-                .unwrap_or_else(|_| DMatrix::zeros(rows.len(), rows.len()))
-            * &n;
-    let eig = proj.symmetric_eigen();
-    let cols: Vec<_> = (0..q)
-        .filter(|&i| eig.eigenvalues[i] > 0.5)
-        .map(|i| eig.eigenvectors.column(i).into_owned())
-        .collect();
-    if cols.is_empty() {
-        DMatrix::zeros(q, 0)
-    } else {
-        DMatrix::from_columns(&cols)
     }
 }
 

@@ -130,7 +130,7 @@ impl SensingOff {
         } else {
             self.open_loop_count += 1;
             let every = self.params.recheck_every;
-            if every > 0 && self.open_loop_count % every == 0 {
+            if every > 0 && self.open_loop_count.is_multiple_of(every) {
                 Mode::Recheck
             } else {
                 Mode::Replay

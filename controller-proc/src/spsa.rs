@@ -1,7 +1,7 @@
 //! SPSA pieces of the SAA controller (§3.4.1.2–3.4.1.3): gain sequences (3.42)/(3.43),
 //! Bernoulli ±1 perturbations (Step 3), the one-measurement gradient estimate (3.43)/(3.44),
-//! the choice of `a` by (3.45), and the local linear response model used by the improved
-//! ("secant") variant.
+//! the choice of `a` by (3.45), and the local linear response model and constrained
+//! expected-Newton step used by the improved ("secant") variant.
 
 use nalgebra::{DMatrix, DVector};
 use rand_chacha::ChaCha8Rng;
@@ -243,5 +243,91 @@ impl LocalLinearModel {
         let sol = z * w;
         let v: Vec<f64> = sol.iter().copied().collect();
         v.iter().all(|x| x.is_finite()).then_some(v)
+    }
+}
+
+/// The feasibility constraints `nᵀτ ≤ b` of Q ordered switching instants (3.41)/(3.46):
+/// `τ1 ≥ 0`, `τi ≤ τi+1`, `τQ ≤ t_f`, and `τi ≤ upper_i` when (3.46) is active.
+pub fn schedule_constraints(q: usize, t_f: f64, upper: Option<&[f64]>) -> Vec<(Vec<f64>, f64)> {
+    let unit = |i: usize, v: f64| {
+        let mut n = vec![0.0; q];
+        n[i] = v;
+        n
+    };
+    let mut c = vec![(unit(0, -1.0), 0.0), (unit(q - 1, 1.0), t_f)];
+    for i in 0..q.saturating_sub(1) {
+        let mut n = unit(i, 1.0);
+        n[i + 1] = -1.0;
+        c.push((n, 0.0));
+    }
+    if let Some(up) = upper {
+        c.extend(up.iter().enumerate().map(|(i, u)| (unit(i, 1.0), *u)));
+    }
+    c
+}
+
+/// The expected-Newton step of `model` towards `r` from `tau`, respecting `cons` with an
+/// active set: a constraint the step would cross while it is (nearly, < 1 ns) active is held
+/// active and the step recomputed in its null space; otherwise the step stops where it first
+/// hits a constraint. Each trial step is first limited to `max_step` (∞-norm).
+pub fn constrained_newton_step(
+    model: &LocalLinearModel,
+    r: f64,
+    tau: &[f64],
+    cons: &[(Vec<f64>, f64)],
+    max_step: f64,
+) -> Vec<f64> {
+    let q = tau.len();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let inf_norm = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let mut active: Vec<usize> = Vec::new();
+    for _ in 0..=cons.len() {
+        let rows: Vec<Vec<f64>> = active.iter().map(|&j| cons[j].0.clone()).collect();
+        let Some(mut d) = model.expected_newton_step_in(r, &null_space(&rows, q)) else {
+            break;
+        };
+        let max = inf_norm(&d);
+        if max > max_step {
+            d.iter_mut().for_each(|x| *x *= max_step / max);
+        }
+        let mut block: Option<(f64, usize)> = None;
+        for (j, (n, b)) in cons.iter().enumerate() {
+            let nd = dot(n, &d);
+            if active.contains(&j) || nd <= 0.0 {
+                continue;
+            }
+            let alpha = (b - dot(n, tau)).max(0.0) / nd;
+            if alpha < 1.0 && block.is_none_or(|(a, _)| alpha < a) {
+                block = Some((alpha, j));
+            }
+        }
+        match block {
+            None => return d,
+            Some((alpha, j)) if alpha * inf_norm(&d) < 1e-9 => active.push(j),
+            Some((alpha, _)) => return d.iter().map(|x| x * alpha).collect(),
+        }
+    }
+    vec![0.0; q]
+}
+
+/// Orthonormal basis (columns) of `{δ : nᵀδ = 0 for every n in rows}`.
+fn null_space(rows: &[Vec<f64>], q: usize) -> DMatrix<f64> {
+    if rows.is_empty() {
+        return DMatrix::identity(q, q);
+    }
+    let n = DMatrix::from_fn(rows.len(), q, |i, j| rows[i][j]);
+    let gram_inv = (&n * n.transpose())
+        .pseudo_inverse(1e-12)
+        .unwrap_or_else(|_| DMatrix::zeros(rows.len(), rows.len()));
+    let proj = DMatrix::<f64>::identity(q, q) - n.transpose() * gram_inv * &n;
+    let eig = proj.symmetric_eigen();
+    let cols: Vec<_> = (0..q)
+        .filter(|&i| eig.eigenvalues[i] > 0.5)
+        .map(|i| eig.eigenvectors.column(i).into_owned())
+        .collect();
+    if cols.is_empty() {
+        DMatrix::zeros(q, 0)
+    } else {
+        DMatrix::from_columns(&cols)
     }
 }

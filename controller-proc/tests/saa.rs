@@ -260,6 +260,21 @@ fn saa_is_deterministic_per_seed() {
         };
         assert_eq!(run(4), run(4));
         assert_ne!(run(4), run(5));
+        // A clone mid-run (state snapshot) continues bit for bit like the original.
+        let mut a = SaaController::with_seed(params(v), 6).unwrap();
+        let mut na = Noise::new(7, 0.01);
+        for k in 1..=10 {
+            run_iteration(&plant, &mut a, k, &mut na, 20.0, TF);
+        }
+        let mut b = a.clone();
+        let mut nb = Noise::new(8, 0.01);
+        let mut na = Noise::new(8, 0.01);
+        for k in 11..=30 {
+            run_iteration(&plant, &mut a, k, &mut na, 20.0, TF);
+            run_iteration(&plant, &mut b, k, &mut nb, 20.0, TF);
+            let bits = |c: &SaaController| c.applied().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b));
+        }
         let a = SaaController::new(params(v), ChaCha8Rng::seed_from_u64(4)).unwrap();
         let b = SaaController::with_seed(params(v), 4).unwrap();
         assert_eq!(format!("{:?}", a.tau_hat()), format!("{:?}", b.tau_hat()));

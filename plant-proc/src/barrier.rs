@@ -88,11 +88,41 @@ struct LegClock {
     done: bool,
 }
 
+/// How a standard noise draw becomes a measurement error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NoiseScale {
+    /// The [`SensorNoise`] streams already carry σ.
+    Fixed,
+    /// σ from the sensing circuit's noise (2.32) at the sample's period, in output units:
+    /// the streams give N(0, 1) and σ = sqrt(v_n²(T_s)) / sensitivity.
+    Circuit {
+        vn_op_v_per_rthz: f64,
+        sensitivity_v_per_unit: f64,
+    },
+}
+
+impl NoiseScale {
+    /// σ multiplier for a sample taken at period `ts_s`.
+    pub fn factor(&self, ts_s: f64) -> f64 {
+        match *self {
+            NoiseScale::Fixed => 1.0,
+            NoiseScale::Circuit {
+                vn_op_v_per_rthz,
+                sensitivity_v_per_unit,
+            } => {
+                monitor::models::sensing::eq2_32_noise_v2(vn_op_v_per_rthz, ts_s).sqrt()
+                    / sensitivity_v_per_unit
+            }
+        }
+    }
+}
+
 /// The plant side of the lockstep, generic over the physics.
 pub struct Lockstep<B: PlantBody> {
     body: B,
     drives: Vec<JointDrive>,
     noise: Vec<SensorNoise>,
+    noise_scale: NoiseScale,
     timeline: Timeline,
     wait: WaitMode,
     timeout: Duration,
@@ -151,6 +181,7 @@ impl<B: PlantBody> Lockstep<B> {
             body,
             drives,
             noise,
+            noise_scale: NoiseScale::Fixed,
             timeline,
             wait,
             timeout,
@@ -159,6 +190,12 @@ impl<B: PlantBody> Lockstep<B> {
             now_ns: 0,
             rendezvous: 0,
         }
+    }
+
+    /// Measurement noise from the sensing circuit model instead of a fixed σ.
+    pub fn with_noise_scale(mut self, scale: NoiseScale) -> Self {
+        self.noise_scale = scale;
+        self
     }
 
     pub fn body(&self) -> &B {
@@ -267,9 +304,10 @@ impl<B: PlantBody> Lockstep<B> {
                 index = c.next_sample;
                 // One sample per iteration: the sensing circuit runs over the time up to it.
                 let period_ns = if c.count > 1 { c.period_ns } else { c.first_ns };
+                let scale = self.noise_scale.factor(period_ns as f64 * 1e-9);
                 for (j, yj) in y.iter_mut().enumerate().take(jpl) {
                     let truth = self.body.output(leg, j);
-                    let measured = truth + self.noise[leg * jpl + j].sample();
+                    let measured = truth + scale * self.noise[leg * jpl + j].sample();
                     *yj = measured;
                     self.truth.sample(leg, j, t, period_ns, truth, measured);
                 }

@@ -62,9 +62,35 @@ pub struct PlantConfig {
     pub corner: usize,
     #[serde(default)]
     pub deviations: Option<ExplicitDeviations>,
+    /// `"sigma"`: measurement noise d_v of (3.5) with the fixed σ `noise_sigma`;
+    /// `"circuit"`: σ from the sensing circuit's noise (2.32) at each sample's period, see
+    /// `[plant.sensor_circuit]`.
+    #[serde(default)]
+    pub noise_model: NoiseModel,
     /// Measurement noise σ in output units (zero-mean Gaussian d_v of (3.5)); 0 = none.
     #[serde(default)]
     pub noise_sigma: f64,
+    #[serde(default)]
+    pub sensor_circuit: Option<SensorCircuit>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum NoiseModel {
+    #[default]
+    Sigma,
+    Circuit,
+}
+
+/// `[plant.sensor_circuit]`: what (2.32) needs that the dissertation does not give.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorCircuit {
+    /// Op-amp voltage noise density v_n,op (V/√Hz); (2.33) cannot supply it (see
+    /// `monitor::models::sensing::eq2_33_vn_op`).
+    pub vn_op_v_per_rthz: f64,
+    /// Sensing circuit output per unit of joint output (V/rad for mems-leg).
+    pub sensitivity_v_per_unit: f64,
 }
 
 /// `[plant.deviations]` for `uncertainty = "explicit"` (see [`Deviations`]).
@@ -141,6 +167,25 @@ impl PlantConfig {
         }
         check_range("plant.step_period_s", self.step_period_s, 1e-6, 3600.0, "s")?;
         check_range("plant.noise_sigma", self.noise_sigma, 0.0, 1e3, "output units")?;
+        match (self.noise_model, &self.sensor_circuit) {
+            (NoiseModel::Circuit, None) => {
+                return Err(field_error(
+                    "plant.sensor_circuit",
+                    "is missing; noise_model = \"circuit\" needs vn_op_v_per_rthz and sensitivity_v_per_unit",
+                ));
+            }
+            (_, Some(c)) => {
+                check_range("plant.sensor_circuit.vn_op_v_per_rthz", c.vn_op_v_per_rthz, 0.0, 1e-3, "V/√Hz")?;
+                check_range(
+                    "plant.sensor_circuit.sensitivity_v_per_unit",
+                    c.sensitivity_v_per_unit,
+                    1e-9,
+                    1e9,
+                    "V per output unit",
+                )?;
+            }
+            _ => {}
+        }
         if self.corner >= joint::CORNER_COUNT {
             return Err(field_error(
                 "plant.corner",

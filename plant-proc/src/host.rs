@@ -8,8 +8,8 @@ use ipc_types::run::RunParams;
 use serde::{Deserialize, Serialize};
 
 use crate::bank::JointBank;
-use crate::barrier::{Lockstep, PlantReport, Timeline};
-use crate::config::{FieldError, PlantConfig, field_error};
+use crate::barrier::{Lockstep, NoiseScale, PlantReport, Timeline};
+use crate::config::{FieldError, NoiseModel, PlantConfig, field_error};
 use crate::joint::TruePlant;
 use crate::sensing::{NoiseSpec, SensorNoise, stream_rng};
 use crate::truth::Truth;
@@ -40,10 +40,16 @@ pub fn build_lockstep(plant: &PlantConfig, run: &RunParams) -> Result<Lockstep<J
     plant.validate()?;
     let plants = build_plants(plant, run)?;
     let bank = JointBank::new(run.legs, run.joints_per_leg, plants);
-    let spec = if plant.noise_sigma > 0.0 {
-        NoiseSpec::Sigma(plant.noise_sigma)
-    } else {
-        NoiseSpec::None
+    let (spec, scale) = match (plant.noise_model, plant.sensor_circuit) {
+        (NoiseModel::Circuit, Some(c)) => (
+            NoiseSpec::Sigma(1.0),
+            NoiseScale::Circuit {
+                vn_op_v_per_rthz: c.vn_op_v_per_rthz,
+                sensitivity_v_per_unit: c.sensitivity_v_per_unit,
+            },
+        ),
+        _ if plant.noise_sigma > 0.0 => (NoiseSpec::Sigma(plant.noise_sigma), NoiseScale::Fixed),
+        _ => (NoiseSpec::None, NoiseScale::Fixed),
     };
     let noise = (0..run.legs * run.joints_per_leg)
         .map(|i| {
@@ -57,7 +63,7 @@ pub fn build_lockstep(plant: &PlantConfig, run: &RunParams) -> Result<Lockstep<J
         leg_offset_ns: vec![0; run.legs],
         reset_each_iteration: plant.reset_each_iteration,
     };
-    Ok(Lockstep::new(bank, noise, timeline, run.wait_mode(), run.timeout()))
+    Ok(Lockstep::new(bank, noise, timeline, run.wait_mode(), run.timeout()).with_noise_scale(scale))
 }
 
 /// The plant's part of `summary.json`.

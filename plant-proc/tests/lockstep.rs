@@ -1,0 +1,146 @@
+//! The barrier's contract, exercised over the in-process transport with a scripted
+//! controller thread.
+
+use std::thread;
+use std::time::Duration;
+
+use ipc_types::transport::channel::{self, ChannelBell};
+use ipc_types::transport::{Doorbell, InStream, OutStream, WaitMode, recv_wait};
+use ipc_types::{Command, JointProgram, Observation, ObservationKind};
+use plant_proc::bank::JointBank;
+use plant_proc::barrier::{Lockstep, LockstepError, NoiseScale, PlantPorts, PlantReport, Timeline};
+use plant_proc::joint::{TruePlant, preset};
+use plant_proc::sensing::{NoiseSpec, SensorNoise};
+
+/// What the scripted controller answers at each observation.
+type Script = fn(&Observation) -> Command;
+
+fn run(iterations: u64, script: Script, noise: NoiseSpec, scale: NoiseScale) -> Result<PlantReport, LockstepError> {
+    let p = preset("mems-leg").unwrap();
+    let bank = JointBank::new(1, 1, vec![TruePlant::nominal(&p)]);
+    let timeline = Timeline {
+        iterations,
+        period_ns: 5_000_000,
+        leg_offset_ns: vec![0],
+        reset_each_iteration: true,
+    };
+    let ls = Lockstep::new(
+        bank,
+        vec![SensorNoise::new(7, 0, 0, noise)],
+        timeline,
+        WaitMode::Blocking,
+        Duration::from_secs(5),
+    )
+    .with_noise_scale(scale);
+    let (otx, orx) = channel::pair::<Observation>(16);
+    let (ctx, crx) = channel::pair::<Command>(16);
+    let (pbell, pdoor) = channel::doorbell();
+    let (cbell, mut cdoor) = channel::doorbell();
+    let (mbell, _mdoor) = channel::doorbell();
+    let (ptx, prx) = channel::pair(1 << 16);
+    let (etx, _erx) = channel::pair(4);
+    let ctl = thread::spawn(move || {
+        let mut obs = InStream::new("obs", Box::new(orx));
+        let mut cmd = OutStream::new("cmd", Box::new(ctx));
+        let mut pb: Box<dyn ipc_types::transport::Bell> = Box::new(pbell);
+        loop {
+            let Ok(o) = recv_wait(&mut obs, &mut cdoor as &mut dyn Doorbell, WaitMode::Blocking, Duration::from_secs(5)) else {
+                return;
+            };
+            if cmd.send(script(&o)).is_err() {
+                return;
+            }
+            let _ = pb.ring();
+            if o.kind == ObservationKind::Shutdown as u32 {
+                return;
+            }
+        }
+    });
+    let bell = |b: &ChannelBell| -> Box<dyn ipc_types::transport::Bell> { Box::new(b.clone()) };
+    let mut ports = PlantPorts {
+        observations: vec![OutStream::new("obs", Box::new(otx))],
+        commands: vec![InStream::new("cmd", Box::new(crx))],
+        controller_bells: vec![bell(&cbell)],
+        leg_host: vec![0],
+        doorbell: Box::new(pdoor),
+        power: OutStream::new("power", Box::new(ptx)),
+        end: OutStream::new("end", Box::new(etx)),
+        monitor_bell: bell(&mbell),
+    };
+    let r = ls.run(&mut ports);
+    drop(ports);
+    drop(prx);
+    let _ = ctl.join();
+    r
+}
+
+/// On-off at the SAA optimum of §3.4.3, one sample at 2 ms.
+fn saa_like(o: &Observation) -> Command {
+    let mut c = Command::keep(o.leg, 1, o.header.t_ns, o.header.seq);
+    if o.kind == ObservationKind::IterationStart as u32 {
+        c.joints[0] = JointProgram::on_off(false, &[0.5e-3, 0.89e-3, 1.27e-3, 2e-3]).unwrap();
+        c.sample_first_ns = 2_000_000;
+        c.sample_count = 1;
+    }
+    c
+}
+
+#[test]
+fn samples_are_taken_exactly_at_the_requested_instants_from_rest() {
+    let r = run(3, saa_like, NoiseSpec::None, NoiseScale::Fixed).unwrap();
+    let s = &r.truth.samples;
+    assert_eq!(s.len(), 3);
+    for (k, smp) in s.iter().enumerate() {
+        assert_eq!(smp.t_ns, k as u64 * 5_000_000 + 2_000_000);
+        // Every iteration restarts from rest (3.8): identical outputs, bit for bit.
+        assert_eq!(smp.truth.to_bits(), s[0].truth.to_bits());
+    }
+    let expected = plant_proc::joint::simulate_on_off(
+        &TruePlant::nominal(&preset("mems-leg").unwrap()),
+        false,
+        &[0.5e-3, 0.89e-3, 1.27e-3, 2e-3],
+        &[2e-3],
+    )[0];
+    assert!((s[0].truth - expected).abs() < 1e-12, "{} vs {expected}", s[0].truth);
+    // 4 edges per iteration, one rendezvous per start, sample and the shutdown.
+    assert_eq!(r.truth.edges.len(), 12);
+    assert_eq!(r.rendezvous, 7);
+}
+
+#[test]
+fn an_answer_for_another_instant_fails_naming_the_leg() {
+    fn late(o: &Observation) -> Command {
+        let mut c = saa_like(o);
+        c.header.t_ns += 1;
+        c
+    }
+    let e = run(2, late, NoiseSpec::None, NoiseScale::Fixed).unwrap_err().to_string();
+    assert!(e.contains("leg 0") && e.contains("rendezvous is at t = 0 ns"), "{e}");
+}
+
+#[test]
+fn a_sample_plan_outside_the_iteration_is_refused() {
+    fn too_late(o: &Observation) -> Command {
+        let mut c = saa_like(o);
+        c.sample_first_ns = 5_000_000;
+        c
+    }
+    let e = run(2, too_late, NoiseSpec::None, NoiseScale::Fixed).unwrap_err().to_string();
+    assert!(e.contains("sample plan"), "{e}");
+}
+
+#[test]
+fn circuit_noise_follows_2_32_with_the_sample_period() {
+    let c = NoiseScale::Circuit {
+        vn_op_v_per_rthz: 20e-9,
+        sensitivity_v_per_unit: 0.5,
+    };
+    // (2.32): v_n² ∝ 1/T_s, so σ halves when T_s quadruples.
+    assert!((c.factor(1e-3) / c.factor(4e-3) - 2.0).abs() < 1e-12);
+    assert_eq!(NoiseScale::Fixed.factor(1e-3), 1.0);
+    let r = run(400, saa_like, NoiseSpec::Sigma(1.0), c).unwrap();
+    let errs: Vec<f64> = r.truth.samples.iter().map(|s| s.measured - s.truth).collect();
+    let sd = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+    let want = c.factor(2e-3);
+    assert!((sd / want - 1.0).abs() < 0.15, "σ {sd} vs (2.32) {want}");
+}
