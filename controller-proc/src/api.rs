@@ -15,7 +15,10 @@ pub enum Program {
     /// On-off drive (3.12): `initial_on` holds from now; each instant in `toggles_s`
     /// (seconds after now, non-decreasing, finite, >= 0) flips the level; after the last
     /// toggle the level persists until the next program.
-    OnOff { initial_on: bool, toggles_s: Vec<f64> },
+    OnOff {
+        initial_on: bool,
+        toggles_s: Vec<f64>,
+    },
     /// Analog drive: hold `volts` (clamped by the plant to [0, u_max]) until the next program.
     Analog { volts: f64 },
 }
@@ -27,6 +30,10 @@ pub struct SamplePlan {
     pub first_ns: u64,
     pub period_ns: u64,
     pub count: u32,
+    /// `false`: the instants are rendezvous only — no measurement is taken and no sensing
+    /// energy spent (`on_sample` gets NaN). Lets an analog controller replay a recorded
+    /// voltage sequence with its sensor off (§5.1).
+    pub measure: bool,
 }
 
 impl SamplePlan {
@@ -34,6 +41,7 @@ impl SamplePlan {
         first_ns: 0,
         period_ns: 0,
         count: 0,
+        measure: true,
     };
 
     /// Offset of sample `i` after the iteration start.

@@ -302,6 +302,7 @@ impl JointController for HaController {
                     first_ns: ts,
                     period_ns: ts,
                     count: self.params.sample_count(),
+                    measure: true,
                 }
             } else {
                 SamplePlan::NONE

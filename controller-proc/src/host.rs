@@ -52,13 +52,17 @@ pub fn parse_controller(text: &str) -> Result<ControllerConfig, String> {
 
 /// The joint controllers of `leg`. Each joint's random stream (SAA perturbations) is the
 /// named stream "controller" of that (leg, joint).
-pub fn build_leg(host: &ControllerHost, leg: usize) -> anyhow::Result<Vec<Box<dyn JointController>>> {
+pub fn build_leg(
+    host: &ControllerHost,
+    leg: usize,
+) -> anyhow::Result<Vec<Box<dyn JointController>>> {
     let cfg = parse_controller(&host.controller_toml).map_err(anyhow::Error::msg)?;
     let model = host.nominal.to_model();
     (0..host.run.joints_per_leg)
         .map(|j| {
             let seed = ipc_types::seed::derive(host.run.seed, "controller", leg as u32, j as u32);
-            cfg.build(Some(&model), seed).map_err(|e| anyhow::anyhow!("leg {leg} joint {j}: {e}"))
+            cfg.build(Some(&model), seed)
+                .map_err(|e| anyhow::anyhow!("leg {leg} joint {j}: {e}"))
         })
         .collect()
 }
@@ -69,7 +73,8 @@ pub struct LegResult {
     pub leg: usize,
     pub controller: String,
     pub iterations: u64,
-    pub final_error: f64,
+    /// Error of the last iteration that measured (null if none did).
+    pub final_error: Option<f64>,
     /// First iteration (1-based) after which the controller reported convergence; null if never.
     pub iterations_to_converge: Option<u64>,
     /// Switching instants of the last iteration's schedule (the summary replaces this with
@@ -88,12 +93,16 @@ pub struct ComputeNs {
 
 pub fn leg_result(o: &LegOutcome) -> LegResult {
     let joint0 = o.iterations.iter().filter(|r| r.joint == 0);
-    let last = joint0.clone().last();
+    let last = joint0.clone().next_back();
     LegResult {
         leg: o.leg,
         controller: o.controllers.first().copied().unwrap_or("none").to_owned(),
         iterations: joint0.clone().count() as u64,
-        final_error: last.map_or(f64::NAN, |r| r.report.error),
+        final_error: joint0
+            .clone()
+            .rev()
+            .map(|r| r.report.error)
+            .find(|e| e.is_finite()),
         iterations_to_converge: joint0
             .clone()
             .find(|r| r.report.converged)

@@ -15,6 +15,6 @@ pub mod open_loop;
 pub mod pwm;
 pub mod riccati;
 pub mod saa;
-pub mod shell;
 pub mod sensing_off;
+pub mod shell;
 pub mod spsa;

@@ -470,12 +470,13 @@ impl JointController for LqgController {
         let ts = self.params.sample_period_ns;
         IterationPlan {
             program: Program::Analog { volts: 0.0 },
-            // Replay still needs a rendezvous per tick to change the analog level; those
-            // samples are ignored and not counted as measurements.
+            // Replay still needs a rendezvous per tick to change the analog level, but
+            // takes no measurement there.
             samples: SamplePlan {
                 first_ns: 0,
                 period_ns: ts,
                 count: self.params.sample_count(),
+                measure: !self.replaying,
             },
         }
     }

@@ -194,6 +194,7 @@ impl JointController for OpenLoopController {
                 first_ns: p.sample_first_ns,
                 period_ns: p.sample_period_ns,
                 count: p.sample_count,
+                measure: true,
             },
         }
     }

@@ -5,7 +5,7 @@
 
 use serde::Deserialize;
 
-use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
+use crate::api::{IterationPlan, IterationReport, JointController, Program};
 use crate::config::{ConfigError, Fields, ns_to_s};
 use crate::lqg::{LqgController, LqgParams, NominalModel};
 use crate::open_loop::OnOffSchedule;
@@ -154,17 +154,24 @@ impl JointController for PwmController {
             toggles_s: Vec::new(),
         };
         if self.replaying {
-            let s = self.replay_schedule();
-            self.schedule = s.toggles_s.clone();
-            plan.program = s.to_program();
-            plan.samples = SamplePlan::NONE;
+            // Sensing off (§5.1): the LQG's tick plan without measurements; each tick
+            // applies its recorded duty (one iteration's PWM exceeds one message).
+            self.schedule = self.replay_schedule().toggles_s;
         }
         plan
     }
 
     fn on_sample(&mut self, index: u32, offset_ns: u64, y: f64) -> Program {
         if self.replaying {
-            return Program::Keep;
+            if index + 1 >= self.lqg.params().sample_count() {
+                return Program::OnOff {
+                    initial_on: false,
+                    toggles_s: Vec::new(),
+                };
+            }
+            let duty = self.duties.get(index as usize).copied().unwrap_or(0.0);
+            let t0 = ns_to_s(offset_ns);
+            return pwm_schedule(t0, self.ts_s, duty, self.params.carrier_hz).to_program();
         }
         let Program::Analog { volts } = self.lqg.on_sample(index, offset_ns, y) else {
             return Program::Keep;

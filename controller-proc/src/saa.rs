@@ -480,6 +480,7 @@ impl JointController for SaaController {
                     first_ns: tf_ns,
                     period_ns: tf_ns.max(1),
                     count: 1,
+                    measure: true,
                 }
             } else {
                 SamplePlan::NONE

@@ -158,7 +158,12 @@ pub fn serve(
             }
             .into());
         }
-        idle(ports.doorbell.as_mut(), wait, timeout - waited, "controller wake")?;
+        idle(
+            ports.doorbell.as_mut(),
+            wait,
+            timeout - waited,
+            "controller wake",
+        )?;
     }
     let sent = ports.status.sent();
     let mut fin = status_msg(0, 0, &IterationReport::default(), 0);
@@ -232,12 +237,15 @@ fn answer(
             cmd.sample_first_ns = plan.first_ns;
             cmd.sample_period_ns = plan.period_ns;
             cmd.sample_count = plan.count;
+            cmd.sample_measure = u32::from(plan.measure);
             st.samples = plan.count;
         }
-        ObservationKind::Sample => {
+        ObservationKind::Sample | ObservationKind::Tick => {
             for (j, c) in leg.joints.iter_mut().enumerate() {
                 let y = obs.y[j.min(MAX_JOINTS_PER_LEG - 1)];
-                st.measurements[j].push(y);
+                if kind == ObservationKind::Sample {
+                    st.measurements[j].push(y);
+                }
                 let p = c.on_sample(obs.sample_index, obs.offset_ns, y);
                 cmd.joints[j] = to_wire(&p).map_err(|detail| ServeError::Controller {
                     leg: leg.leg,

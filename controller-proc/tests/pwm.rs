@@ -156,21 +156,33 @@ fn pwm_programs_and_replay() {
     let duties = c.recorded_duties().to_vec();
     assert_eq!(duties.len(), 50);
     assert!((on_time - duties.iter().sum::<f64>() * TS).abs() < 1e-12);
-    // Iteration 2: the recorded duties as one program, no samples.
+    // Iteration 2: the recorded duties replayed tick by tick, without measurements.
     let plan = c.begin_iteration(2);
-    assert_eq!(plan.samples.count, 0);
-    let Program::OnOff {
-        initial_on,
-        toggles_s,
-    } = plan.program
-    else {
-        panic!()
-    };
-    let s = controller_proc::open_loop::OnOffSchedule {
-        initial_on,
-        toggles_s,
-    };
-    assert!((s.on_time(1.0) - on_time).abs() < 1e-12);
-    assert!(!s.final_level());
+    assert_eq!(plan.samples.count, 51);
+    assert!(!plan.samples.measure, "sensing is off while replaying");
+    let mut replayed = 0.0;
+    for i in 0..plan.samples.count {
+        let off = plan.samples.offset_ns(i);
+        let Program::OnOff {
+            initial_on,
+            toggles_s,
+        } = c.on_sample(i, off, f64::NAN)
+        else {
+            panic!()
+        };
+        let s = controller_proc::open_loop::OnOffSchedule {
+            initial_on,
+            toggles_s,
+        };
+        if i + 1 < plan.samples.count {
+            replayed += s.on_time(TS);
+        } else {
+            assert!(
+                !s.initial_on && s.toggles_s.is_empty(),
+                "off after the window"
+            );
+        }
+    }
+    assert!((replayed - on_time).abs() < 1e-12);
     assert!(!c.report().sensing_on);
 }

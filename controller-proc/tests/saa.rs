@@ -272,7 +272,8 @@ fn saa_is_deterministic_per_seed() {
         for k in 11..=30 {
             run_iteration(&plant, &mut a, k, &mut na, 20.0, TF);
             run_iteration(&plant, &mut b, k, &mut nb, 20.0, TF);
-            let bits = |c: &SaaController| c.applied().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let bits =
+                |c: &SaaController| c.applied().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&a), bits(&b));
         }
         let a = SaaController::new(params(v), ChaCha8Rng::seed_from_u64(4)).unwrap();

@@ -5,10 +5,10 @@
 
 use iceoryx2::prelude::*;
 
+use crate::PROTOCOL_VERSION;
 use crate::capacity::{
     CapacityError, MAX_JOINTS_PER_LEG, MAX_TOGGLES, POWER_EVENTS_PER_MSG, check_capacity,
 };
-use crate::PROTOCOL_VERSION;
 
 /// Common first field of every message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
@@ -61,6 +61,8 @@ pub enum ObservationKind {
     Sample = 2,
     /// The run is over; the answer is the controller's final acknowledgement.
     Shutdown = 3,
+    /// A rendezvous the controller asked for without a measurement (`y` is NaN).
+    Tick = 4,
 }
 
 impl ObservationKind {
@@ -69,6 +71,7 @@ impl ObservationKind {
             1 => Some(Self::IterationStart),
             2 => Some(Self::Sample),
             3 => Some(Self::Shutdown),
+            4 => Some(Self::Tick),
             _ => None,
         }
     }
@@ -187,7 +190,8 @@ pub struct Command {
     pub sample_first_ns: u64,
     pub sample_period_ns: u64,
     pub sample_count: u32,
-    pub _reserved: u32,
+    /// 1: measure at those instants; 0: rendezvous only (no measurement, no sensing energy).
+    pub sample_measure: u32,
     pub joints: [JointProgram; MAX_JOINTS_PER_LEG],
 }
 impl_message!(Command);
@@ -202,7 +206,7 @@ impl Command {
             sample_first_ns: 0,
             sample_period_ns: 0,
             sample_count: 0,
-            _reserved: 0,
+            sample_measure: 1,
             joints: [JointProgram::KEEP; MAX_JOINTS_PER_LEG],
         }
     }
@@ -335,7 +339,13 @@ mod tests {
         let err = JointProgram::on_off(true, &many).unwrap_err();
         assert_eq!(err.needed, MAX_TOGGLES + 1);
         assert!(err.to_string().contains("MAX_TOGGLES"));
-        assert_eq!(JointProgram::on_off(false, &many[..3]).unwrap().toggles().len(), 3);
+        assert_eq!(
+            JointProgram::on_off(false, &many[..3])
+                .unwrap()
+                .toggles()
+                .len(),
+            3
+        );
     }
 
     #[test]
@@ -357,6 +367,9 @@ mod tests {
         }
         assert_eq!(ObservationKind::from_u32(9), None);
         assert_eq!(ProgramAction::from_u32(2), Some(ProgramAction::Analog));
-        assert_eq!(PowerEventKind::from_u32(4), Some(PowerEventKind::IterationEnd));
+        assert_eq!(
+            PowerEventKind::from_u32(4),
+            Some(PowerEventKind::IterationEnd)
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! (`ledger`). The binary in `src/bin/` only wires iceoryx2 to it.
 
 pub mod config;
-pub mod ledger;
 pub mod host;
+pub mod ledger;
 pub mod models;
 pub mod shell;

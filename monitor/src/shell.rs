@@ -117,7 +117,12 @@ pub fn monitor(
             }
             .into());
         }
-        idle(ports.doorbell.as_mut(), wait, timeout - waited, "monitor wake")?;
+        idle(
+            ports.doorbell.as_mut(),
+            wait,
+            timeout - waited,
+            "monitor wake",
+        )?;
     }
 }
 
@@ -136,7 +141,11 @@ fn finish(
         received.insert(name.to_owned(), got);
         lost += sent.saturating_sub(got);
     };
-    tally(ports.power.name(), ports.power.received(), end.power_batches);
+    tally(
+        ports.power.name(),
+        ports.power.received(),
+        end.power_batches,
+    );
     tally(ports.end.name(), ports.end.received(), 1);
     for (s, f) in ports.statuses.iter().zip(finals) {
         // The final status itself is not counted in `sent`.

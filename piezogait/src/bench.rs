@@ -165,13 +165,29 @@ fn open(prefix: &str, ping: bool) -> Result<Ends> {
     let shape = iox::StreamShape::LOCKSTEP;
     let fo = iox::open_stream::<_, Observation>(&node, &format!("{prefix}/obs"), shape)?;
     let fc = iox::open_stream::<_, Command>(&node, &format!("{prefix}/cmd"), shape)?;
-    let (me, peer) = if ping { ("ping", "pong") } else { ("pong", "ping") };
+    let (me, peer) = if ping {
+        ("ping", "pong")
+    } else {
+        ("pong", "ping")
+    };
     let em = iox::open_event(&node, &format!("{prefix}/{me}"))?;
     let ep = iox::open_event(&node, &format!("{prefix}/{peer}"))?;
-    let obs = fo.publisher_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let cmd = fc.subscriber_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let wake_me = em.listener_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let wake_peer = ep.notifier_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let obs = fo
+        .publisher_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let cmd = fc
+        .subscriber_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let wake_me = em
+        .listener_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let wake_peer = ep
+        .notifier_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
     Ok(Ends {
         _node: node,
         obs_factory: fo,
@@ -235,7 +251,9 @@ fn bare_ping_pong(spin: bool, rounds: u64) -> Result<Quantiles> {
     let mut h = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3)?;
     for i in 0..rounds + warm {
         let start = Instant::now();
-        e.obs.send_copy(obs_msg(i)).map_err(|x| anyhow::anyhow!("{x:?}"))?;
+        e.obs
+            .send_copy(obs_msg(i))
+            .map_err(|x| anyhow::anyhow!("{x:?}"))?;
         if !spin {
             e.wake_peer.notify().map_err(|x| anyhow::anyhow!("{x:?}"))?;
         }
@@ -260,10 +278,22 @@ fn pong(prefix: &str, spin: bool, count: u64) -> Result<()> {
     let fc = iox::open_stream::<_, Command>(&node, &format!("{prefix}/cmd"), shape)?;
     let em = iox::open_event(&node, &format!("{prefix}/pong"))?;
     let ep = iox::open_event(&node, &format!("{prefix}/ping"))?;
-    let sub = fo.subscriber_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let publ = fc.publisher_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let listener = em.listener_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let notifier = ep.notifier_builder().create().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let sub = fo
+        .subscriber_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let publ = fc
+        .publisher_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let listener = em
+        .listener_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let notifier = ep
+        .notifier_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
     iox::wait_for_subscribers(&fc, "bench cmd", 1, Duration::from_secs(10))?;
     let mut answered = 0;
     while answered < count {

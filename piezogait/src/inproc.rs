@@ -13,7 +13,9 @@ use anyhow::{Context, Result, anyhow};
 use controller_proc::host::{build_leg, write_outcomes};
 use controller_proc::shell::{HostPorts, HostedLeg, Jitter, serve};
 use ipc_types::services::RunServices;
-use ipc_types::transport::channel::{self, ChannelBell, ChannelDoorbell, ChannelReceiver, ChannelSender};
+use ipc_types::transport::channel::{
+    self, ChannelBell, ChannelDoorbell, ChannelReceiver, ChannelSender,
+};
 use ipc_types::transport::{Bell, InStream, OutStream, WaitMode};
 use ipc_types::{Command, ControllerStatus, EndOfRun, Observation, PowerBatch};
 use monitor::host::write_outcome;
@@ -43,7 +45,8 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
 
     let (plant_bell, plant_door) = channel::doorbell();
     let (mon_bell, mon_door) = channel::doorbell();
-    let ctl: Vec<(ChannelBell, ChannelDoorbell)> = (0..procs).map(|_| channel::doorbell()).collect();
+    let ctl: Vec<(ChannelBell, ChannelDoorbell)> =
+        (0..procs).map(|_| channel::doorbell()).collect();
 
     let mut plant_obs = Vec::new();
     let mut plant_cmd = Vec::new();
@@ -57,11 +60,16 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     }
     let (ptx, prx) = channel::pair::<PowerBatch>(BULK);
     let (etx, erx) = channel::pair::<EndOfRun>(LOCKSTEP);
-    let (status_tx, status_rx): (Vec<_>, Vec<_>) =
-        (0..procs).map(|_| channel::pair::<ControllerStatus>(BULK)).unzip();
+    let (status_tx, status_rx): (Vec<_>, Vec<_>) = (0..procs)
+        .map(|_| channel::pair::<ControllerStatus>(BULK))
+        .unzip();
     let ctl_bells: Vec<ChannelBell> = ctl.iter().map(|(b, _)| b.clone()).collect();
 
-    let mut infos = vec![ProcessInfo { role: "monitor".into(), legs: vec![], pid }];
+    let mut infos = vec![ProcessInfo {
+        role: "monitor".into(),
+        legs: vec![],
+        pid,
+    }];
     thread::scope(|scope| -> Result<Vec<ProcessInfo>> {
         let mut handles = Vec::new();
         let ledger = Ledger::new(h.monitor.power, run.legs, run.joints_per_leg);
@@ -92,9 +100,14 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
                 let ends = leg_ends[leg].take().expect("each leg hosted once");
                 legs.push((leg, build_leg(host, leg)?, ends));
             }
-            infos.push(ProcessInfo { role: "controller".into(), legs: run.legs_of(p), pid });
+            infos.push(ProcessInfo {
+                role: "controller".into(),
+                legs: run.legs_of(p),
+                pid,
+            });
             let (pb, mb, names_c) = (plant_bell.clone(), mon_bell.clone(), names.clone());
-            let jitter = (run.jitter_us > 0).then(|| Jitter::new(Duration::from_micros(run.jitter_us)));
+            let jitter =
+                (run.jitter_us > 0).then(|| Jitter::new(Duration::from_micros(run.jitter_us)));
             handles.push((
                 format!("controller-{p}"),
                 scope.spawn(move || -> Result<()> {
@@ -120,7 +133,11 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
             ));
         }
 
-        infos.push(ProcessInfo { role: "plant".into(), legs: (0..run.legs).collect(), pid });
+        infos.push(ProcessInfo {
+            role: "plant".into(),
+            legs: (0..run.legs).collect(),
+            pid,
+        });
         let (legs, leg_host, names_p) = (run.legs, run.leg_host.clone(), names.clone());
         handles.push((
             "plant".to_owned(),

@@ -154,7 +154,12 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunResult> {
     }
 }
 
-fn run_staged(s: &Scenario, opts: &RunOptions, run_id: &str, dir: &Path) -> Result<serde_json::Value> {
+fn run_staged(
+    s: &Scenario,
+    opts: &RunOptions,
+    run_id: &str,
+    dir: &Path,
+) -> Result<serde_json::Value> {
     let h = hosts(s, run_id, opts.jitter_us);
     std::fs::write(dir.join("scenario.toml"), &s.resolved_toml)?;
     let started = Instant::now();
@@ -165,7 +170,10 @@ fn run_staged(s: &Scenario, opts: &RunOptions, run_id: &str, dir: &Path) -> Resu
     };
     let wall = started.elapsed().as_secs_f64();
     let summary = summary::merge(s, &h.run, dir, processes, opts.in_process, wall)?;
-    std::fs::write(dir.join("summary.json"), serde_json::to_vec_pretty(&summary)?)?;
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_vec_pretty(&summary)?,
+    )?;
     crate::iterations::merge_csv(dir, h.run.controller_procs())?;
     Ok(summary)
 }
@@ -184,10 +192,20 @@ fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
         children.push(procs::spawn(Role::Monitor, vec![], &p, dir)?);
         for (i, c) in h.controllers.iter().enumerate() {
             let p = write(&format!("controller-{i}.host.json"), c)?;
-            children.push(procs::spawn(Role::Controller(i), h.run.legs_of(i), &p, dir)?);
+            children.push(procs::spawn(
+                Role::Controller(i),
+                h.run.legs_of(i),
+                &p,
+                dir,
+            )?);
         }
         let p = write("plant.host.json", &h.plant)?;
-        children.push(procs::spawn(Role::Plant, (0..h.run.legs).collect(), &p, dir)?);
+        children.push(procs::spawn(
+            Role::Plant,
+            (0..h.run.legs).collect(),
+            &p,
+            dir,
+        )?);
         Ok(())
     })();
     if let Err(e) = spawned {

@@ -42,11 +42,13 @@ struct Cli {
 #[derive(Subcommand)]
 enum Cmd {
     /// Run one co-simulation and write DIR/summary.json (plus CSVs).
-    #[command(after_help = "Writes into DIR: summary.json (the result), iterations.csv (per \
+    #[command(
+        after_help = "Writes into DIR: summary.json (the result), iterations.csv (per \
 iteration: switching instants, measurements, cost), edges.csv and samples.csv (what the plant \
 applied and measured), power.csv (energy per leg and component over time), scenario.toml \
 (the resolved scenario) and one .stderr log per process. Nothing is left behind if the run \
-fails.")]
+fails."
+    )]
     Run {
         /// A scenario file, or the name of a shipped scenario (see `piezogait scenarios`).
         scenario: String,

@@ -19,11 +19,13 @@ pub enum Uncertainty {
 }
 
 #[derive(Debug, Args)]
-#[command(after_help = "Prints {\"samples\": [{\"t\": .., \"y\": ..}, ...]} (seconds, output \
+#[command(
+    after_help = "Prints {\"samples\": [{\"t\": .., \"y\": ..}, ...]} (seconds, output \
 units: rad for mems-leg, normalised for macro-testbed). The joint starts at rest, holds the \
 --initial level on [0, T1), and every instant toggles the level.\n\nExample (the SAA optimum \
 reported in §3.4.3):\n  piezogait probe --preset mems-leg --instants 0.0005,0.00089,0.00127 \
---initial off --samples 0.001,0.002")]
+--initial off --samples 0.001,0.002"
+)]
 pub struct ProbeArgs {
     /// Joint preset: macro-testbed or mems-leg.
     #[arg(long)]
@@ -35,7 +37,12 @@ pub struct ProbeArgs {
     #[arg(long, value_enum, default_value = "off")]
     initial: Level,
     /// Sample times in seconds, comma-separated.
-    #[arg(long, value_delimiter = ',', required = true, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        required = true,
+        allow_hyphen_values = true
+    )]
     samples: Vec<f64>,
     /// Which member of the plant family: the nominal model, a seeded draw, or corner 0.
     #[arg(long, value_enum, default_value = "none")]
@@ -64,8 +71,18 @@ pub fn run(a: &ProbeArgs) -> Result<()> {
         }
     };
     let initial_on = matches!(a.initial, Level::On);
-    let out = plant_proc::probe::probe(&a.preset, &a.instants, initial_on, &a.samples, &spec, a.seed)?;
+    let out = plant_proc::probe::probe(
+        &a.preset,
+        &a.instants,
+        initial_on,
+        &a.samples,
+        &spec,
+        a.seed,
+    )?;
     let samples: Vec<_> = out.iter().map(|(t, y)| json!({"t": t, "y": y})).collect();
-    println!("{}", serde_json::to_string_pretty(&json!({ "samples": samples }))?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&json!({ "samples": samples }))?
+    );
     Ok(())
 }

@@ -114,13 +114,15 @@ impl Scenario {
             path: path.to_owned(),
             message,
         };
-        let file: ScenarioFile =
-            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let file: ScenarioFile = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| {
                 let key = e.path().to_string();
                 invalid(format!("{key}: {}", e.into_inner()))
             })?;
         file.plant.validate().map_err(|e| invalid(e.to_string()))?;
-        file.monitor.validate().map_err(|e| invalid(e.to_string()))?;
+        file.monitor
+            .validate()
+            .map_err(|e| invalid(e.to_string()))?;
         validate_run(&file.run).map_err(invalid)?;
         let controller_toml = toml::to_string(&file.controller).unwrap_or_default();
         let controller = parse_controller(&controller_toml).map_err(invalid)?;
@@ -152,7 +154,9 @@ impl Scenario {
         let m = &p.model;
         let n = m.order();
         NominalWire {
-            a: (0..n).map(|i| (0..n).map(|j| m.a[(i, j)]).collect()).collect(),
+            a: (0..n)
+                .map(|i| (0..n).map(|j| m.a[(i, j)]).collect())
+                .collect(),
             b: m.b.iter().copied().collect(),
             c: m.c.iter().copied().collect(),
             u_max_v: p.u_max_v,
@@ -257,8 +261,13 @@ mod tests {
         let s = load(OK, &["plant.iterations=7", "run.wait=spin"]).unwrap();
         assert_eq!(s.plant.iterations, 7);
         assert_eq!(s.run.wait, "spin");
-        let e = load(OK, &["plant.step_period_s=-1"]).unwrap_err().to_string();
-        assert!(e.contains("plant.step_period_s") && e.contains("allowed"), "{e}");
+        let e = load(OK, &["plant.step_period_s=-1"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("plant.step_period_s") && e.contains("allowed"),
+            "{e}"
+        );
         let e = load(OK, &["run.wait=fast"]).unwrap_err().to_string();
         assert!(e.contains("run.wait"), "{e}");
         assert!(load(OK, &["plant.iterations"]).is_err());
@@ -266,7 +275,12 @@ mod tests {
 
     #[test]
     fn nan_is_refused_naming_the_key() {
-        let e = load(OK, &["plant.step_period_s=nan"]).unwrap_err().to_string();
-        assert!(e.contains("plant.step_period_s") && e.contains("NaN"), "{e}");
+        let e = load(OK, &["plant.step_period_s=nan"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("plant.step_period_s") && e.contains("NaN"),
+            "{e}"
+        );
     }
 }

@@ -14,7 +14,17 @@ macro_rules! shipped {
 }
 
 /// (name, TOML text) of every shipped scenario.
-pub const ALL: &[(&str, &str)] = shipped!["open-loop-mems"];
+pub const ALL: &[(&str, &str)] = shipped![
+    "saa-mems",
+    "ha-macro",
+    "lqg-macro",
+    "pwm-macro",
+    "lqg-mems",
+    "pwm-mems",
+    "lqg-macro-paper",
+    "lqg-mems-paper",
+    "open-loop-mems",
+];
 
 /// Loads a scenario file, or a shipped scenario by name.
 pub fn load(name_or_path: &str, sets: &[String]) -> Result<Scenario> {

@@ -41,7 +41,10 @@ pub fn merge(
     let mon: MonitorSummary = read(dir, "monitor.json")?;
     let mut legs: Vec<LegResult> = Vec::new();
     for p in 0..run.controller_procs() {
-        legs.extend(read::<Vec<LegResult>>(dir, &format!("controller-{p}.json"))?);
+        legs.extend(read::<Vec<LegResult>>(
+            dir,
+            &format!("controller-{p}.json"),
+        )?);
     }
     legs.sort_by_key(|l| l.leg);
     if mon.plant_trajectory_hash != plant.trajectory_hash {
@@ -59,11 +62,12 @@ pub fn merge(
     let counts_match = plant_power == monitor_power;
     let lost = mon.lost_messages + plant_power.saturating_sub(monitor_power);
     let prefix = format!("piezogait/{}/", run.run_id);
-    let strip = |m: &std::collections::BTreeMap<String, u64>| -> std::collections::BTreeMap<String, u64> {
-        m.iter()
-            .map(|(k, v)| (k.strip_prefix(&prefix).unwrap_or(k).to_owned(), *v))
-            .collect()
-    };
+    let strip =
+        |m: &std::collections::BTreeMap<String, u64>| -> std::collections::BTreeMap<String, u64> {
+            m.iter()
+                .map(|(k, v)| (k.strip_prefix(&prefix).unwrap_or(k).to_owned(), *v))
+                .collect()
+        };
     let legs: Vec<serde_json::Value> = legs
         .iter()
         .map(|l| {

@@ -27,8 +27,7 @@ use hdrhistogram::Histogram;
 use ipc_types::hash::TrajectoryHasher;
 use ipc_types::transport::{Bell, Doorbell, InStream, OutStream, TransportError, WaitMode, idle};
 use ipc_types::{
-    Command, EndOfRun, Header, MAX_JOINTS_PER_LEG, Observation, ObservationKind,
-    PowerBatch,
+    Command, EndOfRun, Header, MAX_JOINTS_PER_LEG, Observation, ObservationKind, PowerBatch,
 };
 
 use crate::bank::PlantBody;
@@ -84,6 +83,7 @@ struct LegClock {
     first_ns: u64,
     period_ns: u64,
     count: u32,
+    measure: bool,
     next_sample: u32,
     done: bool,
 }
@@ -171,6 +171,7 @@ impl<B: PlantBody> Lockstep<B> {
                 first_ns: 0,
                 period_ns: 0,
                 count: 0,
+                measure: true,
                 next_sample: 0,
                 done: false,
             };
@@ -220,7 +221,12 @@ impl<B: PlantBody> Lockstep<B> {
         if c.iteration > 0 && c.next_sample < c.count {
             let t = c.iter_start_ns + c.first_ns + u64::from(c.next_sample) * c.period_ns;
             if t < next_iter {
-                return Some((t, ObservationKind::Sample));
+                let kind = if c.measure {
+                    ObservationKind::Sample
+                } else {
+                    ObservationKind::Tick
+                };
+                return Some((t, kind));
             }
         }
         if next_iter >= self.end_ns(leg) && c.iteration > 0 {
@@ -236,11 +242,11 @@ impl<B: PlantBody> Lockstep<B> {
         let mut rtt = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3)
             .expect("valid histogram bounds");
         let mut due: Vec<(usize, ObservationKind)> = Vec::with_capacity(legs);
-        loop {
-            let Some(t) = (0..legs).filter_map(|l| self.next_of(l)).map(|(t, _)| t).min()
-            else {
-                break;
-            };
+        while let Some(t) = (0..legs)
+            .filter_map(|l| self.next_of(l))
+            .map(|(t, _)| t)
+            .min()
+        {
             due.clear();
             due.extend(
                 (0..legs).filter_map(|l| self.next_of(l).filter(|n| n.0 == t).map(|n| (l, n.1))),
@@ -299,6 +305,10 @@ impl<B: PlantBody> Lockstep<B> {
                         self.body.reset_leg(leg);
                     }
                 }
+            }
+            ObservationKind::Tick => {
+                index = c.next_sample;
+                self.clocks[leg].next_sample += 1;
             }
             ObservationKind::Sample => {
                 index = c.next_sample;
@@ -402,12 +412,12 @@ impl<B: PlantBody> Lockstep<B> {
             h.u32(p.initial_on);
             h.f64s(p.toggles());
             h.f64(p.volts);
-            let event = self.drives[leg * jpl + j]
-                .apply(t, p)
-                .map_err(|detail| LockstepError::Protocol {
+            let event = self.drives[leg * jpl + j].apply(t, p).map_err(|detail| {
+                LockstepError::Protocol {
                     leg,
                     detail: format!("joint {j}: {detail}"),
-                })?;
+                }
+            })?;
             if let Some(e) = event {
                 self.truth.drive(leg, j, e);
             }
@@ -418,7 +428,7 @@ impl<B: PlantBody> Lockstep<B> {
                 self.clocks[leg].done = true;
                 Ok(())
             }
-            ObservationKind::Sample => Ok(()),
+            ObservationKind::Sample | ObservationKind::Tick => Ok(()),
         }
     }
 
@@ -428,14 +438,15 @@ impl<B: PlantBody> Lockstep<B> {
         h.u64(first);
         h.u64(period);
         h.u32(count);
+        h.u32(cmd.sample_measure);
         if count > 0 {
             let last = first + u64::from(count - 1) * period;
-            if first == 0 || (count > 1 && period == 0) || last >= self.timeline.period_ns {
+            if (count > 1 && period == 0) || last >= self.timeline.period_ns {
                 return Err(LockstepError::Protocol {
                     leg,
                     detail: format!(
                         "sample plan (first {first} ns, period {period} ns, count {count}) must \
-                         lie strictly inside the iteration (0, {}) ns with a period > 0",
+                         lie inside the iteration [0, {}) ns with a period > 0",
                         self.timeline.period_ns
                     ),
                 });
@@ -448,6 +459,7 @@ impl<B: PlantBody> Lockstep<B> {
             first_ns: first,
             period_ns: period,
             count,
+            measure: cmd.sample_measure != 0,
             next_sample: 0,
             done: false,
         };
@@ -518,7 +530,10 @@ impl<B: PlantBody> Lockstep<B> {
 fn check_answer(leg: usize, t: u64, seq: u64, cmd: &Command) -> Result<(), LockstepError> {
     let bad = |detail: String| Err(LockstepError::Protocol { leg, detail });
     if cmd.leg as usize != leg {
-        return bad(format!("answer names leg {} on leg {leg}'s stream", cmd.leg));
+        return bad(format!(
+            "answer names leg {} on leg {leg}'s stream",
+            cmd.leg
+        ));
     }
     if cmd.header.t_ns != t {
         return bad(format!(

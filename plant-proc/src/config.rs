@@ -166,7 +166,13 @@ impl PlantConfig {
             ));
         }
         check_range("plant.step_period_s", self.step_period_s, 1e-6, 3600.0, "s")?;
-        check_range("plant.noise_sigma", self.noise_sigma, 0.0, 1e3, "output units")?;
+        check_range(
+            "plant.noise_sigma",
+            self.noise_sigma,
+            0.0,
+            1e3,
+            "output units",
+        )?;
         match (self.noise_model, &self.sensor_circuit) {
             (NoiseModel::Circuit, None) => {
                 return Err(field_error(
@@ -175,7 +181,13 @@ impl PlantConfig {
                 ));
             }
             (_, Some(c)) => {
-                check_range("plant.sensor_circuit.vn_op_v_per_rthz", c.vn_op_v_per_rthz, 0.0, 1e-3, "V/√Hz")?;
+                check_range(
+                    "plant.sensor_circuit.vn_op_v_per_rthz",
+                    c.vn_op_v_per_rthz,
+                    0.0,
+                    1e-3,
+                    "V/√Hz",
+                )?;
                 check_range(
                     "plant.sensor_circuit.sensitivity_v_per_unit",
                     c.sensitivity_v_per_unit,
@@ -189,7 +201,11 @@ impl PlantConfig {
         if self.corner >= joint::CORNER_COUNT {
             return Err(field_error(
                 "plant.corner",
-                format!("is {}; allowed: 0..={}", self.corner, joint::CORNER_COUNT - 1),
+                format!(
+                    "is {}; allowed: 0..={}",
+                    self.corner,
+                    joint::CORNER_COUNT - 1
+                ),
             ));
         }
         if self.uncertainty == UncertaintyKind::Explicit && self.deviations.is_none() {
@@ -200,7 +216,8 @@ impl PlantConfig {
         }
         if let Some(d) = &self.deviations {
             let p = self.preset()?;
-            let limits = joint::limits(&p).map_err(|e| field_error("plant.deviations", e.to_string()))?;
+            let limits =
+                joint::limits(&p).map_err(|e| field_error("plant.deviations", e.to_string()))?;
             to_deviations(d)
                 .check(&limits)
                 .map_err(|e| field_error("plant.deviations", e.to_string()))?;
@@ -218,7 +235,10 @@ impl PlantConfig {
     pub fn preset(&self) -> Result<JointPreset, FieldError> {
         if self.preset == "custom" {
             let c = self.custom.as_ref().ok_or_else(|| {
-                field_error("plant.custom", "is missing; preset = \"custom\" needs [plant.custom]")
+                field_error(
+                    "plant.custom",
+                    "is missing; preset = \"custom\" needs [plant.custom]",
+                )
             })?;
             return custom_preset(c);
         }
@@ -274,8 +294,12 @@ fn custom_preset(c: &CustomModel) -> Result<JointPreset, FieldError> {
     }
     check_range("plant.custom.u_max_v", c.u_max_v, 1e-3, 1e4, "V")?;
     let a = DMatrix::from_row_iterator(m, m, c.a.iter().flatten().copied());
-    let model = LinearModel::new(a, DVector::from_vec(c.b.clone()), RowDVector::from_vec(c.c.clone()))
-        .map_err(|e| field_error("plant.custom", e.to_string()))?;
+    let model = LinearModel::new(
+        a,
+        DVector::from_vec(c.b.clone()),
+        RowDVector::from_vec(c.c.clone()),
+    )
+    .map_err(|e| field_error("plant.custom", e.to_string()))?;
     Ok(JointPreset {
         name: "custom",
         bounds: joint::UncertaintyBounds::zero(m),

@@ -186,7 +186,13 @@ mod tests {
         let (p, e) = pieces(&mut d, 1_000_000, 2_000_000);
         assert_eq!(p.len(), 2);
         assert_eq!(p[1].0, 1.0);
-        assert_eq!(e, vec![DriveEvent::Edge { time_s: 1.27e-3, on: true }]);
+        assert_eq!(
+            e,
+            vec![DriveEvent::Edge {
+                time_s: 1.27e-3,
+                on: true
+            }]
+        );
     }
 
     #[test]
@@ -194,7 +200,13 @@ mod tests {
         let mut d = JointDrive::new(20.0);
         let prog = JointProgram::on_off(true, &[1e-3, 1e-3]).unwrap();
         let first = d.apply(0, &prog).unwrap();
-        assert_eq!(first, Some(DriveEvent::Edge { time_s: 0.0, on: true }));
+        assert_eq!(
+            first,
+            Some(DriveEvent::Edge {
+                time_s: 0.0,
+                on: true
+            })
+        );
         let (p, e) = pieces(&mut d, 0, 2_000_000);
         assert!(e.is_empty());
         assert!(p.iter().all(|(u, _)| *u == 1.0));
@@ -204,7 +216,13 @@ mod tests {
     fn analog_is_clamped_and_reported() {
         let mut d = JointDrive::new(15.0);
         let ev = d.apply(5, &JointProgram::analog(30.0)).unwrap();
-        assert_eq!(ev, Some(DriveEvent::Analog { time_s: 5e-9, volts: 15.0 }));
+        assert_eq!(
+            ev,
+            Some(DriveEvent::Analog {
+                time_s: 5e-9,
+                volts: 15.0
+            })
+        );
         assert_eq!(d.u(), 1.0);
         assert!(d.apply(5, &JointProgram::analog(f64::NAN)).is_err());
     }

@@ -36,7 +36,10 @@ pub fn build_plants(plant: &PlantConfig, run: &RunParams) -> Result<Vec<TruePlan
     Ok(out)
 }
 
-pub fn build_lockstep(plant: &PlantConfig, run: &RunParams) -> Result<Lockstep<JointBank>, FieldError> {
+pub fn build_lockstep(
+    plant: &PlantConfig,
+    run: &RunParams,
+) -> Result<Lockstep<JointBank>, FieldError> {
     plant.validate()?;
     let plants = build_plants(plant, run)?;
     let bank = JointBank::new(run.legs, run.joints_per_leg, plants);
@@ -63,7 +66,10 @@ pub fn build_lockstep(plant: &PlantConfig, run: &RunParams) -> Result<Lockstep<J
         leg_offset_ns: vec![0; run.legs],
         reset_each_iteration: plant.reset_each_iteration,
     };
-    Ok(Lockstep::new(bank, noise, timeline, run.wait_mode(), run.timeout()).with_noise_scale(scale))
+    Ok(
+        Lockstep::new(bank, noise, timeline, run.wait_mode(), run.timeout())
+            .with_noise_scale(scale),
+    )
 }
 
 /// The plant's part of `summary.json`.
@@ -109,7 +115,12 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
                 .filter(|e| e.0 as usize == l)
                 .count() as u64,
             edges: r.truth.edges.iter().filter(|e| e.leg as usize == l).count(),
-            samples: r.truth.samples.iter().filter(|e| e.leg as usize == l).count(),
+            samples: r
+                .truth
+                .samples
+                .iter()
+                .filter(|e| e.leg as usize == l)
+                .count(),
         })
         .collect();
     PlantSummary {
@@ -134,13 +145,24 @@ pub fn write_truth(dir: &Path, t: &Truth) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("edges.csv"))?);
     writeln!(f, "time_s,leg,joint,level")?;
     for e in &t.edges {
-        writeln!(f, "{:.12e},{},{},{}", e.time_s, e.leg, e.joint, u8::from(e.on))?;
+        writeln!(
+            f,
+            "{:.12e},{},{},{}",
+            e.time_s,
+            e.leg,
+            e.joint,
+            u8::from(e.on)
+        )?;
     }
     f.flush()?;
     let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("analog.csv"))?);
     writeln!(f, "time_s,leg,joint,volts")?;
     for a in &t.analog {
-        writeln!(f, "{:.12e},{},{},{:.12e}", a.time_s, a.leg, a.joint, a.volts)?;
+        writeln!(
+            f,
+            "{:.12e},{},{},{:.12e}",
+            a.time_s, a.leg, a.joint, a.volts
+        )?;
     }
     f.flush()?;
     let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("samples.csv"))?);

@@ -2,12 +2,12 @@
 //! engine that advances every leg between rendezvous (`barrier`, `engine`). The binary in
 //! `src/bin/` only wires iceoryx2 to it.
 
-pub mod joint;
-pub mod probe;
-pub mod sensing;
 pub mod bank;
 pub mod barrier;
 pub mod config;
-pub mod host;
 pub mod drive;
+pub mod host;
+pub mod joint;
+pub mod probe;
+pub mod sensing;
 pub mod truth;

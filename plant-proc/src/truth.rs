@@ -86,7 +86,13 @@ impl PowerTruth {
                     joint: j,
                     on,
                 });
-                self.push(PowerEventKind::Edge, leg, joint, time_s, f64::from(u8::from(on)));
+                self.push(
+                    PowerEventKind::Edge,
+                    leg,
+                    joint,
+                    time_s,
+                    f64::from(u8::from(on)),
+                );
             }
             DriveEvent::Analog { time_s, volts } => {
                 self.truth.analog.push(AnalogRecord {
@@ -100,7 +106,15 @@ impl PowerTruth {
         }
     }
 
-    pub fn sample(&mut self, leg: usize, joint: usize, t_ns: u64, period_ns: u64, truth: f64, measured: f64) {
+    pub fn sample(
+        &mut self,
+        leg: usize,
+        joint: usize,
+        t_ns: u64,
+        period_ns: u64,
+        truth: f64,
+        measured: f64,
+    ) {
         let period_s = period_ns as f64 * 1e-9;
         self.truth.samples.push(SampleRecord {
             t_ns,
@@ -110,12 +124,26 @@ impl PowerTruth {
             truth,
             measured,
         });
-        self.push(PowerEventKind::Sample, leg, joint, t_ns as f64 * 1e-9, period_s);
+        self.push(
+            PowerEventKind::Sample,
+            leg,
+            joint,
+            t_ns as f64 * 1e-9,
+            period_s,
+        );
     }
 
     pub fn iteration_end(&mut self, leg: usize, iteration: u64, t_ns: u64) {
-        self.truth.iteration_ends.push((leg as u32, iteration, t_ns));
-        self.push(PowerEventKind::IterationEnd, leg, 0, t_ns as f64 * 1e-9, iteration as f64);
+        self.truth
+            .iteration_ends
+            .push((leg as u32, iteration, t_ns));
+        self.push(
+            PowerEventKind::IterationEnd,
+            leg,
+            0,
+            t_ns as f64 * 1e-9,
+            iteration as f64,
+        );
         self.flush_due = true;
     }
 

@@ -15,7 +15,12 @@ use plant_proc::sensing::{NoiseSpec, SensorNoise};
 /// What the scripted controller answers at each observation.
 type Script = fn(&Observation) -> Command;
 
-fn run(iterations: u64, script: Script, noise: NoiseSpec, scale: NoiseScale) -> Result<PlantReport, LockstepError> {
+fn run(
+    iterations: u64,
+    script: Script,
+    noise: NoiseSpec,
+    scale: NoiseScale,
+) -> Result<PlantReport, LockstepError> {
     let p = preset("mems-leg").unwrap();
     let bank = JointBank::new(1, 1, vec![TruePlant::nominal(&p)]);
     let timeline = Timeline {
@@ -44,7 +49,12 @@ fn run(iterations: u64, script: Script, noise: NoiseSpec, scale: NoiseScale) -> 
         let mut cmd = OutStream::new("cmd", Box::new(ctx));
         let mut pb: Box<dyn ipc_types::transport::Bell> = Box::new(pbell);
         loop {
-            let Ok(o) = recv_wait(&mut obs, &mut cdoor as &mut dyn Doorbell, WaitMode::Blocking, Duration::from_secs(5)) else {
+            let Ok(o) = recv_wait(
+                &mut obs,
+                &mut cdoor as &mut dyn Doorbell,
+                WaitMode::Blocking,
+                Duration::from_secs(5),
+            ) else {
                 return;
             };
             if cmd.send(script(&o)).is_err() {
@@ -101,7 +111,11 @@ fn samples_are_taken_exactly_at_the_requested_instants_from_rest() {
         &[0.5e-3, 0.89e-3, 1.27e-3, 2e-3],
         &[2e-3],
     )[0];
-    assert!((s[0].truth - expected).abs() < 1e-12, "{} vs {expected}", s[0].truth);
+    assert!(
+        (s[0].truth - expected).abs() < 1e-12,
+        "{} vs {expected}",
+        s[0].truth
+    );
     // 4 edges per iteration, one rendezvous per start, sample and the shutdown.
     assert_eq!(r.truth.edges.len(), 12);
     assert_eq!(r.rendezvous, 7);
@@ -114,8 +128,13 @@ fn an_answer_for_another_instant_fails_naming_the_leg() {
         c.header.t_ns += 1;
         c
     }
-    let e = run(2, late, NoiseSpec::None, NoiseScale::Fixed).unwrap_err().to_string();
-    assert!(e.contains("leg 0") && e.contains("rendezvous is at t = 0 ns"), "{e}");
+    let e = run(2, late, NoiseSpec::None, NoiseScale::Fixed)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("leg 0") && e.contains("rendezvous is at t = 0 ns"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -125,7 +144,9 @@ fn a_sample_plan_outside_the_iteration_is_refused() {
         c.sample_first_ns = 5_000_000;
         c
     }
-    let e = run(2, too_late, NoiseSpec::None, NoiseScale::Fixed).unwrap_err().to_string();
+    let e = run(2, too_late, NoiseSpec::None, NoiseScale::Fixed)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("sample plan"), "{e}");
 }
 
@@ -139,7 +160,12 @@ fn circuit_noise_follows_2_32_with_the_sample_period() {
     assert!((c.factor(1e-3) / c.factor(4e-3) - 2.0).abs() < 1e-12);
     assert_eq!(NoiseScale::Fixed.factor(1e-3), 1.0);
     let r = run(400, saa_like, NoiseSpec::Sigma(1.0), c).unwrap();
-    let errs: Vec<f64> = r.truth.samples.iter().map(|s| s.measured - s.truth).collect();
+    let errs: Vec<f64> = r
+        .truth
+        .samples
+        .iter()
+        .map(|s| s.measured - s.truth)
+        .collect();
     let sd = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
     let want = c.factor(2e-3);
     assert!((sd / want - 1.0).abs() < 0.15, "σ {sd} vs (2.32) {want}");

@@ -22,8 +22,18 @@ pub fn piezogait() -> PathBuf {
         let status = Command::new(cargo)
             .current_dir(root())
             .args([
-                "build", "--release", "--quiet", "-p", "piezogait", "-p", "plant-proc", "-p",
-                "controller-proc", "-p", "monitor", "--bins",
+                "build",
+                "--release",
+                "--quiet",
+                "-p",
+                "piezogait",
+                "-p",
+                "plant-proc",
+                "-p",
+                "controller-proc",
+                "-p",
+                "monitor",
+                "--bins",
             ])
             .status()
             .expect("running cargo build");
@@ -73,5 +83,8 @@ pub fn summary(out: &Path) -> serde_json::Value {
 
 /// Trajectory hash of a summary.
 pub fn hash(s: &serde_json::Value) -> String {
-    s["trajectory_hash"].as_str().expect("trajectory_hash").to_owned()
+    s["trajectory_hash"]
+        .as_str()
+        .expect("trajectory_hash")
+        .to_owned()
 }

@@ -62,7 +62,11 @@ fn hash_is_identical_across_repeats_modes_wait_strategies_and_jitter() {
     let d = scratch("hash-seed");
     let mut args = TWO_LEGS.to_vec();
     args.extend_from_slice(&["--set", "run.seed=2"]);
-    assert_ne!(hash(&run_ok(SCENARIO, &d, &args)), base, "the seed must matter");
+    assert_ne!(
+        hash(&run_ok(SCENARIO, &d, &args)),
+        base,
+        "the seed must matter"
+    );
 }
 
 /// Pids of live processes whose command line contains `needle`.
@@ -85,7 +89,14 @@ fn sigkill_of_a_controller_is_reported_by_name_and_the_next_run_is_clean() {
     let d = scratch("sigkill");
     let out = d.join("run");
     let mut child = std::process::Command::new(piezogait_tests::piezogait())
-        .args(["run", SCENARIO, "--out", out.to_str().unwrap(), "--set", "plant.iterations=1000000"])
+        .args([
+            "run",
+            SCENARIO,
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "plant.iterations=1000000",
+        ])
         .stderr(std::process::Stdio::piped())
         .stdout(std::process::Stdio::null())
         .spawn()
@@ -103,7 +114,10 @@ fn sigkill_of_a_controller_is_reported_by_name_and_the_next_run_is_clean() {
         if let Some(p) = found.first() {
             break *p;
         }
-        assert!(start.elapsed() < Duration::from_secs(20), "controller never started");
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "controller never started"
+        );
         std::thread::sleep(Duration::from_millis(5));
     };
     std::thread::sleep(Duration::from_millis(300));
@@ -113,12 +127,26 @@ fn sigkill_of_a_controller_is_reported_by_name_and_the_next_run_is_clean() {
     let took = killed_at.elapsed();
     let mut err = String::new();
     use std::io::Read;
-    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
     assert!(!status.success());
-    assert!(took < Duration::from_secs(1), "launcher took {took:?} to notice");
-    assert!(err.contains("controller-0") && err.contains("SIGKILL"), "{err}");
+    assert!(
+        took < Duration::from_secs(1),
+        "launcher took {took:?} to notice"
+    );
+    assert!(
+        err.contains("controller-0") && err.contains("SIGKILL"),
+        "{err}"
+    );
     assert!(!out.exists(), "no half-written output directory");
-    assert!(pids_with(&needle).is_empty(), "the other processes were stopped");
+    assert!(
+        pids_with(&needle).is_empty(),
+        "the other processes were stopped"
+    );
     let d2 = scratch("after-sigkill");
     let s = run_ok(SCENARIO, &d2, &[]);
     assert_eq!(s["lost_messages"], 0);
@@ -142,7 +170,22 @@ fn two_simultaneous_runs_both_succeed_with_their_own_results() {
     });
     let tb = std::thread::spawn({
         let b = b.clone();
-        move || run_ok(SCENARIO, &b, &["--set", "run.seed=5", "--set", "plant.legs=2", "--set", "plant.noise_sigma=0.01", "--set", "plant.iterations=20"])
+        move || {
+            run_ok(
+                SCENARIO,
+                &b,
+                &[
+                    "--set",
+                    "run.seed=5",
+                    "--set",
+                    "plant.legs=2",
+                    "--set",
+                    "plant.noise_sigma=0.01",
+                    "--set",
+                    "plant.iterations=20",
+                ],
+            )
+        }
     });
     let (sa, sb) = (ta.join().unwrap(), tb.join().unwrap());
     assert_ne!(sa["run_id"], sb["run_id"]);
@@ -160,7 +203,10 @@ fn refused(extra: &[&str], must_name: &str) {
     let o = piezogait_cmd(&args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{extra:?} was accepted");
-    assert!(err.contains(must_name), "error does not name {must_name}: {err}");
+    assert!(
+        err.contains(must_name),
+        "error does not name {must_name}: {err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists(), "output directory left behind for {extra:?}");
 }
@@ -168,9 +214,15 @@ fn refused(extra: &[&str], must_name: &str) {
 #[test]
 fn bad_scenarios_are_refused_naming_the_key_and_leave_nothing() {
     refused(&["--set", "plant.bogus_key=1"], "bogus_key");
-    refused(&["--set", "plant.step_period_s=-0.2"], "plant.step_period_s");
+    refused(
+        &["--set", "plant.step_period_s=-0.2"],
+        "plant.step_period_s",
+    );
     refused(&["--set", "plant.step_period_s=nan"], "plant.step_period_s");
-    refused(&["--set", "controller.open_loop.toggles_s=[0.001, nan]"], "toggles_s");
+    refused(
+        &["--set", "controller.open_loop.toggles_s=[0.001, nan]"],
+        "toggles_s",
+    );
     refused(&["--set", "run.wait=sometimes"], "run.wait");
     let d = scratch("bad-file");
     let f = d.join("bad.toml");

@@ -49,7 +49,11 @@ fn run() -> Result<()> {
     let mut legs = Vec::new();
     let mut keep = Vec::new();
     for leg in run.legs_of(p) {
-        let o = iox::in_stream::<_, Observation>(&node, &names.observations(leg), StreamShape::LOCKSTEP)?;
+        let o = iox::in_stream::<_, Observation>(
+            &node,
+            &names.observations(leg),
+            StreamShape::LOCKSTEP,
+        )?;
         let c = iox::out_stream::<_, Command>(&node, &names.commands(leg), StreamShape::LOCKSTEP)?;
         legs.push(HostedLeg {
             leg,
@@ -59,7 +63,8 @@ fn run() -> Result<()> {
         });
         keep.push((leg, o.factory, c.factory));
     }
-    let status = iox::out_stream::<_, ControllerStatus>(&node, &names.status(p), StreamShape::BULK)?;
+    let status =
+        iox::out_stream::<_, ControllerStatus>(&node, &names.status(p), StreamShape::BULK)?;
     let (f1, doorbell) = iox::doorbell(&node, &names.controller_wake(p))?;
     let (f3, monitor_bell) = iox::bell(&node, &names.monitor_wake())?;
     let (f4, mut monitor_done) = iox::doorbell(&node, &names.monitor_done())?;

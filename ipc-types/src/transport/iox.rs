@@ -166,7 +166,9 @@ pub fn wait_for_notifiers<S: Service>(
     n: usize,
     timeout: Duration,
 ) -> Result<(), TransportError> {
-    wait_until(name, timeout, || factory.dynamic_config().number_of_notifiers() >= n)
+    wait_until(name, timeout, || {
+        factory.dynamic_config().number_of_notifiers() >= n
+    })
 }
 
 fn wait_until(
@@ -189,7 +191,10 @@ fn wait_until(
 
 pub type EventFactory<S> = iceoryx2::service::port_factory::event::PortFactory<S>;
 
-pub fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<EventFactory<S>, TransportError> {
+pub fn open_event<S: Service>(
+    node: &Node<S>,
+    name: &str,
+) -> Result<EventFactory<S>, TransportError> {
     let service_name = ServiceName::new(name).map_err(|e| io(name, e))?;
     node.service_builder(&service_name)
         .event()
@@ -205,7 +210,10 @@ pub struct IoxBell<S: Service> {
 
 impl<S: Service> IoxBell<S> {
     pub fn new(factory: &EventFactory<S>, name: &str) -> Result<Self, TransportError> {
-        let notifier = factory.notifier_builder().create().map_err(|e| io(name, e))?;
+        let notifier = factory
+            .notifier_builder()
+            .create()
+            .map_err(|e| io(name, e))?;
         Ok(IoxBell { notifier })
     }
 }
@@ -225,7 +233,10 @@ pub struct IoxDoorbell<S: Service> {
 
 impl<S: Service> IoxDoorbell<S> {
     pub fn new(factory: &EventFactory<S>, name: &str) -> Result<Self, TransportError> {
-        let listener = factory.listener_builder().create().map_err(|e| io(name, e))?;
+        let listener = factory
+            .listener_builder()
+            .create()
+            .map_err(|e| io(name, e))?;
         Ok(IoxDoorbell { listener })
     }
 }
@@ -275,20 +286,20 @@ pub fn in_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySen
 }
 
 /// A bell ringing the event service `name`.
-pub fn bell<S: Service>(node: &Node<S>, name: &str) -> Result<(EventFactory<S>, Box<dyn Bell>), TransportError>
-where
-    S: 'static,
-{
+pub fn bell<S: Service + 'static>(
+    node: &Node<S>,
+    name: &str,
+) -> Result<(EventFactory<S>, Box<dyn Bell>), TransportError> {
     let f = open_event(node, name)?;
     let b = IoxBell::new(&f, name)?;
     Ok((f, Box::new(b)))
 }
 
 /// The doorbell of the event service `name`.
-pub fn doorbell<S: Service>(node: &Node<S>, name: &str) -> Result<(EventFactory<S>, Box<dyn Doorbell>), TransportError>
-where
-    S: 'static,
-{
+pub fn doorbell<S: Service + 'static>(
+    node: &Node<S>,
+    name: &str,
+) -> Result<(EventFactory<S>, Box<dyn Doorbell>), TransportError> {
     let f = open_event(node, name)?;
     let d = IoxDoorbell::new(&f, name)?;
     Ok((f, Box::new(d)))
@@ -296,7 +307,11 @@ where
 
 /// Blocks until the monitor rings `monitor/done` (see [`super::await_ring`]).
 pub fn await_monitor(done: &mut dyn Doorbell, timeout: Duration) -> Result<(), TransportError> {
-    super::await_ring(done, "the monitor's confirmation that it read every message", timeout)
+    super::await_ring(
+        done,
+        "the monitor's confirmation that it read every message",
+        timeout,
+    )
 }
 
 /// Removes what dead nodes (e.g. a SIGKILLed process) left in shared memory. Returns how many

@@ -249,7 +249,11 @@ pub fn idle(
 /// Waits until `bell` rings once, or fails after `timeout`. Used at the end of a run: a
 /// process that published to the monitor stays alive until the monitor confirms it has read
 /// everything (an iceoryx2 publisher's unread samples go away with it).
-pub fn await_ring(bell: &mut dyn Doorbell, what: &str, timeout: Duration) -> Result<(), TransportError> {
+pub fn await_ring(
+    bell: &mut dyn Doorbell,
+    what: &str,
+    timeout: Duration,
+) -> Result<(), TransportError> {
     let start = Instant::now();
     loop {
         let waited = start.elapsed();
@@ -259,10 +263,12 @@ pub fn await_ring(bell: &mut dyn Doorbell, what: &str, timeout: Duration) -> Res
                 waited,
             });
         }
-        let rung = bell.wait(timeout - waited).map_err(|detail| TransportError::Io {
-            stream: what.to_owned(),
-            detail,
-        })?;
+        let rung = bell
+            .wait(timeout - waited)
+            .map_err(|detail| TransportError::Io {
+                stream: what.to_owned(),
+                detail,
+            })?;
         if rung {
             return Ok(());
         }
@@ -339,6 +345,9 @@ mod tests {
     fn other_protocol_version_is_refused() {
         let mut s = stream(vec![obs(0, PROTOCOL_VERSION + 1)]);
         let e = s.try_recv().unwrap_err().to_string();
-        assert!(e.contains("protocol version 2") && e.contains("test/obs"), "{e}");
+        assert!(
+            e.contains("protocol version 2") && e.contains("test/obs"),
+            "{e}"
+        );
     }
 }

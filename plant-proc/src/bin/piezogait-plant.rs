@@ -7,10 +7,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
+use iceoryx2::prelude::ipc;
 use ipc_types::services::RunServices;
 use ipc_types::transport::iox::{self, StreamShape};
 use ipc_types::{Command, EndOfRun, Observation, PowerBatch};
-use iceoryx2::prelude::ipc;
 use plant_proc::barrier::PlantPorts;
 use plant_proc::host::{PlantHost, build_lockstep, summarize, write_truth};
 
@@ -48,8 +48,16 @@ fn run() -> Result<()> {
     let mut obs = Vec::new();
     let mut cmd = Vec::new();
     for leg in 0..run.legs {
-        obs.push(iox::out_stream::<_, Observation>(&node, &names.observations(leg), StreamShape::LOCKSTEP)?);
-        cmd.push(iox::in_stream::<_, Command>(&node, &names.commands(leg), StreamShape::LOCKSTEP)?);
+        obs.push(iox::out_stream::<_, Observation>(
+            &node,
+            &names.observations(leg),
+            StreamShape::LOCKSTEP,
+        )?);
+        cmd.push(iox::in_stream::<_, Command>(
+            &node,
+            &names.commands(leg),
+            StreamShape::LOCKSTEP,
+        )?);
     }
     let power = iox::out_stream::<_, PowerBatch>(&node, &names.power(), StreamShape::BULK)?;
     let end = iox::out_stream::<_, EndOfRun>(&node, &names.end_of_run(), StreamShape::LOCKSTEP)?;
@@ -91,6 +99,15 @@ fn run() -> Result<()> {
     let summary = summarize(&report, run.legs);
     write_truth(&out, &report.truth).context("writing the plant's CSVs")?;
     std::fs::write(out.join("plant.json"), serde_json::to_vec_pretty(&summary)?)?;
-    drop((obs_f, cmd_f, power.factory, end.factory, keep_events, f1, f2, f3));
+    drop((
+        obs_f,
+        cmd_f,
+        power.factory,
+        end.factory,
+        keep_events,
+        f1,
+        f2,
+        f3,
+    ));
     Ok(())
 }
