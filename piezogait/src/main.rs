@@ -7,9 +7,11 @@ mod iterations;
 mod launch;
 mod probe;
 mod procs;
+mod progress;
 mod scenario;
 mod shipped;
 mod summary;
+mod sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -70,6 +72,8 @@ fails."
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Monte Carlo: N seeded co-simulations of one scenario, summarised in sweep.json.
+    Sweep(sweep::SweepArgs),
     /// Print the noise-free output of a joint preset under an on-off schedule, as JSON.
     Probe(probe::ProbeArgs),
     /// Benchmarks (reported, never asserted in tests).
@@ -118,6 +122,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
             Ok(())
         }
         Cmd::Probe(args) => probe::run(&args),
+        Cmd::Sweep(args) => sweep::sweep(&args),
         Cmd::Bench(b) => bench::run(&b),
         Cmd::Scenarios => {
             for (name, text) in shipped::ALL {

@@ -148,6 +148,17 @@ impl Scenario {
         }
     }
 
+    /// The controller's reference r (output units), if it has one.
+    pub fn reference(&self) -> Option<f64> {
+        let c = &self.controller;
+        match c.kind {
+            ControllerKind::Ha => Some(c.ha.r),
+            ControllerKind::Saa => Some(c.saa.r),
+            ControllerKind::Lqg | ControllerKind::Pwm => Some(c.lqg.r),
+            ControllerKind::OpenLoop => c.open_loop.r,
+        }
+    }
+
     /// The nominal model of the scenario's joint, for the controllers.
     pub fn nominal(&self) -> NominalWire {
         let p = self.plant.preset().expect("validated");

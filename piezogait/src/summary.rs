@@ -77,6 +77,11 @@ pub fn merge(
                 let per = p.edges as f64 / p.iterations.max(1) as f64;
                 v["switches_per_iteration"] = json!(per);
                 v["samples"] = json!(p.samples);
+                if let (Some(t), Some(r)) = (&p.truth_final, s.reference()) {
+                    // The plant's ground truth at the probe instant of the last iteration.
+                    v["truth_final"] = json!(t);
+                    v["final_error_true"] = json!((t[0] - r).abs());
+                }
             }
             v
         })

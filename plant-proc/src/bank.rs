@@ -10,12 +10,15 @@ pub trait PlantBody {
     fn joints_per_leg(&self) -> usize;
     fn u_max_v(&self, leg: usize, joint: usize) -> f64;
     /// Advances every joint from `from_ns` to `to_ns` under `drives` (indexed
-    /// `leg * joints_per_leg + joint`), reporting the edges crossed.
+    /// `leg * joints_per_leg + joint`), reporting the edges crossed. Past `horizon_ns[leg]`
+    /// nothing will observe the leg before it is reset, so its physics may be skipped (the
+    /// drive still runs: its edges cost energy).
     fn advance(
         &mut self,
         from_ns: u64,
         to_ns: u64,
         drives: &mut [JointDrive],
+        horizon_ns: &[u64],
         events: &mut dyn FnMut(usize, DriveEvent),
     );
     /// Noise-free output C·x of one joint now.
@@ -64,16 +67,19 @@ impl PlantBody for JointBank {
         from_ns: u64,
         to_ns: u64,
         drives: &mut [JointDrive],
+        horizon_ns: &[u64],
         events: &mut dyn FnMut(usize, DriveEvent),
     ) {
         for (i, drive) in drives.iter_mut().enumerate() {
             let (plant, state) = (&self.plants[i], &mut self.states[i]);
+            let mid = horizon_ns[i / self.joints_per_leg].clamp(from_ns, to_ns);
             drive.run(
                 from_ns,
-                to_ns,
+                mid,
                 |u, dt| plant.advance(state, u, dt),
                 |e| events(i, e),
             );
+            drive.run(mid, to_ns, |_, _| {}, |e| events(i, e));
         }
     }
 

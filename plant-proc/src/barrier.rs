@@ -61,6 +61,10 @@ pub struct Timeline {
     pub leg_offset_ns: Vec<u64>,
     /// Reset each joint to rest at each iteration start (3.8).
     pub reset_each_iteration: bool,
+    /// Ground-truth probe: record every joint's noise-free output this long after each
+    /// iteration start. Not a measurement: no rendezvous, no sensing energy, nothing a
+    /// controller sees; it lets reports judge a run whose sensing is off.
+    pub truth_probe_ns: Option<u64>,
 }
 
 /// What the plant reports at the end.
@@ -85,6 +89,7 @@ struct LegClock {
     count: u32,
     measure: bool,
     next_sample: u32,
+    probed: bool,
     done: bool,
 }
 
@@ -173,6 +178,7 @@ impl<B: PlantBody> Lockstep<B> {
                 count: 0,
                 measure: true,
                 next_sample: 0,
+                probed: false,
                 done: false,
             };
             legs
@@ -236,6 +242,35 @@ impl<B: PlantBody> Lockstep<B> {
         }
     }
 
+    /// The pending ground-truth probe of `leg`, if any.
+    fn probe_of(&self, leg: usize) -> Option<u64> {
+        let c = &self.clocks[leg];
+        let p = self.timeline.truth_probe_ns?;
+        (c.iteration > 0 && !c.probed && !c.done && p < self.timeline.period_ns)
+            .then_some(c.iter_start_ns + p)
+    }
+
+    /// Takes every probe due at or before the next rendezvous `t`.
+    fn take_probes(&mut self, t: u64) {
+        let legs = self.body.legs();
+        while let Some(tp) = (0..legs)
+            .filter_map(|l| self.probe_of(l))
+            .filter(|&tp| tp <= t)
+            .min()
+        {
+            self.advance_to(tp);
+            for leg in 0..legs {
+                if self.probe_of(leg) == Some(tp) {
+                    let y = (0..self.body.joints_per_leg())
+                        .map(|j| self.body.output(leg, j))
+                        .collect();
+                    self.truth.probe(leg, self.clocks[leg].iteration, tp, y);
+                    self.clocks[leg].probed = true;
+                }
+            }
+        }
+    }
+
     /// Runs the whole scenario.
     pub fn run(mut self, ports: &mut PlantPorts) -> Result<PlantReport, LockstepError> {
         let legs = self.body.legs();
@@ -247,6 +282,7 @@ impl<B: PlantBody> Lockstep<B> {
             .map(|(t, _)| t)
             .min()
         {
+            self.take_probes(t);
             due.clear();
             due.extend(
                 (0..legs).filter_map(|l| self.next_of(l).filter(|n| n.0 == t).map(|n| (l, n.1))),
@@ -276,14 +312,32 @@ impl<B: PlantBody> Lockstep<B> {
         self.finish(ports, rtt)
     }
 
+    /// Until when a leg's state can still be observed in its current iteration: its last
+    /// sample and its truth probe. With resets (3.8) nothing after that matters.
+    fn horizon(&self, leg: usize) -> u64 {
+        if !self.timeline.reset_each_iteration {
+            return u64::MAX;
+        }
+        let c = &self.clocks[leg];
+        if c.iteration == 0 {
+            return 0;
+        }
+        let last_sample = (c.count > 0)
+            .then(|| c.iter_start_ns + c.first_ns + u64::from(c.count - 1) * c.period_ns);
+        let probe = self.timeline.truth_probe_ns.map(|p| c.iter_start_ns + p);
+        last_sample.max(probe).unwrap_or(c.iter_start_ns)
+    }
+
     fn advance_to(&mut self, t: u64) {
         let from = self.now_ns;
         if t > from {
+            let horizons: Vec<u64> = (0..self.body.legs()).map(|l| self.horizon(l)).collect();
             let truth = &mut self.truth;
             let jpl = self.body.joints_per_leg();
-            self.body.advance(from, t, &mut self.drives, &mut |i, e| {
-                truth.drive(i / jpl, i % jpl, e)
-            });
+            self.body
+                .advance(from, t, &mut self.drives, &horizons, &mut |i, e| {
+                    truth.drive(i / jpl, i % jpl, e)
+                });
             self.now_ns = t;
         }
     }
@@ -461,6 +515,7 @@ impl<B: PlantBody> Lockstep<B> {
             count,
             measure: cmd.sample_measure != 0,
             next_sample: 0,
+            probed: false,
             done: false,
         };
         Ok(())

@@ -72,6 +72,10 @@ pub struct PlantConfig {
     pub noise_sigma: f64,
     #[serde(default)]
     pub sensor_circuit: Option<SensorCircuit>,
+    /// Record the noise-free output this long after each iteration start (s), for reports
+    /// (`truth.csv`, `legs[].truth_final`); not a measurement. Must lie in (0, step_period_s).
+    #[serde(default)]
+    pub truth_probe_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -173,6 +177,15 @@ impl PlantConfig {
             1e3,
             "output units",
         )?;
+        if let Some(p) = self.truth_probe_s {
+            check_range(
+                "plant.truth_probe_s",
+                p,
+                1e-9,
+                self.step_period_s * (1.0 - 1e-9),
+                "s",
+            )?;
+        }
         match (self.noise_model, &self.sensor_circuit) {
             (NoiseModel::Circuit, None) => {
                 return Err(field_error(

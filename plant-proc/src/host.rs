@@ -65,6 +65,7 @@ pub fn build_lockstep(
         period_ns: (plant.step_period_s * 1e9).round() as u64,
         leg_offset_ns: vec![0; run.legs],
         reset_each_iteration: plant.reset_each_iteration,
+        truth_probe_ns: plant.truth_probe_s.map(|s| (s * 1e9).round() as u64),
     };
     Ok(
         Lockstep::new(bank, noise, timeline, run.wait_mode(), run.timeout())
@@ -100,6 +101,8 @@ pub struct PlantLeg {
     pub iterations: u64,
     pub edges: usize,
     pub samples: usize,
+    /// Ground-truth probe of the last iteration (joint outputs), if the scenario asked.
+    pub truth_final: Option<Vec<f64>>,
 }
 
 pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
@@ -121,6 +124,13 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
                 .iter()
                 .filter(|e| e.leg as usize == l)
                 .count(),
+            truth_final: r
+                .truth
+                .probes
+                .iter()
+                .rev()
+                .find(|p| p.0 as usize == l)
+                .map(|p| p.3.clone()),
         })
         .collect();
     PlantSummary {
@@ -178,6 +188,17 @@ pub fn write_truth(dir: &Path, t: &Truth) -> std::io::Result<()> {
             s.truth,
             s.measured
         )?;
+    }
+    f.flush()?;
+    if t.probes.is_empty() {
+        return Ok(());
+    }
+    let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("truth.csv"))?);
+    writeln!(f, "time_s,leg,iteration,joint,truth")?;
+    for (leg, it, t_ns, ys) in &t.probes {
+        for (j, y) in ys.iter().enumerate() {
+            writeln!(f, "{:.12e},{leg},{it},{j},{y:.12e}", *t_ns as f64 * 1e-9)?;
+        }
     }
     f.flush()
 }

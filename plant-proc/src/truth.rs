@@ -45,6 +45,8 @@ pub struct Truth {
     pub samples: Vec<SampleRecord>,
     /// (leg, iteration, end time ns).
     pub iteration_ends: Vec<(u32, u64, u64)>,
+    /// Ground-truth probes: (leg, iteration, time ns, noise-free output per joint).
+    pub probes: Vec<(u32, u64, u64, Vec<f64>)>,
 }
 
 /// Collects truth and cuts it into [`PowerBatch`]es.
@@ -131,6 +133,10 @@ impl PowerTruth {
             t_ns as f64 * 1e-9,
             period_s,
         );
+    }
+
+    pub fn probe(&mut self, leg: usize, iteration: u64, t_ns: u64, y: Vec<f64>) {
+        self.truth.probes.push((leg as u32, iteration, t_ns, y));
     }
 
     pub fn iteration_end(&mut self, leg: usize, iteration: u64, t_ns: u64) {

@@ -28,6 +28,7 @@ fn run(
         period_ns: 5_000_000,
         leg_offset_ns: vec![0],
         reset_each_iteration: true,
+        truth_probe_ns: Some(2_000_000),
     };
     let ls = Lockstep::new(
         bank,
@@ -119,6 +120,9 @@ fn samples_are_taken_exactly_at_the_requested_instants_from_rest() {
     // 4 edges per iteration, one rendezvous per start, sample and the shutdown.
     assert_eq!(r.truth.edges.len(), 12);
     assert_eq!(r.rendezvous, 7);
+    // The ground-truth probe at the same instant sees the same noise-free output.
+    assert_eq!(r.truth.probes.len(), 3);
+    assert_eq!(r.truth.probes[2].3[0].to_bits(), s[2].truth.to_bits());
 }
 
 #[test]

@@ -1,0 +1,263 @@
+//! `piezogait sweep`: N seeded co-simulations of one scenario (uncertainty draws and noise
+//! change with the seed), two at a time, summarised in `sweep.json`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use serde::Serialize;
+use serde_json::json;
+
+use crate::launch::{RunOptions, run};
+use crate::shipped;
+
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Each seed is a full co-simulation (real processes unless --in-process) \
+with run.seed = first-seed + i. Per seed it reports iterations_to_converge (the controller's \
+own criterion), first_within (first iteration whose error is within --tolerance: the plant's \
+noise-free truth probe when the scenario sets plant.truth_probe_s, else the measured error), \
+final_error and whether it ended within tolerance.\n\nExample: 100 SAA runs of 300 motions, \
+plain SPSA:\n  piezogait sweep saa-mems --seeds 100 --set plant.iterations=300 --set \
+controller.saa.variant=plain"
+)]
+pub struct SweepArgs {
+    /// A scenario file or shipped scenario name.
+    scenario: String,
+    /// Number of seeds.
+    #[arg(long)]
+    seeds: u64,
+    /// First seed.
+    #[arg(long, default_value_t = 1)]
+    first_seed: u64,
+    /// Scenario overrides, as for `run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Error tolerance for first_within and fraction_end_within (output units).
+    #[arg(long, default_value_t = 0.01)]
+    tolerance: f64,
+    /// Runs at once (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Threads instead of processes (same results, less start-up cost).
+    #[arg(long)]
+    in_process: bool,
+    /// Output directory for sweep.json (default out/sweep-<scenario>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SeedResult {
+    pub seed: u64,
+    pub leg: u64,
+    pub iterations_to_converge: Option<u64>,
+    pub first_within: Option<u64>,
+    pub final_error: Option<f64>,
+    pub end_within: bool,
+    pub measurements_used: u64,
+    pub trajectory_hash: String,
+}
+
+fn percentile(sorted: &[u64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    // Nearest-rank percentile.
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    Some(sorted[rank - 1] as f64)
+}
+
+fn median(sorted: &[u64]) -> Option<f64> {
+    let n = sorted.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(sorted[n / 2] as f64),
+        _ => Some((sorted[n / 2 - 1] + sorted[n / 2]) as f64 / 2.0),
+    }
+}
+
+/// First iteration whose error is within `tol`, from truth.csv (probe) or iterations.csv.
+fn first_within(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Option<u64> {
+    if let (Ok(text), Some(r)) = (std::fs::read_to_string(dir.join("truth.csv")), r) {
+        return text.lines().skip(1).find_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let (lg, it, y) = (
+                f[1].parse::<u64>().ok()?,
+                f[2].parse::<u64>().ok()?,
+                f[4].parse::<f64>().ok()?,
+            );
+            (lg == leg && (y - r).abs() <= tol).then_some(it)
+        });
+    }
+    let text = std::fs::read_to_string(dir.join("iterations.csv")).ok()?;
+    text.lines().skip(1).find_map(|l| {
+        let f: Vec<&str> = l.split(',').collect();
+        let (lg, it, e) = (
+            f[0].parse::<u64>().ok()?,
+            f[3].parse::<u64>().ok()?,
+            f[5].parse::<f64>().ok()?,
+        );
+        (lg == leg && e <= tol).then_some(it)
+    })
+}
+
+pub fn sweep(a: &SweepArgs) -> Result<()> {
+    if a.seeds == 0 || a.seeds > 100_000 {
+        bail!("--seeds {}: allowed 1..=100000", a.seeds);
+    }
+    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
+        bail!("--tolerance {}: allowed a finite number > 0", a.tolerance);
+    }
+    let base = shipped::load(&a.scenario, &a.sets)?;
+    let r = base.reference();
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", base.name)));
+    let scratch = std::env::temp_dir().join(format!("piezogait-sweep-{}", std::process::id()));
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
+        .max(1);
+    let next = AtomicU64::new(0);
+    let results = Mutex::new(Vec::new());
+    let failures = Mutex::new(Vec::new());
+    let bar = crate::progress::bar(a.seeds, "seeds");
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= a.seeds {
+                        break;
+                    }
+                    let seed = a.first_seed + i;
+                    match one_seed(a, seed, r, &scratch) {
+                        Ok(mut rs) => results.lock().unwrap().append(&mut rs),
+                        Err(e) => failures.lock().unwrap().push(format!("seed {seed}: {e:#}")),
+                    }
+                    bar.inc(1);
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let _ = std::fs::remove_dir_all(&scratch);
+    let failures = failures.into_inner().unwrap();
+    if !failures.is_empty() {
+        bail!(
+            "{} of {} runs failed:\n{}",
+            failures.len(),
+            a.seeds,
+            failures.join("\n")
+        );
+    }
+    let mut results = results.into_inner().unwrap();
+    results.sort_by_key(|r| (r.seed, r.leg));
+    let report = aggregate(&base.name, a, &results);
+    std::fs::create_dir_all(&out)?;
+    let path = out.join("sweep.json");
+    std::fs::write(&path, serde_json::to_vec_pretty(&report)?)?;
+    let g = &report["aggregate"];
+    println!(
+        "{} × {} seeds: converged {:.0}%, end within {} {:.0}%; iterations to converge median {} p90 {}; first within median {} p90 {}",
+        base.name,
+        a.seeds,
+        g["fraction_converged"].as_f64().unwrap_or(0.0) * 100.0,
+        a.tolerance,
+        g["fraction_end_within"].as_f64().unwrap_or(0.0) * 100.0,
+        g["median"],
+        g["p90"],
+        g["first_within_median"],
+        g["first_within_p90"]
+    );
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+fn one_seed(a: &SweepArgs, seed: u64, r: Option<f64>, scratch: &Path) -> Result<Vec<SeedResult>> {
+    let mut sets = a.sets.clone();
+    sets.push(format!("run.seed={seed}"));
+    let s = shipped::load(&a.scenario, &sets)?;
+    let dir = scratch.join(format!("seed-{seed}"));
+    let res = run(
+        &s,
+        &RunOptions {
+            out: dir.clone(),
+            in_process: a.in_process,
+            jitter_us: 0,
+        },
+    )?;
+    let legs = res.summary["legs"].as_array().context("summary has legs")?;
+    let out = legs
+        .iter()
+        .map(|l| {
+            let leg = l["leg"].as_u64().unwrap_or(0);
+            let final_error = l["final_error_true"]
+                .as_f64()
+                .or_else(|| l["final_error"].as_f64());
+            SeedResult {
+                seed,
+                leg,
+                iterations_to_converge: l["iterations_to_converge"].as_u64(),
+                first_within: first_within(&dir, leg, r, a.tolerance),
+                final_error,
+                end_within: final_error.is_some_and(|e| e <= a.tolerance),
+                measurements_used: l["measurements_used"].as_u64().unwrap_or(0),
+                trajectory_hash: res.summary["trajectory_hash"]
+                    .as_str()
+                    .unwrap_or("")
+                    .to_owned(),
+            }
+        })
+        .collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(out)
+}
+
+fn aggregate(name: &str, a: &SweepArgs, rs: &[SeedResult]) -> serde_json::Value {
+    let n = rs.len().max(1) as f64;
+    let mut conv: Vec<u64> = rs.iter().filter_map(|r| r.iterations_to_converge).collect();
+    conv.sort_unstable();
+    let mut first: Vec<u64> = rs.iter().filter_map(|r| r.first_within).collect();
+    first.sort_unstable();
+    let mut meas: Vec<u64> = rs.iter().map(|r| r.measurements_used).collect();
+    meas.sort_unstable();
+    json!({
+        "scenario": name,
+        "seeds": a.seeds,
+        "first_seed": a.first_seed,
+        "overrides": a.sets,
+        "tolerance": a.tolerance,
+        "mode": if a.in_process { "in-process" } else { "multi-process" },
+        "runs": rs,
+        "aggregate": {
+            "median": median(&conv),
+            "p90": percentile(&conv, 0.9),
+            "fraction_converged": conv.len() as f64 / n,
+            "fraction_end_within": rs.iter().filter(|r| r.end_within).count() as f64 / n,
+            "first_within_median": median(&first),
+            "first_within_p90": percentile(&first, 0.9),
+            "fraction_reached": first.len() as f64 / n,
+            "measurements_median": median(&meas),
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_are_nearest_rank() {
+        let v: Vec<u64> = (1..=10).collect();
+        assert_eq!(median(&v), Some(5.5));
+        assert_eq!(percentile(&v, 0.9), Some(9.0));
+        assert_eq!(percentile(&v, 1.0), Some(10.0));
+        assert_eq!(median(&[]), None);
+        assert_eq!(median(&[3]), Some(3.0));
+    }
+}
