@@ -91,4 +91,17 @@ pub trait JointController: Send {
     /// Switching instants of the current schedule (seconds after iteration start), for
     /// `iterations.csv`. Empty for analog controllers.
     fn schedule_s(&self) -> Vec<f64>;
+    /// The feedback gains of a model-based baseline (LQG, PWM), for reports.
+    fn gains(&self) -> Option<Gains> {
+        None
+    }
+}
+
+/// LQR gain K (convention u = u_ss − K·(x̂ − x_ss), normalised input u = V/u_max; the last
+/// entry belongs to the input-disturbance state when the design has one) and steady-state
+/// Kalman gain L in filter form x̂ = x̂⁻ + L·(y − C·x̂⁻).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Gains {
+    pub lqr: Vec<f64>,
+    pub kalman: Vec<f64>,
 }

@@ -83,6 +83,10 @@ pub struct LegResult {
     pub samples_per_iteration: u32,
     pub measurements_used: u64,
     pub compute_ns: ComputeNs,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lqr_gain: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kalman_gain: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -114,6 +118,8 @@ pub fn leg_result(o: &LegOutcome) -> LegResult {
             .iter()
             .map(|r| u64::from(r.report.measurements))
             .sum(),
+        lqr_gain: o.gains.as_ref().map(|g| g.lqr.clone()),
+        kalman_gain: o.gains.as_ref().map(|g| g.kalman.clone()),
         compute_ns: ComputeNs {
             p50: o.compute_ns.value_at_quantile(0.5),
             max: o.compute_ns.max(),

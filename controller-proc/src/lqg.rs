@@ -515,4 +515,11 @@ impl JointController for LqgController {
     fn schedule_s(&self) -> Vec<f64> {
         Vec::new()
     }
+
+    fn gains(&self) -> Option<crate::api::Gains> {
+        Some(crate::api::Gains {
+            lqr: self.lqr_gain(),
+            kalman: self.kalman_gain(),
+        })
+    }
 }

@@ -205,4 +205,8 @@ impl JointController for PwmController {
     fn schedule_s(&self) -> Vec<f64> {
         self.schedule.clone()
     }
+
+    fn gains(&self) -> Option<crate::api::Gains> {
+        self.lqg.gains()
+    }
 }

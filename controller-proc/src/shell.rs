@@ -77,6 +77,8 @@ pub struct LegOutcome {
     pub controllers: Vec<&'static str>,
     pub iterations: Vec<IterationRecord>,
     pub compute_ns: Histogram<u64>,
+    /// Gains of joint 0's controller, if model-based.
+    pub gains: Option<crate::api::Gains>,
     pub samples_last_iteration: u32,
 }
 
@@ -177,6 +179,7 @@ pub fn serve(
         .map(|(l, s)| LegOutcome {
             leg: l.leg,
             controllers: l.joints.iter().map(|c| c.kind()).collect(),
+            gains: l.joints.first().and_then(|c| c.gains()),
             samples_last_iteration: s.samples,
             iterations: s.records,
             compute_ns: s.compute,
