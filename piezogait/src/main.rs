@@ -2,6 +2,7 @@
 //! control, as real processes over iceoryx2 in deterministic lockstep.
 
 mod bench;
+mod compare;
 mod inproc;
 mod iterations;
 mod launch;
@@ -72,6 +73,8 @@ fails."
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Table 5.1 / 5.2 from real co-simulations: LQG vs PWM vs on-off, power and energy.
+    Compare(compare::CompareArgs),
     /// Monte Carlo: N seeded co-simulations of one scenario, summarised in sweep.json.
     Sweep(sweep::SweepArgs),
     /// Print the noise-free output of a joint preset under an on-off schedule, as JSON.
@@ -123,6 +126,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         }
         Cmd::Probe(args) => probe::run(&args),
         Cmd::Sweep(args) => sweep::sweep(&args),
+        Cmd::Compare(args) => compare::compare(&args),
         Cmd::Bench(b) => bench::run(&b),
         Cmd::Scenarios => {
             for (name, text) in shipped::ALL {

@@ -1,0 +1,297 @@
+//! `piezogait compare macro-testbed|mems-leg`: the analogue of Table 5.1 / 5.2 from real
+//! co-simulations of the LQG, PWM and on-off (HA or SAA) scenarios, with sensing off after
+//! convergence (§5.1). Every number comes from the runs and the power models.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use plotters::prelude::*;
+use serde::Serialize;
+
+use crate::launch::{RunOptions, run};
+use crate::shipped;
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Case {
+    /// Table 5.1: macro-testbed (3.31), LQG vs PWM (5 kHz) vs HA, energy through 20 motions.
+    MacroTestbed,
+    /// Table 5.2: mems-leg (3.58), LQG vs PWM (37 kHz) vs SAA, energy through 100 motions.
+    MemsLeg,
+}
+
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Writes compare-<case>.json, .csv, .md, and a bar chart (.png, .svg) \
+into --out. Sensing power counts only while a controller samples: LQG and PWM replay their \
+first iteration open-loop afterwards, HA and SAA stop sampling once converged (§5.1)."
+)]
+pub struct CompareArgs {
+    #[arg(value_enum)]
+    case: Case,
+    /// Output directory (default out/compare).
+    #[arg(long, default_value = "out/compare")]
+    out: PathBuf,
+    /// Scenario overrides applied to all three runs (e.g. run.seed=3).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+/// One column of the table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub controller: String,
+    pub scenario: String,
+    pub sample_period_ms: f64,
+    pub switches_per_iteration: f64,
+    pub position_error: f64,
+    pub sensing_uw: f64,
+    /// The sensing circuit's power while it runs at the controller's sample period (2.31):
+    /// what Tables 5.1/5.2 list as sensing power.
+    pub sensing_while_on_uw: f64,
+    pub driving_uw: f64,
+    pub actuator_uw: f64,
+    pub total_uw: f64,
+    /// Energy through the last motion (the 20th or 100th), µJ.
+    pub energy_uj: f64,
+    pub iterations: u64,
+    pub trajectory_hash: String,
+}
+
+fn first_sample_period_ms(dir: &Path) -> f64 {
+    std::fs::read_to_string(dir.join("samples.csv"))
+        .ok()
+        .and_then(|t| t.lines().nth(1).map(str::to_owned))
+        .and_then(|l| l.split(',').nth(3).and_then(|v| v.parse::<f64>().ok()))
+        .map_or(f64::NAN, |s| s * 1e3)
+}
+
+fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Result<Row> {
+    let mut sets = sets.to_vec();
+    sets.push(format!("plant.iterations={iterations}"));
+    let s = shipped::load(scenario, &sets)?;
+    let dir = scratch.join(scenario);
+    let r = run(
+        &s,
+        &RunOptions {
+            out: dir.clone(),
+            in_process: false,
+            jitter_us: 0,
+        },
+    )?;
+    let sum = &r.summary;
+    let leg = &sum["legs"][0];
+    let p = &sum["power"]["components_uw"];
+    let through = &sum["power"]["legs"][0]["energy_through_iteration_uj"];
+    let energy = through
+        .as_array()
+        .and_then(|a| a.get(iterations as usize - 1))
+        .and_then(|e| e["total"].as_f64())
+        .context("energy through the last iteration")?;
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let ts_ms = first_sample_period_ms(&dir);
+    Ok(Row {
+        sensing_while_on_uw: s.monitor.sensing_model().power_w(ts_ms * 1e-3) * 1e6,
+        controller: s.controller_kind().to_owned(),
+        scenario: scenario.to_owned(),
+        sample_period_ms: ts_ms,
+        switches_per_iteration: f(&leg["switches_per_iteration"]),
+        position_error: leg["final_error_true"]
+            .as_f64()
+            .or_else(|| leg["final_error"].as_f64())
+            .unwrap_or(f64::NAN),
+        sensing_uw: f(&p["sensing"]),
+        driving_uw: f(&p["driving"]),
+        actuator_uw: f(&p["actuator"]),
+        total_uw: f(&p["total"]),
+        energy_uj: energy,
+        iterations,
+        trajectory_hash: sum["trajectory_hash"].as_str().unwrap_or("").to_owned(),
+    })
+}
+
+pub fn compare(a: &CompareArgs) -> Result<()> {
+    let (name, scenarios, iterations, table) = match a.case {
+        Case::MacroTestbed => (
+            "macro-testbed",
+            ["lqg-macro", "pwm-macro", "ha-macro"],
+            20,
+            "5.1",
+        ),
+        Case::MemsLeg => ("mems-leg", ["lqg-mems", "pwm-mems", "saa-mems"], 100, "5.2"),
+    };
+    let scratch = std::env::temp_dir().join(format!("piezogait-compare-{}", std::process::id()));
+    let bar = crate::progress::bar(3, "runs");
+    let mut rows = Vec::new();
+    for s in scenarios {
+        rows.push(one(s, iterations, &a.sets, &scratch).with_context(|| format!("running {s}"))?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let _ = std::fs::remove_dir_all(&scratch);
+    std::fs::create_dir_all(&a.out)?;
+    let stem = a.out.join(format!("compare-{name}"));
+    let md = markdown(name, table, iterations, &rows);
+    print!("{md}");
+    std::fs::write(stem.with_extension("md"), &md)?;
+    std::fs::write(stem.with_extension("csv"), csv(&rows))?;
+    std::fs::write(
+        stem.with_extension("json"),
+        serde_json::to_vec_pretty(&rows)?,
+    )?;
+    chart(&stem.with_extension("svg"), name, &rows, true)?;
+    chart(&stem.with_extension("png"), name, &rows, false)?;
+    println!("wrote {}.{{md,csv,json,svg,png}}", stem.display());
+    Ok(())
+}
+
+fn markdown(name: &str, table: &str, n: u64, rows: &[Row]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "### {name}: analogue of Table {table} (from co-simulation)\n"
+    );
+    let head: Vec<&str> = rows.iter().map(|r| r.controller.as_str()).collect();
+    let _ = writeln!(s, "| | {} |", head.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(rows.len()));
+    let line = |s: &mut String, label: &str, f: &dyn Fn(&Row) -> String| {
+        let cells: Vec<String> = rows.iter().map(f).collect();
+        let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
+    };
+    line(&mut s, "sampling period (ms)", &|r| {
+        format!("{:.1}", r.sample_period_ms)
+    });
+    line(&mut s, "switches per iteration", &|r| {
+        format!("{:.1}", r.switches_per_iteration)
+    });
+    line(&mut s, "position error", &|r| {
+        format!("{:.4}", r.position_error)
+    });
+    line(&mut s, "sensing circuit while on (µW), (2.31)", &|r| {
+        format!("{:.0}", r.sensing_while_on_uw)
+    });
+    line(&mut s, "sensing, run average (µW)", &|r| {
+        format!("{:.1}", r.sensing_uw)
+    });
+    line(&mut s, "driving (µW)", &|r| format!("{:.2}", r.driving_uw));
+    line(&mut s, "actuator (µW)", &|r| {
+        format!("{:.2}", r.actuator_uw)
+    });
+    line(&mut s, "total, run average (µW)", &|r| {
+        format!("{:.1}", r.total_uw)
+    });
+    line(&mut s, &format!("energy through motion {n} (µJ)"), &|r| {
+        format!("{:.1}", r.energy_uj)
+    });
+    s
+}
+
+fn csv(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "controller,scenario,sample_period_ms,switches_per_iteration,position_error,sensing_uw,sensing_while_on_uw,driving_uw,actuator_uw,total_uw,energy_uj,iterations,trajectory_hash\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.controller,
+            r.scenario,
+            r.sample_period_ms,
+            r.switches_per_iteration,
+            r.position_error,
+            r.sensing_uw,
+            r.sensing_while_on_uw,
+            r.driving_uw,
+            r.actuator_uw,
+            r.total_uw,
+            r.energy_uj,
+            r.iterations,
+            r.trajectory_hash
+        );
+    }
+    s
+}
+
+/// Grouped bars (log scale) of average power per component and controller.
+fn chart(path: &Path, name: &str, rows: &[Row], svg: bool) -> Result<()> {
+    if svg {
+        let root = SVGBackend::new(path, (900, 540)).into_drawing_area();
+        draw(root, name, rows)
+    } else {
+        let root = BitMapBackend::new(path, (900, 540)).into_drawing_area();
+        draw(root, name, rows)
+    }
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    name: &str,
+    rows: &[Row],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    if rows.is_empty() {
+        bail!("nothing to plot");
+    }
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("plotting: {x:?}");
+    root.fill(&WHITE).map_err(e)?;
+    let parts: [(&str, fn(&Row) -> f64, RGBColor); 4] = [
+        ("sensing", |r| r.sensing_uw, RGBColor(0x1f, 0x77, 0xb4)),
+        ("driving", |r| r.driving_uw, RGBColor(0xff, 0x7f, 0x0e)),
+        ("actuator", |r| r.actuator_uw, RGBColor(0x2c, 0xa0, 0x2c)),
+        ("total", |r| r.total_uw, RGBColor(0x44, 0x44, 0x44)),
+    ];
+    // Headroom above the tallest bar for the legend.
+    let max = rows.iter().map(|r| r.total_uw).fold(1.0, f64::max) * 40.0;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{name}: average power per component (µW, log scale)"),
+            ("sans-serif", 22),
+        )
+        .margin(20)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0f64..rows.len() as f64, (0.01f64..max).log_scale())
+        .map_err(e)?;
+    let labels: Vec<String> = rows.iter().map(|r| r.controller.clone()).collect();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(rows.len() * 2 + 1)
+        .x_label_formatter(&|x| {
+            let i = x.floor() as usize;
+            if (x - x.floor() - 0.5).abs() < 0.26 && i < labels.len() {
+                labels[i].clone()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc("µW")
+        .draw()
+        .map_err(e)?;
+    let w = 0.8 / parts.len() as f64;
+    for (k, (label, get, color)) in parts.iter().enumerate() {
+        let color = *color;
+        chart
+            .draw_series(rows.iter().enumerate().map(|(i, r)| {
+                let x0 = i as f64 + 0.1 + k as f64 * w;
+                Rectangle::new(
+                    [(x0, 0.01), (x0 + w * 0.9, get(r).max(0.011))],
+                    color.filled(),
+                )
+            }))
+            .map_err(e)?
+            .label(*label)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}

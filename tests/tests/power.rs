@@ -1,0 +1,71 @@
+//! Issue 5 acceptance: the monitor's ledger equals an independent recomputation from the
+//! truth the plant published (edges.csv, samples.csv), with the Chapter 2 models written out
+//! here from the dissertation's numbers.
+
+use piezogait_tests::{run_ok, scratch};
+
+/// ½·C·V² per switch with C = 1 nF, V = 20 V (Tables 5.1/5.2), in J.
+const ACTUATOR_J: f64 = 0.5 * 1e-9 * 20.0 * 20.0;
+/// E_switch of §2.2.2, J.
+const DRIVE_J: f64 = 0.15e-6;
+
+/// (2.31) with Table 2.1 (p1 = 15 V, p2 = 1.6e-6 W/Hz, p3 = 1.06e-4 W) and I_q = 47.6 µA.
+fn sensing_power_w(ts: f64) -> f64 {
+    15.0 * 47.6e-6 + 1.6e-6 / ts + 1.06e-4
+}
+
+fn column(text: &str, col: usize) -> Vec<f64> {
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect()
+}
+
+fn check(scenario: &str) {
+    let d = scratch(&format!("power-{scenario}"));
+    let s = run_ok(scenario, &d, &[]);
+    let edges = std::fs::read_to_string(d.join("edges.csv")).unwrap();
+    let samples = std::fs::read_to_string(d.join("samples.csv")).unwrap();
+    let n_edges = column(&edges, 0).len() as f64;
+    let sensing_j: f64 = column(&samples, 3)
+        .iter()
+        .map(|&ts| sensing_power_w(ts) * ts)
+        .sum();
+    let e = &s["power"]["energy_uj"];
+    let close = |got: f64, want_j: f64, what: &str| {
+        let want = want_j * 1e6;
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{scenario} {what}: ledger {got} µJ, recomputed {want} µJ"
+        );
+    };
+    close(
+        e["actuator"].as_f64().unwrap(),
+        n_edges * ACTUATOR_J,
+        "actuator",
+    );
+    close(e["driving"].as_f64().unwrap(), n_edges * DRIVE_J, "driving");
+    close(e["sensing"].as_f64().unwrap(), sensing_j, "sensing");
+    let total = e["total"].as_f64().unwrap();
+    let parts: f64 = ["actuator", "driving", "sensing"]
+        .iter()
+        .map(|k| e[k].as_f64().unwrap())
+        .sum();
+    assert!(
+        (total - parts).abs() < 1e-9 * total,
+        "{scenario}: total is the sum"
+    );
+    let sim = s["sim_time_s"].as_f64().unwrap();
+    let avg = s["power"]["components_uw"]["total"].as_f64().unwrap();
+    assert!(
+        (avg - total / sim).abs() < 1e-6 * avg,
+        "{scenario}: average power = energy / time"
+    );
+}
+
+#[test]
+fn ledger_matches_a_recomputation_from_the_published_truth() {
+    check("ha-macro");
+    check("pwm-macro");
+    check("saa-mems");
+}
