@@ -213,6 +213,9 @@ fn csv(rows: &[Row]) -> String {
     s
 }
 
+/// A bar series: label, value, colour.
+type Part = (&'static str, fn(&Row) -> f64, RGBColor);
+
 /// Grouped bars (log scale) of average power per component and controller.
 fn chart(path: &Path, name: &str, rows: &[Row], svg: bool) -> Result<()> {
     if svg {
@@ -237,7 +240,7 @@ where
     }
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("plotting: {x:?}");
     root.fill(&WHITE).map_err(e)?;
-    let parts: [(&str, fn(&Row) -> f64, RGBColor); 4] = [
+    let parts: [Part; 4] = [
         ("sensing", |r| r.sensing_uw, RGBColor(0x1f, 0x77, 0xb4)),
         ("driving", |r| r.driving_uw, RGBColor(0xff, 0x7f, 0x0e)),
         ("actuator", |r| r.actuator_uw, RGBColor(0x2c, 0xa0, 0x2c)),
