@@ -87,7 +87,15 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
                         .collect(),
                     doorbell: Box::new(mon_door),
                 };
-                let o = monitor(ledger, &mut ports, WaitMode::Blocking, timeout, None)?;
+                let mut live = monitor::host::LiveFile::new(dir);
+                let mut view = |l: &Ledger, t: f64| live.update(l, t);
+                let o = monitor(
+                    ledger,
+                    &mut ports,
+                    WaitMode::Blocking,
+                    timeout,
+                    Some(&mut view),
+                )?;
                 write_outcome(dir, &o)?;
                 Ok(())
             }),

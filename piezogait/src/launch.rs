@@ -77,7 +77,8 @@ impl Staging {
         for entry in std::fs::read_dir(&self.dir)? {
             let entry = entry?;
             let name = entry.file_name();
-            let keep = !name.to_string_lossy().ends_with(".host.json");
+            let n = name.to_string_lossy();
+            let keep = !n.ends_with(".host.json") && !n.starts_with("live.json");
             if keep {
                 std::fs::rename(entry.path(), self.out.join(&name))?;
             }
@@ -214,7 +215,11 @@ fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
         return Err(e);
     }
     let infos = children.iter().map(Child::info).collect();
-    procs::supervise(&mut children)?;
+    let total_s = h.plant.plant.iterations as f64 * h.plant.plant.step_period_s;
+    let mut view = crate::live::Viewer::new(dir, total_s);
+    let supervised = procs::supervise(&mut children, &mut || view.tick());
+    view.finish();
+    supervised?;
     let left = iox::services_of_run::<ipc::Service>(&h.run.run_id);
     if !left.is_empty() {
         iox::cleanup_dead_nodes::<ipc::Service>();

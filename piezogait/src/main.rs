@@ -6,6 +6,7 @@ mod compare;
 mod inproc;
 mod iterations;
 mod launch;
+mod live;
 mod probe;
 mod procs;
 mod progress;

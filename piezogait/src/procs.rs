@@ -134,8 +134,9 @@ fn tail(path: &Path, lines: usize) -> String {
 
 /// Waits for every child. The first one to fail is named (with the tail of its stderr), the
 /// others are stopped, and what dead processes left in shared memory is removed.
-pub fn supervise(children: &mut [Child]) -> Result<()> {
+pub fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
     loop {
+        tick();
         let mut failed = None;
         for (i, c) in children.iter_mut().enumerate().filter(|(_, c)| !c.done) {
             if let Some(status) = c.proc.try_wait()? {

@@ -64,7 +64,15 @@ fn run() -> Result<()> {
     };
     let ledger = Ledger::new(host.power, run.legs, run.joints_per_leg);
     // The monitor is off the lockstep's critical path: it always sleeps between batches.
-    let outcome = monitor(ledger, &mut ports, WaitMode::Blocking, timeout, None)?;
+    let mut live = monitor::host::LiveFile::new(&out);
+    let mut view = |l: &Ledger, t: f64| live.update(l, t);
+    let outcome = monitor(
+        ledger,
+        &mut ports,
+        WaitMode::Blocking,
+        timeout,
+        Some(&mut view),
+    )?;
     // Everything is read: the publishers may go (their unread samples would go with them).
     done.ring().map_err(anyhow::Error::msg)?;
     write_outcome(&out, &outcome).context("writing the monitor's results")?;
