@@ -159,6 +159,17 @@ impl Scenario {
         }
     }
 
+    /// The error tolerance the scenario's controller converges to (its sensing-off
+    /// tolerance), if it has one.
+    pub fn tolerance(&self) -> Option<f64> {
+        let c = &self.controller;
+        match c.kind {
+            ControllerKind::Ha => Some(c.ha.sensing_off.tolerance),
+            ControllerKind::Saa => Some(c.saa.sensing_off.tolerance),
+            _ => None,
+        }
+    }
+
     /// The nominal model of the scenario's joint, for the controllers.
     pub fn nominal(&self) -> NominalWire {
         let p = self.plant.preset().expect("validated");

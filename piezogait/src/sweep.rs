@@ -35,9 +35,10 @@ pub struct SweepArgs {
     /// Scenario overrides, as for `run`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
-    /// Error tolerance for first_within and fraction_end_within (output units).
-    #[arg(long, default_value_t = 0.01)]
-    tolerance: f64,
+    /// Error tolerance for first_within and fraction_end_within (output units; default: the
+    /// controller's sensing-off tolerance, else 0.01).
+    #[arg(long)]
+    tolerance: Option<f64>,
     /// Runs at once (default: the number of cores).
     #[arg(long)]
     jobs: Option<usize>,
@@ -108,10 +109,11 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     if a.seeds == 0 || a.seeds > 100_000 {
         bail!("--seeds {}: allowed 1..=100000", a.seeds);
     }
-    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
-        bail!("--tolerance {}: allowed a finite number > 0", a.tolerance);
-    }
     let base = shipped::load(&a.scenario, &a.sets)?;
+    let tol = a.tolerance.or(base.tolerance()).unwrap_or(0.01);
+    if !(tol.is_finite() && tol > 0.0) {
+        bail!("--tolerance {tol}: allowed a finite number > 0");
+    }
     let r = base.reference();
     let out = a
         .out
@@ -135,7 +137,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
                         break;
                     }
                     let seed = a.first_seed + i;
-                    match one_seed(a, seed, r, &scratch) {
+                    match one_seed(a, seed, r, tol, &scratch) {
                         Ok(mut rs) => results.lock().unwrap().append(&mut rs),
                         Err(e) => failures.lock().unwrap().push(format!("seed {seed}: {e:#}")),
                     }
@@ -157,7 +159,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     }
     let mut results = results.into_inner().unwrap();
     results.sort_by_key(|r| (r.seed, r.leg));
-    let report = aggregate(&base.name, a, &results);
+    let report = aggregate(&base.name, a, tol, &results);
     std::fs::create_dir_all(&out)?;
     let path = out.join("sweep.json");
     std::fs::write(&path, serde_json::to_vec_pretty(&report)?)?;
@@ -167,7 +169,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         base.name,
         a.seeds,
         g["fraction_converged"].as_f64().unwrap_or(0.0) * 100.0,
-        a.tolerance,
+        tol,
         g["fraction_end_within"].as_f64().unwrap_or(0.0) * 100.0,
         g["median"],
         g["p90"],
@@ -178,7 +180,13 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
-fn one_seed(a: &SweepArgs, seed: u64, r: Option<f64>, scratch: &Path) -> Result<Vec<SeedResult>> {
+fn one_seed(
+    a: &SweepArgs,
+    seed: u64,
+    r: Option<f64>,
+    tol: f64,
+    scratch: &Path,
+) -> Result<Vec<SeedResult>> {
     let mut sets = a.sets.clone();
     sets.push(format!("run.seed={seed}"));
     let s = shipped::load(&a.scenario, &sets)?;
@@ -203,9 +211,9 @@ fn one_seed(a: &SweepArgs, seed: u64, r: Option<f64>, scratch: &Path) -> Result<
                 seed,
                 leg,
                 iterations_to_converge: l["iterations_to_converge"].as_u64(),
-                first_within: first_within(&dir, leg, r, a.tolerance),
+                first_within: first_within(&dir, leg, r, tol),
                 final_error,
-                end_within: final_error.is_some_and(|e| e <= a.tolerance),
+                end_within: final_error.is_some_and(|e| e <= tol),
                 measurements_used: l["measurements_used"].as_u64().unwrap_or(0),
                 trajectory_hash: res.summary["trajectory_hash"]
                     .as_str()
@@ -218,7 +226,7 @@ fn one_seed(a: &SweepArgs, seed: u64, r: Option<f64>, scratch: &Path) -> Result<
     Ok(out)
 }
 
-fn aggregate(name: &str, a: &SweepArgs, rs: &[SeedResult]) -> serde_json::Value {
+fn aggregate(name: &str, a: &SweepArgs, tol: f64, rs: &[SeedResult]) -> serde_json::Value {
     let n = rs.len().max(1) as f64;
     let mut conv: Vec<u64> = rs.iter().filter_map(|r| r.iterations_to_converge).collect();
     conv.sort_unstable();
@@ -231,7 +239,7 @@ fn aggregate(name: &str, a: &SweepArgs, rs: &[SeedResult]) -> serde_json::Value 
         "seeds": a.seeds,
         "first_seed": a.first_seed,
         "overrides": a.sets,
-        "tolerance": a.tolerance,
+        "tolerance": tol,
         "mode": if a.in_process { "in-process" } else { "multi-process" },
         "runs": rs,
         "aggregate": {
