@@ -1,0 +1,40 @@
+//! Typed errors of the offline analyses.
+
+use thiserror::Error;
+
+/// Why an analysis input was rejected. Every message names the offending quantity.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum AnalysisError {
+    /// The grid step must be positive and finite (s).
+    #[error("grid step {0} s must be positive and finite")]
+    BadStep(f64),
+    /// The grid end must be positive, finite and at least one step (s).
+    #[error("grid end {0} s must be finite and at least one grid step")]
+    BadEnd(f64),
+    /// A bound matrix does not match the model order, or has a negative or non-finite entry.
+    #[error("bound matrix {what}: {reason}")]
+    Bounds {
+        /// Which matrix ("C_xb" or "C_u").
+        what: &'static str,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// A switching schedule is not finite, non-negative and nondecreasing (3.13).
+    #[error("schedule: {0}")]
+    Schedule(#[from] plant_proc::joint::ScheduleError),
+    /// The schedules of iterations k and k+1 must start at the same level and have the same
+    /// number of instants, so that instant q of one corresponds to instant q of the other.
+    #[error("schedules k and k+1 differ in initial level or number of instants ({k} vs {k1})")]
+    MismatchedSchedules {
+        /// Instants in iteration k.
+        k: usize,
+        /// Instants in iteration k+1.
+        k1: usize,
+    },
+    /// A sample time is not (within rounding) a node of the time grid.
+    #[error("sample time {0} s is not a node of the time grid")]
+    SampleOffGrid(f64),
+    /// A configuration value is out of range.
+    #[error("configuration: {0}")]
+    Config(&'static str),
+}

@@ -1,0 +1,28 @@
+//! Offline analysis of the on-off controllers (issue 7).
+//!
+//! - [`bounds`]: the error bound Δ(t) of (3.25b) between the nominal model (3.1) and every
+//!   plant within the bounds (3.4), and the bounds Δ_DT, Δ_IC of (3.26)/(3.27) (Appendix B) on
+//!   the error in the change of response when switching times change.
+//! - [`ha_region`]: the HA convergence analysis of §3.3.2-3.3.3: criterion (3.28) on a grid of
+//!   switching times and shifts, the region where (3.21) holds, the reference range (3.30) and
+//!   the gain bounds (3.34), next to the dissertation's figures.
+//! - [`grid`]: the time grid, on-off schedules and exact nominal trajectories (3.10).
+//!
+//! SI units throughout: seconds, the model's state units, the normalised input u ∈ {0, 1}.
+//! All bounds are computed numerically on a uniform grid (trapezoid rule for the state terms,
+//! cell maximum of the kernel |e^{Aτ}|, conservative to first order in h); tests check them
+//! against true responses of plant-family members (corners and random draws).
+//!
+//! Not yet here: the closed-set test (3.29) for a given r and gains, and the SAA local-minimum
+//! analysis (3.53)-(3.57), Appendix C.
+
+pub mod bounds;
+mod error;
+pub mod grid;
+pub mod ha_region;
+mod volterra;
+
+pub use bounds::{BoundAnalyzer, BoundModel, ChangeBound, ErrorBound, SampleChange, Solver};
+pub use error::AnalysisError;
+pub use grid::{OnOffSchedule, TimeGrid, Trajectory, nominal_trajectory};
+pub use ha_region::{HaConfig, HaPoint, HaRegion, analyze_ha};
