@@ -9,5 +9,6 @@ pub mod drive;
 pub mod host;
 pub mod joint;
 pub mod probe;
+pub mod robot;
 pub mod sensing;
 pub mod truth;

@@ -1,0 +1,409 @@
+//! [`RobotBody`]: the robot as a rapier world, advanced in lockstep through [`PlantBody`].
+//!
+//! Chain per leg: body →(swing, about the body's vertical)→ hip link →(lift, about the leg's
+//! horizontal axis)→ leg link with a foot sphere. Impulse joints (multibody cost grows faster
+//! than linearly in legs). Each joint is a ForceBased motor following the joint model, see
+//! [`super::coupling`]. Positive lift raises the foot, positive swing moves it forward (+x).
+//!
+//! Stepping: a window [from, to) of W ns is cut into n = ⌈W / dt⌉ steps of equal length (to the
+//! ns, the first `W mod n` one ns longer), so the state lands exactly on `to` and no step is
+//! shorter than dt/2 (a tiny remainder step would change the contact and motor dynamics). All
+//! drives are run over the whole window first: programs change only at rendezvous, so the
+//! input over the window is known before it is simulated. Where the step length changes
+//! (between windows of different sizes) consecutive lagged averaging windows overlap or leave a
+//! gap of |h − h′|/2, a sub-µs blur of the input; the lift joint still follows the joint model
+//! to ~5e-5 rad over uneven windows.
+//!
+//! Known limit: the swing joint drives the light hip link, and the leg only through the lift
+//! joint's constraint, so rapier's implicit motor step sees the hip's inertia rather than the
+//! hip-plus-leg inertia the coupling assumes: the swing joint follows the model only to ~2e-3
+//! rad (a 1 mm hip gets 8e-4). The lift joint, on a single link, meets the recipe.
+
+use rapier3d_f64::math::{Pose, Rotation, Vector};
+use rapier3d_f64::prelude::*;
+
+use crate::bank::PlantBody;
+use crate::drive::{DriveEvent, JointDrive};
+use crate::joint::JointPreset;
+
+use super::coupling::{JointCoupling, LaggedInput};
+use super::params::{RobotError, RobotParams};
+use super::{JOINTS_PER_LEG, LIFT, SWING};
+
+/// Body pose for trajectories.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyPose {
+    /// Centre of the body box (m).
+    pub position: [f64; 3],
+    /// Orientation quaternion [x, y, z, w].
+    pub quaternion: [f64; 4],
+    /// Linear velocity (m/s).
+    pub velocity: [f64; 3],
+}
+
+struct Leg {
+    /// Indexed by joint slot ([`LIFT`], [`SWING`]).
+    joints: [ImpulseJointHandle; JOINTS_PER_LEG],
+    couplings: [JointCoupling; JOINTS_PER_LEG],
+    inputs: [LaggedInput; JOINTS_PER_LEG],
+    foot: ColliderHandle,
+}
+
+/// The robot plant.
+pub struct RobotBody {
+    params: RobotParams,
+    u_max_v: f64,
+    world: PhysicsWorld,
+    body: RigidBodyHandle,
+    body_collider: ColliderHandle,
+    ground: ColliderHandle,
+    legs: Vec<Leg>,
+    time_ns: u64,
+    steps: u64,
+}
+
+const GROUND: Group = Group::GROUP_1;
+const ROBOT: Group = Group::GROUP_2;
+
+fn v3(v: Vector) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Inertia about `axis` (unit, world) through `pivot` of a body at `pivot` whose mass
+/// properties are `(com offset, mass, principal inertia, principal frame)`.
+fn inertia_about(axis: Vector, com: Vector, mass: f64, principal: Vector, frame: Rotation) -> f64 {
+    let a = frame.inverse() * axis;
+    let own = principal.x * a.x * a.x + principal.y * a.y * a.y + principal.z * a.z * a.z;
+    own + mass * (com.length_squared() - com.dot(axis).powi(2))
+}
+
+impl RobotBody {
+    /// Builds the world at rest, feet `spawn_clearance_m` above the ground. `seed` is reserved
+    /// for seeded terrain (roughness); flat and sloped ground do not use it.
+    pub fn new(params: &RobotParams, preset: &JointPreset, seed: u64) -> Result<Self, RobotError> {
+        let _ = seed;
+        params.validate()?;
+        let p = params.clone();
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, -p.gravity_m_s2, 0.0);
+        {
+            let ip = &mut world.integration_parameters;
+            ip.dt = p.dt_ns as f64 * 1e-9;
+            ip.length_unit = 1e-3;
+            ip.num_solver_iterations = p.solver_substeps;
+            ip.num_internal_pgs_iterations = p.pgs_iterations;
+            ip.contact_softness.natural_frequency = p.contact_frequency_hz;
+            ip.static_contact_softness.natural_frequency = 2.0 * p.contact_frequency_hz;
+        }
+        // Everything is built in the ground's frame, then tilted with it.
+        let tilt = Rotation::from_rotation_z(p.terrain.tilt_rad());
+        let place = |x: Vector| Pose::from_parts(tilt * x, tilt);
+
+        let ground_half_h = 1e-3;
+        let e = p.terrain.half_extent_m;
+        let ground = world.colliders.insert(
+            ColliderBuilder::cuboid(e, ground_half_h, e)
+                .position(place(Vector::new(0.0, -ground_half_h, 0.0)))
+                .friction(p.friction)
+                .collision_groups(InteractionGroups::new(
+                    GROUND,
+                    ROBOT,
+                    InteractionTestMode::And,
+                )),
+        );
+        let robot_groups = InteractionGroups::new(ROBOT, GROUND, InteractionTestMode::And);
+
+        let alpha = p.leg_down_deg.to_radians();
+        let centre_y = p.leg_length_m * alpha.sin() + p.foot_radius_m + p.spawn_clearance_m;
+        let (bl, bw, bh) = (p.body_length_m, p.body_width_m, p.body_height_m);
+        let mb = p.body_mass_kg();
+        let body_inertia = Vector::new(
+            mb * (bh * bh + bw * bw) / 12.0,
+            mb * (bl * bl + bw * bw) / 12.0,
+            mb * (bl * bl + bh * bh) / 12.0,
+        );
+        let centre = Vector::new(0.0, centre_y, 0.0);
+        let (body, body_collider) = world.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(place(centre))
+                .can_sleep(false)
+                .additional_mass_properties(MassProperties::new(
+                    Vector::ZERO,
+                    mb + p.payload_kg,
+                    body_inertia,
+                )),
+            ColliderBuilder::cuboid(bl / 2.0, bh / 2.0, bw / 2.0)
+                .density(0.0)
+                .friction(p.friction)
+                .collision_groups(robot_groups),
+        );
+
+        let range = p.joint_range_deg.to_radians();
+        let (mh, s) = (p.hip_mass_kg(), p.hip_size_m);
+        let hip_inertia = Vector::splat(mh * s * s / 6.0);
+        let (ml, l, w) = (p.leg_mass_kg(), p.leg_length_m, p.leg_width_m);
+        let leg_principal = Vector::new(
+            ml * (w * w + l * l) / 12.0,
+            ml * (w * w + l * l) / 12.0,
+            ml * w * w / 6.0,
+        );
+        let mut legs = Vec::with_capacity(p.legs);
+        for i in 0..p.legs {
+            let (k, side) = (i / 2, if i % 2 == 0 { 1.0 } else { -1.0 });
+            let x = bl / 2.0 - bl * (k as f64 + 0.5) / p.pairs() as f64;
+            let anchor = Vector::new(x, 0.0, side * (bw / 2.0 + s / 2.0));
+            let pivot = centre + anchor;
+            // Leg direction: outward and down.
+            let d = Vector::new(0.0, -alpha.sin(), side * alpha.cos());
+            let leg_frame = Rotation::from_rotation_arc(Vector::Z, d);
+            let leg_com = d * (l / 2.0);
+            let swing_axis = Vector::Y * side;
+            let lift_axis = Vector::X * -side;
+
+            let hip = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(place(pivot))
+                    .can_sleep(false)
+                    .additional_mass_properties(MassProperties::new(Vector::ZERO, mh, hip_inertia)),
+            );
+            // The link's origin is the foot centre, so the foot collider (density 0) sits at
+            // the origin and contributes exactly zero mass properties: rapier then keeps ours
+            // as given. Adding a zero-mass collider off the origin sends them through an
+            // eigen-decomposition that, for this rod (two equal principal moments), put the
+            // small moment on the wrong axis (measured: 1.2e-14 instead of 2e-13 kg·m² about
+            // the lift axis, a 30 % faster lift).
+            let (link, foot) = world.insert(
+                RigidBodyBuilder::dynamic()
+                    .pose(place(pivot + d * l))
+                    .can_sleep(false)
+                    .additional_mass_properties(MassProperties::with_principal_inertia_frame(
+                        leg_com - d * l,
+                        ml,
+                        leg_principal,
+                        leg_frame,
+                    )),
+                ColliderBuilder::ball(p.foot_radius_m)
+                    .density(0.0)
+                    .friction(p.friction)
+                    .collision_groups(robot_groups),
+            );
+            let lift_i = inertia_about(lift_axis, leg_com, ml, leg_principal, leg_frame);
+            let swing_i =
+                hip_inertia.y + inertia_about(swing_axis, leg_com, ml, leg_principal, leg_frame);
+            let couplings = [
+                JointCoupling::from_preset(preset, lift_i)?,
+                JointCoupling::from_preset(preset, swing_i)?,
+            ];
+            let revolute = |axis: Vector, anchor1: Vector, anchor2: Vector, c: &JointCoupling| {
+                let m = c.motor(world_h(&p), 0.0);
+                RevoluteJointBuilder::new(axis)
+                    .local_anchor1(anchor1)
+                    .local_anchor2(anchor2)
+                    .contacts_enabled(false)
+                    .motor_model(MotorModel::ForceBased)
+                    .motor_position(m.target_rad, m.stiffness, m.damping)
+                    .limits([-range, range])
+                    .build()
+            };
+            let swing = revolute(swing_axis, anchor, Vector::ZERO, &couplings[SWING]);
+            let lift = revolute(lift_axis, Vector::ZERO, -d * l, &couplings[LIFT]);
+            let swing = world.impulse_joints.insert(body, hip, swing, true);
+            let lift = world.impulse_joints.insert(hip, link, lift, true);
+            let mut joints = [lift; JOINTS_PER_LEG];
+            joints[SWING] = swing;
+            legs.push(Leg {
+                joints,
+                couplings,
+                inputs: [LaggedInput::new(), LaggedInput::new()],
+                foot,
+            });
+        }
+        Ok(RobotBody {
+            params: p,
+            u_max_v: preset.u_max_v,
+            world,
+            body,
+            body_collider,
+            ground,
+            legs,
+            time_ns: 0,
+            steps: 0,
+        })
+    }
+
+    pub fn params(&self) -> &RobotParams {
+        &self.params
+    }
+
+    /// Time of the state (ns).
+    pub fn time_ns(&self) -> u64 {
+        self.time_ns
+    }
+
+    /// Physics steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Body pose and velocity now.
+    pub fn body_pose(&self) -> BodyPose {
+        let rb = &self.world.bodies[self.body];
+        let q = *rb.rotation();
+        BodyPose {
+            position: v3(rb.translation()),
+            quaternion: [q.x, q.y, q.z, q.w],
+            velocity: v3(rb.linvel()),
+        }
+    }
+
+    /// The coupling of one joint (its inertia and deviations).
+    pub fn coupling(&self, leg: usize, joint: usize) -> &JointCoupling {
+        &self.legs[leg].couplings[joint]
+    }
+
+    /// Pins the body in place (tests, bench rigs) or frees it again.
+    pub fn set_body_fixed(&mut self, fixed: bool) {
+        let t = if fixed {
+            RigidBodyType::Fixed
+        } else {
+            RigidBodyType::Dynamic
+        };
+        self.world.bodies[self.body].set_body_type(t, true);
+    }
+
+    /// Friction of the ground and every foot and the body (rapier averages the pair).
+    pub fn set_friction(&mut self, mu: f64) {
+        let handles = [self.ground, self.body_collider];
+        let feet = self.legs.iter().map(|l| l.foot);
+        for h in handles.into_iter().chain(feet) {
+            self.world.colliders[h].set_friction(mu);
+        }
+    }
+
+    /// Replaces the payload (kg), a point mass at the body's centre.
+    pub fn set_payload_kg(&mut self, payload_kg: f64) {
+        let p = &self.params;
+        let mb = p.body_mass_kg();
+        let (bl, bw, bh) = (p.body_length_m, p.body_width_m, p.body_height_m);
+        let inertia = Vector::new(
+            mb * (bh * bh + bw * bw) / 12.0,
+            mb * (bl * bl + bw * bw) / 12.0,
+            mb * (bl * bl + bh * bh) / 12.0,
+        );
+        let props = MassProperties::new(Vector::ZERO, mb + payload_kg, inertia);
+        self.world.bodies[self.body].set_additional_mass_properties(props, true);
+    }
+
+    /// Applies a linear impulse (N·s) at the body's centre of mass.
+    pub fn apply_push(&mut self, impulse_n_s: [f64; 3]) {
+        let [x, y, z] = impulse_n_s;
+        self.world.bodies[self.body].apply_impulse(Vector::new(x, y, z), true);
+    }
+
+    /// Sets a joint's stiffness and gain deviations (multipliers of a1 and b), from the next step.
+    pub fn set_joint_scales(&mut self, leg: usize, joint: usize, stiffness: f64, gain: f64) {
+        let c = &mut self.legs[leg].couplings[joint];
+        c.stiffness_scale = stiffness;
+        c.gain_scale = gain;
+    }
+
+    /// One physics step of `dt_ns` starting `t_s` after the window start.
+    fn step(&mut self, t_s: f64, dt_ns: u64) {
+        let dt = dt_ns as f64 * 1e-9;
+        let h = dt / self.params.solver_substeps as f64;
+        let (a, b) = (t_s - h / 2.0, t_s + dt - h / 2.0);
+        for leg in &self.legs {
+            for j in 0..JOINTS_PER_LEG {
+                let m = leg.couplings[j].motor(h, leg.inputs[j].average(a, b));
+                let joint = self.world.impulse_joints.get_mut(leg.joints[j], false);
+                let joint = joint.expect("joint handles are never removed");
+                joint
+                    .data
+                    .set_motor(JointAxis::AngX, m.target_rad, 0.0, m.stiffness, m.damping);
+            }
+        }
+        self.world.integration_parameters.dt = dt;
+        self.world.step();
+        self.steps += 1;
+        // No later averaging window starts before t + dt − h_max/2 (steps are ≤ dt).
+        let keep_from = t_s + dt - world_h(&self.params) / 2.0;
+        for leg in &mut self.legs {
+            for input in &mut leg.inputs {
+                input.discard_before(keep_from);
+            }
+        }
+    }
+
+    fn joint_angle(&self, leg: usize, joint: usize) -> f64 {
+        let j = self.world.impulse_joints.get(self.legs[leg].joints[joint]);
+        let j = j.expect("joint handles are never removed");
+        let r1 = self.world.bodies[j.body1()].rotation();
+        let r2 = self.world.bodies[j.body2()].rotation();
+        j.data
+            .as_revolute()
+            .expect("robot joints are revolute")
+            .angle(r1, r2)
+    }
+}
+
+/// The nominal substep (s).
+fn world_h(p: &RobotParams) -> f64 {
+    p.dt_ns as f64 * 1e-9 / p.solver_substeps as f64
+}
+
+impl PlantBody for RobotBody {
+    fn legs(&self) -> usize {
+        self.params.legs
+    }
+
+    fn joints_per_leg(&self) -> usize {
+        JOINTS_PER_LEG
+    }
+
+    fn u_max_v(&self, _leg: usize, _joint: usize) -> f64 {
+        self.u_max_v
+    }
+
+    /// Always simulates the whole window (`horizon_ns` is ignored: the body never pauses).
+    fn advance(
+        &mut self,
+        from_ns: u64,
+        to_ns: u64,
+        drives: &mut [JointDrive],
+        _horizon_ns: &[u64],
+        events: &mut dyn FnMut(usize, DriveEvent),
+    ) {
+        assert_eq!(drives.len(), self.params.legs * JOINTS_PER_LEG);
+        debug_assert_eq!(from_ns, self.time_ns, "windows must be consecutive");
+        let window_ns = to_ns - from_ns;
+        let window_s = window_ns as f64 * 1e-9;
+        for (i, drive) in drives.iter_mut().enumerate() {
+            let input = &mut self.legs[i / JOINTS_PER_LEG].inputs[i % JOINTS_PER_LEG];
+            drive.run(from_ns, to_ns, |u, dt| input.push(u, dt), |e| events(i, e));
+            input.close(window_s);
+        }
+        if window_ns > 0 {
+            let n = window_ns.div_ceil(self.params.dt_ns);
+            let (base, longer) = (window_ns / n, window_ns % n);
+            let mut t_ns = 0;
+            for k in 0..n {
+                let dt_ns = base + u64::from(k < longer);
+                self.step(t_ns as f64 * 1e-9, dt_ns);
+                t_ns += dt_ns;
+            }
+        }
+        for leg in &mut self.legs {
+            for input in &mut leg.inputs {
+                input.rebase(window_s);
+            }
+        }
+        self.time_ns = to_ns;
+    }
+
+    fn output(&self, leg: usize, joint: usize) -> f64 {
+        self.joint_angle(leg, joint)
+    }
+
+    /// No-op: the robot's legs are never teleported back to rest.
+    fn reset_leg(&mut self, _leg: usize) {}
+}

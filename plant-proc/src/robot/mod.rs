@@ -1,0 +1,33 @@
+//! The `model = "robot"` plant: a rigid-body micro-robot (rapier3d-f64) whose leg joints follow
+//! the piezo joint model (3.58), stepped in the plant's lockstep through [`PlantBody`].
+//!
+//! - [`params`]: [`RobotParams`], the immutable geometry, masses and solver settings.
+//! - [`coupling`]: how one piezo joint becomes a rapier joint motor ([`JointCoupling`]) and the
+//!   lagged input averaging that honours switching instants inside a physics step.
+//! - [`terrain`]: the ground (flat or a uniform slope).
+//! - [`gait`]: per-leg phase offsets (tripod, wave, ripple).
+//! - [`body`]: [`RobotBody`], world building and stepping.
+//!
+//! Frame: SI units, y up (gravity −y), the body's long axis is x (forward +x), legs stick out
+//! along ±z. Leg `i` is pair `i / 2` counted from the front, on the right (+z) for even `i`.
+//!
+//! [`PlantBody`]: crate::bank::PlantBody
+
+pub mod body;
+pub mod coupling;
+pub mod gait;
+pub mod params;
+pub mod terrain;
+
+pub use body::{BodyPose, RobotBody};
+pub use coupling::{JointCoupling, LaggedInput};
+pub use gait::{GaitKind, phase_offsets};
+pub use params::{RobotError, RobotParams};
+pub use terrain::{TerrainKind, TerrainParams};
+
+/// Joint slot of the lift joint (about the leg's horizontal axis).
+pub const LIFT: usize = 0;
+/// Joint slot of the swing joint (about the vertical).
+pub const SWING: usize = 1;
+/// Joints per leg.
+pub const JOINTS_PER_LEG: usize = 2;

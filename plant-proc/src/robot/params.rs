@@ -1,0 +1,209 @@
+//! `[plant.robot]`: the robot's immutable geometry, masses and solver settings (SI units).
+//! Defaults are at the dissertation's scale: a 6×3×1 mm silicon body (~42 mg) with six 2 mm
+//! legs, ~45 mg in all.
+
+use serde::Deserialize;
+use thiserror::Error;
+
+use super::terrain::TerrainParams;
+
+/// Errors building a [`super::RobotBody`].
+#[derive(Debug, Error, PartialEq)]
+pub enum RobotError {
+    /// A parameter is out of range; `field` is the dotted scenario key.
+    #[error("plant.robot.{field} = {value} is out of range: expected {range}")]
+    OutOfRange {
+        field: &'static str,
+        value: f64,
+        range: String,
+    },
+    /// The joint preset is not the companion-form second-order model the coupling needs.
+    #[error(
+        "joint preset {0}: the robot needs a second-order model ẍ = −a1·x − a2·ẋ + b·u with a1, a2, b > 0"
+    )]
+    UnsupportedPreset(String),
+}
+
+/// Checks `lo <= value <= hi` (and finite).
+pub(crate) fn check(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), RobotError> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(RobotError::OutOfRange {
+            field,
+            value,
+            range: format!("[{lo}, {hi}]"),
+        })
+    }
+}
+
+/// Robot geometry and simulation settings.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotParams {
+    /// Legs, even, 2..=24. Default 6.
+    pub legs: usize,
+    /// Body box length along x (m). Default 6 mm.
+    pub body_length_m: f64,
+    /// Body box width along z (m). Default 3 mm.
+    pub body_width_m: f64,
+    /// Body box height along y (m). Default 1 mm.
+    pub body_height_m: f64,
+    /// Density of body and legs (kg/m³). Default 2330 (silicon).
+    pub density_kg_m3: f64,
+    /// Payload carried at the body's centre (kg), 0..=100 mg. Default 0.
+    pub payload_kg: f64,
+    /// Edge of the cubic hip link between the swing and lift joints (m). Default 0.4 mm.
+    pub hip_size_m: f64,
+    /// Leg link length, pivot to foot centre (m). Default 2 mm.
+    pub leg_length_m: f64,
+    /// Leg link square cross-section edge (m). Default 0.35 mm (0.57 mg link).
+    pub leg_width_m: f64,
+    /// Leg angle below the horizontal at rest (deg). Default 45.
+    pub leg_down_deg: f64,
+    /// Foot sphere radius (m); only the feet and the body touch the ground. Default 0.1 mm.
+    pub foot_radius_m: f64,
+    /// Joint end stops at ±this (deg). Default 24, the leg's travel; a full step from rest
+    /// (peak ≈ 0.44 rad) touches the stop.
+    pub joint_range_deg: f64,
+    /// Coulomb friction of feet and ground. Default 0.8.
+    pub friction: f64,
+    /// Gravity (m/s², pointing −y). Default 9.81.
+    pub gravity_m_s2: f64,
+    /// Physics step (ns). Default 20 µs.
+    pub dt_ns: u64,
+    /// Solver substeps per step (rapier `num_solver_iterations`), 1..=16. Default 4.
+    pub solver_substeps: usize,
+    /// PGS iterations inside each substep (rapier `num_internal_pgs_iterations`), 1..=16.
+    /// Default 4: with 1 the lift joint, hung on the light hip link, errs by 3e-4 rad against
+    /// the joint model (4e-5 with 4), at ~40 % more cost per step.
+    pub pgs_iterations: usize,
+    /// Contact natural frequency (Hz), ≥ 3 kHz keeps mm feet from sinking (the static contact
+    /// gets twice this). Default 3000.
+    pub contact_frequency_hz: f64,
+    /// Gap between feet and ground at the start (m). Default 0.
+    pub spawn_clearance_m: f64,
+    pub terrain: TerrainParams,
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        RobotParams {
+            legs: 6,
+            body_length_m: 6e-3,
+            body_width_m: 3e-3,
+            body_height_m: 1e-3,
+            density_kg_m3: 2330.0,
+            payload_kg: 0.0,
+            hip_size_m: 0.4e-3,
+            leg_length_m: 2e-3,
+            leg_width_m: 0.35e-3,
+            leg_down_deg: 45.0,
+            foot_radius_m: 0.1e-3,
+            joint_range_deg: 24.0,
+            friction: 0.8,
+            gravity_m_s2: 9.81,
+            dt_ns: 20_000,
+            solver_substeps: 4,
+            pgs_iterations: 4,
+            contact_frequency_hz: 3000.0,
+            spawn_clearance_m: 0.0,
+            terrain: TerrainParams::default(),
+        }
+    }
+}
+
+impl RobotParams {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), RobotError> {
+        if self.legs < 2 || self.legs > 24 || !self.legs.is_multiple_of(2) {
+            return Err(RobotError::OutOfRange {
+                field: "legs",
+                value: self.legs as f64,
+                range: "an even number in [2, 24]".into(),
+            });
+        }
+        check("body_length_m", self.body_length_m, 1e-4, 0.1)?;
+        check("body_width_m", self.body_width_m, 1e-4, 0.1)?;
+        check("body_height_m", self.body_height_m, 1e-5, 0.1)?;
+        check("density_kg_m3", self.density_kg_m3, 10.0, 30_000.0)?;
+        check("payload_kg", self.payload_kg, 0.0, 1e-4)?;
+        check("hip_size_m", self.hip_size_m, 1e-6, 1e-2)?;
+        check("leg_length_m", self.leg_length_m, 1e-5, 0.1)?;
+        check("leg_width_m", self.leg_width_m, 1e-6, self.leg_length_m)?;
+        check("leg_down_deg", self.leg_down_deg, 5.0, 85.0)?;
+        check("foot_radius_m", self.foot_radius_m, 1e-6, self.leg_length_m)?;
+        check("joint_range_deg", self.joint_range_deg, 1.0, 90.0)?;
+        check("friction", self.friction, 0.0, 10.0)?;
+        check("gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)?;
+        check("dt_ns", self.dt_ns as f64, 100.0, 1e6)?;
+        check("solver_substeps", self.solver_substeps as f64, 1.0, 16.0)?;
+        check("pgs_iterations", self.pgs_iterations as f64, 1.0, 16.0)?;
+        check("contact_frequency_hz", self.contact_frequency_hz, 1.0, 1e6)?;
+        check("spawn_clearance_m", self.spawn_clearance_m, 0.0, 0.1)?;
+        self.terrain.validate()
+    }
+
+    /// Leg pairs (legs per side).
+    pub fn pairs(&self) -> usize {
+        self.legs / 2
+    }
+
+    /// Mass of the bare body box (kg).
+    pub fn body_mass_kg(&self) -> f64 {
+        self.density_kg_m3 * self.body_length_m * self.body_width_m * self.body_height_m
+    }
+
+    /// Mass of one hip link (kg).
+    pub fn hip_mass_kg(&self) -> f64 {
+        self.density_kg_m3 * self.hip_size_m.powi(3)
+    }
+
+    /// Mass of one leg link (kg).
+    pub fn leg_mass_kg(&self) -> f64 {
+        self.density_kg_m3 * self.leg_length_m * self.leg_width_m.powi(2)
+    }
+
+    /// Total robot mass with payload (kg).
+    pub fn total_mass_kg(&self) -> f64 {
+        self.body_mass_kg()
+            + self.payload_kg
+            + self.legs as f64 * (self.hip_mass_kg() + self.leg_mass_kg())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_at_scale() {
+        let p = RobotParams::default();
+        p.validate().unwrap();
+        let mg = p.total_mass_kg() * 1e6;
+        assert!((44.0..47.0).contains(&mg), "{mg} mg");
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let p = RobotParams {
+            legs: 7,
+            ..RobotParams::default()
+        };
+        assert!(
+            p.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("plant.robot.legs")
+        );
+        let p = RobotParams {
+            friction: -1.0,
+            ..RobotParams::default()
+        };
+        let e = p.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("plant.robot.friction") && e.contains("[0, 10]"),
+            "{e}"
+        );
+    }
+}
