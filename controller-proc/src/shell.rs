@@ -40,7 +40,10 @@ pub struct Jitter {
 
 impl Jitter {
     pub fn new(max: Duration) -> Self {
-        let seed = std::process::id() as u64 ^ Instant::now().elapsed().as_nanos() as u64;
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64);
+        let seed = (std::process::id() as u64) << 32 ^ now ^ (&max as *const Duration as u64);
         Jitter {
             max,
             state: seed | 1,
@@ -205,11 +208,13 @@ fn answer(
         leg: leg.leg,
         detail: format!("unknown observation kind {}", obs.kind),
     })?;
-    let started = Instant::now();
+    let mut started = Instant::now();
     match kind {
         ObservationKind::IterationStart => {
             if obs.iteration > 1 {
                 close_iteration(leg, st, ports, t)?;
+                // Statuses are transport work, not controller compute.
+                started = Instant::now();
             }
             let mut plan: Option<SamplePlan> = None;
             for (j, c) in leg.joints.iter_mut().enumerate() {

@@ -87,6 +87,7 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
                         .collect(),
                     doorbell: Box::new(mon_door),
                 };
+                let timeout = timeout * 2 + Duration::from_secs(1);
                 let mut live = monitor::host::LiveFile::new(dir);
                 let mut view = |l: &Ledger, t: f64| live.update(l, t);
                 let o = monitor(

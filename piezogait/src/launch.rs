@@ -72,8 +72,23 @@ impl Staging {
         })
     }
 
-    /// Moves every staged file into the output directory.
+    /// Moves every staged file into the output directory, first removing what an earlier
+    /// run left there (its files would otherwise mix with this run's).
     pub fn commit(self) -> Result<PathBuf> {
+        for entry in std::fs::read_dir(&self.out)? {
+            let entry = entry?;
+            let n = entry.file_name().to_string_lossy().into_owned();
+            let ours = n == "summary.json"
+                || n == "plant.json"
+                || n == "monitor.json"
+                || n == "scenario.toml"
+                || n.ends_with(".csv")
+                || n.ends_with(".stderr")
+                || (n.starts_with("controller-") && n.ends_with(".json"));
+            if ours && entry.path().is_file() {
+                std::fs::remove_file(entry.path())?;
+            }
+        }
         for entry in std::fs::read_dir(&self.dir)? {
             let entry = entry?;
             let name = entry.file_name();
@@ -132,7 +147,11 @@ pub fn hosts(s: &Scenario, run_id: &str, jitter_us: u64) -> Hosts {
         },
         controllers,
         monitor: MonitorHost {
-            power: s.monitor,
+            power: monitor::config::PowerConfig {
+                // (2.1a) averages over one motion: the plant's iteration period.
+                analog_motion_period_s: s.plant.step_period_s,
+                ..s.monitor
+            },
             run: run.clone(),
         },
         run,

@@ -132,6 +132,35 @@ fn tail(path: &Path, lines: usize) -> String {
     all[all.len().saturating_sub(lines)..].join("\n")
 }
 
+/// When the plant gave up on legs whose controller stopped answering, names that controller.
+fn silent_controllers(children: &[Child], plant_stderr: &str) -> String {
+    let Some(rest) = plant_stderr.split("no answer from legs [").nth(1) else {
+        return String::new();
+    };
+    let legs: Vec<usize> = rest
+        .split(']')
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .filter_map(|s| s.trim().parse().ok())
+        .collect();
+    let hung: Vec<String> = children
+        .iter()
+        .filter(|c| {
+            matches!(c.role, Role::Controller(_)) && c.legs.iter().any(|l| legs.contains(l))
+        })
+        .map(Child::describe)
+        .collect();
+    if hung.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "{} stopped answering (the plant timed out waiting), so ",
+            hung.join(", ")
+        )
+    }
+}
+
 /// Waits for every child. The first one to fail is named (with the tail of its stderr), the
 /// others are stopped, and what dead processes left in shared memory is removed.
 pub fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
@@ -152,13 +181,15 @@ pub fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
             iox::cleanup_dead_nodes::<ipc::Service>();
             let c = &children[i];
             let t = tail(&c.stderr, 20);
+            let blame = silent_controllers(children, &t);
             let t = if t.is_empty() {
                 "(no output on stderr)".to_owned()
             } else {
                 t
             };
             bail!(
-                "{} {}; stopped the other processes.\n--- last lines of its stderr ---\n{t}",
+                "{}{} {}; stopped the other processes.\n--- last lines of its stderr ---\n{t}",
+                blame,
                 c.describe(),
                 status_text(status)
             );

@@ -125,7 +125,17 @@ impl Scenario {
             .map_err(|e| invalid(e.to_string()))?;
         validate_run(&file.run).map_err(invalid)?;
         let controller_toml = toml::to_string(&file.controller).unwrap_or_default();
-        let controller = parse_controller(&controller_toml).map_err(invalid)?;
+        let controller: ControllerConfig = serde_path_to_error::deserialize(toml::Value::Table(
+            file.controller.clone(),
+        ))
+        .map_err(|e| {
+            let key = e.path().to_string();
+            invalid(format!("controller.{key}: {}", e.into_inner()))
+        })?;
+        controller.validate().map_err(|e| invalid(e.to_string()))?;
+        // The processes parse the same text; make sure they will agree.
+        parse_controller(&controller_toml).map_err(invalid)?;
+        dry_run(&file.plant, &controller).map_err(invalid)?;
         Ok(Scenario {
             name: file.name.unwrap_or_else(|| default_name.to_owned()),
             description: file.description.unwrap_or_default(),
@@ -184,6 +194,48 @@ impl Scenario {
             u_max_v: p.u_max_v,
         }
     }
+}
+
+/// Builds the controller and plans its first iteration, so a schedule that cannot fit the
+/// plant's iteration or a message is refused before anything starts.
+fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<(), String> {
+    use controller_proc::api::Program;
+    let p = plant.preset().map_err(|e| e.to_string())?;
+    let m = &p.model;
+    let model = controller_proc::lqg::NominalModel {
+        a: m.a.clone(),
+        b: m.b.clone(),
+        c: m.c.clone(),
+        u_max_v: p.u_max_v,
+    };
+    let mut c = controller
+        .build(Some(&model), 0)
+        .map_err(|e| e.to_string())?;
+    let plan = c.begin_iteration(1);
+    let period_ns = (plant.step_period_s * 1e9).round() as u64;
+    let s = plan.samples;
+    if s.count > 0 {
+        let last = s.offset_ns(s.count - 1);
+        if last >= period_ns {
+            return Err(format!(
+                "controller: its last sample at {} s falls outside the plant's iteration \
+                 (plant.step_period_s = {} s); allowed: sample instants < step_period_s",
+                last as f64 * 1e-9,
+                plant.step_period_s
+            ));
+        }
+    }
+    if let Program::OnOff { toggles_s, .. } = &plan.program
+        && toggles_s.len() > ipc_types::MAX_TOGGLES
+    {
+        return Err(format!(
+            "controller: one iteration's program needs {} switching instants; allowed: at most \
+             {} (MAX_TOGGLES) — lower the drive frequency or the step duration",
+            toggles_s.len(),
+            ipc_types::MAX_TOGGLES
+        ));
+    }
+    Ok(())
 }
 
 fn validate_run(r: &RunSection) -> Result<(), String> {

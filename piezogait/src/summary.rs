@@ -54,13 +54,22 @@ pub fn merge(
             plant.trajectory_hash
         );
     }
-    let power_name = ipc_types::services::RunServices::new(&run.run_id)
-        .map_err(anyhow::Error::msg)?
-        .power();
-    let plant_power = plant.messages.get(&power_name).copied().unwrap_or(0);
-    let monitor_power = mon.received.get(&power_name).copied().unwrap_or(0);
-    let counts_match = plant_power == monitor_power;
-    let lost = mon.lost_messages + plant_power.saturating_sub(monitor_power);
+    // Every stream the monitor reads must match what its sender counted.
+    let mut lost = mon.lost_messages;
+    let mut counts_match = true;
+    for (name, got) in &mon.received {
+        if let Some(sent) = plant.messages.get(name) {
+            counts_match &= sent == got;
+            lost += sent.saturating_sub(*got);
+        }
+    }
+    if lost > 0 || !counts_match {
+        bail!(
+            "messages were lost: the monitor received {:?} but the plant sent {:?}",
+            mon.received,
+            plant.messages
+        );
+    }
     let prefix = format!("piezogait/{}/", run.run_id);
     let strip =
         |m: &std::collections::BTreeMap<String, u64>| -> std::collections::BTreeMap<String, u64> {
@@ -77,6 +86,7 @@ pub fn merge(
                 let per = p.edges as f64 / p.iterations.max(1) as f64;
                 v["switches_per_iteration"] = json!(per);
                 v["samples"] = json!(p.samples);
+                v["samples_per_iteration"] = json!(p.samples as f64 / p.iterations.max(1) as f64);
                 if let (Some(t), Some(r)) = (&p.truth_final, s.reference()) {
                     // The plant's ground truth at the probe instant of the last iteration.
                     v["truth_final"] = json!(t);
@@ -109,6 +119,34 @@ pub fn merge(
         "edges": plant.edges,
         "samples": plant.samples,
         "legs": legs,
-        "power": mon.power,
+        "power": power_section(&mon.power),
     }))
+}
+
+/// The ledger's report plus the field names (`per_leg`, `total_uW`, `energy_uJ`,
+/// `budget`), which scripts rely on; both spellings stay.
+fn power_section(p: &monitor::ledger::PowerReport) -> serde_json::Value {
+    let mut v = serde_json::to_value(p).unwrap_or_default();
+    let per_leg: Vec<serde_json::Value> = p
+        .legs
+        .iter()
+        .map(|l| {
+            let mut lv = serde_json::to_value(l).unwrap_or_default();
+            lv["total_uW"] = serde_json::to_value(l.components_uw).unwrap_or_default();
+            lv["energy_uJ"] = serde_json::to_value(l.energy_uj).unwrap_or_default();
+            lv
+        })
+        .collect();
+    v["per_leg"] = json!(per_leg);
+    v["total_uW"] = serde_json::to_value(p.components_uw).unwrap_or_default();
+    v["energy_uJ"] = serde_json::to_value(p.energy_uj).unwrap_or_default();
+    let b = &p.battery;
+    v["budget"] = json!({
+        "budget_uW": b.budget_uw,
+        "margin_uW": b.margin_uw,
+        "battery_mWh": b.battery_j / 3.6,
+        "projected_hours": b.projected_runtime_s.map(|s| s / 3600.0),
+        "within_budget": b.within_budget,
+    });
+    v
 }

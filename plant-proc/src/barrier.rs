@@ -145,8 +145,8 @@ pub enum LockstepError {
     #[error("leg {leg}: {detail}")]
     Protocol { leg: usize, detail: String },
     #[error(
-        "leg {legs:?}: no answer to the rendezvous at t = {t_ns} ns within {timeout:?} \
-         (controller process hung or dead?)"
+        "no answer from legs {legs:?} to the rendezvous at t = {t_ns} ns within {timeout:?} \
+         (their controller process hung or died)"
     )]
     NoAnswer {
         legs: Vec<usize>,
@@ -332,10 +332,11 @@ impl<B: PlantBody> Lockstep<B> {
         let from = self.now_ns;
         if t > from {
             let horizons: Vec<u64> = (0..self.body.legs()).map(|l| self.horizon(l)).collect();
-            let truth = &mut self.truth;
+            let (truth, hasher) = (&mut self.truth, &mut self.hasher);
             let jpl = self.body.joints_per_leg();
             self.body
                 .advance(from, t, &mut self.drives, &horizons, &mut |i, e| {
+                    hash_drive_event(hasher, i, &e);
                     truth.drive(i / jpl, i % jpl, e)
                 });
             self.now_ns = t;
@@ -473,6 +474,7 @@ impl<B: PlantBody> Lockstep<B> {
                 }
             })?;
             if let Some(e) = event {
+                hash_drive_event(h, leg * jpl + j, &e);
                 self.truth.drive(leg, j, e);
             }
         }
@@ -579,6 +581,24 @@ impl<B: PlantBody> Lockstep<B> {
             round_trip_ns: rtt,
             truth: self.truth.into_truth(),
         })
+    }
+}
+
+/// Every input edge and analog update the plant applied enters the trajectory hash.
+fn hash_drive_event(h: &mut TrajectoryHasher, joint_index: usize, e: &crate::drive::DriveEvent) {
+    use crate::drive::DriveEvent;
+    h.u32(joint_index as u32);
+    match *e {
+        DriveEvent::Edge { time_s, on } => {
+            h.u32(1);
+            h.f64(time_s);
+            h.u32(u32::from(on));
+        }
+        DriveEvent::Analog { time_s, volts } => {
+            h.u32(2);
+            h.f64(time_s);
+            h.f64(volts);
+        }
     }
 }
 

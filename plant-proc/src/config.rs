@@ -17,6 +17,30 @@ pub enum UncertaintyKind {
     Corners,
     /// The deviations in `[plant.deviations]`.
     Explicit,
+    /// Corner `(corner + leg) mod 8` of ±`parametric.stiffness` × ±`parametric.gain` ×
+    /// ±`parametric.damping` applied to the nominal (linear) model's a1, b and a2 — defaults
+    /// ±5 %, ±5 %, ±20 %, the robustness corners of §3.3.4. A constant gain change is outside
+    /// the bounded family (3.4) (it needs f_u(0) ≠ 0), so these are stress cases, not members.
+    ParametricCorners,
+}
+
+/// `[plant.parametric]`: relative sizes of the parametric corners.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Parametric {
+    pub stiffness: f64,
+    pub gain: f64,
+    pub damping: f64,
+}
+
+impl Default for Parametric {
+    fn default() -> Self {
+        Parametric {
+            stiffness: 0.05,
+            gain: 0.05,
+            damping: 0.2,
+        }
+    }
 }
 
 /// A custom nominal model, instead of a preset.
@@ -62,6 +86,8 @@ pub struct PlantConfig {
     pub corner: usize,
     #[serde(default)]
     pub deviations: Option<ExplicitDeviations>,
+    #[serde(default)]
+    pub parametric: Parametric,
     /// `"sigma"`: measurement noise d_v of (3.5) with the fixed σ `noise_sigma`;
     /// `"circuit"`: σ from the sensing circuit's noise (2.32) at each sample's period, see
     /// `[plant.sensor_circuit]`.
@@ -221,6 +247,27 @@ impl PlantConfig {
                 ),
             ));
         }
+        check_range(
+            "plant.parametric.stiffness",
+            self.parametric.stiffness,
+            0.0,
+            0.5,
+            "(relative)",
+        )?;
+        check_range(
+            "plant.parametric.gain",
+            self.parametric.gain,
+            0.0,
+            0.5,
+            "(relative)",
+        )?;
+        check_range(
+            "plant.parametric.damping",
+            self.parametric.damping,
+            0.0,
+            0.9,
+            "(relative)",
+        )?;
         if self.uncertainty == UncertaintyKind::Explicit && self.deviations.is_none() {
             return Err(field_error(
                 "plant.deviations",
@@ -282,7 +329,33 @@ impl PlantConfig {
             UncertaintyKind::Explicit => {
                 UncertaintySpec::Explicit(to_deviations(&self.deviations.unwrap_or_default()))
             }
+            // Built separately (see `parametric_corner`); the spec is unused.
+            UncertaintyKind::ParametricCorners => UncertaintySpec::None,
         }
+    }
+}
+
+impl PlantConfig {
+    /// The nominal model of `leg` scaled to its parametric corner: a1·(1 ± stiffness),
+    /// b·(1 ± gain), a2·(1 ± damping); corner bits 0, 1, 2 choose the signs (set: +).
+    pub fn parametric_corner(&self, leg: usize) -> Result<LinearModel, FieldError> {
+        let p = self.preset()?;
+        let m = &p.model;
+        if m.order() != 2 || m.a[(0, 0)] != 0.0 || m.a[(0, 1)] != 1.0 {
+            return Err(field_error(
+                "plant.uncertainty",
+                "parametric-corners needs a second-order companion-form model",
+            ));
+        }
+        let i = (self.corner + leg) % joint::CORNER_COUNT;
+        let sign = |bit: usize| if i >> bit & 1 == 1 { 1.0 } else { -1.0 };
+        let q = &self.parametric;
+        let mut a = m.a.clone();
+        a[(1, 0)] *= 1.0 + sign(0) * q.stiffness;
+        a[(1, 1)] *= 1.0 + sign(2) * q.damping;
+        let b = &m.b * (1.0 + sign(1) * q.gain);
+        LinearModel::new(a, b, m.c.clone())
+            .map_err(|e| field_error("plant.parametric", e.to_string()))
     }
 }
 

@@ -28,8 +28,12 @@ pub fn build_plants(plant: &PlantConfig, run: &RunParams) -> Result<Vec<TruePlan
     for leg in 0..run.legs {
         for j in 0..run.joints_per_leg {
             let mut rng = stream_rng(run.seed, "plant-draw", leg as u32, j as u32);
-            let p = TruePlant::from_spec(&preset, &plant.spec_for(leg), &mut rng)
-                .map_err(|e| field_error("plant.uncertainty", e.to_string()))?;
+            let p = if plant.uncertainty == crate::config::UncertaintyKind::ParametricCorners {
+                TruePlant::from_model(plant.parametric_corner(leg)?, preset.u_max_v)
+            } else {
+                TruePlant::from_spec(&preset, &plant.spec_for(leg), &mut rng)
+            }
+            .map_err(|e| field_error("plant.uncertainty", e.to_string()))?;
             out.push(p);
         }
     }

@@ -39,6 +39,27 @@ fn multi_process_run_has_distinct_processes_and_loses_nothing() {
     assert_eq!(s["schema_version"], 1);
 }
 
+/// The feedback path too: SAA's commands depend on every noisy measurement.
+#[test]
+fn closed_loop_hash_is_identical_across_modes_and_jitter() {
+    let args = ["--set", "plant.legs=2", "--set", "plant.iterations=30"];
+    let base = hash(&run_ok("saa-mems", &scratch("cl-base"), &args));
+    let variants: [&[&str]; 3] = [
+        &["--in-process"],
+        &["--set", "run.wait=spin"],
+        &["--debug-jitter-us", "200"],
+    ];
+    for (i, v) in variants.iter().enumerate() {
+        let mut a = args.to_vec();
+        a.extend_from_slice(v);
+        assert_eq!(
+            hash(&run_ok("saa-mems", &scratch(&format!("cl-{i}")), &a)),
+            base,
+            "{v:?}"
+        );
+    }
+}
+
 #[test]
 fn hash_is_identical_across_repeats_modes_wait_strategies_and_jitter() {
     let base = {

@@ -43,6 +43,25 @@ fn ha_converges_within_10_iterations_nominally_and_at_every_corner() {
         let k = k.unwrap_or_else(|| panic!("corner {leg}: HA never reached 0.01"));
         assert!(k <= 10, "corner {leg}: first below 0.01 at iteration {k}");
     }
+    // The literal corners: ±5 % stiffness, ±5 % gain, ±20 % damping of (3.31).
+    let d = scratch("ha-parametric");
+    run_ok(
+        "ha-macro",
+        &d,
+        &[
+            "--set",
+            "plant.uncertainty=parametric-corners",
+            "--set",
+            "plant.legs=8",
+        ],
+    );
+    for (leg, k) in first_below(&d, 8, 0.01).into_iter().enumerate() {
+        let k = k.unwrap_or_else(|| panic!("parametric corner {leg}: HA never reached 0.01"));
+        assert!(
+            k <= 10,
+            "parametric corner {leg}: first below 0.01 at iteration {k}"
+        );
+    }
 }
 
 fn sweep(variant: &str) -> serde_json::Value {

@@ -69,3 +69,33 @@ fn ledger_matches_a_recomputation_from_the_published_truth() {
     check("pwm-macro");
     check("saa-mems");
 }
+
+fn compare(case: &str) -> Vec<serde_json::Value> {
+    let d = scratch(&format!("compare-{case}"));
+    let o = piezogait_tests::piezogait_cmd(&["compare", case, "--out", d.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for ext in ["md", "csv", "svg", "png"] {
+        assert!(
+            d.join(format!("compare-{case}.{ext}")).exists(),
+            "{ext} missing"
+        );
+    }
+    let text = std::fs::read_to_string(d.join(format!("compare-{case}.json"))).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// §5.2/§5.3: on-off control needs less total power than LQG and PWM, for both systems.
+#[test]
+fn compare_shows_the_dissertations_ordering() {
+    for (case, onoff) in [("macro-testbed", "ha"), ("mems-leg", "saa")] {
+        let rows = compare(case);
+        let total = |c: &str| {
+            rows.iter()
+                .find(|r| r["controller"] == c)
+                .and_then(|r| r["total_uw"].as_f64())
+                .unwrap_or_else(|| panic!("{case}: no {c} row"))
+        };
+        assert!(total(onoff) < total("lqg"), "{case}: {onoff} vs lqg");
+        assert!(total(onoff) < total("pwm"), "{case}: {onoff} vs pwm");
+    }
+}

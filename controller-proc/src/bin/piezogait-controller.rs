@@ -68,8 +68,9 @@ fn run() -> Result<()> {
     let (f1, doorbell) = iox::doorbell(&node, &names.controller_wake(p))?;
     let (f3, monitor_bell) = iox::bell(&node, &names.monitor_wake())?;
     let (f4, mut monitor_done) = iox::doorbell(&node, &names.monitor_done())?;
-    for (leg, o, c) in &keep {
+    for ((leg, o, c), hosted) in keep.iter().zip(legs.iter_mut()) {
         iox::wait_for_publishers(o, &names.observations(*leg), 1, timeout)?;
+        hosted.observations.connect()?;
         iox::wait_for_subscribers(c, &names.commands(*leg), 1, timeout)?;
     }
     iox::wait_for_subscribers(&status.factory, &names.status(p), 1, timeout)?;

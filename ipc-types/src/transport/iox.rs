@@ -126,6 +126,13 @@ impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> IoxReceiver<S, M> {
 }
 
 impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> RawReceiver<M> for IoxReceiver<S, M> {
+    fn connect(&mut self) -> Result<(), String> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.subscriber
+            .update_connections()
+            .map_err(|e| format!("connecting: {e:?}"))
+    }
+
     fn try_recv(&mut self) -> Result<Option<M>, String> {
         match self.subscriber.receive() {
             Ok(Some(sample)) => Ok(Some(*sample)),
@@ -437,6 +444,49 @@ mod tests {
             assert_eq!(m.header.seq, t);
         }
         assert!(inp.try_recv().unwrap().is_none());
+    }
+
+    /// A slow reader makes the sender wait: ten buffers' worth, every message arrives in
+    /// order, none overwritten. Sender and receiver are separate nodes in separate threads,
+    /// as they are separate processes in a run.
+    #[test]
+    fn a_full_buffer_makes_the_sender_wait_instead_of_overwriting() {
+        let name = format!("piezogait/iox-unit-test-{}/full/obs", std::process::id());
+        let n = (StreamShape::LOCKSTEP.buffer * 10) as u64;
+        let node = create_node::<ipc::Service>("iox-test-full-rx").unwrap();
+        let f = open_stream::<_, Observation>(&node, &name, StreamShape::LOCKSTEP).unwrap();
+        let mut inp = InStream::new(name.clone(), Box::new(IoxReceiver::new(&f, &name).unwrap()));
+        let ready = std::sync::Barrier::new(2);
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                let node = create_node::<ipc::Service>("iox-test-full-tx").unwrap();
+                let f = open_stream::<_, Observation>(&node, &name, StreamShape::LOCKSTEP).unwrap();
+                let tx = IoxSender::new(&f, &name).unwrap();
+                wait_for_subscribers(&f, &name, 1, Duration::from_secs(5)).unwrap();
+                // Like the processes: the receiver connects once the sender exists.
+                ready.wait();
+                let mut out = OutStream::new(name.clone(), Box::new(tx));
+                for t in 0..n {
+                    out.send(obs(t)).unwrap();
+                }
+            });
+            wait_for_publishers(&f, &name, 1, Duration::from_secs(5)).unwrap();
+            inp.connect().unwrap();
+            ready.wait();
+            let mut next = 0;
+            let start = std::time::Instant::now();
+            while next < n {
+                assert!(
+                    start.elapsed() < Duration::from_secs(20),
+                    "stalled at {next}"
+                );
+                std::thread::sleep(Duration::from_micros(200));
+                while let Some(m) = inp.try_recv().unwrap() {
+                    assert_eq!(m.header.t_ns, next);
+                    next += 1;
+                }
+            }
+        });
     }
 
     #[test]

@@ -82,6 +82,11 @@ pub trait RawSender<M> {
 /// The transport-specific half of a receiving stream.
 pub trait RawReceiver<M> {
     fn try_recv(&mut self) -> Result<Option<M>, String>;
+    /// Completes the connection to senders that exist now, so a sender filling this
+    /// receiver's buffer waits instead of finding "no connected receiver".
+    fn connect(&mut self) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// Wakes a peer that waits on the matching [`Doorbell`].
@@ -158,6 +163,14 @@ impl<M: Message> InStream<M> {
     /// Messages received so far.
     pub fn received(&self) -> u64 {
         self.expected
+    }
+
+    /// See [`RawReceiver::connect`]: call once the senders exist, before they send.
+    pub fn connect(&mut self) -> Result<(), TransportError> {
+        self.raw.connect().map_err(|detail| TransportError::Io {
+            stream: self.name.clone(),
+            detail,
+        })
     }
 
     pub fn try_recv(&mut self) -> Result<Option<M>, TransportError> {

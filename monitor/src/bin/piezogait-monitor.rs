@@ -44,9 +44,11 @@ fn run() -> Result<()> {
     iox::quiet_logs();
     let names = RunServices::new(&run.run_id).map_err(anyhow::Error::msg)?;
     let node = iox::create_node::<ipc::Service>("piezogait-monitor")?;
-    let timeout = run.timeout();
-    let power = iox::in_stream::<_, PowerBatch>(&node, &names.power(), StreamShape::BULK)?;
-    let end = iox::in_stream::<_, EndOfRun>(&node, &names.end_of_run(), StreamShape::LOCKSTEP)?;
+    // Longer than the plant's: a hung controller must be reported by the plant (which knows
+    // the leg), not by the monitor that merely stops hearing from the plant.
+    let timeout = run.timeout() * 2 + std::time::Duration::from_secs(1);
+    let mut power = iox::in_stream::<_, PowerBatch>(&node, &names.power(), StreamShape::BULK)?;
+    let mut end = iox::in_stream::<_, EndOfRun>(&node, &names.end_of_run(), StreamShape::LOCKSTEP)?;
     let mut statuses = Vec::new();
     let mut keep = Vec::new();
     for p in 0..run.controller_procs() {
@@ -56,6 +58,17 @@ fn run() -> Result<()> {
     }
     let (f1, doorbell) = iox::doorbell(&node, &names.monitor_wake())?;
     let (f2, mut done) = iox::bell(&node, &names.monitor_done())?;
+    // Connect every receiver once its sender exists, so a full buffer makes the sender wait.
+    iox::wait_for_publishers(&power.factory, &names.power(), 1, timeout)?;
+    power.stream.connect()?;
+    iox::wait_for_publishers(&end.factory, &names.end_of_run(), 1, timeout)?;
+    end.stream.connect()?;
+    for (p, (f, s)) in keep.iter().zip(statuses.iter_mut()).enumerate() {
+        iox::wait_for_publishers(f, &names.status(p), 1, timeout)?;
+        s.connect()?;
+    }
+    // Created last: the plant starts once this bell (and every controller's) exists.
+    let (f3, _plant_bell) = iox::bell(&node, &names.plant_wake())?;
     let mut ports = MonitorPorts {
         power: power.stream,
         end: end.stream,
@@ -76,6 +89,6 @@ fn run() -> Result<()> {
     // Everything is read: the publishers may go (their unread samples would go with them).
     done.ring().map_err(anyhow::Error::msg)?;
     write_outcome(&out, &outcome).context("writing the monitor's results")?;
-    drop((power.factory, end.factory, keep, f1, f2));
+    drop((power.factory, end.factory, keep, f1, f2, f3));
     Ok(())
 }

@@ -73,14 +73,21 @@ fn run() -> Result<()> {
     let (f3, mut monitor_done) = iox::doorbell(&node, &names.monitor_done())?;
 
     // History is 0: wait until every peer is connected before the first message.
-    for (leg, (o, c)) in obs.iter().zip(&cmd).enumerate() {
+    for (leg, (o, c)) in obs.iter().zip(cmd.iter_mut()).enumerate() {
         iox::wait_for_subscribers(&o.factory, &names.observations(leg), 1, timeout)?;
         iox::wait_for_publishers(&c.factory, &names.commands(leg), 1, timeout)?;
+        c.stream.connect()?;
     }
     iox::wait_for_subscribers(&power.factory, &names.power(), 1, timeout)?;
     iox::wait_for_subscribers(&end.factory, &names.end_of_run(), 1, timeout)?;
-    // Each controller creates its plant bell last: once all are there, all are serving.
-    iox::wait_for_notifiers(&f1, &names.plant_wake(), run.controller_procs(), timeout)?;
+    // Each controller and the monitor create their plant bell last, once their receivers
+    // are connected: when all are there, all are serving.
+    iox::wait_for_notifiers(
+        &f1,
+        &names.plant_wake(),
+        run.controller_procs() + 1,
+        timeout,
+    )?;
 
     let (obs_f, obs_s): (Vec<_>, Vec<_>) = obs.into_iter().map(|o| (o.factory, o.stream)).unzip();
     let (cmd_f, cmd_s): (Vec<_>, Vec<_>) = cmd.into_iter().map(|c| (c.factory, c.stream)).unzip();
