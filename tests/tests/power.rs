@@ -99,3 +99,37 @@ fn compare_shows_the_dissertations_ordering() {
         assert!(total(onoff) < total("pwm"), "{case}: {onoff} vs pwm");
     }
 }
+
+/// Analog drive: (2.4) amplifier power 2·V_s·I_q from the first analog update to the end
+/// (±20 V, 10 µA: §2.1.2's 400 µW) and (2.1a) actuator energy C·u²/(2·T_act) per second held,
+/// T_act the iteration period — recomputed from analog.csv.
+#[test]
+fn analog_ledger_matches_a_recomputation_from_the_published_truth() {
+    let d = scratch("power-lqg");
+    let s = run_ok("lqg-macro", &d, &[]);
+    let text = std::fs::read_to_string(d.join("analog.csv")).unwrap();
+    let (t, v) = (column(&text, 0), column(&text, 3));
+    let end = s["sim_time_s"].as_f64().unwrap();
+    let t_act = 0.2;
+    let mut actuator_j = 0.0;
+    for i in 0..t.len() {
+        let until = t.get(i + 1).copied().unwrap_or(end);
+        actuator_j += 1e-9 * v[i] * v[i] / (2.0 * t_act) * (until - t[i]);
+    }
+    let driving_j = 2.0 * 20.0 * 10e-6 * (end - t[0]);
+    let e = &s["power"]["energy_uj"];
+    let (got_a, got_d) = (
+        e["actuator"].as_f64().unwrap(),
+        e["driving"].as_f64().unwrap(),
+    );
+    assert!(
+        (got_d - driving_j * 1e6).abs() <= 1e-6 * got_d,
+        "driving {got_d} vs {}",
+        driving_j * 1e6
+    );
+    assert!(
+        (got_a - actuator_j * 1e6).abs() <= 1e-6 * got_a.max(1e-9),
+        "actuator {got_a} vs {}",
+        actuator_j * 1e6
+    );
+}
