@@ -38,6 +38,9 @@ impl NominalWire {
 pub struct ControllerHost {
     /// The scenario's `[controller]` table, as TOML text.
     pub controller_toml: String,
+    /// Per-joint overrides (`[[joint_controller]]`, joint j = entry j), as TOML text.
+    #[serde(default)]
+    pub joint_controller_toml: Vec<String>,
     pub nominal: NominalWire,
     pub run: RunParams,
     pub proc_index: usize,
@@ -56,10 +59,14 @@ pub fn build_leg(
     host: &ControllerHost,
     leg: usize,
 ) -> anyhow::Result<Vec<Box<dyn JointController>>> {
-    let cfg = parse_controller(&host.controller_toml).map_err(anyhow::Error::msg)?;
     let model = host.nominal.to_model();
     (0..host.run.joints_per_leg)
         .map(|j| {
+            let text = host
+                .joint_controller_toml
+                .get(j)
+                .unwrap_or(&host.controller_toml);
+            let cfg = parse_controller(text).map_err(anyhow::Error::msg)?;
             let seed = ipc_types::seed::derive(host.run.seed, "controller", leg as u32, j as u32);
             cfg.build(Some(&model), seed)
                 .map_err(|e| anyhow::anyhow!("leg {leg} joint {j}: {e}"))

@@ -127,7 +127,7 @@ pub fn hosts(s: &Scenario, run_id: &str, jitter_us: u64) -> Hosts {
         wait: s.run.wait.clone(),
         timeout_s: s.run.timeout_s,
         legs,
-        joints_per_leg: 1,
+        joints_per_leg: s.plant.joints_per_leg(),
         leg_host: RunParams::hosts(legs, s.run.legs_per_process),
         jitter_us,
     };
@@ -135,6 +135,7 @@ pub fn hosts(s: &Scenario, run_id: &str, jitter_us: u64) -> Hosts {
     let controllers = (0..run.controller_procs())
         .map(|p| ControllerHost {
             controller_toml: s.controller_toml.clone(),
+            joint_controller_toml: s.joint_controller_toml.clone(),
             nominal: nominal.clone(),
             run: run.clone(),
             proc_index: p,

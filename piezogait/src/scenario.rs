@@ -46,6 +46,9 @@ struct ScenarioFile {
     run: RunSection,
     plant: PlantConfig,
     controller: toml::Table,
+    /// Per-joint controllers (robot: entry 0 = lift, 1 = swing); `[controller]` otherwise.
+    #[serde(default)]
+    joint_controller: Vec<toml::Table>,
     #[serde(default)]
     monitor: PowerConfig,
 }
@@ -60,6 +63,8 @@ pub struct Scenario {
     pub controller: ControllerConfig,
     /// The `[controller]` table as TOML text, for the controller processes.
     pub controller_toml: String,
+    /// `[[joint_controller]]` tables as TOML text (joint j = entry j).
+    pub joint_controller_toml: Vec<String>,
     pub monitor: PowerConfig,
     /// The resolved scenario (overrides applied) as TOML, written next to the results.
     pub resolved_toml: String,
@@ -136,6 +141,25 @@ impl Scenario {
         // The processes parse the same text; make sure they will agree.
         parse_controller(&controller_toml).map_err(invalid)?;
         dry_run(&file.plant, &controller).map_err(invalid)?;
+        let mut joint_controller_toml = Vec::new();
+        for (j, t) in file.joint_controller.iter().enumerate() {
+            let c: ControllerConfig =
+                serde_path_to_error::deserialize(toml::Value::Table(t.clone())).map_err(|e| {
+                    let key = e.path().to_string();
+                    invalid(format!("joint_controller[{j}].{key}: {}", e.into_inner()))
+                })?;
+            c.validate()
+                .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
+            dry_run(&file.plant, &c).map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
+            joint_controller_toml.push(toml::to_string(t).unwrap_or_default());
+        }
+        if joint_controller_toml.len() > file.plant.joints_per_leg() {
+            return Err(invalid(format!(
+                "joint_controller: {} entries; allowed: at most one per joint ({})",
+                joint_controller_toml.len(),
+                file.plant.joints_per_leg()
+            )));
+        }
         Ok(Scenario {
             name: file.name.unwrap_or_else(|| default_name.to_owned()),
             description: file.description.unwrap_or_default(),
@@ -143,6 +167,7 @@ impl Scenario {
             plant: file.plant,
             controller,
             controller_toml,
+            joint_controller_toml,
             monitor: file.monitor,
             resolved_toml,
         })

@@ -24,6 +24,7 @@ pub const ALL: &[(&str, &str)] = shipped![
     "lqg-macro-paper",
     "lqg-mems-paper",
     "open-loop-mems",
+    "hexapod-tripod-flat",
 ];
 
 /// Loads a scenario file, or a shipped scenario by name.

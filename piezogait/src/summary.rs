@@ -120,7 +120,33 @@ pub fn merge(
         "samples": plant.samples,
         "legs": legs,
         "power": power_section(&mon.power),
+        "robot": robot_section(&plant, &mon.power, run.legs),
     }))
+}
+
+/// `robot` {legs, distance_mm, speed_mm_s, heading_drift_deg, cost_of_transport, ...}; null
+/// for joint runs. Cost of transport: electrical energy / (m·g·distance), dimensionless.
+fn robot_section(
+    plant: &PlantSummary,
+    power: &monitor::ledger::PowerReport,
+    legs: usize,
+) -> serde_json::Value {
+    let Some(b) = &plant.body else {
+        return serde_json::Value::Null;
+    };
+    let energy_j = power.energy_uj.total * 1e-6;
+    let cot = energy_j / (b.mass_kg * 9.81 * b.distance_m);
+    json!({
+        "legs": legs,
+        "distance_mm": b.distance_m * 1e3,
+        "forward_mm": b.forward_m * 1e3,
+        "speed_mm_s": b.forward_m * 1e3 / plant.sim_time_s,
+        "heading_drift_deg": b.heading_drift_deg,
+        "height_change_um": b.height_change_m * 1e6,
+        "mass_mg": b.mass_kg * 1e6,
+        "cost_of_transport": if cot.is_finite() { json!(cot) } else { serde_json::Value::Null },
+        "disturbances": [],
+    })
 }
 
 /// The ledger's report plus the field names (`per_leg`, `total_uW`, `energy_uJ`,

@@ -25,6 +25,49 @@ pub trait PlantBody {
     fn output(&self, leg: usize, joint: usize) -> f64;
     /// Puts a leg's joints back at rest (3.8).
     fn reset_leg(&mut self, leg: usize);
+    /// The robot body's pose now: position (m), quaternion [x, y, z, w], velocity (m/s);
+    /// `None` for plants without a body.
+    fn body_state(&self) -> Option<[f64; 10]> {
+        None
+    }
+    /// Total mass moved (kg), for the cost of transport; `None` without a body.
+    fn mass_kg(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl PlantBody for Box<dyn PlantBody + Send> {
+    fn legs(&self) -> usize {
+        (**self).legs()
+    }
+    fn joints_per_leg(&self) -> usize {
+        (**self).joints_per_leg()
+    }
+    fn u_max_v(&self, leg: usize, joint: usize) -> f64 {
+        (**self).u_max_v(leg, joint)
+    }
+    fn advance(
+        &mut self,
+        from_ns: u64,
+        to_ns: u64,
+        drives: &mut [JointDrive],
+        horizon_ns: &[u64],
+        events: &mut dyn FnMut(usize, DriveEvent),
+    ) {
+        (**self).advance(from_ns, to_ns, drives, horizon_ns, events)
+    }
+    fn output(&self, leg: usize, joint: usize) -> f64 {
+        (**self).output(leg, joint)
+    }
+    fn reset_leg(&mut self, leg: usize) {
+        (**self).reset_leg(leg)
+    }
+    fn body_state(&self) -> Option<[f64; 10]> {
+        (**self).body_state()
+    }
+    fn mass_kg(&self) -> Option<f64> {
+        (**self).mass_kg()
+    }
 }
 
 /// Independent joints.

@@ -78,6 +78,8 @@ pub struct PlantReport {
     /// Publish-to-answer wall time per rendezvous, ns.
     pub round_trip_ns: Histogram<u64>,
     pub truth: Truth,
+    /// Mass the robot moved (kg), for the cost of transport.
+    pub mass_kg: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -283,6 +285,12 @@ impl<B: PlantBody> Lockstep<B> {
             .min()
         {
             self.take_probes(t);
+            self.advance_to(t);
+            if let Some(s) = self.body.body_state() {
+                // The body's pose enters the hash: rapier must be bit-identical too.
+                self.hasher.f64s(&s);
+                self.truth.body(t, s);
+            }
             due.clear();
             due.extend(
                 (0..legs).filter_map(|l| self.next_of(l).filter(|n| n.0 == t).map(|n| (l, n.1))),
@@ -579,6 +587,7 @@ impl<B: PlantBody> Lockstep<B> {
             trajectory_hash: (lo, hi),
             messages,
             round_trip_ns: rtt,
+            mass_kg: self.body.mass_kg(),
             truth: self.truth.into_truth(),
         })
     }

@@ -61,9 +61,16 @@ pub struct CustomModel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantConfig {
-    /// `"joint"`: independent piezo joints, one per leg.
+    /// `"joint"`: independent piezo joints, one per leg; `"robot"`: a rapier3d body with
+    /// `legs` legs of two piezo joints each (0 = lift, 1 = swing), see `[plant.robot]`.
     #[serde(default = "default_model")]
     pub model: String,
+    /// `[plant.robot]`: geometry, masses, contact and terrain (model = "robot").
+    #[serde(default)]
+    pub robot: Option<crate::robot::RobotParams>,
+    /// Gait of the robot: `"tripod"` (default), `"wave"`, `"ripple"`; sets each leg's phase.
+    #[serde(default = "default_gait")]
+    pub gait: crate::robot::GaitKind,
     /// A joint preset name (`macro-testbed`, `mems-leg`) or `custom` (then `[plant.custom]`).
     pub preset: String,
     #[serde(default)]
@@ -137,6 +144,9 @@ pub struct ExplicitDeviations {
 fn default_model() -> String {
     "joint".into()
 }
+fn default_gait() -> crate::robot::GaitKind {
+    crate::robot::GaitKind::Tripod
+}
 fn one() -> usize {
     1
 }
@@ -176,11 +186,25 @@ pub fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<
 
 impl PlantConfig {
     pub fn validate(&self) -> Result<(), FieldError> {
-        if self.model != "joint" {
+        if self.model != "joint" && self.model != "robot" {
             return Err(field_error(
                 "plant.model",
-                format!("is {:?}; allowed: \"joint\"", self.model),
+                format!("is {:?}; allowed: \"joint\" or \"robot\"", self.model),
             ));
+        }
+        if self.is_robot() {
+            if !self.legs.is_multiple_of(2) || self.legs < 2 || self.legs > 24 {
+                return Err(field_error(
+                    "plant.legs",
+                    format!(
+                        "is {}; allowed for a robot: an even number in 2..=24",
+                        self.legs
+                    ),
+                ));
+            }
+            self.robot_params()
+                .validate()
+                .map_err(|e| field_error("plant.robot", e.to_string()))?;
         }
         self.preset()?;
         if self.legs == 0 || self.legs > ipc_types::MAX_LEGS {
@@ -289,6 +313,23 @@ impl PlantConfig {
             ));
         }
         Ok(())
+    }
+
+    pub fn is_robot(&self) -> bool {
+        self.model == "robot"
+    }
+
+    /// Joints per leg: two (lift, swing) on the robot, one otherwise.
+    pub fn joints_per_leg(&self) -> usize {
+        if self.is_robot() { 2 } else { 1 }
+    }
+
+    /// The robot's parameters, with `legs` from `plant.legs`.
+    pub fn robot_params(&self) -> crate::robot::RobotParams {
+        crate::robot::RobotParams {
+            legs: self.legs,
+            ..self.robot.clone().unwrap_or_default()
+        }
     }
 
     /// The joint preset (or the custom model wrapped as one, without bounds).

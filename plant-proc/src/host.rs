@@ -40,13 +40,34 @@ pub fn build_plants(plant: &PlantConfig, run: &RunParams) -> Result<Vec<TruePlan
     Ok(out)
 }
 
+/// The plant's physics: independent joints, or the rapier robot.
+pub type AnyBody = Box<dyn crate::bank::PlantBody + Send>;
+
 pub fn build_lockstep(
     plant: &PlantConfig,
     run: &RunParams,
-) -> Result<Lockstep<JointBank>, FieldError> {
+) -> Result<Lockstep<AnyBody>, FieldError> {
     plant.validate()?;
-    let plants = build_plants(plant, run)?;
-    let bank = JointBank::new(run.legs, run.joints_per_leg, plants);
+    let period_ns = (plant.step_period_s * 1e9).round() as u64;
+    let (bank, offsets, reset): (AnyBody, Vec<u64>, bool) = if plant.is_robot() {
+        let preset = plant.preset()?;
+        let body = crate::robot::RobotBody::new(&plant.robot_params(), &preset, run.seed)
+            .map_err(|e| field_error("plant.robot", e.to_string()))?;
+        let offsets = crate::robot::gait::phase_offsets(plant.gait, run.legs)
+            .iter()
+            .map(|f| (f * period_ns as f64).round() as u64)
+            .collect();
+        // Robot legs are never teleported back to rest: (3.8) does not apply.
+        (Box::new(body), offsets, false)
+    } else {
+        let plants = build_plants(plant, run)?;
+        let bank = JointBank::new(run.legs, run.joints_per_leg, plants);
+        (
+            Box::new(bank),
+            vec![0; run.legs],
+            plant.reset_each_iteration,
+        )
+    };
     let (spec, scale) = match (plant.noise_model, plant.sensor_circuit) {
         (NoiseModel::Circuit, Some(c)) => (
             NoiseSpec::Sigma(1.0),
@@ -66,9 +87,9 @@ pub fn build_lockstep(
         .collect();
     let timeline = Timeline {
         iterations: plant.iterations,
-        period_ns: (plant.step_period_s * 1e9).round() as u64,
-        leg_offset_ns: vec![0; run.legs],
-        reset_each_iteration: plant.reset_each_iteration,
+        period_ns,
+        leg_offset_ns: offsets,
+        reset_each_iteration: reset,
         truth_probe_ns: plant.truth_probe_s.map(|s| (s * 1e9).round() as u64),
     };
     Ok(
@@ -89,6 +110,48 @@ pub struct PlantSummary {
     pub samples: usize,
     /// Per leg: iterations completed and final noise-free outputs sampled.
     pub legs: Vec<PlantLeg>,
+    /// Robot runs: the body's motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<BodyMotion>,
+}
+
+/// How the robot body moved (from its pose at every rendezvous).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct BodyMotion {
+    pub mass_kg: f64,
+    pub start_m: [f64; 3],
+    pub end_m: [f64; 3],
+    /// Horizontal (x–z) displacement, m.
+    pub distance_m: f64,
+    /// Displacement along the body's initial long axis (x), m: forward is positive.
+    pub forward_m: f64,
+    /// Change of heading (yaw about the vertical y axis), degrees.
+    pub heading_drift_deg: f64,
+    /// Height change of the body centre, m.
+    pub height_change_m: f64,
+}
+
+fn yaw_deg(q: &[f64]) -> f64 {
+    // Rotation about y of the quaternion [x, y, z, w].
+    let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
+    (2.0 * (w * y + x * z))
+        .atan2(1.0 - 2.0 * (y * y + x * x))
+        .to_degrees()
+}
+
+fn body_motion(t: &Truth, mass_kg: Option<f64>) -> Option<BodyMotion> {
+    let (first, last) = (t.body.first()?, t.body.last()?);
+    let (a, b) = (&first.1, &last.1);
+    let (dx, dz) = (b[0] - a[0], b[2] - a[2]);
+    Some(BodyMotion {
+        mass_kg: mass_kg.unwrap_or(f64::NAN),
+        start_m: [a[0], a[1], a[2]],
+        end_m: [b[0], b[1], b[2]],
+        distance_m: dx.hypot(dz),
+        forward_m: dx,
+        heading_drift_deg: yaw_deg(&b[3..7]) - yaw_deg(&a[3..7]),
+        height_change_m: b[1] - a[1],
+    })
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -151,6 +214,7 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
         edges: r.truth.edges.len(),
         samples: r.truth.samples.len(),
         legs: per_leg,
+        body: body_motion(&r.truth, r.mass_kg),
     }
 }
 
@@ -194,6 +258,15 @@ pub fn write_truth(dir: &Path, t: &Truth) -> std::io::Result<()> {
         )?;
     }
     f.flush()?;
+    if !t.body.is_empty() {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("body.csv"))?);
+        writeln!(f, "time_s,x_m,y_m,z_m,qx,qy,qz,qw,vx_m_s,vy_m_s,vz_m_s")?;
+        for (t_ns, s) in &t.body {
+            let cells: Vec<String> = s.iter().map(|v| format!("{v:.9e}")).collect();
+            writeln!(f, "{:.9},{}", *t_ns as f64 * 1e-9, cells.join(","))?;
+        }
+        f.flush()?;
+    }
     if t.probes.is_empty() {
         return Ok(());
     }

@@ -47,6 +47,8 @@ pub struct Truth {
     pub iteration_ends: Vec<(u32, u64, u64)>,
     /// Ground-truth probes: (leg, iteration, time ns, noise-free output per joint).
     pub probes: Vec<(u32, u64, u64, Vec<f64>)>,
+    /// Robot body pose at each rendezvous: (time ns, position m, quaternion, velocity m/s).
+    pub body: Vec<(u64, [f64; 10])>,
 }
 
 /// Collects truth and cuts it into [`PowerBatch`]es.
@@ -133,6 +135,10 @@ impl PowerTruth {
             t_ns as f64 * 1e-9,
             period_s,
         );
+    }
+
+    pub fn body(&mut self, t_ns: u64, state: [f64; 10]) {
+        self.truth.body.push((t_ns, state));
     }
 
     pub fn probe(&mut self, leg: usize, iteration: u64, t_ns: u64, y: Vec<f64>) {

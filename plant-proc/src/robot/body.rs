@@ -406,4 +406,24 @@ impl PlantBody for RobotBody {
 
     /// No-op: the robot's legs are never teleported back to rest.
     fn reset_leg(&mut self, _leg: usize) {}
+
+    fn body_state(&self) -> Option<[f64; 10]> {
+        let p = self.body_pose();
+        let mut s = [0.0; 10];
+        s[..3].copy_from_slice(&p.position);
+        s[3..7].copy_from_slice(&p.quaternion);
+        s[7..].copy_from_slice(&p.velocity);
+        Some(s)
+    }
+
+    fn mass_kg(&self) -> Option<f64> {
+        Some(
+            self.world
+                .bodies
+                .iter()
+                .filter(|(_, b)| b.is_dynamic())
+                .map(|(_, b)| b.mass())
+                .sum(),
+        )
+    }
 }

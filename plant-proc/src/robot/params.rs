@@ -38,7 +38,7 @@ pub(crate) fn check(field: &'static str, value: f64, lo: f64, hi: f64) -> Result
 }
 
 /// Robot geometry and simulation settings.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotParams {
     /// Legs, even, 2..=24. Default 6.

@@ -6,7 +6,7 @@ use serde::Deserialize;
 use super::params::{RobotError, check};
 
 /// Shape of the ground.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum TerrainKind {
     /// Horizontal plane at y = 0.
@@ -17,7 +17,7 @@ pub enum TerrainKind {
 }
 
 /// `[plant.robot.terrain]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TerrainParams {
     pub kind: TerrainKind,
