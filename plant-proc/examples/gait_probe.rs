@@ -185,7 +185,10 @@ fn run(s: &Schedule, gait_ns: u64) -> Outcome {
     s.check();
     let params = RobotParams::default();
     let mut body = RobotBody::new(&params, &preset("mems-leg").unwrap(), 7).unwrap();
-    if let Some(mu) = std::env::var("GAIT_FRICTION").ok().and_then(|s| s.parse().ok()) {
+    if let Some(mu) = std::env::var("GAIT_FRICTION")
+        .ok()
+        .and_then(|s| s.parse().ok())
+    {
         body.set_friction(mu);
     }
     let legs = body.legs();
@@ -225,12 +228,12 @@ fn run(s: &Schedule, gait_ns: u64) -> Outcome {
         if t >= SETTLE_NS {
             let g = t - SETTLE_NS;
             for leg in 0..legs {
-                if g >= offset_ns[leg] && (g - offset_ns[leg]) % period_ns == 0 {
+                if g >= offset_ns[leg] && (g - offset_ns[leg]).is_multiple_of(period_ns) {
                     drives[leg * 2 + LIFT].apply(t, &lift).unwrap();
                     drives[leg * 2 + SWING].apply(t, &swing).unwrap();
                 }
             }
-            if g % period_ns == 0 {
+            if g.is_multiple_of(period_ns) {
                 per_period.push((t, body.body_pose()));
             }
         }
