@@ -6,6 +6,10 @@ use std::time::{Duration, Instant};
 use piezogait_tests::{hash, piezogait_cmd, run_ok, scratch, summary};
 
 const SCENARIO: &str = "open-loop-mems";
+
+/// Tests whose runs busy-wait (`run.wait = spin`) take this, and so does the SIGKILL test,
+/// whose 1 s reaction bound must not compete with spinning processes for the 2 cores.
+static CPU: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// Two legs (two controller processes) with measurement noise, so determinism covers the
 /// noise streams too.
 const TWO_LEGS: [&str; 6] = [
@@ -42,6 +46,7 @@ fn multi_process_run_has_distinct_processes_and_loses_nothing() {
 /// The feedback path too: SAA's commands depend on every noisy measurement.
 #[test]
 fn closed_loop_hash_is_identical_across_modes_and_jitter() {
+    let _cpu = CPU.lock().unwrap_or_else(|e| e.into_inner());
     let args = ["--set", "plant.legs=2", "--set", "plant.iterations=30"];
     let base = hash(&run_ok("saa-mems", &scratch("cl-base"), &args));
     let variants: [&[&str]; 3] = [
@@ -62,6 +67,7 @@ fn closed_loop_hash_is_identical_across_modes_and_jitter() {
 
 #[test]
 fn hash_is_identical_across_repeats_modes_wait_strategies_and_jitter() {
+    let _cpu = CPU.lock().unwrap_or_else(|e| e.into_inner());
     let base = {
         let d = scratch("hash-base");
         hash(&run_ok(SCENARIO, &d, &TWO_LEGS))
@@ -107,6 +113,7 @@ fn pids_with(needle: &str) -> Vec<u32> {
 
 #[test]
 fn sigkill_of_a_controller_is_reported_by_name_and_the_next_run_is_clean() {
+    let _cpu = CPU.lock().unwrap_or_else(|e| e.into_inner());
     let d = scratch("sigkill");
     let out = d.join("run");
     let mut child = std::process::Command::new(piezogait_tests::piezogait())
