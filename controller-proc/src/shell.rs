@@ -143,13 +143,16 @@ pub fn serve(
                 j.pause();
             }
             leg.commands.send(cmd)?;
-            ports
-                .plant_bell
-                .ring()
-                .map_err(|detail| TransportError::Io {
-                    stream: "plant wake".into(),
-                    detail,
-                })?;
+            // A spinning plant polls; only a sleeping one needs the syscall of a ring.
+            if wait == WaitMode::Blocking {
+                ports
+                    .plant_bell
+                    .ring()
+                    .map_err(|detail| TransportError::Io {
+                        stream: "plant wake".into(),
+                        detail,
+                    })?;
+            }
         }
         if progressed {
             last_message = Instant::now();

@@ -304,7 +304,9 @@ impl<B: PlantBody> Lockstep<B> {
                 pending.push((leg, kind, seq, Instant::now()));
             }
             self.flush_power(ports, false)?;
-            for &(leg, ..) in &pending {
+            // Spinning peers poll; only sleepers need a wake-up (a syscall per ring).
+            let ring = self.wait == WaitMode::Blocking;
+            for &(leg, ..) in pending.iter().filter(|_| ring) {
                 ports.controller_bells[ports.leg_host[leg]]
                     .ring()
                     .map_err(|detail| TransportError::Io {
