@@ -25,6 +25,7 @@ pub const ALL: &[(&str, &str)] = shipped![
     "lqg-mems-paper",
     "open-loop-mems",
     "hexapod-tripod-flat",
+    "hexapod-disturbances",
 ];
 
 /// Loads a scenario file, or a shipped scenario by name.

@@ -145,7 +145,11 @@ fn robot_section(
         "height_change_um": b.height_change_m * 1e6,
         "mass_mg": b.mass_kg * 1e6,
         "cost_of_transport": if cot.is_finite() { json!(cot) } else { serde_json::Value::Null },
-        "disturbances": [],
+        "disturbances": plant
+            .disturbances
+            .iter()
+            .map(|(t, k)| json!({"t_s": t, "kind": k, "reconverge_iterations": null}))
+            .collect::<Vec<_>>(),
     })
 }
 

@@ -34,6 +34,13 @@ pub trait PlantBody {
     fn mass_kg(&self) -> Option<f64> {
         None
     }
+    /// Applies a disturbance now.
+    fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
+        Err(format!(
+            "this plant has no body to apply a {:?} disturbance to",
+            d.kind
+        ))
+    }
 }
 
 impl PlantBody for Box<dyn PlantBody + Send> {
@@ -67,6 +74,9 @@ impl PlantBody for Box<dyn PlantBody + Send> {
     }
     fn mass_kg(&self) -> Option<f64> {
         (**self).mass_kg()
+    }
+    fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
+        (**self).disturb(d)
     }
 }
 

@@ -65,6 +65,8 @@ pub struct Timeline {
     /// iteration start. Not a measurement: no rendezvous, no sensing energy, nothing a
     /// controller sees; it lets reports judge a run whose sensing is off.
     pub truth_probe_ns: Option<u64>,
+    /// Disturbances, each applied at the first rendezvous at or after its time.
+    pub disturbances: Vec<crate::disturbance::Disturbance>,
 }
 
 /// What the plant reports at the end.
@@ -138,6 +140,7 @@ pub struct Lockstep<B: PlantBody> {
     truth: PowerTruth,
     now_ns: u64,
     rendezvous: u64,
+    next_disturbance: usize,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -146,6 +149,13 @@ pub enum LockstepError {
     Transport(#[from] TransportError),
     #[error("leg {leg}: {detail}")]
     Protocol { leg: usize, detail: String },
+    #[error("disturbance {index} ({kind}) at t = {t_ns} ns: {detail}")]
+    Disturbance {
+        index: usize,
+        kind: String,
+        t_ns: u64,
+        detail: String,
+    },
     #[error(
         "no answer from legs {legs:?} to the rendezvous at t = {t_ns} ns within {timeout:?} \
          (their controller process hung or died)"
@@ -198,6 +208,7 @@ impl<B: PlantBody> Lockstep<B> {
             hasher: TrajectoryHasher::default(),
             now_ns: 0,
             rendezvous: 0,
+            next_disturbance: 0,
         }
     }
 
@@ -273,6 +284,30 @@ impl<B: PlantBody> Lockstep<B> {
         }
     }
 
+    /// Applies every scheduled disturbance due by rendezvous `t` (in schedule order), logs it
+    /// with `t` and hashes it.
+    fn apply_disturbances(&mut self, t: u64) -> Result<(), LockstepError> {
+        while let Some(d) = self.timeline.disturbances.get(self.next_disturbance) {
+            if (d.t_s * 1e9).round() as u64 > t {
+                break;
+            }
+            let index = self.next_disturbance;
+            self.body
+                .disturb(d)
+                .map_err(|detail| LockstepError::Disturbance {
+                    index,
+                    kind: d.kind.clone(),
+                    t_ns: t,
+                    detail,
+                })?;
+            self.hasher.u64(t);
+            self.hasher.f64s(&d.hash_words());
+            self.truth.disturbance(t, d.clone());
+            self.next_disturbance += 1;
+        }
+        Ok(())
+    }
+
     /// Runs the whole scenario.
     pub fn run(mut self, ports: &mut PlantPorts) -> Result<PlantReport, LockstepError> {
         let legs = self.body.legs();
@@ -286,6 +321,7 @@ impl<B: PlantBody> Lockstep<B> {
         {
             self.take_probes(t);
             self.advance_to(t);
+            self.apply_disturbances(t)?;
             if let Some(s) = self.body.body_state() {
                 // The body's pose enters the hash: rapier must be bit-identical too.
                 self.hasher.f64s(&s);

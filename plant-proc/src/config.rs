@@ -109,6 +109,9 @@ pub struct PlantConfig {
     /// (`truth.csv`, `legs[].truth_final`); not a measurement. Must lie in (0, step_period_s).
     #[serde(default)]
     pub truth_probe_s: Option<f64>,
+    /// `[[plant.disturbances]]`, in time order (robot runs).
+    #[serde(default)]
+    pub disturbances: Vec<crate::disturbance::Disturbance>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -227,6 +230,21 @@ impl PlantConfig {
             1e3,
             "output units",
         )?;
+        for (i, d) in self.disturbances.iter().enumerate() {
+            d.validate(i, self.legs)?;
+            if !self.is_robot() {
+                return Err(field_error(
+                    &format!("plant.disturbances[{i}]"),
+                    "disturbances need model = \"robot\"",
+                ));
+            }
+            if i > 0 && d.t_s < self.disturbances[i - 1].t_s {
+                return Err(field_error(
+                    &format!("plant.disturbances[{i}].t_s"),
+                    "is earlier than the previous disturbance; allowed: non-decreasing times",
+                ));
+            }
+        }
         if let Some(p) = self.truth_probe_s {
             check_range(
                 "plant.truth_probe_s",

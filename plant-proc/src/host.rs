@@ -91,6 +91,7 @@ pub fn build_lockstep(
         leg_offset_ns: offsets,
         reset_each_iteration: reset,
         truth_probe_ns: plant.truth_probe_s.map(|s| (s * 1e9).round() as u64),
+        disturbances: plant.disturbances.clone(),
     };
     Ok(
         Lockstep::new(bank, noise, timeline, run.wait_mode(), run.timeout())
@@ -110,6 +111,9 @@ pub struct PlantSummary {
     pub samples: usize,
     /// Per leg: iterations completed and final noise-free outputs sampled.
     pub legs: Vec<PlantLeg>,
+    /// Disturbances as applied: (rendezvous time s, kind).
+    #[serde(default)]
+    pub disturbances: Vec<(f64, String)>,
     /// Robot runs: the body's motion.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body: Option<BodyMotion>,
@@ -215,6 +219,12 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
         samples: r.truth.samples.len(),
         legs: per_leg,
         body: body_motion(&r.truth, r.mass_kg),
+        disturbances: r
+            .truth
+            .disturbances
+            .iter()
+            .map(|(t, d)| (*t as f64 * 1e-9, d.kind.clone()))
+            .collect(),
     }
 }
 
@@ -258,6 +268,31 @@ pub fn write_truth(dir: &Path, t: &Truth) -> std::io::Result<()> {
         )?;
     }
     f.flush()?;
+    if !t.disturbances.is_empty() {
+        // The event log: what was applied at which rendezvous (replayable as a schedule).
+        let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("events.csv"))?);
+        writeln!(
+            f,
+            "t_ns,kind,value,impulse_x,impulse_y,impulse_z,leg,joint,stiffness,gain"
+        )?;
+        for (t, d) in &t.disturbances {
+            let p = d.impulse_n_s.unwrap_or([0.0; 3]);
+            writeln!(
+                f,
+                "{t},{},{},{},{},{},{},{},{},{}",
+                d.kind,
+                d.value.unwrap_or(0.0),
+                p[0],
+                p[1],
+                p[2],
+                d.leg.unwrap_or(0),
+                d.joint.unwrap_or(0),
+                d.stiffness.unwrap_or(1.0),
+                d.gain.unwrap_or(1.0)
+            )?;
+        }
+        f.flush()?;
+    }
     if !t.body.is_empty() {
         let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("body.csv"))?);
         writeln!(f, "time_s,x_m,y_m,z_m,qx,qy,qz,qw,vx_m_s,vy_m_s,vz_m_s")?;

@@ -5,6 +5,7 @@
 pub mod bank;
 pub mod barrier;
 pub mod config;
+pub mod disturbance;
 pub mod drive;
 pub mod host;
 pub mod joint;

@@ -49,6 +49,8 @@ pub struct Truth {
     pub probes: Vec<(u32, u64, u64, Vec<f64>)>,
     /// Robot body pose at each rendezvous: (time ns, position m, quaternion, velocity m/s).
     pub body: Vec<(u64, [f64; 10])>,
+    /// Disturbances as applied: (rendezvous time ns, what).
+    pub disturbances: Vec<(u64, crate::disturbance::Disturbance)>,
 }
 
 /// Collects truth and cuts it into [`PowerBatch`]es.
@@ -135,6 +137,10 @@ impl PowerTruth {
             t_ns as f64 * 1e-9,
             period_s,
         );
+    }
+
+    pub fn disturbance(&mut self, t_ns: u64, d: crate::disturbance::Disturbance) {
+        self.truth.disturbances.push((t_ns, d));
     }
 
     pub fn body(&mut self, t_ns: u64, state: [f64; 10]) {

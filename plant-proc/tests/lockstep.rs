@@ -29,6 +29,7 @@ fn run(
         leg_offset_ns: vec![0],
         reset_each_iteration: true,
         truth_probe_ns: Some(2_000_000),
+        disturbances: Vec::new(),
     };
     let ls = Lockstep::new(
         bank,

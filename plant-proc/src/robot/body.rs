@@ -416,6 +416,22 @@ impl PlantBody for RobotBody {
         Some(s)
     }
 
+    fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
+        match d.kind.as_str() {
+            "friction" => self.set_friction(d.value.unwrap_or(self.params.friction)),
+            "payload" => self.set_payload_kg(d.value.unwrap_or(0.0)),
+            "push" => self.apply_push(d.impulse_n_s.unwrap_or([0.0; 3])),
+            "joint" => self.set_joint_scales(
+                d.leg.unwrap_or(0),
+                d.joint.unwrap_or(0),
+                d.stiffness.unwrap_or(1.0),
+                d.gain.unwrap_or(1.0),
+            ),
+            k => return Err(format!("unknown disturbance kind {k:?}")),
+        }
+        Ok(())
+    }
+
     fn mass_kg(&self) -> Option<f64> {
         Some(
             self.world
