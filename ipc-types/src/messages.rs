@@ -329,6 +329,25 @@ pub struct EndOfRun {
 }
 impl_message!(EndOfRun);
 
+/// `piezogait inject` → plant: a disturbance to apply at the next rendezvous. Several
+/// injectors may publish, so the plant does not sequence-check this stream.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("piezogait::Inject")]
+pub struct Inject {
+    pub header: Header,
+    /// 1 friction, 2 payload, 3 push, 4 joint.
+    pub kind: u32,
+    pub leg: u32,
+    pub joint: u32,
+    pub _reserved: u32,
+    pub value: f64,
+    pub impulse_n_s: [f64; 3],
+    pub stiffness: f64,
+    pub gain: f64,
+}
+impl_message!(Inject);
+
 #[cfg(test)]
 mod tests {
     use super::*;

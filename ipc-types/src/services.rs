@@ -75,6 +75,11 @@ impl RunServices {
     pub fn inject(&self) -> String {
         self.name("inject")
     }
+    /// The plant rings this once it has taken an injection (an iceoryx2 publisher's unread
+    /// samples vanish with it, so `inject` waits for this before exiting).
+    pub fn inject_ack(&self) -> String {
+        self.name("inject/ack")
+    }
 }
 
 #[cfg(test)]

@@ -168,6 +168,9 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
                     power: OutStream::new(names_p.power(), Box::new(ptx)),
                     end: OutStream::new(names_p.end_of_run(), Box::new(etx)),
                     monitor_bell: bell(&mon_bell),
+                    // Runtime injection needs the iceoryx2 service of a multi-process run.
+                    inject: None,
+                    inject_ack: None,
                 };
                 let report = lockstep.run(&mut ports)?;
                 write_truth(dir, &report.truth)?;

@@ -200,6 +200,12 @@ fn run_staged(
 }
 
 fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
+    if h.plant.plant.is_robot() {
+        eprintln!(
+            "piezogait: run {} started (inject: piezogait inject --run {} friction 0.3)",
+            h.run.run_id, h.run.run_id
+        );
+    }
     iox::quiet_logs();
     iox::cleanup_dead_nodes::<ipc::Service>();
     let write = |name: &str, v: &dyn erased_json::Json| -> Result<PathBuf> {

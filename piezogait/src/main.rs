@@ -3,6 +3,7 @@
 
 mod bench;
 mod compare;
+mod inject;
 mod inproc;
 mod iterations;
 mod launch;
@@ -76,6 +77,10 @@ fails."
     },
     /// Table 5.1 / 5.2 from real co-simulations: LQG vs PWM vs on-off, power and energy.
     Compare(compare::CompareArgs),
+    /// Send a disturbance to a running robot run (applied at its next rendezvous, logged).
+    Inject(inject::InjectArgs),
+    /// Re-run a finished run from its scenario and event log; checks the trajectory hash.
+    Replay(inject::ReplayArgs),
     /// Monte Carlo: N seeded co-simulations of one scenario, summarised in sweep.json.
     Sweep(sweep::SweepArgs),
     /// Print the noise-free output of a joint preset under an on-off schedule, as JSON.
@@ -127,6 +132,8 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         }
         Cmd::Probe(args) => probe::run(&args),
         Cmd::Sweep(args) => sweep::sweep(&args),
+        Cmd::Inject(args) => inject::inject(&args),
+        Cmd::Replay(args) => inject::replay(&args),
         Cmd::Compare(args) => compare::compare(&args),
         Cmd::Bench(b) => bench::run(&b),
         Cmd::Scenarios => {

@@ -31,6 +31,7 @@ use ipc_types::{
 };
 
 use crate::bank::PlantBody;
+use crate::disturbance::Disturbance;
 use crate::drive::JointDrive;
 use crate::sensing::SensorNoise;
 use crate::truth::{PowerTruth, Truth};
@@ -48,6 +49,10 @@ pub struct PlantPorts {
     pub power: OutStream<PowerBatch>,
     pub end: OutStream<EndOfRun>,
     pub monitor_bell: Box<dyn Bell>,
+    /// Runtime injections (`piezogait inject`), multi-process runs only.
+    pub inject: Option<Box<dyn ipc_types::transport::RawReceiver<ipc_types::Inject>>>,
+    /// Rung after each injection taken.
+    pub inject_ack: Option<Box<dyn Bell>>,
 }
 
 /// When iterations happen and how long the run lasts.
@@ -308,6 +313,37 @@ impl<B: PlantBody> Lockstep<B> {
         Ok(())
     }
 
+    /// Applies what `piezogait inject` sent since the last rendezvous, at this one, logged
+    /// and hashed exactly as a scheduled disturbance (so `replay` reproduces the run). A
+    /// malformed injection is reported and ignored: it must not end a run.
+    fn apply_injections(&mut self, ports: &mut PlantPorts, t: u64) {
+        let Some(rx) = ports.inject.as_mut() else {
+            return;
+        };
+        // Injectors come and go: pick up new ones now and then (their arrival time is not
+        // reproducible anyway; the log is what replay uses).
+        if self.rendezvous % 16 == 0 {
+            let _ = rx.connect();
+        }
+        while let Ok(Some(m)) = rx.try_recv() {
+            if let Some(ack) = ports.inject_ack.as_mut() {
+                let _ = ack.ring();
+            }
+            let legs = self.body.legs();
+            let d = Disturbance::from_inject(&m, t as f64 * 1e-9)
+                .filter(|_| m.header.protocol == ipc_types::PROTOCOL_VERSION)
+                .filter(|d| d.validate(0, legs).is_ok());
+            match d {
+                Some(d) if self.body.disturb(&d).is_ok() => {
+                    self.hasher.u64(t);
+                    self.hasher.f64s(&d.hash_words());
+                    self.truth.disturbance(t, d);
+                }
+                _ => eprintln!("piezogait-plant: ignored an invalid injection {m:?}"),
+            }
+        }
+    }
+
     /// Runs the whole scenario.
     pub fn run(mut self, ports: &mut PlantPorts) -> Result<PlantReport, LockstepError> {
         let legs = self.body.legs();
@@ -322,6 +358,7 @@ impl<B: PlantBody> Lockstep<B> {
             self.take_probes(t);
             self.advance_to(t);
             self.apply_disturbances(t)?;
+            self.apply_injections(ports, t);
             if let Some(s) = self.body.body_state() {
                 // The body's pose enters the hash: rapier must be bit-identical too.
                 self.hasher.f64s(&s);

@@ -32,6 +32,59 @@ pub struct Disturbance {
 }
 
 impl Disturbance {
+    /// The disturbance an injected message asks for, effective at `t_s`.
+    pub fn from_inject(m: &ipc_types::Inject, t_s: f64) -> Option<Self> {
+        let kind = match m.kind {
+            1 => "friction",
+            2 => "payload",
+            3 => "push",
+            4 => "joint",
+            _ => return None,
+        };
+        let mut d = Disturbance {
+            t_s,
+            kind: kind.to_owned(),
+            value: None,
+            impulse_n_s: None,
+            leg: None,
+            joint: None,
+            stiffness: None,
+            gain: None,
+        };
+        match m.kind {
+            1 | 2 => d.value = Some(m.value),
+            3 => d.impulse_n_s = Some(m.impulse_n_s),
+            _ => {
+                d.leg = Some(m.leg as usize);
+                d.joint = Some(m.joint as usize);
+                d.stiffness = Some(m.stiffness);
+                d.gain = Some(m.gain);
+            }
+        }
+        Some(d)
+    }
+
+    /// The message `piezogait inject` sends for this disturbance.
+    pub fn to_inject(&self) -> ipc_types::Inject {
+        let kind = match self.kind.as_str() {
+            "friction" => 1,
+            "payload" => 2,
+            "push" => 3,
+            _ => 4,
+        };
+        ipc_types::Inject {
+            header: ipc_types::Header::at(0),
+            kind,
+            leg: self.leg.unwrap_or(0) as u32,
+            joint: self.joint.unwrap_or(0) as u32,
+            _reserved: 0,
+            value: self.value.unwrap_or(0.0),
+            impulse_n_s: self.impulse_n_s.unwrap_or([0.0; 3]),
+            stiffness: self.stiffness.unwrap_or(1.0),
+            gain: self.gain.unwrap_or(1.0),
+        }
+    }
+
     pub fn validate(&self, i: usize, legs: usize) -> Result<(), FieldError> {
         let f = |k: &str| format!("plant.disturbances[{i}].{k}");
         check_range(&f("t_s"), self.t_s, 0.0, 1e6, "s")?;

@@ -78,6 +78,8 @@ fn run(
         power: OutStream::new("power", Box::new(ptx)),
         end: OutStream::new("end", Box::new(etx)),
         monitor_bell: bell(&mbell),
+        inject: None,
+        inject_ack: None,
     };
     let r = ls.run(&mut ports);
     drop(ports);

@@ -54,3 +54,49 @@ fn scheduled_disturbances_are_applied_logged_and_change_the_trajectory() {
             < 1e-6
     );
 }
+
+/// A disturbance injected while running is applied, logged, and `replay` reproduces the run
+/// bit for bit.
+#[test]
+fn runtime_injection_is_logged_and_replay_is_bit_identical() {
+    use std::io::BufRead;
+    let d = scratch("hex-inject").join("run");
+    let mut child = std::process::Command::new(piezogait_tests::piezogait())
+        .args([
+            "run",
+            "hexapod-tripod-flat",
+            "--out",
+            d.to_str().unwrap(),
+            "--set",
+            "plant.iterations=40",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    std::io::BufReader::new(child.stderr.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    let run_id = first
+        .split_whitespace()
+        .nth(2)
+        .expect("run id on the first stderr line");
+    let o = piezogait_tests::piezogait_cmd(&["inject", "--run", run_id, "friction", "0.3"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(child.wait().unwrap().success());
+    let log = std::fs::read_to_string(d.join("events.csv")).unwrap();
+    assert_eq!(log.lines().count(), 2, "{log}");
+    assert!(log.contains("friction,0.3"));
+    let o = piezogait_tests::piezogait_cmd(&["replay", d.to_str().unwrap()]);
+    assert!(
+        o.status.success(),
+        "replay: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("identical to the original"));
+    // An injection for a run that does not exist is refused by name.
+    let o = piezogait_tests::piezogait_cmd(&["inject", "--run", "no-such-run", "payload", "1e-5"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no-such-run"));
+}

@@ -44,6 +44,12 @@ impl StreamShape {
         max_publishers: 1,
         max_subscribers: 2,
     };
+    /// Runtime injections: any number of `piezogait inject` commands may publish.
+    pub const INJECT: StreamShape = StreamShape {
+        buffer: 64,
+        max_publishers: 8,
+        max_subscribers: 1,
+    };
     /// Streams the plant fills faster than the monitor may drain them.
     pub const BULK: StreamShape = StreamShape {
         buffer: 512,

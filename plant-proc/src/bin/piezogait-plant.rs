@@ -68,6 +68,10 @@ fn run() -> Result<()> {
         keep_events.push(f);
         bells.push(b);
     }
+    let inject_f =
+        iox::open_stream::<_, ipc_types::Inject>(&node, &names.inject(), StreamShape::INJECT)?;
+    let inject = iox::IoxReceiver::new(&inject_f, &names.inject())?;
+    let (ack_f, inject_ack) = iox::bell(&node, &names.inject_ack())?;
     let (f1, doorbell) = iox::doorbell(&node, &names.plant_wake())?;
     let (f2, monitor_bell) = iox::bell(&node, &names.monitor_wake())?;
     let (f3, mut monitor_done) = iox::doorbell(&node, &names.monitor_done())?;
@@ -100,6 +104,8 @@ fn run() -> Result<()> {
         power: power.stream,
         end: end.stream,
         monitor_bell,
+        inject: Some(Box::new(inject)),
+        inject_ack: Some(inject_ack),
     };
     let report = lockstep.run(&mut ports)?;
     iox::await_monitor(monitor_done.as_mut(), timeout)?;
@@ -115,6 +121,8 @@ fn run() -> Result<()> {
         f1,
         f2,
         f3,
+        inject_f,
+        ack_f,
     ));
     Ok(())
 }

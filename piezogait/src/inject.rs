@@ -1,0 +1,182 @@
+//! `piezogait inject --run RUN_ID <disturbance>`: sends a disturbance to a running robot
+//! co-simulation; the plant applies it at its next rendezvous and logs it, and `piezogait
+//! replay RUN_DIR` re-runs the run from that log bit for bit.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use iceoryx2::prelude::ipc;
+use ipc_types::services::RunServices;
+use ipc_types::transport::iox::{self, StreamShape};
+use plant_proc::disturbance::Disturbance;
+
+#[derive(Debug, Args)]
+#[command(
+    after_help = "The run id is printed when a run starts (and is in summary.json).\n\
+Examples:\n  piezogait inject --run hexapod-tripod-flat-… friction 0.3\n  \
+piezogait inject --run … payload 2e-5\n  piezogait inject --run … push 0 0 1e-7\n  \
+piezogait inject --run … joint 2 1 0.9 0.95"
+)]
+pub struct InjectArgs {
+    /// Run id of a running multi-process robot run.
+    #[arg(long)]
+    run: String,
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(Debug, Subcommand)]
+enum What {
+    /// Friction coefficient from now on.
+    Friction { value: f64 },
+    /// Payload mass on the body (kg).
+    Payload { kg: f64 },
+    /// An impulse on the body (N·s, x y z; y is up).
+    Push { x: f64, y: f64, z: f64 },
+    /// Scale one joint's stiffness a1 and gain b (actuator ageing).
+    Joint {
+        leg: usize,
+        joint: usize,
+        stiffness: f64,
+        gain: f64,
+    },
+}
+
+pub fn inject(a: &InjectArgs) -> Result<()> {
+    let blank = Disturbance {
+        t_s: 0.0,
+        kind: String::new(),
+        value: None,
+        impulse_n_s: None,
+        leg: None,
+        joint: None,
+        stiffness: None,
+        gain: None,
+    };
+    let d = match a.what {
+        What::Friction { value } => Disturbance {
+            kind: "friction".into(),
+            value: Some(value),
+            ..blank
+        },
+        What::Payload { kg } => Disturbance {
+            kind: "payload".into(),
+            value: Some(kg),
+            ..blank
+        },
+        What::Push { x, y, z } => Disturbance {
+            kind: "push".into(),
+            impulse_n_s: Some([x, y, z]),
+            ..blank
+        },
+        What::Joint {
+            leg,
+            joint,
+            stiffness,
+            gain,
+        } => Disturbance {
+            kind: "joint".into(),
+            leg: Some(leg),
+            joint: Some(joint),
+            stiffness: Some(stiffness),
+            gain: Some(gain),
+            ..blank
+        },
+    };
+    d.validate(0, ipc_types::MAX_LEGS)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    iox::quiet_logs();
+    let names = RunServices::new(&a.run).map_err(anyhow::Error::msg)?;
+    let name = names.inject();
+    // A run that has just started may not have opened its services yet: wait a little.
+    let start = std::time::Instant::now();
+    while !iox::services_of_run::<ipc::Service>(&a.run)
+        .iter()
+        .any(|s| *s == name)
+    {
+        if start.elapsed() > Duration::from_secs(5) {
+            bail!(
+                "no running multi-process run {:?} (its inject service {name} did not appear within 5 s)",
+                a.run
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let node = iox::create_node::<ipc::Service>("piezogait-inject")?;
+    let f = iox::open_stream::<_, ipc_types::Inject>(&node, &name, StreamShape::INJECT)?;
+    let tx = iox::IoxSender::new(&f, &name)?;
+    let (_ack_f, mut ack) = iox::doorbell(&node, &names.inject_ack())?;
+    iox::wait_for_subscribers(&f, &name, 1, Duration::from_secs(5))?;
+    let mut out = ipc_types::transport::OutStream::new(name.clone(), Box::new(tx));
+    out.send(d.to_inject()).context("sending the injection")?;
+    // Stay until the plant took it: the sample lives in this process's shared memory.
+    ipc_types::transport::await_ring(
+        ack.as_mut(),
+        "the plant to take the injection",
+        Duration::from_secs(10),
+    )?;
+    println!("injected {} into run {}", d.kind, a.run);
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// A finished run's output directory (its scenario.toml and events.csv are replayed).
+    run_dir: PathBuf,
+    /// Where to write the replay (default RUN_DIR/replay).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// Re-runs a run with every logged disturbance (scheduled or injected) scheduled at the
+/// rendezvous it was applied at; reports whether the trajectory hash matches.
+pub fn replay(a: &ReplayArgs) -> Result<()> {
+    let scenario = a.run_dir.join("scenario.toml");
+    let mut sets = Vec::new();
+    let log = a.run_dir.join("events.csv");
+    let mut events = Vec::new();
+    if let Ok(text) = std::fs::read_to_string(&log) {
+        for line in text.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            if f.len() != 10 {
+                bail!("{log:?}: malformed line {line:?}");
+            }
+            let t_ns: u64 = f[0].parse()?;
+            events.push(format!(
+                "{{t_s = {:e}, kind = \"{}\", value = {}, impulse_n_s = [{}, {}, {}], leg = {}, joint = {}, stiffness = {}, gain = {}}}",
+                t_ns as f64 * 1e-9, f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9]
+            ));
+        }
+    }
+    sets.push(format!("plant.disturbances=[{}]", events.join(", ")));
+    let s = crate::scenario::Scenario::load(&scenario, &sets)?;
+    let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("replay"));
+    let r = crate::launch::run(
+        &s,
+        &crate::launch::RunOptions {
+            out: out.clone(),
+            in_process: false,
+            jitter_us: 0,
+        },
+    )?;
+    let original: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.run_dir.join("summary.json"))?)?;
+    let (h0, h1) = (&original["trajectory_hash"], &r.summary["trajectory_hash"]);
+    println!(
+        "replayed {} events: hash {} ({})",
+        events.len(),
+        h1.as_str().unwrap_or(""),
+        if h0 == h1 {
+            "identical to the original"
+        } else {
+            "DIFFERS from the original"
+        }
+    );
+    if h0 != h1 {
+        bail!("replay hash {h1} differs from the original {h0}");
+    }
+    println!("results: {}", out.join("summary.json").display());
+    Ok(())
+}
