@@ -92,10 +92,7 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
     let name = names.inject();
     // A run that has just started may not have opened its services yet: wait a little.
     let start = std::time::Instant::now();
-    while !iox::services_of_run::<ipc::Service>(&a.run)
-        .iter()
-        .any(|s| *s == name)
-    {
+    while !iox::services_of_run::<ipc::Service>(&a.run).contains(&name) {
         if start.elapsed() > Duration::from_secs(5) {
             bail!(
                 "no running multi-process run {:?} (its inject service {name} did not appear within 5 s)",

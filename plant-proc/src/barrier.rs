@@ -322,7 +322,7 @@ impl<B: PlantBody> Lockstep<B> {
         };
         // Injectors come and go: pick up new ones now and then (their arrival time is not
         // reproducible anyway; the log is what replay uses).
-        if self.rendezvous % 16 == 0 {
+        if self.rendezvous.is_multiple_of(16) {
             let _ = rx.connect();
         }
         while let Ok(Some(m)) = rx.try_recv() {
