@@ -45,31 +45,18 @@ enum What {
 }
 
 pub fn inject(a: &InjectArgs) -> Result<()> {
-    let blank = Disturbance {
-        t_s: 0.0,
-        kind: String::new(),
-        value: None,
-        impulse_n_s: None,
-        leg: None,
-        joint: None,
-        stiffness: None,
-        gain: None,
-    };
     let d = match a.what {
         What::Friction { value } => Disturbance {
-            kind: "friction".into(),
             value: Some(value),
-            ..blank
+            ..Disturbance::of_kind("friction", 0.0)
         },
         What::Payload { kg } => Disturbance {
-            kind: "payload".into(),
             value: Some(kg),
-            ..blank
+            ..Disturbance::of_kind("payload", 0.0)
         },
         What::Push { x, y, z } => Disturbance {
-            kind: "push".into(),
             impulse_n_s: Some([x, y, z]),
-            ..blank
+            ..Disturbance::of_kind("push", 0.0)
         },
         What::Joint {
             leg,
@@ -77,12 +64,11 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
             stiffness,
             gain,
         } => Disturbance {
-            kind: "joint".into(),
             leg: Some(leg),
             joint: Some(joint),
             stiffness: Some(stiffness),
             gain: Some(gain),
-            ..blank
+            ..Disturbance::of_kind("joint", 0.0)
         },
     };
     d.validate(0, ipc_types::MAX_LEGS)

@@ -32,6 +32,20 @@ pub struct Disturbance {
 }
 
 impl Disturbance {
+    /// A disturbance of `kind` at `t_s` with no parameters set yet.
+    pub fn of_kind(kind: &str, t_s: f64) -> Self {
+        Disturbance {
+            t_s,
+            kind: kind.to_owned(),
+            value: None,
+            impulse_n_s: None,
+            leg: None,
+            joint: None,
+            stiffness: None,
+            gain: None,
+        }
+    }
+
     /// The disturbance an injected message asks for, effective at `t_s`.
     pub fn from_inject(m: &ipc_types::Inject, t_s: f64) -> Option<Self> {
         let kind = match m.kind {
@@ -41,16 +55,7 @@ impl Disturbance {
             4 => "joint",
             _ => return None,
         };
-        let mut d = Disturbance {
-            t_s,
-            kind: kind.to_owned(),
-            value: None,
-            impulse_n_s: None,
-            leg: None,
-            joint: None,
-            stiffness: None,
-            gain: None,
-        };
+        let mut d = Disturbance::of_kind(kind, t_s);
         match m.kind {
             1 | 2 => d.value = Some(m.value),
             3 => d.impulse_n_s = Some(m.impulse_n_s),
