@@ -201,9 +201,12 @@ fn run_staged(
 
 fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     if h.plant.plant.is_robot() {
-        eprintln!(
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
             "piezogait: run {} started (inject: piezogait inject --run {} friction 0.3)",
-            h.run.run_id, h.run.run_id
+            h.run.run_id,
+            h.run.run_id
         );
     }
     iox::quiet_logs();

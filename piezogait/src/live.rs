@@ -75,7 +75,10 @@ impl Viewer {
             }
             None => {
                 let total: f64 = legs.iter().map(|l| f(l, "total_uw")).sum();
-                eprintln!(
+                // A closed stderr (e.g. a reader that went away) must not end the run.
+                use std::io::Write;
+                let _ = writeln!(
+                    std::io::stderr(),
                     "piezogait: sim {t:.3} / {:.3} s ({:.0}%), average power {total:.1} µW",
                     self.total_s,
                     100.0 * t / self.total_s.max(1e-12)

@@ -74,17 +74,24 @@ fn runtime_injection_is_logged_and_replay_is_bit_identical() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
     let mut first = String::new();
-    std::io::BufReader::new(child.stderr.take().unwrap())
-        .read_line(&mut first)
-        .unwrap();
+    err.read_line(&mut first).unwrap();
+    // Keep draining the launcher's stderr (progress lines) while it runs.
+    let drain = std::thread::spawn(move || {
+        let mut rest = String::new();
+        let _ = std::io::Read::read_to_string(&mut err, &mut rest);
+        rest
+    });
     let run_id = first
         .split_whitespace()
         .nth(2)
         .expect("run id on the first stderr line");
     let o = piezogait_tests::piezogait_cmd(&["inject", "--run", run_id, "friction", "0.3"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(child.wait().unwrap().success());
+    let ok = child.wait().unwrap().success();
+    let rest = drain.join().unwrap();
+    assert!(ok, "the run failed: {rest}");
     let log = std::fs::read_to_string(d.join("events.csv")).unwrap();
     assert_eq!(log.lines().count(), 2, "{log}");
     assert!(log.contains("friction,0.3"));
