@@ -40,10 +40,11 @@ pub struct Jitter {
 
 impl Jitter {
     pub fn new(max: Duration) -> Self {
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos() as u64);
-        let seed = (std::process::id() as u64) << 32 ^ now ^ (&max as *const Duration as u64);
+        use std::hash::{BuildHasher, Hasher};
+        // RandomState is seeded by the OS per instance: different in every thread and run.
+        let seed = std::collections::hash_map::RandomState::new()
+            .build_hasher()
+            .finish();
         Jitter {
             max,
             state: seed | 1,

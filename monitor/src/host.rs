@@ -56,6 +56,28 @@ pub fn write_outcome(dir: &Path, o: &MonitorOutcome) -> std::io::Result<()> {
     f.flush()
 }
 
+/// Runs the monitor side of a run as both the process and `--in-process` do: always sleeping
+/// between batches (it is off the lockstep's critical path), with a timeout longer than the
+/// plant's so a hung controller is reported by the plant (which knows the leg) rather than by
+/// the monitor, and with the live view written to `dir/live.json`.
+pub fn run_monitor(
+    ledger: crate::ledger::Ledger,
+    ports: &mut crate::shell::MonitorPorts,
+    run_timeout: std::time::Duration,
+    dir: &Path,
+) -> Result<MonitorOutcome, crate::shell::MonitorError> {
+    let timeout = run_timeout * 2 + std::time::Duration::from_secs(1);
+    let mut live = LiveFile::new(dir);
+    let mut view = |l: &crate::ledger::Ledger, t: f64| live.update(l, t);
+    crate::shell::monitor(
+        ledger,
+        ports,
+        ipc_types::transport::WaitMode::Blocking,
+        timeout,
+        Some(&mut view),
+    )
+}
+
 /// The live view the launcher draws: written atomically to `live.json` at most every
 /// `every` of wall time (display only; never part of a result).
 pub struct LiveFile {

@@ -128,14 +128,7 @@ fn lockstep(wait: &str, rounds: u64) -> Result<Quantiles> {
     .into();
     let s = crate::shipped::load("open-loop-mems", &sets)?;
     let out = std::env::temp_dir().join(format!("piezogait-bench-{}", std::process::id()));
-    let r = crate::launch::run(
-        &s,
-        &crate::launch::RunOptions {
-            out: out.clone(),
-            in_process: false,
-            jitter_us: 0,
-        },
-    )?;
+    let r = crate::launch::run(&s, &crate::launch::RunOptions::into_dir(out.clone()))?;
     let q = &r.summary["ipc_round_trip_us"];
     let get = |k: &str| q[k].as_f64().unwrap_or(f64::NAN);
     let _ = std::fs::remove_dir_all(out);

@@ -72,14 +72,7 @@ fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Resu
     sets.push(format!("plant.iterations={iterations}"));
     let s = shipped::load(scenario, &sets)?;
     let dir = scratch.join(scenario);
-    let r = run(
-        &s,
-        &RunOptions {
-            out: dir.clone(),
-            in_process: false,
-            jitter_us: 0,
-        },
-    )?;
+    let r = run(&s, &RunOptions::into_dir(dir.clone()))?;
     let sum = &r.summary;
     let leg = &sum["legs"][0];
     let p = &sum["power"]["components_uw"];

@@ -136,14 +136,7 @@ pub fn replay(a: &ReplayArgs) -> Result<()> {
     sets.push(format!("plant.disturbances=[{}]", events.join(", ")));
     let s = crate::scenario::Scenario::load(&scenario, &sets)?;
     let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("replay"));
-    let r = crate::launch::run(
-        &s,
-        &crate::launch::RunOptions {
-            out: out.clone(),
-            in_process: false,
-            jitter_us: 0,
-        },
-    )?;
+    let r = crate::launch::run(&s, &crate::launch::RunOptions::into_dir(out.clone()))?;
     let original: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.run_dir.join("summary.json"))?)?;
     let (h0, h1) = (&original["trajectory_hash"], &r.summary["trajectory_hash"]);

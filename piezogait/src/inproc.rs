@@ -16,11 +16,11 @@ use ipc_types::services::RunServices;
 use ipc_types::transport::channel::{
     self, ChannelBell, ChannelDoorbell, ChannelReceiver, ChannelSender,
 };
-use ipc_types::transport::{Bell, InStream, OutStream, WaitMode};
+use ipc_types::transport::{Bell, InStream, OutStream};
 use ipc_types::{Command, ControllerStatus, EndOfRun, Observation, PowerBatch};
 use monitor::host::write_outcome;
 use monitor::ledger::Ledger;
-use monitor::shell::{MonitorPorts, monitor};
+use monitor::shell::MonitorPorts;
 use plant_proc::barrier::PlantPorts;
 use plant_proc::host::{build_lockstep, summarize, write_truth};
 
@@ -87,16 +87,7 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
                         .collect(),
                     doorbell: Box::new(mon_door),
                 };
-                let timeout = timeout * 2 + Duration::from_secs(1);
-                let mut live = monitor::host::LiveFile::new(dir);
-                let mut view = |l: &Ledger, t: f64| live.update(l, t);
-                let o = monitor(
-                    ledger,
-                    &mut ports,
-                    WaitMode::Blocking,
-                    timeout,
-                    Some(&mut view),
-                )?;
+                let o = monitor::host::run_monitor(ledger, &mut ports, timeout, dir)?;
                 write_outcome(dir, &o)?;
                 Ok(())
             }),

@@ -29,6 +29,17 @@ pub struct RunOptions {
     pub jitter_us: u64,
 }
 
+impl RunOptions {
+    /// A plain multi-process run into `out`.
+    pub fn into_dir(out: PathBuf) -> Self {
+        RunOptions {
+            out,
+            in_process: false,
+            jitter_us: 0,
+        }
+    }
+}
+
 /// A finished run: where its results are and the summary written there.
 pub struct RunResult {
     pub dir: PathBuf,

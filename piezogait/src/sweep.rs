@@ -194,9 +194,8 @@ fn one_seed(
     let res = run(
         &s,
         &RunOptions {
-            out: dir.clone(),
             in_process: a.in_process,
-            jitter_us: 0,
+            ..RunOptions::into_dir(dir.clone())
         },
     )?;
     let legs = res.summary["legs"].as_array().context("summary has legs")?;

@@ -146,6 +146,8 @@ pub struct Lockstep<B: PlantBody> {
     now_ns: u64,
     rendezvous: u64,
     next_disturbance: usize,
+    /// Scratch for `advance_to` (nothing allocates per rendezvous).
+    horizons: Vec<u64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -201,7 +203,7 @@ impl<B: PlantBody> Lockstep<B> {
             legs
         ];
         Lockstep {
-            truth: PowerTruth::new(legs, jpl),
+            truth: PowerTruth::new(),
             body,
             drives,
             noise,
@@ -214,6 +216,7 @@ impl<B: PlantBody> Lockstep<B> {
             now_ns: 0,
             rendezvous: 0,
             next_disturbance: 0,
+            horizons: Vec::with_capacity(legs),
         }
     }
 
@@ -414,7 +417,9 @@ impl<B: PlantBody> Lockstep<B> {
     fn advance_to(&mut self, t: u64) {
         let from = self.now_ns;
         if t > from {
-            let horizons: Vec<u64> = (0..self.body.legs()).map(|l| self.horizon(l)).collect();
+            let mut horizons = std::mem::take(&mut self.horizons);
+            horizons.clear();
+            horizons.extend((0..self.body.legs()).map(|l| self.horizon(l)));
             let (truth, hasher) = (&mut self.truth, &mut self.hasher);
             let jpl = self.body.joints_per_leg();
             self.body
@@ -423,6 +428,7 @@ impl<B: PlantBody> Lockstep<B> {
                     truth.drive(i / jpl, i % jpl, e)
                 });
             self.now_ns = t;
+            self.horizons = horizons;
         }
     }
 

@@ -61,8 +61,14 @@ pub struct PowerTruth {
     truth: Truth,
 }
 
+impl Default for PowerTruth {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl PowerTruth {
-    pub fn new(_legs: usize, _joints_per_leg: usize) -> Self {
+    pub fn new() -> Self {
         PowerTruth {
             queue: VecDeque::with_capacity(4 * POWER_EVENTS_PER_MSG),
             flush_due: false,

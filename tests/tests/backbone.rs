@@ -202,16 +202,7 @@ fn two_simultaneous_runs_both_succeed_with_their_own_results() {
             run_ok(
                 SCENARIO,
                 &b,
-                &[
-                    "--set",
-                    "run.seed=5",
-                    "--set",
-                    "plant.legs=2",
-                    "--set",
-                    "plant.noise_sigma=0.01",
-                    "--set",
-                    "plant.iterations=20",
-                ],
+                &[&TWO_LEGS[..], &["--set", "run.seed=5"]].concat(),
             )
         }
     });

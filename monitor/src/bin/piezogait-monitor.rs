@@ -9,12 +9,11 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use iceoryx2::prelude::ipc;
 use ipc_types::services::RunServices;
-use ipc_types::transport::WaitMode;
 use ipc_types::transport::iox::{self, StreamShape};
 use ipc_types::{ControllerStatus, EndOfRun, PowerBatch};
-use monitor::host::{MonitorHost, write_outcome};
+use monitor::host::{MonitorHost, run_monitor, write_outcome};
 use monitor::ledger::Ledger;
-use monitor::shell::{MonitorPorts, monitor};
+use monitor::shell::MonitorPorts;
 
 fn main() -> ExitCode {
     match run() {
@@ -44,9 +43,7 @@ fn run() -> Result<()> {
     iox::quiet_logs();
     let names = RunServices::new(&run.run_id).map_err(anyhow::Error::msg)?;
     let node = iox::create_node::<ipc::Service>("piezogait-monitor")?;
-    // Longer than the plant's: a hung controller must be reported by the plant (which knows
-    // the leg), not by the monitor that merely stops hearing from the plant.
-    let timeout = run.timeout() * 2 + std::time::Duration::from_secs(1);
+    let timeout = run.timeout();
     let mut power = iox::in_stream::<_, PowerBatch>(&node, &names.power(), StreamShape::BULK)?;
     let mut end = iox::in_stream::<_, EndOfRun>(&node, &names.end_of_run(), StreamShape::LOCKSTEP)?;
     let mut statuses = Vec::new();
@@ -76,16 +73,7 @@ fn run() -> Result<()> {
         doorbell,
     };
     let ledger = Ledger::new(host.power, run.legs, run.joints_per_leg);
-    // The monitor is off the lockstep's critical path: it always sleeps between batches.
-    let mut live = monitor::host::LiveFile::new(&out);
-    let mut view = |l: &Ledger, t: f64| live.update(l, t);
-    let outcome = monitor(
-        ledger,
-        &mut ports,
-        WaitMode::Blocking,
-        timeout,
-        Some(&mut view),
-    )?;
+    let outcome = run_monitor(ledger, &mut ports, run.timeout(), &out)?;
     // Everything is read: the publishers may go (their unread samples would go with them).
     done.ring().map_err(anyhow::Error::msg)?;
     write_outcome(&out, &outcome).context("writing the monitor's results")?;
