@@ -6,6 +6,11 @@
 //! text never states the initial level, so it is a scenario option). At `t_f` the program
 //! turns the input off if it is on (end of motion). One measurement per motion, at `t_f`.
 //!
+//! A leg step needs more than the adaptive rise: with `release_s` the level the instants
+//! leave at `t_f` is held past `t_f` and these fixed toggles follow it (e.g. a shaped
+//! release that puts the foot down). They are part of every motion but not adapted: the
+//! objective stays `y(t_f) = r`.
+//!
 //! Every perturbed evaluation is one real motion: iteration k applies `τ̂_k + c_k σ_k`
 //! (Step 4), measures `y_f` (Step 5), forms `Y = ½(y_f − r)²` (3.41)/(3.44) and updates τ̂.
 //!
@@ -80,6 +85,10 @@ pub struct SaaParams {
     pub t_f_s: f64,
     /// Input level on `[0, τ1)`. Default `false` (see the module doc).
     pub initial_on: bool,
+    /// Fixed toggles after `t_f` (s), increasing, each > `t_f`; the input ends off after the
+    /// last one (`initial_on` + instants + these toggles must be even). Empty (default): the
+    /// input turns off at `t_f`.
+    pub release_s: Vec<f64>,
     /// Update rule. Default `secant`.
     pub variant: SaaVariant,
     /// `a` of (3.42) (s² per unit cost), (0, 1]. Omitted: chosen by (3.45) after
@@ -130,6 +139,7 @@ impl Default for SaaParams {
             tau_init_s: vec![0.7e-3, 1.1e-3, 1.7e-3],
             t_f_s: 2e-3,
             initial_on: false,
+            release_s: Vec::new(),
             variant: SaaVariant::Secant,
             a: None,
             c: 5e-5,
@@ -165,6 +175,7 @@ impl SaaParams {
             f.closed("tau_init_s", t, prev, tf)?;
             prev = t;
         }
+        self.validate_release()?;
         if let Some(a) = self.a {
             f.open_closed("a", a, 0.0, 1.0)?;
         }
@@ -192,13 +203,46 @@ impl SaaParams {
         self.sensing_off.validate("controller.saa.sensing_off")
     }
 
-    /// The schedule (3.40) for instants `tau` (sorted, within `[0, t_f]`), off after `t_f`.
+    fn validate_release(&self) -> Result<(), ConfigError> {
+        let f = Fields("controller.saa");
+        let mut prev = self.t_f_s;
+        for &t in &self.release_s {
+            if !(t.is_finite() && t > prev && t <= 10.0) {
+                return Err(ConfigError::OutOfRange {
+                    field: f.name("release_s"),
+                    value: t.to_string(),
+                    allowed: format!("({prev}, 10] s: after t_f and after the previous toggle"),
+                });
+            }
+            prev = t;
+        }
+        let toggles = usize::from(self.initial_on) + self.tau_init_s.len() + self.release_s.len();
+        if !self.release_s.is_empty() && toggles % 2 == 1 {
+            return Err(ConfigError::invalid(
+                f.name("release_s"),
+                format!(
+                    "{} toggles after {} instants (initial_on = {}) leave the input on; the input must end off",
+                    self.release_s.len(),
+                    self.tau_init_s.len(),
+                    self.initial_on
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The schedule (3.40) for instants `tau` (sorted, within `[0, t_f]`): off after `t_f`,
+    /// or held and then toggled at `release_s`.
     pub fn schedule(&self, tau: &[f64]) -> OnOffSchedule {
         let mut s = OnOffSchedule {
             initial_on: self.initial_on,
             toggles_s: tau.to_vec(),
         };
-        s.ensure_off_at(self.t_f_s);
+        if self.release_s.is_empty() {
+            s.ensure_off_at(self.t_f_s);
+        } else {
+            s.toggles_s.extend_from_slice(&self.release_s);
+        }
         s
     }
 

@@ -106,6 +106,9 @@ struct LegState {
     records: Vec<IterationRecord>,
     compute: Histogram<u64>,
     samples: u32,
+    /// Per joint: whether it asked for this iteration's samples (a joint whose sensing is
+    /// off shares the leg's rendezvous but is not handed the measurements).
+    sampled: Vec<bool>,
     done: bool,
 }
 
@@ -125,6 +128,7 @@ pub fn serve(
             records: Vec::new(),
             compute: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("bounds"),
             samples: 0,
+            sampled: vec![false; l.joints.len()],
             done: false,
         })
         .collect();
@@ -229,21 +233,16 @@ fn answer(
                     joint: j,
                     detail,
                 })?;
-                match plan {
-                    None => plan = Some(p.samples),
-                    Some(q) if q != p.samples => {
-                        return Err(ServeError::Controller {
-                            leg: leg.leg,
-                            joint: j,
-                            detail: format!(
-                                "sample plan {:?} differs from joint 0's {q:?}: the joints of \
-                                 one leg share one sensing schedule",
-                                p.samples
-                            ),
-                        });
-                    }
-                    Some(_) => {}
-                }
+                st.sampled[j] = p.samples.count > 0;
+                plan = merge_plans(plan, p.samples).map_err(|q| ServeError::Controller {
+                    leg: leg.leg,
+                    joint: j,
+                    detail: format!(
+                        "sample plan {:?} differs from the other joints' {q:?}: the joints of \
+                         one leg share one sensing schedule (a joint may ask for none)",
+                        p.samples
+                    ),
+                })?;
             }
             let plan = plan.unwrap_or(SamplePlan::NONE);
             cmd.sample_first_ns = plan.first_ns;
@@ -254,6 +253,9 @@ fn answer(
         }
         ObservationKind::Sample | ObservationKind::Tick => {
             for (j, c) in leg.joints.iter_mut().enumerate() {
+                if !st.sampled[j] {
+                    continue;
+                }
                 let y = obs.y[j.min(MAX_JOINTS_PER_LEG - 1)];
                 if kind == ObservationKind::Sample {
                     st.measurements[j].push(y);
@@ -274,6 +276,20 @@ fn answer(
     st.compute
         .saturating_record(started.elapsed().as_nanos().max(1) as u64);
     Ok(cmd)
+}
+
+/// The leg's plan so far merged with one joint's: plans asking for samples must agree; a
+/// joint asking for none fits any. `Err` carries the plan it disagrees with.
+fn merge_plans(
+    leg: Option<SamplePlan>,
+    joint: SamplePlan,
+) -> Result<Option<SamplePlan>, SamplePlan> {
+    match leg {
+        None => Ok(Some(joint)),
+        Some(q) if joint.count == 0 || q == joint => Ok(Some(q)),
+        Some(q) if q.count == 0 => Ok(Some(joint)),
+        Some(q) => Err(q),
+    }
 }
 
 fn close_iteration(

@@ -334,3 +334,45 @@ fn saa_sensing_off_with_rechecks() {
     let y = y_at(&plant, false, &p.schedule(c.tau_hat()).toggles_s, TF);
     assert!((y - 0.3).abs() < 0.02, "{y}");
 }
+
+/// `release_s`: the rise is adapted, the fixed release follows it in every motion.
+#[test]
+fn release_toggles_follow_the_instants_and_are_validated() {
+    let p = SaaParams {
+        release_s: vec![8.5e-3, 9.1e-3, 9.7e-3],
+        tau_init_s: vec![0.0, 0.6e-3, 1.2e-3],
+        ..params(SaaVariant::Secant)
+    };
+    let mut c = SaaController::with_seed(p.clone(), 3).unwrap();
+    let plan = c.begin_iteration(1);
+    let Program::OnOff {
+        initial_on,
+        toggles_s,
+    } = plan.program
+    else {
+        panic!("SAA gives an on-off program");
+    };
+    assert!(!initial_on);
+    assert_eq!(toggles_s.len(), 6, "{toggles_s:?}");
+    assert_eq!(&toggles_s[3..], &[8.5e-3, 9.1e-3, 9.7e-3]);
+    assert!(toggles_s[..3].iter().all(|t| *t <= TF));
+    // An odd count would leave the input on; a toggle before t_f is out of range.
+    for (release, needle) in [
+        (vec![8.5e-3, 9.1e-3], "must end off"),
+        (
+            vec![1.0e-3, 9.1e-3, 9.7e-3],
+            "controller.saa.release_s = 0.001",
+        ),
+        (
+            vec![8.5e-3, f64::NAN, 9.7e-3],
+            "controller.saa.release_s = NaN",
+        ),
+    ] {
+        let bad = SaaParams {
+            release_s: release,
+            ..p.clone()
+        };
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains(needle), "{e}");
+    }
+}

@@ -170,8 +170,16 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
                 Ok(())
             }),
         ));
+        // Joined in the order they finish, so the error reported is the cause (a failed
+        // controller), not its peers' timeouts that follow it.
         let mut first_err = None;
-        for (name, handle) in handles {
+        let mut pending = handles;
+        while !pending.is_empty() {
+            let Some(i) = pending.iter().position(|(_, h)| h.is_finished()) else {
+                thread::sleep(Duration::from_millis(2));
+                continue;
+            };
+            let (name, handle) = pending.swap_remove(i);
             let r = handle
                 .join()
                 .map_err(|_| anyhow!("{name} thread panicked"))

@@ -11,6 +11,7 @@ mod live;
 mod probe;
 mod procs;
 mod progress;
+mod reconverge;
 mod scenario;
 mod shipped;
 mod summary;

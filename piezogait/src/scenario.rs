@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use controller_proc::api::SamplePlan;
 use controller_proc::config::{ControllerConfig, ControllerKind};
 use controller_proc::host::{NominalWire, parse_controller};
 use monitor::config::PowerConfig;
@@ -140,7 +141,8 @@ impl Scenario {
         controller.validate().map_err(|e| invalid(e.to_string()))?;
         // The processes parse the same text; make sure they will agree.
         parse_controller(&controller_toml).map_err(invalid)?;
-        dry_run(&file.plant, &controller).map_err(invalid)?;
+        let default_plan = dry_run(&file.plant, &controller).map_err(invalid)?;
+        let mut plans = Vec::new();
         let mut joint_controller_toml = Vec::new();
         for (j, t) in file.joint_controller.iter().enumerate() {
             let c: ControllerConfig =
@@ -150,7 +152,9 @@ impl Scenario {
                 })?;
             c.validate()
                 .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
-            dry_run(&file.plant, &c).map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
+            let plan = dry_run(&file.plant, &c)
+                .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
+            plans.push(plan);
             joint_controller_toml.push(toml::to_string(t).unwrap_or_default());
         }
         if joint_controller_toml.len() > file.plant.joints_per_leg() {
@@ -160,6 +164,8 @@ impl Scenario {
                 file.plant.joints_per_leg()
             )));
         }
+        same_sensing_schedule(&plans, default_plan, file.plant.joints_per_leg())
+            .map_err(invalid)?;
         Ok(Scenario {
             name: file.name.unwrap_or_else(|| default_name.to_owned()),
             description: file.description.unwrap_or_default(),
@@ -223,7 +229,40 @@ impl Scenario {
 
 /// Builds the controller and plans its first iteration, so a schedule that cannot fit the
 /// plant's iteration or a message is refused before anything starts.
-fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<(), String> {
+/// The joints of a leg are sampled together (one observation per leg and instant), so every
+/// joint's controller must ask for the same sample plan; checked on the first iteration.
+fn same_sensing_schedule(
+    plans: &[SamplePlan],
+    default_plan: SamplePlan,
+    joints: usize,
+) -> Result<(), String> {
+    let plan = |j: usize| plans.get(j).copied().unwrap_or(default_plan);
+    let first = plan(0);
+    match (1..joints).find(|&j| plan(j) != first) {
+        None => Ok(()),
+        Some(j) => Err(format!(
+            "joint_controller[{j}]: samples at {} but joint 0 at {}; allowed: the joints of a \
+             leg share one sensing schedule (same sample instants, e.g. the same t_f_s)",
+            describe_plan(plan(j)),
+            describe_plan(first)
+        )),
+    }
+}
+
+fn describe_plan(p: SamplePlan) -> String {
+    if p.count == 0 {
+        return "no instants".into();
+    }
+    let times: Vec<String> = (0..p.count.min(4))
+        .map(|i| format!("{} s", p.offset_ns(i) as f64 * 1e-9))
+        .collect();
+    let more = if p.count > 4 { ", …" } else { "" };
+    format!("[{}{more}] ({} samples)", times.join(", "), p.count)
+}
+
+/// Builds the controller and checks its first iteration against the plant; returns its
+/// sample plan.
+fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<SamplePlan, String> {
     use controller_proc::api::Program;
     let p = plant.preset().map_err(|e| e.to_string())?;
     let m = &p.model;
@@ -260,7 +299,7 @@ fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<(), Str
             ipc_types::MAX_TOGGLES
         ));
     }
-    Ok(())
+    Ok(s)
 }
 
 fn validate_run(r: &RunSection) -> Result<(), String> {
@@ -302,13 +341,33 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     let value = parse_value(raw.trim());
     let (last, parents) = keys.split_last().expect("non-empty");
     let mut t = table;
-    for k in parents {
+    let mut i = 0;
+    while i < parents.len() {
+        let k = parents[i];
         let entry = t
             .entry(k.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        // `name.N.` picks entry N of an array of tables (`[[joint_controller]]`).
+        let index = parents.get(i + 1).and_then(|n| n.parse::<usize>().ok());
+        let entry = match (entry, index) {
+            (toml::Value::Array(a), Some(n)) => {
+                i += 1;
+                let len = a.len();
+                a.get_mut(n)
+                    .ok_or_else(|| err(format!("{k} has {len} entries; allowed index: 0..{len}")))?
+            }
+            (toml::Value::Array(a), None) => {
+                let len = a.len();
+                return Err(err(format!(
+                    "{k} is an array of {len} tables: give an index, e.g. {k}.0.<key>"
+                )));
+            }
+            (e, _) => e,
+        };
         t = entry
             .as_table_mut()
             .ok_or_else(|| err(format!("{k} is not a table")))?;
+        i += 1;
     }
     t.insert(last.to_string(), value);
     Ok(())
@@ -381,5 +440,28 @@ mod tests {
             e.contains("plant.step_period_s") && e.contains("NaN"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn sets_index_arrays_of_tables() {
+        let two = format!(
+            "{OK}\n[[joint_controller]]\nkind = \"open-loop\"\n[[joint_controller]]\nkind = \"open-loop\"\n"
+        );
+        let two = two.replace("[plant]", "[plant]\nmodel = \"robot\"\nlegs = 2");
+        let s = load(&two, &["joint_controller.1.open_loop.toggles_s=[0.001]"]).unwrap();
+        assert!(
+            s.joint_controller_toml[1].contains("0.001"),
+            "{:?}",
+            s.joint_controller_toml
+        );
+        assert!(!s.joint_controller_toml[0].contains("0.001"));
+        let e = load(&two, &["joint_controller.2.kind=\"ha\""])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("2 entries") && e.contains("0..2"), "{e}");
+        let e = load(&two, &["joint_controller.kind=\"ha\""])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("give an index"), "{e}");
     }
 }

@@ -25,6 +25,7 @@ pub const ALL: &[(&str, &str)] = shipped![
     "lqg-mems-paper",
     "open-loop-mems",
     "hexapod-tripod-flat",
+    "hexapod-tripod-open-loop",
     "hexapod-disturbances",
 ];
 

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use crate::reconverge;
 use anyhow::{Context, Result, bail};
 use controller_proc::host::LegResult;
 use ipc_types::run::RunParams;
@@ -47,6 +48,7 @@ pub fn merge(
         )?);
     }
     legs.sort_by_key(|l| l.leg);
+    let records = crate::reconverge::read_records(dir, run.controller_procs())?;
     if mon.plant_trajectory_hash != plant.trajectory_hash {
         bail!(
             "the monitor saw trajectory hash {} but the plant reported {}",
@@ -120,22 +122,45 @@ pub fn merge(
         "samples": plant.samples,
         "legs": legs,
         "power": power_section(&mon.power),
-        "robot": robot_section(&plant, &mon.power, run.legs),
+        "robot": robot_section(&plant, &mon.power, run.legs, &records),
     }))
 }
 
 /// `robot` {legs, distance_mm, speed_mm_s, heading_drift_deg, cost_of_transport, ...}; null
 /// for joint runs. Cost of transport: electrical energy / (m·g·distance), dimensionless.
+/// `convergence`: every joint from the start; each disturbance carries its re-convergence
+/// (the slowest joint's iterations and measurements, and every joint's; see
+/// [`crate::reconverge`]).
 fn robot_section(
     plant: &PlantSummary,
     power: &monitor::ledger::PowerReport,
     legs: usize,
+    records: &reconverge::Records,
 ) -> serde_json::Value {
     let Some(b) = &plant.body else {
         return serde_json::Value::Null;
     };
     let energy_j = power.energy_uj.total * 1e-6;
     let cot = energy_j / (b.mass_kg * 9.81 * b.distance_m);
+    let clock = reconverge::IterationClock {
+        period_s: plant.step_period_s,
+        first_start_s: plant.legs.iter().map(|l| l.first_start_s).collect(),
+    };
+    let start = reconverge::from_start(records);
+    let disturbances: Vec<serde_json::Value> = plant
+        .disturbances
+        .iter()
+        .map(|(t, k)| {
+            let joints = reconverge::after(records, &clock, *t);
+            json!({
+                "t_s": t,
+                "kind": k,
+                "reconverge_iterations": reconverge::slowest(&joints, |j| j.iterations),
+                "reconverge_measurements": reconverge::slowest(&joints, |j| j.measurements),
+                "joints": joints,
+            })
+        })
+        .collect();
     json!({
         "legs": legs,
         "distance_mm": b.distance_m * 1e3,
@@ -145,11 +170,10 @@ fn robot_section(
         "height_change_um": b.height_change_m * 1e6,
         "mass_mg": b.mass_kg * 1e6,
         "cost_of_transport": if cot.is_finite() { json!(cot) } else { serde_json::Value::Null },
-        "disturbances": plant
-            .disturbances
-            .iter()
-            .map(|(t, k)| json!({"t_s": t, "kind": k, "reconverge_iterations": null}))
-            .collect::<Vec<_>>(),
+        "converge_iterations": reconverge::slowest(&start, |j| j.iterations),
+        "converge_measurements": reconverge::slowest(&start, |j| j.measurements),
+        "convergence": start,
+        "disturbances": disturbances,
     })
 }
 

@@ -87,6 +87,11 @@ pub struct PlantReport {
     pub truth: Truth,
     /// Mass the robot moved (kg), for the cost of transport.
     pub mass_kg: Option<f64>,
+    /// Iteration period and each leg's first iteration start (ns): iteration k of leg l
+    /// starts at `leg_offset_ns[l] + (k − 1)·period_ns`, which places events (disturbances)
+    /// in iterations.
+    pub period_ns: u64,
+    pub leg_offset_ns: Vec<u64>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -669,6 +674,8 @@ impl<B: PlantBody> Lockstep<B> {
             messages,
             round_trip_ns: rtt,
             mass_kg: self.body.mass_kg(),
+            period_ns: self.timeline.period_ns,
+            leg_offset_ns: self.timeline.leg_offset_ns.clone(),
             truth: self.truth.into_truth(),
         })
     }

@@ -103,6 +103,9 @@ pub fn build_lockstep(
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PlantSummary {
     pub sim_time_s: f64,
+    /// Iteration period (s).
+    #[serde(default)]
+    pub step_period_s: f64,
     pub rendezvous_count: u64,
     pub trajectory_hash: String,
     pub messages: BTreeMap<String, u64>,
@@ -174,6 +177,10 @@ pub struct PlantLeg {
     pub samples: usize,
     /// Ground-truth probe of the last iteration (joint outputs), if the scenario asked.
     pub truth_final: Option<Vec<f64>>,
+    /// Start of the leg's first iteration (s); iteration k starts `(k − 1)·step_period_s`
+    /// later.
+    #[serde(default)]
+    pub first_start_s: f64,
 }
 
 pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
@@ -202,10 +209,12 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
                 .rev()
                 .find(|p| p.0 as usize == l)
                 .map(|p| p.3.clone()),
+            first_start_s: r.leg_offset_ns.get(l).copied().unwrap_or(0) as f64 * 1e-9,
         })
         .collect();
     PlantSummary {
         sim_time_s: r.sim_time_ns as f64 * 1e-9,
+        step_period_s: r.period_ns as f64 * 1e-9,
         rendezvous_count: r.rendezvous,
         trajectory_hash: ipc_types::hash::hex(r.trajectory_hash.0, r.trajectory_hash.1),
         messages: r.messages.clone(),

@@ -1,4 +1,5 @@
-//! Issue 6 (first part): the rapier robot as the plant of a real co-simulation.
+//! Issue 6: the rapier robot as the plant of a real co-simulation, walking under its joints'
+//! SAA controllers.
 
 use piezogait_tests::{hash, run_ok, scratch};
 
@@ -106,4 +107,76 @@ fn runtime_injection_is_logged_and_replay_is_bit_identical() {
     let o = piezogait_tests::piezogait_cmd(&["inject", "--run", "no-such-run", "payload", "1e-5"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("no-such-run"));
+}
+
+/// Path speed (mm/s) of the body between two times, from `body.csv`.
+fn speed_between(dir: &std::path::Path, t0: f64, t1: f64) -> f64 {
+    let text = std::fs::read_to_string(dir.join("body.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let at = |t: f64| {
+        rows.iter()
+            .min_by(|a, b| (a[0] - t).abs().total_cmp(&(b[0] - t).abs()))
+            .unwrap()
+    };
+    let (a, b) = (at(t0), at(t1));
+    ((b[1] - a[1]).hypot(b[3] - a[3])) / (b[0] - a[0]) * 1e3
+}
+
+#[test]
+fn hexapod_walks_at_a_steady_speed_under_its_saa_controllers() {
+    let d = scratch("hex-walk");
+    let s = run_ok("hexapod-tripod-flat", &d, &["--in-process"]);
+    let r = &s["robot"];
+    // Every one of the 12 joint controllers converged (its own criterion, on a measurement).
+    let conv = r["convergence"].as_array().unwrap();
+    assert_eq!(conv.len(), 12);
+    assert!(
+        conv.iter().all(|j| j["iterations"].as_u64().is_some()),
+        "{conv:?}"
+    );
+    assert!(r["converge_iterations"].as_u64().unwrap() <= 50, "{r}");
+    // Steady: the two halves after the controllers settle walk at the same speed.
+    let (v1, v2) = (speed_between(&d, 0.5, 1.25), speed_between(&d, 1.25, 2.0));
+    assert!(v1 > 10.0 && v2 > 10.0, "{v1} {v2} mm/s");
+    assert!((v1 - v2).abs() < 0.15 * v1.max(v2), "{v1} vs {v2} mm/s");
+    assert!(r["forward_mm"].as_f64().unwrap() > 0.0);
+    assert!(r["heading_drift_deg"].as_f64().is_some_and(f64::is_finite));
+}
+
+/// The issue's acceptance: after a friction drop and a payload change every leg's
+/// controllers re-converge, and the summary says how many iterations and measurements
+/// each took.
+#[test]
+fn every_joint_reconverges_after_a_friction_drop_and_a_payload() {
+    let s = run_ok(
+        "hexapod-disturbances",
+        &scratch("hex-reconv"),
+        &["--in-process"],
+    );
+    let dist = s["robot"]["disturbances"].as_array().unwrap();
+    assert_eq!(dist.len(), 2, "{dist:?}");
+    for (d, kind, from) in [(&dist[0], "friction", 51), (&dist[1], "payload", 101)] {
+        assert_eq!(d["kind"], kind);
+        let joints = d["joints"].as_array().unwrap();
+        assert_eq!(joints.len(), 12);
+        for j in joints {
+            let (it, m) = (j["iterations"].as_u64(), j["measurements"].as_u64());
+            assert!(
+                it.is_some_and(|n| n >= 1) && m.is_some_and(|n| n >= 1),
+                "{kind}: {j}"
+            );
+            assert!(m.unwrap() <= it.unwrap(), "one sample per SAA motion: {j}");
+            // Counted from the first step made under the disturbance (tripod legs start
+            // at 0 or half a step, so at 1 s and 2 s that is step 51 or 101).
+            assert_eq!(j["from_iteration"], from, "{j}");
+        }
+        let slowest = joints.iter().filter_map(|j| j["iterations"].as_u64()).max();
+        assert_eq!(d["reconverge_iterations"].as_u64(), slowest);
+        // Re-converged before the next disturbance (50 steps later) or the end.
+        assert!(slowest.unwrap() < 50, "{d}");
+    }
 }
