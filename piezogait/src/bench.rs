@@ -19,6 +19,9 @@ use serde_json::json;
 pub enum BenchCmd {
     /// Lockstep round trip vs bare iceoryx2 ping-pong, spin and blocking.
     Ipc(IpcArgs),
+    /// Robot co-simulation µs per physics step and real-time factor vs bare rapier, for
+    /// 6, 12 and 24 legs.
+    Robot(crate::bench_robot::RobotArgs),
     /// (internal) The echo side of the bare ping-pong.
     #[command(hide = true)]
     Pong {
@@ -44,6 +47,7 @@ pub struct IpcArgs {
 pub fn run(cmd: &BenchCmd) -> Result<()> {
     match cmd {
         BenchCmd::Ipc(a) => ipc(a),
+        BenchCmd::Robot(a) => crate::bench_robot::run(a),
         BenchCmd::Pong {
             prefix,
             spin,

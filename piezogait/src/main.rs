@@ -2,6 +2,7 @@
 //! control, as real processes over iceoryx2 in deterministic lockstep.
 
 mod bench;
+mod bench_robot;
 mod compare;
 mod inject;
 mod inproc;

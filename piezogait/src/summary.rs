@@ -112,6 +112,12 @@ pub fn merge(
         "wall_time_s": wall_time_s,
         "realtime_factor": if wall_time_s > 0.0 { plant.sim_time_s / wall_time_s } else { 0.0 },
         "trajectory_hash": plant.trajectory_hash,
+        "plant_loop_wall_s": plant.loop_wall_s,
+        "physics_steps": plant.physics_steps,
+        "us_per_physics_step": plant
+            .physics_steps
+            .filter(|n| *n > 0)
+            .map(|n| plant.loop_wall_s * 1e6 / n as f64),
         "rendezvous_count": plant.rendezvous_count,
         "messages": strip(&plant.messages),
         "monitor_received": strip(&mon.received),

@@ -34,6 +34,11 @@ pub trait PlantBody {
     fn mass_kg(&self) -> Option<f64> {
         None
     }
+    /// Physics (rigid-body) steps taken so far, for performance reports; `None` for bodies
+    /// integrated exactly between instants.
+    fn physics_steps(&self) -> Option<u64> {
+        None
+    }
     /// Applies a disturbance now.
     fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
         Err(format!(
@@ -74,6 +79,9 @@ impl PlantBody for Box<dyn PlantBody + Send> {
     }
     fn mass_kg(&self) -> Option<f64> {
         (**self).mass_kg()
+    }
+    fn physics_steps(&self) -> Option<u64> {
+        (**self).physics_steps()
     }
     fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
         (**self).disturb(d)

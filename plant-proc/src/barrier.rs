@@ -92,6 +92,10 @@ pub struct PlantReport {
     /// in iterations.
     pub period_ns: u64,
     pub leg_offset_ns: Vec<u64>,
+    /// Wall time of the rendezvous loop (ns) and the physics steps it took: performance
+    /// reporting only, never part of the results.
+    pub loop_wall_ns: u64,
+    pub physics_steps: Option<u64>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -358,6 +362,7 @@ impl<B: PlantBody> Lockstep<B> {
         let mut rtt = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3)
             .expect("valid histogram bounds");
         let mut due: Vec<(usize, ObservationKind)> = Vec::with_capacity(legs);
+        let loop_started = Instant::now();
         while let Some(t) = (0..legs)
             .filter_map(|l| self.next_of(l))
             .map(|(t, _)| t)
@@ -400,7 +405,7 @@ impl<B: PlantBody> Lockstep<B> {
                 self.apply(leg, kind, t, &cmd)?;
             }
         }
-        self.finish(ports, rtt)
+        self.finish(ports, rtt, loop_started.elapsed())
     }
 
     /// Until when a leg's state can still be observed in its current iteration: its last
@@ -639,6 +644,7 @@ impl<B: PlantBody> Lockstep<B> {
         mut self,
         ports: &mut PlantPorts,
         rtt: Histogram<u64>,
+        loop_wall: Duration,
     ) -> Result<PlantReport, LockstepError> {
         self.flush_power(ports, true)?;
         let (lo, hi) = self.hasher.digest();
@@ -675,6 +681,8 @@ impl<B: PlantBody> Lockstep<B> {
             round_trip_ns: rtt,
             mass_kg: self.body.mass_kg(),
             period_ns: self.timeline.period_ns,
+            loop_wall_ns: loop_wall.as_nanos() as u64,
+            physics_steps: self.body.physics_steps(),
             leg_offset_ns: self.timeline.leg_offset_ns.clone(),
             truth: self.truth.into_truth(),
         })

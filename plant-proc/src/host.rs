@@ -106,6 +106,11 @@ pub struct PlantSummary {
     /// Iteration period (s).
     #[serde(default)]
     pub step_period_s: f64,
+    /// Wall time of the plant's rendezvous loop (s), and physics steps taken (robot).
+    #[serde(default)]
+    pub loop_wall_s: f64,
+    #[serde(default)]
+    pub physics_steps: Option<u64>,
     pub rendezvous_count: u64,
     pub trajectory_hash: String,
     pub messages: BTreeMap<String, u64>,
@@ -215,6 +220,8 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
     PlantSummary {
         sim_time_s: r.sim_time_ns as f64 * 1e-9,
         step_period_s: r.period_ns as f64 * 1e-9,
+        loop_wall_s: r.loop_wall_ns as f64 * 1e-9,
+        physics_steps: r.physics_steps,
         rendezvous_count: r.rendezvous,
         trajectory_hash: ipc_types::hash::hex(r.trajectory_hash.0, r.trajectory_hash.1),
         messages: r.messages.clone(),

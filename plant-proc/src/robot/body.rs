@@ -245,6 +245,36 @@ impl RobotBody {
         self.steps
     }
 
+    /// `n` rapier steps of the configured dt, each joint's motor set at the step start from
+    /// `input(leg, joint, t_s)` (the input level in [0, 1], held over the step: no input
+    /// averaging, no drive, no events): the robot stepped by rapier alone, the baseline of
+    /// `piezogait bench robot`. Not part of any co-simulation.
+    pub fn step_bare(&mut self, n: u64, input: &mut dyn FnMut(usize, usize, f64) -> f64) {
+        let dt = self.params.dt_ns as f64 * 1e-9;
+        let h = world_h(&self.params);
+        self.world.integration_parameters.dt = dt;
+        for _ in 0..n {
+            let t = self.time_ns as f64 * 1e-9;
+            for (l, leg) in self.legs.iter().enumerate() {
+                for j in 0..JOINTS_PER_LEG {
+                    let m = leg.couplings[j].motor(h, input(l, j, t));
+                    if let Some(joint) = self.world.impulse_joints.get_mut(leg.joints[j], false) {
+                        joint.data.set_motor(
+                            JointAxis::AngX,
+                            m.target_rad,
+                            0.0,
+                            m.stiffness,
+                            m.damping,
+                        );
+                    }
+                }
+            }
+            self.world.step();
+            self.steps += 1;
+            self.time_ns += self.params.dt_ns;
+        }
+    }
+
     /// Body pose and velocity now.
     pub fn body_pose(&self) -> BodyPose {
         let rb = &self.world.bodies[self.body];
@@ -430,6 +460,10 @@ impl PlantBody for RobotBody {
             k => return Err(format!("unknown disturbance kind {k:?}")),
         }
         Ok(())
+    }
+
+    fn physics_steps(&self) -> Option<u64> {
+        Some(self.steps)
     }
 
     fn mass_kg(&self) -> Option<f64> {

@@ -1,0 +1,199 @@
+//! `piezogait bench robot`: µs per physics step and real-time factor of the full
+//! co-simulation (plant, controller and monitor processes over iceoryx2, joint models, SAA
+//! controllers) for several leg counts, next to the same robot stepped by rapier alone
+//! ([`plant_proc::robot::RobotBody::step_bare`]: no joint models, controllers or IPC), both
+//! measured in the same run on the same scenario.
+//!
+//! The co-simulation's figure is the plant's rendezvous-loop wall time divided by its
+//! physics steps, so process start-up and result writing are not counted. The bare run
+//! replays the co-simulation's applied switching edges (`edges.csv`) as motor targets held
+//! over each step, so rapier sees the same gait and the same contacts (a standing robot,
+//! all six feet down, costs more per step than a walking one).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use plant_proc::robot::RobotBody;
+use serde::Serialize;
+
+#[derive(Debug, Args)]
+pub struct RobotArgs {
+    /// Leg counts to measure (even, 2..=24).
+    #[arg(long, value_delimiter = ',', default_value = "6,12,24")]
+    legs: Vec<usize>,
+    /// Simulated time per measurement (s).
+    #[arg(long, default_value_t = 0.4)]
+    sim_s: f64,
+    /// Scenario whose robot, gait and controllers are measured.
+    #[arg(long, default_value = "hexapod-tripod-flat")]
+    scenario: String,
+    /// Run the co-simulation as threads (`--in-process`) instead of processes.
+    #[arg(long)]
+    in_process: bool,
+    /// Where to write the JSON report.
+    #[arg(long, default_value = "out/bench-robot.json")]
+    out: PathBuf,
+}
+
+#[derive(Debug, Serialize)]
+struct Row {
+    legs: usize,
+    dt_us: f64,
+    physics_steps: u64,
+    bare_us_per_step: f64,
+    cosim_us_per_step: f64,
+    /// Co-simulation cost over bare rapier's.
+    ratio: f64,
+    /// Simulated over wall time of the co-simulation's loop (1 = real time).
+    realtime_factor: f64,
+    bare_realtime_factor: f64,
+    us_per_leg_per_step: f64,
+}
+
+pub fn run(a: &RobotArgs) -> Result<()> {
+    if !(a.sim_s.is_finite() && (0.01..=60.0).contains(&a.sim_s)) {
+        bail!("--sim-s {}: allowed [0.01, 60] s", a.sim_s);
+    }
+    if let Some(n) = a.legs.iter().find(|n| **n < 2 || **n > 24 || **n % 2 == 1) {
+        bail!("--legs {n}: allowed even numbers in 2..=24");
+    }
+    let mut rows = Vec::new();
+    for &legs in &a.legs {
+        let row = measure(a, legs)?;
+        eprintln!(
+            "  {:>2} legs: co-simulation {:7.1} µs/step ({:.2}× real time), bare rapier {:7.1} µs/step, ratio {:.2}",
+            row.legs, row.cosim_us_per_step, row.realtime_factor, row.bare_us_per_step, row.ratio
+        );
+        rows.push(row);
+    }
+    print_table(&rows);
+    if let Some(dir) = a.out.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {dir:?}"))?;
+    }
+    let report = serde_json::json!({
+        "scenario": a.scenario,
+        "sim_s": a.sim_s,
+        "mode": if a.in_process { "in-process" } else { "multi-process" },
+        "rows": rows,
+    });
+    std::fs::write(&a.out, serde_json::to_vec_pretty(&report)?)
+        .with_context(|| format!("writing {:?}", a.out))?;
+    println!("report: {}", a.out.display());
+    Ok(())
+}
+
+fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
+    let probe = crate::shipped::load(&a.scenario, &[])?;
+    if !probe.plant.is_robot() {
+        bail!("--scenario {}: not a robot scenario (plant.model = \"robot\")", a.scenario);
+    }
+    let iterations = (a.sim_s / probe.plant.step_period_s).ceil().max(1.0) as u64;
+    let sets = [
+        format!("plant.legs={legs}"),
+        format!("plant.iterations={iterations}"),
+    ];
+    let s = crate::shipped::load(&a.scenario, &sets)?;
+    let out = std::env::temp_dir().join(format!("piezogait-bench-robot-{}", std::process::id()));
+    let opts = crate::launch::RunOptions {
+        in_process: a.in_process,
+        ..crate::launch::RunOptions::into_dir(out.clone())
+    };
+    let r = crate::launch::run(&s, &opts);
+    let edges = r.as_ref().ok().map(|r| read_edges(&r.dir.join("edges.csv")));
+    let _ = std::fs::remove_dir_all(&out);
+    let summary = r?.summary;
+    let mut levels = EdgeReplay::new(edges.transpose()?.unwrap_or_default());
+    let steps = summary["physics_steps"].as_u64().unwrap_or(0).max(1);
+    let wall = summary["plant_loop_wall_s"].as_f64().unwrap_or(f64::NAN);
+    let sim = summary["sim_time_s"].as_f64().unwrap_or(f64::NAN);
+    let cosim = wall * 1e6 / steps as f64;
+
+    let params = s.plant.robot_params();
+    let preset = s.plant.preset()?;
+    let mut body = RobotBody::new(&params, &preset, s.run.seed)?;
+    let started = Instant::now();
+    body.step_bare(steps, &mut |leg, joint, t| levels.level(leg, joint, t));
+    let bare = started.elapsed().as_secs_f64() * 1e6 / steps as f64;
+    let dt_us = params.dt_ns as f64 * 1e-3;
+    Ok(Row {
+        legs,
+        dt_us,
+        physics_steps: steps,
+        bare_us_per_step: bare,
+        cosim_us_per_step: cosim,
+        ratio: cosim / bare,
+        realtime_factor: sim / wall,
+        bare_realtime_factor: dt_us / bare,
+        us_per_leg_per_step: cosim / legs as f64,
+    })
+}
+
+/// (time s, leg, joint, level) from a run's `edges.csv`.
+fn read_edges(path: &std::path::Path) -> Result<Vec<(f64, usize, usize, f64)>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {path:?}"))?;
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let bad = || anyhow::anyhow!("{path:?}: bad line {l:?}");
+            if f.len() < 4 {
+                return Err(bad());
+            }
+            Ok((
+                f[0].parse().map_err(|_| bad())?,
+                f[1].parse().map_err(|_| bad())?,
+                f[2].parse().map_err(|_| bad())?,
+                f[3].parse().map_err(|_| bad())?,
+            ))
+        })
+        .collect()
+}
+
+/// The input level of each joint at increasing times, from a time-ordered edge list.
+struct EdgeReplay {
+    edges: std::collections::HashMap<(usize, usize), Vec<(f64, f64)>>,
+    cursor: std::collections::HashMap<(usize, usize), usize>,
+}
+
+impl EdgeReplay {
+    fn new(list: Vec<(f64, usize, usize, f64)>) -> Self {
+        let mut edges: std::collections::HashMap<_, Vec<_>> = Default::default();
+        for (t, l, j, v) in list {
+            edges.entry((l, j)).or_default().push((t, v));
+        }
+        EdgeReplay {
+            edges,
+            cursor: Default::default(),
+        }
+    }
+
+    fn level(&mut self, leg: usize, joint: usize, t: f64) -> f64 {
+        let Some(e) = self.edges.get(&(leg, joint)) else {
+            return 0.0;
+        };
+        let c = self.cursor.entry((leg, joint)).or_insert(0);
+        while *c < e.len() && e[*c].0 <= t {
+            *c += 1;
+        }
+        if *c == 0 { 0.0 } else { e[*c - 1].1 }
+    }
+}
+
+fn print_table(rows: &[Row]) {
+    println!("| legs | dt (µs) | co-simulation µs/step | bare rapier µs/step | ratio | real-time factor | µs/leg/step |");
+    println!("|---|---|---|---|---|---|---|");
+    for r in rows {
+        println!(
+            "| {} | {:.0} | {:.1} | {:.1} | {:.2} | {:.2} | {:.1} |",
+            r.legs,
+            r.dt_us,
+            r.cosim_us_per_step,
+            r.bare_us_per_step,
+            r.ratio,
+            r.realtime_factor,
+            r.us_per_leg_per_step
+        );
+    }
+}
