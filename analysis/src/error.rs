@@ -37,4 +37,24 @@ pub enum AnalysisError {
     /// A configuration value is out of range.
     #[error("configuration: {0}")]
     Config(&'static str),
+    /// A named parameter is outside its allowed range.
+    #[error("{name} = {value}: must be {allowed}")]
+    OutOfRange {
+        /// The parameter, as the API or configuration names it.
+        name: &'static str,
+        /// The rejected value (a count is converted to f64).
+        value: f64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
+    /// A switching instant is not (within rounding) a node of the analysis grid.
+    #[error("switching instant tau_{q} = {value} s is not a multiple of the grid step {step} s")]
+    InstantOffGrid {
+        /// 1-based instant index q.
+        q: usize,
+        /// The instant (s).
+        value: f64,
+        /// The grid step (s).
+        step: f64,
+    },
 }

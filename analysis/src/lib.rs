@@ -6,6 +6,10 @@
 //! - [`ha_region`]: the HA convergence analysis of §3.3.2-3.3.3: criterion (3.28) on a grid of
 //!   switching times and shifts, the region where (3.21) holds, the reference range (3.30) and
 //!   the gain bounds (3.34), next to the dissertation's figures.
+//! - [`saa_minima`]: the SAA local-minimum analysis of §3.4.2.2, (3.50)-(3.57) and Appendix C:
+//!   ranges of ∂y_f/∂τ_q over the plant family at one τ, and a grid scan giving the output
+//!   range free of local minima and a box of initial switching times, next to the
+//!   dissertation's figures.
 //! - [`grid`]: the time grid, on-off schedules and exact nominal trajectories (3.10).
 //!
 //! SI units throughout: seconds, the model's state units, the normalised input u ∈ {0, 1}.
@@ -13,16 +17,20 @@
 //! cell maximum of the kernel |e^{Aτ}|, conservative to first order in h); tests check them
 //! against true responses of plant-family members (corners and random draws).
 //!
-//! Not yet here: the closed-set test (3.29) for a given r and gains, and the SAA local-minimum
-//! analysis (3.53)-(3.57), Appendix C.
+//! Not yet here: the closed-set test (3.29) for a given r and gains.
 
 pub mod bounds;
 mod error;
 pub mod grid;
 pub mod ha_region;
+pub mod saa_minima;
 mod volterra;
 
 pub use bounds::{BoundAnalyzer, BoundModel, ChangeBound, ErrorBound, SampleChange, Solver};
 pub use error::AnalysisError;
 pub use grid::{OnOffSchedule, TimeGrid, Trajectory, nominal_trajectory};
 pub use ha_region::{HaConfig, HaPoint, HaRegion, analyze_ha};
+pub use saa_minima::{
+    DerivativeForm, GronwallForm, MinimaModel, PointSensitivity, SaaAnalyzer, SaaMinima,
+    SaaMinimaConfig, SaaMinimaSummary, analyze_saa_minima,
+};
