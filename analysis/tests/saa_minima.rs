@@ -23,13 +23,33 @@ fn mems_leg_default_grid_report() {
             let start = std::time::Instant::now();
             let r = analyze_saa_minima(&mems(), &cfg, &|_, _| {}).unwrap();
             let el = start.elapsed();
-            let mut s = r.summary.clone();
-            s.at_initial_guess = None;
-            s.at_optimum = None;
-            println!("== {gronwall:?} {form:?}: {el:.2?}\n{}", serde_json::to_string(&s).unwrap());
-            println!("guess {}", serde_json::to_string(&r.summary.at_initial_guess).unwrap());
-            println!("opt {}", serde_json::to_string(&r.summary.at_optimum).unwrap());
+            let s = &r.summary;
+            let j = |v: &dyn erased::Ser| v.json();
+            println!(
+                "== {gronwall:?} {form:?}: {el:.2?} points {} stationary {} certain {}\n  reachable {}\n  free {}\n  gaps {}\n  fig3.11 {}\n  box {}\n  monotone {}\n  diss box {}",
+                s.points,
+                s.stationary_points,
+                s.certain_points,
+                j(&s.reachable_output),
+                j(&s.free_output_range),
+                j(&s.free_output_gaps),
+                j(&s.figure_3_11_gap),
+                j(&s.initial_box),
+                j(&s.monotone_box),
+                j(&s.dissertation_box),
+            );
         }
     }
     let _ = (axis(0.0, 1.0, 0.5), SaaAnalyzer::new);
+}
+
+mod erased {
+    pub trait Ser {
+        fn json(&self) -> String;
+    }
+    impl<T: serde::Serialize> Ser for T {
+        fn json(&self) -> String {
+            serde_json::to_string(self).unwrap()
+        }
+    }
 }

@@ -57,11 +57,15 @@
 //! possible stationary point's y_f range covers. As in the dissertation, a possible stationary
 //! point below that range is taken to be a local minimum of y_f and one above a local maximum, so
 //! that neither traps a target inside it; the bounds carry no second-order information to check
-//! this. The initial box is the axis-aligned box of grid points with one
-//! certain sign pattern whose certain targets overlap the free range most: in it y_f is monotone
-//! along every axis for every plant, so no minimum other than y_f = r lies in it and every level
-//! set y_f = r for r in its targets crosses it. That the descent path stays in the box is not
-//! checked.
+//! this.
+//!
+//! Initial switching times: the dissertation's box is one "sufficient to reach" its target range.
+//! We read that as: the largest axis-aligned box of grid points holding no possible stationary
+//! point (no minimum of J but y_f = r inside), whose targets are the r for which every plant's
+//! level set y_f = r crosses it, (min over the box of the y_f upper bound, max of the lower
+//! bound). A stronger box is also reported: one certain sign pattern throughout, so y_f is
+//! monotone along every axis for every plant; it is chosen to cover the free range most. For
+//! neither is it checked that the descent path stays inside the box.
 
 mod comparison;
 mod linalg;
@@ -150,8 +154,13 @@ pub struct SaaMinimaSummary {
     pub free_output_gaps: Vec<Interval>,
     /// The widest of them: the output range free of local minima.
     pub free_output_range: Option<Interval>,
-    /// The initial switching-time box (see the module doc).
+    /// The largest box of initial switching times holding no possible stationary point.
     pub initial_box: Option<InitialBox>,
+    /// The box with one certain sign pattern whose targets cover the free range most.
+    pub monotone_box: Option<InitialBox>,
+    /// Figure 3.11's slice (τ_1 = 0.5 ms, Q = 3, when on the grid): the widest output gap
+    /// between points where ∂y_f/∂τ_2 and ∂y_f/∂τ_3 may both vanish.
+    pub figure_3_11_gap: Option<Interval>,
     /// The model's verdict on the dissertation's box (Q = 3 only).
     pub dissertation_box: Option<BoxCheck>,
     /// The ranges at the dissertation's initial guess, when it is on the grid (Q = 3).
@@ -160,6 +169,24 @@ pub struct SaaMinimaSummary {
     pub at_optimum: Option<PointSensitivity>,
     /// What the dissertation reports.
     pub dissertation: DissertationSaaMinima,
+}
+
+/// Figure 3.11: on the slice τ_1 = 0.5 ms, points where ∂y_f/∂τ_2 and ∂y_f/∂τ_3 may vanish.
+fn figure_3_11_gap(
+    scan: &scan::Scan,
+    config: &SaaMinimaConfig,
+    reachable: Option<Interval>,
+) -> Option<Interval> {
+    let axis1 = config.axes_s.first()?;
+    let i = axis1.iter().position(|t| (t - 0.5e-3).abs() < 1e-9)?;
+    if config.axes_s.len() != 3 {
+        return None;
+    }
+    let pts = scan
+        .points
+        .iter()
+        .filter(|p| p.index[0] == i && p.possibly_zero[1] && p.possibly_zero[2]);
+    regions::free_gaps(pts, reachable?).first().copied()
 }
 
 /// Runs the scan of [`SaaMinimaConfig`] for `model` and derives the free output range and the
@@ -172,9 +199,11 @@ pub fn analyze_saa_minima(
 ) -> Result<SaaMinima, AnalysisError> {
     let scan = scan::scan(model, config, progress)?;
     let reachable = regions::reachable(&scan.points);
-    let gaps = reachable.map_or_else(Vec::new, |r| regions::free_gaps(&scan.points, r));
+    let stationary = || scan.points.iter().filter(|p| p.possibly_stationary());
+    let gaps = reachable.map_or_else(Vec::new, |r| regions::free_gaps(stationary(), r));
     let free = gaps.first().copied();
-    let initial_box = regions::best_box(&scan, &config.axes_s, free);
+    let initial_box = regions::free_box(&scan, &config.axes_s, free);
+    let monotone_box = regions::monotone_box(&scan, &config.axes_s, free);
     let d = DISSERTATION_SAA_MINIMA;
     let q3 = config.axes_s.len() == 3;
     let dissertation_box = q3.then(|| {
@@ -206,6 +235,8 @@ pub fn analyze_saa_minima(
         free_output_gaps: gaps,
         free_output_range: free,
         initial_box,
+        monotone_box,
+        figure_3_11_gap: figure_3_11_gap(&scan, config, reachable),
         dissertation_box,
         at_initial_guess: at(d.initial_guess_s),
         at_optimum: at(d.optimum_s),

@@ -13,17 +13,16 @@ pub(crate) fn reachable(points: &[GridPoint]) -> Option<Interval> {
     Some(Interval { lo, hi })
 }
 
-/// The parts of `within` that no possible stationary point's output range covers, widest first.
+/// The parts of `within` that none of `points`' output ranges covers, widest first.
 ///
 /// As in §3.4.2.2, a possible stationary point with output v is taken to trap only targets on
 /// the far side of v from the gap (those below a gap as local minima of y_f, those above as
 /// local maxima): the bounds carry no second-order information to check that classification.
-pub(crate) fn free_gaps(points: &[GridPoint], within: Interval) -> Vec<Interval> {
-    let mut covered: Vec<Interval> = points
-        .iter()
-        .filter(|p| p.possibly_stationary())
-        .map(|p| p.sensitivity.y_f)
-        .collect();
+pub(crate) fn free_gaps<'a>(
+    points: impl Iterator<Item = &'a GridPoint>,
+    within: Interval,
+) -> Vec<Interval> {
+    let mut covered: Vec<Interval> = points.map(|p| p.sensitivity.y_f).collect();
     covered.sort_by(|a, b| a.lo.total_cmp(&b.lo));
     let mut gaps = Vec::new();
     let mut edge = within.lo;
@@ -47,18 +46,18 @@ pub(crate) fn free_gaps(points: &[GridPoint], within: Interval) -> Vec<Interval>
     gaps
 }
 
-/// A box of grid points (one index range per axis) with one certain sign pattern throughout.
+/// A box of grid points (one index range per axis).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct InitialBox {
     /// Range of τ_q covered, per axis (s).
     pub tau_ranges_s: Vec<Interval>,
-    /// Sign of each ∂y_f/∂τ_q in the whole box.
-    pub signs: Vec<Sign>,
+    /// Sign of each ∂y_f/∂τ_q in the whole box, when one certain pattern holds throughout.
+    pub signs: Option<Vec<Sign>>,
     /// Grid points in the box.
     pub points: usize,
-    /// Targets r whose level set y_f = r certainly crosses the box: (upper y_f bound at the
-    /// corner where y_f is least, lower bound at the corner where it is greatest).
-    pub targets: Interval,
+    /// Targets r whose level set y_f = r certainly crosses the box, for every plant:
+    /// (min over the box of the upper y_f bound, max of the lower bound).
+    pub targets: Option<Interval>,
     /// `targets` ∩ the free output range, when both exist and overlap.
     pub free_targets: Option<Interval>,
 }
@@ -74,25 +73,25 @@ pub struct BoxCheck {
     pub stationary_points: usize,
     /// Points where some ∂y_f/∂τ_q may vanish.
     pub uncertain_sign_points: usize,
-    /// The box's targets if one certain sign pattern holds throughout.
+    /// The targets its level sets certainly cross, if it holds no possible stationary point.
     pub targets: Option<Interval>,
 }
 
 /// Index ranges [a_q, b_q] per axis.
 type Ranges = Vec<(usize, usize)>;
 
-/// Counts of good points per pattern, as Q-dimensional inclusive prefix sums.
+/// Counts of good points, as Q-dimensional inclusive prefix sums.
 struct Prefix {
     sums: Vec<u32>,
 }
 
 impl Prefix {
-    fn new(scan: &Scan, pattern: u32) -> Self {
+    fn new(scan: &Scan, good: impl Fn(&GridPoint) -> bool) -> Self {
         let l = &scan.layout;
         let mut sums: Vec<u32> = scan
             .dense
             .iter()
-            .map(|p| u32::from(p.is_some_and(|i| scan.points[i].certain_pattern() == Some(pattern))))
+            .map(|p| u32::from(p.is_some_and(|i| good(&scan.points[i]))))
             .collect();
         for (axis, &stride) in l.strides.iter().enumerate() {
             for k in 0..sums.len() {
@@ -151,16 +150,82 @@ fn targets(scan: &Scan, r: &Ranges, pattern: u32) -> Option<Interval> {
     (lo < hi).then_some(Interval { lo, hi })
 }
 
-/// The box (all points strictly ordered, one certain sign pattern) whose certain targets
-/// overlap `free` the most (or are widest, without `free`); ties go to the larger box.
-pub(crate) fn best_box(scan: &Scan, axes: &[Vec<f64>], free: Option<Interval>) -> Option<InitialBox> {
+/// Targets of any box: with no stationary point inside, y_f's extremes over the box are at
+/// least as far apart as those on its grid points, for every plant.
+fn scanned_targets(scan: &Scan, r: &Ranges) -> Option<Interval> {
+    let inside = scan
+        .points
+        .iter()
+        .filter(|p| p.index.iter().zip(r).all(|(i, &(a, b))| a <= *i && *i <= b));
+    let (lo, hi) = inside.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p.sensitivity.y_f.hi), hi.max(p.sensitivity.y_f.lo))
+    });
+    (lo < hi).then_some(Interval { lo, hi })
+}
+
+fn make_box(
+    axes: &[Vec<f64>],
+    r: &Ranges,
+    signs: Option<Vec<Sign>>,
+    targets: Option<Interval>,
+    free: Option<Interval>,
+) -> InitialBox {
+    InitialBox {
+        tau_ranges_s: r
+            .iter()
+            .enumerate()
+            .map(|(q, &(a, b))| Interval {
+                lo: axes[q][a],
+                hi: axes[q][b],
+            })
+            .collect(),
+        signs,
+        points: volume(r),
+        targets,
+        free_targets: targets.zip(free).and_then(|(t, f)| {
+            let i = Interval {
+                lo: t.lo.max(f.lo),
+                hi: t.hi.min(f.hi),
+            };
+            (i.lo < i.hi).then_some(i)
+        }),
+    }
+}
+
+/// The dissertation's criterion: the largest box (all points strictly ordered) containing no
+/// possible stationary point, so no minimum of J other than y_f = r in it (grid caveat); ties
+/// go to the first found. Its targets are scanned over its points.
+pub(crate) fn free_box(scan: &Scan, axes: &[Vec<f64>], free: Option<Interval>) -> Option<InitialBox> {
+    let prefix = Prefix::new(scan, |p| !p.possibly_stationary());
+    let mut best: Option<Ranges> = None;
+    enumerate(axes, &mut Vec::new(), &mut |r| {
+        if prefix.count(scan, r) != volume(r) as i64 {
+            return false;
+        }
+        if best.as_ref().is_none_or(|b| volume(r) > volume(b)) {
+            best = Some(r.clone());
+        }
+        true
+    });
+    let r = best?;
+    Some(make_box(axes, &r, None, scanned_targets(scan, &r), free))
+}
+
+/// A stronger box: one certain sign pattern throughout (y_f monotone along every axis for every
+/// plant, so the gradient of J keeps its direction pattern in the box), whose targets overlap
+/// `free` the most (or are widest, without `free`); ties go to the larger box.
+pub(crate) fn monotone_box(
+    scan: &Scan,
+    axes: &[Vec<f64>],
+    free: Option<Interval>,
+) -> Option<InitialBox> {
     let mut patterns: Vec<u32> = scan.points.iter().filter_map(|p| p.certain_pattern()).collect();
     patterns.sort_unstable();
     patterns.dedup();
     let mut best: Option<(f64, usize, Ranges, u32, Interval)> = None;
     for &pattern in &patterns {
-        let prefix = Prefix::new(scan, pattern);
-        let mut visit = |r: &Ranges| -> bool {
+        let prefix = Prefix::new(scan, |p| p.certain_pattern() == Some(pattern));
+        enumerate(axes, &mut Vec::new(), &mut |r| {
             if prefix.count(scan, r) != volume(r) as i64 {
                 return false;
             }
@@ -170,40 +235,27 @@ pub(crate) fn best_box(scan: &Scan, axes: &[Vec<f64>], free: Option<Interval>) -
                     None => t.width(),
                 };
                 let v = volume(r);
-                let better = best.as_ref().is_none_or(|(s, bv, ..)| {
-                    score > *s || (score == *s && v > *bv)
-                });
+                let better = best
+                    .as_ref()
+                    .is_none_or(|(s, bv, ..)| score > *s || (score == *s && v > *bv));
                 if better {
                     best = Some((score, v, r.clone(), pattern, t));
                 }
             }
             true
-        };
-        enumerate(axes, &mut Vec::new(), &mut visit);
+        });
     }
-    let (_, points, r, pattern, t) = best?;
-    Some(InitialBox {
-        tau_ranges_s: r
-            .iter()
-            .enumerate()
-            .map(|(q, &(a, b))| Interval {
-                lo: axes[q][a],
-                hi: axes[q][b],
-            })
-            .collect(),
-        signs: (0..r.len())
-            .map(|q| if pattern >> q & 1 == 1 { Sign::Positive } else { Sign::Negative })
-            .collect(),
-        points,
-        targets: t,
-        free_targets: free.and_then(|f| {
-            let i = Interval {
-                lo: t.lo.max(f.lo),
-                hi: t.hi.min(f.hi),
-            };
-            (i.lo < i.hi).then_some(i)
-        }),
-    })
+    let (_, _, r, pattern, t) = best?;
+    let signs = (0..r.len())
+        .map(|q| {
+            if pattern >> q & 1 == 1 {
+                Sign::Positive
+            } else {
+                Sign::Negative
+            }
+        })
+        .collect();
+    Some(make_box(axes, &r, Some(signs), Some(t), free))
 }
 
 /// Every box of strictly ordered axis ranges (max of axis q below min of axis q+1). `visit`
@@ -241,25 +293,20 @@ pub(crate) fn check_box(scan: &Scan, axes: &[Vec<f64>], ranges: &[Interval]) -> 
             .all(|(q, &i)| ranges[q].lo - 1e-9 <= axes[q][i] && axes[q][i] <= ranges[q].hi + 1e-9)
     };
     let pts: Vec<&GridPoint> = scan.points.iter().filter(|p| inside(p)).collect();
-    let pattern = pts.first().and_then(|p| p.certain_pattern());
-    let uniform = pattern.is_some() && pts.iter().all(|p| p.certain_pattern() == pattern);
-    let targets = uniform
-        .then(|| {
-            let r: Ranges = (0..axes.len())
-                .map(|q| {
-                    let idx = pts.iter().map(|p| p.index[q]);
-                    (idx.clone().min().unwrap_or(0), idx.max().unwrap_or(0))
-                })
-                .collect();
-            (volume(&r) == pts.len())
-                .then(|| targets(scan, &r, pattern.unwrap_or(0)))
-                .flatten()
+    let r: Ranges = (0..axes.len())
+        .map(|q| {
+            let idx = pts.iter().map(|p| p.index[q]);
+            (idx.clone().min().unwrap_or(0), idx.max().unwrap_or(0))
         })
+        .collect();
+    let stationary = pts.iter().filter(|p| p.possibly_stationary()).count();
+    let targets = (!pts.is_empty() && stationary == 0)
+        .then(|| scanned_targets(scan, &r))
         .flatten();
     BoxCheck {
         tau_ranges_s: ranges.to_vec(),
         points: pts.len(),
-        stationary_points: pts.iter().filter(|p| p.possibly_stationary()).count(),
+        stationary_points: stationary,
         uncertain_sign_points: pts
             .iter()
             .filter(|p| p.possibly_zero.iter().any(|b| *b))
