@@ -112,6 +112,10 @@ mod tests {
         let gamma: f64 = 3.0 + 0.5; // |A| + C′
         let t = (n - 1) as f64 * h;
         let exact = f * g0 * ((gamma * t).exp() - 1.0) / gamma;
-        assert!((w[n - 1] - exact).abs() <= 1e-12 * exact, "{} vs {exact}", w[n - 1]);
+        assert!(
+            (w[n - 1] - exact).abs() <= 1e-12 * exact,
+            "{} vs {exact}",
+            w[n - 1]
+        );
     }
 }

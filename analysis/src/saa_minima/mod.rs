@@ -206,9 +206,8 @@ pub fn analyze_saa_minima(
     let monotone_box = regions::monotone_box(&scan, &config.axes_s, free);
     let d = DISSERTATION_SAA_MINIMA;
     let q3 = config.axes_s.len() == 3;
-    let dissertation_box = q3.then(|| {
-        regions::check_box(&scan, &config.axes_s, &[d.tau1_s, d.tau2_s, d.tau3_s])
-    });
+    let dissertation_box =
+        q3.then(|| regions::check_box(&scan, &config.axes_s, &[d.tau1_s, d.tau2_s, d.tau3_s]));
     let at = |tau: [f64; 3]| {
         q3.then(|| {
             SaaAnalyzer::new(
@@ -225,7 +224,11 @@ pub fn analyze_saa_minima(
     };
     let summary = SaaMinimaSummary {
         points: scan.points.len(),
-        stationary_points: scan.points.iter().filter(|p| p.possibly_stationary()).count(),
+        stationary_points: scan
+            .points
+            .iter()
+            .filter(|p| p.possibly_stationary())
+            .count(),
         certain_points: scan
             .points
             .iter()

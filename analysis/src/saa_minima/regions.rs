@@ -8,8 +8,14 @@ use super::scan::{GridPoint, Scan, Sign};
 
 /// The outputs some plant can reach on the grid: [min (z − CΔ), max (z + CΔ)].
 pub(crate) fn reachable(points: &[GridPoint]) -> Option<Interval> {
-    let lo = points.iter().map(|p| p.sensitivity.y_f.lo).reduce(f64::min)?;
-    let hi = points.iter().map(|p| p.sensitivity.y_f.hi).reduce(f64::max)?;
+    let lo = points
+        .iter()
+        .map(|p| p.sensitivity.y_f.lo)
+        .reduce(f64::min)?;
+    let hi = points
+        .iter()
+        .map(|p| p.sensitivity.y_f.hi)
+        .reduce(f64::max)?;
     Some(Interval { lo, hi })
 }
 
@@ -142,7 +148,13 @@ fn targets(scan: &Scan, r: &Ranges, pattern: u32) -> Option<Interval> {
     let corner = |high: bool| -> Vec<usize> {
         r.iter()
             .enumerate()
-            .map(|(q, &(a, b))| if (pattern >> q & 1 == 1) == high { b } else { a })
+            .map(|(q, &(a, b))| {
+                if (pattern >> q & 1 == 1) == high {
+                    b
+                } else {
+                    a
+                }
+            })
             .collect()
     };
     let lo = point_at(scan, &corner(false))?.sensitivity.y_f.hi;
@@ -195,7 +207,11 @@ fn make_box(
 /// The dissertation's criterion: the largest box (all points strictly ordered) containing no
 /// possible stationary point, so no minimum of J other than y_f = r in it (grid caveat); ties
 /// go to the first found. Its targets are scanned over its points.
-pub(crate) fn free_box(scan: &Scan, axes: &[Vec<f64>], free: Option<Interval>) -> Option<InitialBox> {
+pub(crate) fn free_box(
+    scan: &Scan,
+    axes: &[Vec<f64>],
+    free: Option<Interval>,
+) -> Option<InitialBox> {
     let prefix = Prefix::new(scan, |p| !p.possibly_stationary());
     let mut best: Option<Ranges> = None;
     enumerate(axes, &mut Vec::new(), &mut |r| {
@@ -219,7 +235,11 @@ pub(crate) fn monotone_box(
     axes: &[Vec<f64>],
     free: Option<Interval>,
 ) -> Option<InitialBox> {
-    let mut patterns: Vec<u32> = scan.points.iter().filter_map(|p| p.certain_pattern()).collect();
+    let mut patterns: Vec<u32> = scan
+        .points
+        .iter()
+        .filter_map(|p| p.certain_pattern())
+        .collect();
     patterns.sort_unstable();
     patterns.dedup();
     let mut best: Option<(f64, usize, Ranges, u32, Interval)> = None;

@@ -5,7 +5,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use serde::Serialize;
 
 use super::linalg::Interval;
-use super::sensitivity::{DerivativeForm, GronwallForm, MinimaModel, PointSensitivity, SaaAnalyzer};
+use super::sensitivity::{
+    DerivativeForm, GronwallForm, MinimaModel, PointSensitivity, SaaAnalyzer,
+};
 use crate::AnalysisError;
 
 /// Configuration of [`super::analyze_saa_minima`]. Times in seconds.
@@ -214,8 +216,15 @@ pub(crate) fn scan(
     let work: Vec<(Vec<usize>, Vec<usize>)> = (0..layout.size())
         .map(|k| layout.unflat(k))
         .filter_map(|idx| {
-            let nodes: Vec<usize> = idx.iter().enumerate().map(|(q, &i)| axis_nodes[q][i]).collect();
-            nodes.windows(2).all(|w| w[0] < w[1]).then_some((idx, nodes))
+            let nodes: Vec<usize> = idx
+                .iter()
+                .enumerate()
+                .map(|(q, &i)| axis_nodes[q][i])
+                .collect();
+            nodes
+                .windows(2)
+                .all(|w| w[0] < w[1])
+                .then_some((idx, nodes))
         })
         .collect();
     let results = run_parallel(&an, &work, cfg.threads, progress)?;

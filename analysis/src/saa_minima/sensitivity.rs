@@ -6,10 +6,10 @@ use serde::Serialize;
 
 use super::comparison::Comparison;
 use super::linalg::{Ball, BallMat, Interval, abs, add, mm, mv, row_major};
+use crate::AnalysisError;
 use crate::bounds::{BoundAnalyzer, BoundModel, Solver};
 use crate::grid::{AbsKernel, OnOffSchedule, TimeGrid, Trajectory};
 use crate::volterra::Volterra;
-use crate::AnalysisError;
 
 /// The nominal model (3.1) with all four bound matrices of (3.3)/(3.4): Appendix C needs the
 /// Lipschitz bounds C′ for the sensitivities as well as the magnitude bounds C.
@@ -177,7 +177,11 @@ impl SaaAnalyzer {
             });
         }
         let lm = &model.model;
-        let bm = BoundModel::new(lm.clone(), model.bounds.c_xb.clone(), model.bounds.c_u.clone())?;
+        let bm = BoundModel::new(
+            lm.clone(),
+            model.bounds.c_xb.clone(),
+            model.bounds.c_u.clone(),
+        )?;
         let b = &model.bounds;
         let m = Mats {
             a: row_major(&lm.a),
@@ -332,9 +336,7 @@ impl SaaAnalyzer {
                     g: &g,
                 }
                 .march(s, kf, &vec![0.0; m], &mut d),
-                GronwallForm::Printed => self
-                    .comparison
-                    .march(s, kf, [&f0, &f1], &on, &g, &mut d),
+                GronwallForm::Printed => self.comparison.march(s, kf, [&f0, &f1], &on, &g, &mut d),
             }
             for n in s..len {
                 for i in 0..m {
