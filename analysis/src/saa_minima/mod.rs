@@ -69,6 +69,7 @@
 
 mod comparison;
 mod linalg;
+mod model;
 mod regions;
 mod scan;
 mod sensitivity;
@@ -76,10 +77,11 @@ mod sensitivity;
 use serde::Serialize;
 
 pub use linalg::Interval;
+pub use model::MinimaModel;
 pub use regions::{BoxCheck, InitialBox};
 pub use scan::{GridPoint, SaaMinimaConfig, Sign, axis};
 pub use sensitivity::{
-    DerivativeForm, GronwallForm, MinimaModel, PointSensitivity, SaaAnalyzer, SwitchSensitivity,
+    DerivativeForm, GronwallForm, PointSensitivity, SaaAnalyzer, SwitchSensitivity,
 };
 
 use crate::AnalysisError;

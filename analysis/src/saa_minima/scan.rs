@@ -5,9 +5,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use serde::Serialize;
 
 use super::linalg::Interval;
-use super::sensitivity::{
-    DerivativeForm, GronwallForm, MinimaModel, PointSensitivity, SaaAnalyzer,
-};
+use super::model::MinimaModel;
+use super::sensitivity::{DerivativeForm, GronwallForm, PointSensitivity, SaaAnalyzer};
 use crate::AnalysisError;
 
 /// Configuration of [`super::analyze_saa_minima`]. Times in seconds.
