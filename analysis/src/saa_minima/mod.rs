@@ -66,6 +66,24 @@
 //! bound). A stronger box is also reported: one certain sign pattern throughout, so y_f is
 //! monotone along every axis for every plant; it is chosen to cover the free range most. For
 //! neither is it checked that the descent path stays inside the box.
+//!
+//! The defaults are the printed forms ((3.53)/(3.57) with (C.1)/(C.4)); the others are options.
+//!
+//! # What it gives for `mems-leg` (default grid, 9139 points; `tests/saa_minima.rs`, ignored)
+//!
+//! | Gronwall / derivative | stationary | free y_f (rad) | dissertation box: targets (rad) |
+//! |-----------------------|-----------:|----------------|---------------------------------|
+//! | printed / printed     | 214        | 0.084 – 0.345  | 0.088 – 0.349                   |
+//! | printed / jump        | 120        | −0.023 – 0.366 | 0.088 – 0.349                   |
+//! | kernel / printed      | 5          | −0.009 – 0.416 | 0.087 – 0.368                   |
+//! | kernel / jump         | 10         | −0.009 – 0.419 | 0.087 – 0.368                   |
+//!
+//! The dissertation reports 0.12 – 0.43 rad free and 0.12 – 0.42 rad reachable from its box
+//! (τ_1 0.1–0.8, τ_2 1–1.4, τ_3 1.6–1.8 ms), which holds no possible stationary point in any
+//! variant but is not sign-certain (∂y_f/∂τ_1 changes sign near τ_1 = t_f − half a period ≈
+//! 0.2 ms). The possible stationary points sit at τ_1 ≤ 0.3 ms: with τ_3 near t_f (outputs
+//! below ≈ 0.08 rad) or with all instants early (above ≈ 0.35 rad). The largest box free of them,
+//! τ_1 0.05–0.65, τ_2 0.7–1.3, τ_3 1.35–1.95 ms, is bounded only by the ordering of the axes.
 
 mod comparison;
 mod linalg;
