@@ -23,6 +23,9 @@ pub struct RunParams {
     /// Debug: every controller sleeps a random 0..=N µs before answering (0 = off).
     #[serde(default)]
     pub jitter_us: u64,
+    /// Paced mode: simulated seconds per wall second (None = as fast as possible).
+    #[serde(default)]
+    pub realtime: Option<f64>,
 }
 
 impl RunParams {

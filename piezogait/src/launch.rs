@@ -27,6 +27,8 @@ pub struct RunOptions {
     pub in_process: bool,
     /// Debug: controllers sleep a random 0..=N µs before answering.
     pub jitter_us: u64,
+    /// Paced mode: simulated seconds per wall second (`--realtime`).
+    pub realtime: Option<f64>,
 }
 
 impl RunOptions {
@@ -36,6 +38,7 @@ impl RunOptions {
             out,
             in_process: false,
             jitter_us: 0,
+            realtime: None,
         }
     }
 }
@@ -130,17 +133,20 @@ pub struct Hosts {
     pub monitor: MonitorHost,
 }
 
-pub fn hosts(s: &Scenario, run_id: &str, jitter_us: u64) -> Hosts {
+pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
     let legs = s.plant.legs;
+    // A paced plant may hold a rendezvous back by up to a step's wall time.
+    let paced_wait_s = opts.realtime.map_or(0.0, |f| s.plant.step_period_s / f);
     let run = RunParams {
         run_id: run_id.to_owned(),
         seed: s.run.seed,
         wait: s.run.wait.clone(),
-        timeout_s: s.run.timeout_s,
+        timeout_s: s.run.timeout_s + paced_wait_s,
         legs,
         joints_per_leg: s.plant.joints_per_leg(),
         leg_host: RunParams::hosts(legs, s.run.legs_per_process),
-        jitter_us,
+        jitter_us: opts.jitter_us,
+        realtime: opts.realtime,
     };
     let nominal = s.nominal();
     let controllers = (0..run.controller_procs())
@@ -192,7 +198,7 @@ fn run_staged(
     run_id: &str,
     dir: &Path,
 ) -> Result<serde_json::Value> {
-    let h = hosts(s, run_id, opts.jitter_us);
+    let h = hosts(s, run_id, opts);
     std::fs::write(dir.join("scenario.toml"), &s.resolved_toml)?;
     let started = Instant::now();
     let processes = if opts.in_process {

@@ -73,6 +73,13 @@ fails."
         /// not change).
         #[arg(long, value_name = "N", default_value_t = 0)]
         debug_jitter_us: u64,
+        /// Pace simulation time to the wall clock: FACTOR simulated seconds per second
+        /// (1 = real time, 0.1 = ten times slower; bare --realtime means 1). Lets you watch
+        /// and `piezogait inject` by hand; results are unchanged (same trajectory hash), and
+        /// rendezvous that fall behind are counted in summary.json's `realtime.overruns`.
+        #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1.0",
+              value_parser = parse_realtime)]
+        realtime: Option<f64>,
         /// Print only the path of summary.json.
         #[arg(long, short)]
         quiet: bool,
@@ -100,6 +107,20 @@ fails."
     },
 }
 
+/// `--realtime` factor: finite, in [0.001, 1000].
+fn parse_realtime(s: &str) -> Result<f64, String> {
+    let f: f64 = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number; allowed: a factor in [0.001, 1000]"))?;
+    if f.is_finite() && (0.001..=1000.0).contains(&f) {
+        Ok(f)
+    } else {
+        Err(format!(
+            "{f}: allowed a factor in [0.001, 1000] (1 = real time)"
+        ))
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli.command) {
@@ -119,6 +140,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
             sets,
             in_process,
             debug_jitter_us,
+            realtime,
             quiet,
         } => {
             let s = shipped::load(&scenario, &sets)?;
@@ -127,6 +149,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
                 out,
                 in_process,
                 jitter_us: debug_jitter_us,
+                realtime,
             };
             let r = launch::run(&s, &opts)?;
             print_result(&r, quiet);

@@ -113,6 +113,7 @@ pub fn merge(
         "realtime_factor": if wall_time_s > 0.0 { plant.sim_time_s / wall_time_s } else { 0.0 },
         "trajectory_hash": plant.trajectory_hash,
         "plant_loop_wall_s": plant.loop_wall_s,
+        "realtime": plant.realtime,
         "physics_steps": plant.physics_steps,
         "us_per_physics_step": plant
             .physics_steps

@@ -96,6 +96,8 @@ pub struct PlantReport {
     /// reporting only, never part of the results.
     pub loop_wall_ns: u64,
     pub physics_steps: Option<u64>,
+    /// Paced mode's report (None when not paced).
+    pub pacing: Option<crate::pacer::PacingReport>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -157,6 +159,8 @@ pub struct Lockstep<B: PlantBody> {
     next_disturbance: usize,
     /// Scratch for `advance_to` (nothing allocates per rendezvous).
     horizons: Vec<u64>,
+    /// Paced mode: rendezvous held to the wall clock (results unchanged).
+    pacer: Option<crate::pacer::Pacer>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -226,7 +230,14 @@ impl<B: PlantBody> Lockstep<B> {
             rendezvous: 0,
             next_disturbance: 0,
             horizons: Vec::with_capacity(legs),
+            pacer: None,
         }
+    }
+
+    /// Paces rendezvous to the wall clock at `factor` simulated seconds per second.
+    pub fn with_pacing(mut self, factor: Option<f64>) -> Self {
+        self.pacer = factor.map(crate::pacer::Pacer::new);
+        self
     }
 
     /// Measurement noise from the sensing circuit model instead of a fixed σ.
@@ -382,6 +393,9 @@ impl<B: PlantBody> Lockstep<B> {
                 (0..legs).filter_map(|l| self.next_of(l).filter(|n| n.0 == t).map(|n| (l, n.1))),
             );
             self.advance_to(t);
+            if let Some(p) = &mut self.pacer {
+                p.pace(t);
+            }
             self.rendezvous += 1;
             let mut pending = Vec::with_capacity(due.len());
             for &(leg, kind) in &due {
@@ -683,6 +697,7 @@ impl<B: PlantBody> Lockstep<B> {
             period_ns: self.timeline.period_ns,
             loop_wall_ns: loop_wall.as_nanos() as u64,
             physics_steps: self.body.physics_steps(),
+            pacing: self.pacer.as_ref().map(|p| p.report()),
             leg_offset_ns: self.timeline.leg_offset_ns.clone(),
             truth: self.truth.into_truth(),
         })

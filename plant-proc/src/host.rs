@@ -95,7 +95,8 @@ pub fn build_lockstep(
     };
     Ok(
         Lockstep::new(bank, noise, timeline, run.wait_mode(), run.timeout())
-            .with_noise_scale(scale),
+            .with_noise_scale(scale)
+            .with_pacing(run.realtime),
     )
 }
 
@@ -111,6 +112,9 @@ pub struct PlantSummary {
     pub loop_wall_s: f64,
     #[serde(default)]
     pub physics_steps: Option<u64>,
+    /// Paced mode (`--realtime`): overruns and lag; None when not paced.
+    #[serde(default)]
+    pub realtime: Option<crate::pacer::PacingReport>,
     pub rendezvous_count: u64,
     pub trajectory_hash: String,
     pub messages: BTreeMap<String, u64>,
@@ -222,6 +226,7 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
         step_period_s: r.period_ns as f64 * 1e-9,
         loop_wall_s: r.loop_wall_ns as f64 * 1e-9,
         physics_steps: r.physics_steps,
+        realtime: r.pacing,
         rendezvous_count: r.rendezvous,
         trajectory_hash: ipc_types::hash::hex(r.trajectory_hash.0, r.trajectory_hash.1),
         messages: r.messages.clone(),

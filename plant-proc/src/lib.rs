@@ -9,6 +9,7 @@ pub mod disturbance;
 pub mod drive;
 pub mod host;
 pub mod joint;
+pub mod pacer;
 pub mod probe;
 pub mod robot;
 pub mod sensing;

@@ -180,3 +180,29 @@ fn every_joint_reconverges_after_a_friction_drop_and_a_payload() {
         assert!(slowest.unwrap() < 50, "{d}");
     }
 }
+
+/// `--realtime`: rendezvous are held to the wall clock, nothing else changes.
+#[test]
+fn paced_runs_keep_the_trajectory_and_report_their_pacing() {
+    let args = ["--set", "plant.iterations=3"];
+    let fast = run_ok("hexapod-tripod-flat", &scratch("hex-unpaced"), &args);
+    let mut paced_args = args.to_vec();
+    paced_args.extend_from_slice(&["--realtime", "0.5"]);
+    let paced = run_ok("hexapod-tripod-flat", &scratch("hex-paced"), &paced_args);
+    assert_eq!(hash(&paced), hash(&fast));
+    assert!(fast["realtime"].is_null());
+    let rt = &paced["realtime"];
+    assert_eq!(rt["factor"], 0.5);
+    assert!(rt["rendezvous"].as_u64().unwrap() > 0, "{rt}");
+    assert!(rt["overruns"].as_u64().is_some(), "{rt}");
+    // 60 ms simulated at half speed cannot take less than 120 ms of the plant's loop.
+    let sim = paced["sim_time_s"].as_f64().unwrap();
+    assert!(
+        paced["plant_loop_wall_s"].as_f64().unwrap() >= sim / 0.5 * 0.99,
+        "{paced}"
+    );
+    // A factor outside its range is refused by name before anything starts.
+    let o = piezogait_tests::piezogait_cmd(&["run", "hexapod-tripod-flat", "--realtime", "nan"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--realtime"));
+}
