@@ -69,9 +69,12 @@ fn one_joint_follows_the_joint_model() {
         ..RobotParams::default()
     };
     let p = preset("mems-leg").unwrap();
-    for joint in [LIFT, SWING] {
+    for (joint, hold_other) in [(LIFT, false), (SWING, false), (SWING, true)] {
         let mut body = robot(&params);
         body.set_body_fixed(true);
+        if hold_other {
+            body.lock_joint(2, 1 - joint);
+        }
         let mut d = drives(&body);
         let driven = 2 * 2 + joint; // leg 2
         let program = JointProgram::on_off(false, &INSTANTS).unwrap();
@@ -96,14 +99,20 @@ fn one_joint_follows_the_joint_model() {
             .fold(0.0, f64::max);
         let peak = want.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
         println!(
-            "joint {joint}: max |θ − θ_ref| = {err:.3e} rad over {} samples (peak {peak:.3} rad), \
-             undriven joints within {others:.3e} rad",
+            "joint {joint} (other joint {}): max |θ − θ_ref| = {err:.3e} rad over {} samples \
+             (peak {peak:.3} rad), undriven joints within {others:.3e} rad",
+            if hold_other { "held" } else { "free" },
             got.len()
         );
-        // The swing joint drives the hip and, through the lift joint's constraint, the leg:
-        // rapier's implicit motor step sees only the light hip's inertia, so the swing joint
-        // misses the recipe's accuracy (open, see the report); bound it loosely.
-        let bound = if joint == LIFT { 1e-4 } else { 3e-3 };
+        // Swinging the 45°-tilted leg about the vertical at ~500 rad/s flings it outward:
+        // the free lift joint rises by ~0.01 rad (a real centrifugal effect the one-axis
+        // model (3.58) lacks), which changes the swing inertia by ~2 %. With the lift held,
+        // the swing joint meets the same bound as the lift.
+        let bound = if joint == SWING && !hold_other {
+            1e-3
+        } else {
+            1e-4
+        };
         assert!(err < bound, "joint {joint}: max error {err:e} rad");
     }
 }

@@ -1,9 +1,15 @@
 //! [`RobotBody`]: the robot as a rapier world, advanced in lockstep through [`PlantBody`].
 //!
-//! Chain per leg: body →(swing, about the body's vertical)→ hip link →(lift, about the leg's
-//! horizontal axis)→ leg link with a foot sphere. Impulse joints (multibody cost grows faster
-//! than linearly in legs). Each joint is a ForceBased motor following the joint model, see
-//! [`super::coupling`]. Positive lift raises the foot, positive swing moves it forward (+x).
+//! Each leg is one link with a foot sphere, hung from the body by a universal joint: a rapier
+//! generic impulse joint with the translations and the twist locked and two free angular
+//! axes at one pivot, lift (the leg's horizontal axis) and swing (the body's vertical). Each
+//! axis is a ForceBased motor following the joint model, see [`super::coupling`]; both act
+//! directly on the leg link, so each sees the inertia the coupling is scaled to. (A chain
+//! body → hip link → leg, one revolute joint each, left the swing motor driving the light hip
+//! and the leg only through the lift constraint: 1.6e-3 rad off the joint model instead of
+//! 5e-5, at twice the bodies and joints.) Impulse joints: multibody cost grows faster than
+//! linearly in legs. Positive lift raises the foot, positive swing moves it forward (+x).
+//! The hip block (`hip_size_m`) is rigid with the body, and its mass is carried by it.
 //!
 //! Stepping: a window [from, to) of W ns is cut into n = ⌈W / dt⌉ steps of equal length (to the
 //! ns, the first `W mod n` one ns longer), so the state lands exactly on `to` and no step is
@@ -14,10 +20,9 @@
 //! gap of |h − h′|/2, a sub-µs blur of the input; the lift joint still follows the joint model
 //! to ~5e-5 rad over uneven windows.
 //!
-//! Known limit: the swing joint drives the light hip link, and the leg only through the lift
-//! joint's constraint, so rapier's implicit motor step sees the hip's inertia rather than the
-//! hip-plus-leg inertia the coupling assumes: the swing joint follows the model only to ~2e-3
-//! rad (a 1 mm hip gets 8e-4). The lift joint, on a single link, meets the recipe.
+//! Joint angles are read as rapier's motors see them: 2·asin of the axis component of the
+//! relative rotation of the joint frames (exact for a rotation about one axis; the two axes
+//! interact only to second order in the angles).
 
 use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::*;
@@ -26,7 +31,7 @@ use crate::bank::PlantBody;
 use crate::drive::{DriveEvent, JointDrive};
 use crate::joint::JointPreset;
 
-use super::coupling::{JointCoupling, LaggedInput};
+use super::coupling::{JointCoupling, LaggedInput, MotorCommand};
 use super::params::{RobotError, RobotParams};
 use super::{JOINTS_PER_LEG, LIFT, SWING};
 
@@ -42,8 +47,9 @@ pub struct BodyPose {
 }
 
 struct Leg {
+    /// The universal joint carrying both motors.
+    joint: ImpulseJointHandle,
     /// Indexed by joint slot ([`LIFT`], [`SWING`]).
-    joints: [ImpulseJointHandle; JOINTS_PER_LEG],
     couplings: [JointCoupling; JOINTS_PER_LEG],
     inputs: [LaggedInput; JOINTS_PER_LEG],
     foot: ColliderHandle,
@@ -116,7 +122,7 @@ impl RobotBody {
         let alpha = p.leg_down_deg.to_radians();
         let centre_y = p.leg_length_m * alpha.sin() + p.foot_radius_m + p.spawn_clearance_m;
         let (bl, bw, bh) = (p.body_length_m, p.body_width_m, p.body_height_m);
-        let mb = p.body_mass_kg();
+        let mb = carried_mass_kg(&p);
         let body_inertia = Vector::new(
             mb * (bh * bh + bw * bw) / 12.0,
             mb * (bl * bl + bw * bw) / 12.0,
@@ -139,8 +145,6 @@ impl RobotBody {
         );
 
         let range = p.joint_range_deg.to_radians();
-        let (mh, s) = (p.hip_mass_kg(), p.hip_size_m);
-        let hip_inertia = Vector::splat(mh * s * s / 6.0);
         let (ml, l, w) = (p.leg_mass_kg(), p.leg_length_m, p.leg_width_m);
         let leg_principal = Vector::new(
             ml * (w * w + l * l) / 12.0,
@@ -151,21 +155,13 @@ impl RobotBody {
         for i in 0..p.legs {
             let (k, side) = (i / 2, if i % 2 == 0 { 1.0 } else { -1.0 });
             let x = bl / 2.0 - bl * (k as f64 + 0.5) / p.pairs() as f64;
-            let anchor = Vector::new(x, 0.0, side * (bw / 2.0 + s / 2.0));
+            let anchor = Vector::new(x, 0.0, side * (bw / 2.0 + p.hip_size_m / 2.0));
             let pivot = centre + anchor;
             // Leg direction: outward and down.
             let d = Vector::new(0.0, -alpha.sin(), side * alpha.cos());
             let leg_frame = Rotation::from_rotation_arc(Vector::Z, d);
             let leg_com = d * (l / 2.0);
-            let swing_axis = Vector::Y * side;
-            let lift_axis = Vector::X * -side;
-
-            let hip = world.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .pose(place(pivot))
-                    .can_sleep(false)
-                    .additional_mass_properties(MassProperties::new(Vector::ZERO, mh, hip_inertia)),
-            );
+            let (lift_axis, swing_axis) = (Vector::X * -side, Vector::Y * side);
             // The link's origin is the foot centre, so the foot collider (density 0) sits at
             // the origin and contributes exactly zero mass properties: rapier then keeps ours
             // as given. Adding a zero-mass collider off the origin sends them through an
@@ -187,32 +183,28 @@ impl RobotBody {
                     .friction(p.friction)
                     .collision_groups(robot_groups),
             );
-            let lift_i = inertia_about(lift_axis, leg_com, ml, leg_principal, leg_frame);
-            let swing_i =
-                hip_inertia.y + inertia_about(swing_axis, leg_com, ml, leg_principal, leg_frame);
-            let couplings = [
-                JointCoupling::from_preset(preset, lift_i)?,
-                JointCoupling::from_preset(preset, swing_i)?,
+            let mut couplings = [
+                JointCoupling::from_preset(preset, 1.0)?,
+                JointCoupling::from_preset(preset, 1.0)?,
             ];
-            let revolute = |axis: Vector, anchor1: Vector, anchor2: Vector, c: &JointCoupling| {
-                let m = c.motor(world_h(&p), 0.0);
-                RevoluteJointBuilder::new(axis)
-                    .local_anchor1(anchor1)
-                    .local_anchor2(anchor2)
-                    .contacts_enabled(false)
-                    .motor_model(MotorModel::ForceBased)
-                    .motor_position(m.target_rad, m.stiffness, m.damping)
-                    .limits([-range, range])
-                    .build()
-            };
-            let swing = revolute(swing_axis, anchor, Vector::ZERO, &couplings[SWING]);
-            let lift = revolute(lift_axis, Vector::ZERO, -d * l, &couplings[LIFT]);
-            let swing = world.impulse_joints.insert(body, hip, swing, true);
-            let lift = world.impulse_joints.insert(hip, link, lift, true);
-            let mut joints = [lift; JOINTS_PER_LEG];
-            joints[SWING] = swing;
+            couplings[LIFT] = JointCoupling::from_preset(
+                preset,
+                inertia_about(lift_axis, leg_com, ml, leg_principal, leg_frame),
+            )?;
+            couplings[SWING] = JointCoupling::from_preset(
+                preset,
+                inertia_about(swing_axis, leg_com, ml, leg_principal, leg_frame),
+            )?;
+            let joint = universal_joint(
+                [anchor, -d * l],
+                joint_frame(lift_axis, swing_axis),
+                &couplings,
+                world_h(&p),
+                range,
+            );
+            let joint = world.impulse_joints.insert(body, link, joint, true);
             legs.push(Leg {
-                joints,
+                joint,
                 couplings,
                 inputs: [LaggedInput::new(), LaggedInput::new()],
                 foot,
@@ -258,15 +250,7 @@ impl RobotBody {
             for (l, leg) in self.legs.iter().enumerate() {
                 for j in 0..JOINTS_PER_LEG {
                     let m = leg.couplings[j].motor(h, input(l, j, t));
-                    if let Some(joint) = self.world.impulse_joints.get_mut(leg.joints[j], false) {
-                        joint.data.set_motor(
-                            JointAxis::AngX,
-                            m.target_rad,
-                            0.0,
-                            m.stiffness,
-                            m.damping,
-                        );
-                    }
+                    set_motor(&mut self.world, leg.joint, j, m);
                 }
             }
             self.world.step();
@@ -313,7 +297,7 @@ impl RobotBody {
     /// Replaces the payload (kg), a point mass at the body's centre.
     pub fn set_payload_kg(&mut self, payload_kg: f64) {
         let p = &self.params;
-        let mb = p.body_mass_kg();
+        let mb = carried_mass_kg(p);
         let (bl, bw, bh) = (p.body_length_m, p.body_width_m, p.body_height_m);
         let inertia = Vector::new(
             mb * (bh * bh + bw * bw) / 12.0,
@@ -328,6 +312,24 @@ impl RobotBody {
     pub fn apply_push(&mut self, impulse_n_s: [f64; 3]) {
         let [x, y, z] = impulse_n_s;
         self.world.bodies[self.body].apply_impulse(Vector::new(x, y, z), true);
+    }
+
+    /// Locks one joint axis of a leg (a test rig holding the other joint while one is
+    /// driven alone); there is no unlock.
+    pub fn lock_joint(&mut self, leg: usize, joint: usize) {
+        let axis = if joint == LIFT {
+            JointAxesMask::ANG_X
+        } else {
+            JointAxesMask::ANG_Y
+        };
+        if let Some(j) = self
+            .world
+            .impulse_joints
+            .get_mut(self.legs[leg].joint, true)
+        {
+            let locked = j.data.locked_axes | axis;
+            j.data.lock_axes(locked);
+        }
     }
 
     /// Sets a joint's stiffness and gain deviations (multipliers of a1 and b), from the next step.
@@ -345,11 +347,7 @@ impl RobotBody {
         for leg in &self.legs {
             for j in 0..JOINTS_PER_LEG {
                 let m = leg.couplings[j].motor(h, leg.inputs[j].average(a, b));
-                let joint = self.world.impulse_joints.get_mut(leg.joints[j], false);
-                let joint = joint.expect("joint handles are never removed");
-                joint
-                    .data
-                    .set_motor(JointAxis::AngX, m.target_rad, 0.0, m.stiffness, m.damping);
+                set_motor(&mut self.world, leg.joint, j, m);
             }
         }
         self.world.integration_parameters.dt = dt;
@@ -364,16 +362,77 @@ impl RobotBody {
         }
     }
 
+    /// As rapier's angular motor measures it: 2·asin of the axis component of the joint
+    /// frames' relative rotation, with its sign chosen so that w ≥ 0.
     fn joint_angle(&self, leg: usize, joint: usize) -> f64 {
-        let j = self.world.impulse_joints.get(self.legs[leg].joints[joint]);
+        let j = self.world.impulse_joints.get(self.legs[leg].joint);
         let j = j.expect("joint handles are never removed");
-        let r1 = self.world.bodies[j.body1()].rotation();
-        let r2 = self.world.bodies[j.body2()].rotation();
-        j.data
-            .as_revolute()
-            .expect("robot joints are revolute")
-            .angle(r1, r2)
+        let f1 = *self.world.bodies[j.body1()].rotation() * j.data.local_frame1.rotation;
+        let f2 = *self.world.bodies[j.body2()].rotation() * j.data.local_frame2.rotation;
+        let mut q = f1.inverse() * f2;
+        if q.w < 0.0 {
+            q = -q;
+        }
+        let c = [q.x, q.y, q.z][axis_of(joint)];
+        2.0 * c.clamp(-1.0, 1.0).asin()
     }
+}
+
+/// The joint frame axis a joint slot moves about: lift about the frame's x, swing about y.
+fn axis_of(joint: usize) -> usize {
+    if joint == LIFT { 0 } else { 1 }
+}
+
+fn motor_axis(joint: usize) -> JointAxis {
+    if joint == LIFT {
+        JointAxis::AngX
+    } else {
+        JointAxis::AngY
+    }
+}
+
+fn set_motor(world: &mut PhysicsWorld, h: ImpulseJointHandle, joint: usize, m: MotorCommand) {
+    let j = world.impulse_joints.get_mut(h, false);
+    let j = j.expect("joint handles are never removed");
+    j.data
+        .set_motor(motor_axis(joint), m.target_rad, 0.0, m.stiffness, m.damping);
+}
+
+/// The joint frame's rotation (in the body's and, at rest, the link's frame): x along the
+/// lift axis, y along the swing axis (they are orthogonal).
+fn joint_frame(lift_axis: Vector, swing_axis: Vector) -> Rotation {
+    let m =
+        rapier3d_f64::math::Matrix::from_cols(lift_axis, swing_axis, lift_axis.cross(swing_axis));
+    Rotation::from_mat3(&m)
+}
+
+/// Translations and the twist locked; lift and swing free, each a ForceBased motor at rest
+/// with end stops at ±`range`. `anchors` = [on the body, on the link].
+fn universal_joint(
+    anchors: [Vector; 2],
+    frame: Rotation,
+    couplings: &[JointCoupling; JOINTS_PER_LEG],
+    h: f64,
+    range: f64,
+) -> GenericJoint {
+    let mut b = GenericJointBuilder::new(JointAxesMask::LIN_AXES | JointAxesMask::ANG_Z)
+        .local_frame1(Pose::from_parts(anchors[0], frame))
+        .local_frame2(Pose::from_parts(anchors[1], frame))
+        .contacts_enabled(false);
+    for (j, c) in couplings.iter().enumerate() {
+        let m = c.motor(h, 0.0);
+        b = b
+            .motor_model(motor_axis(j), MotorModel::ForceBased)
+            .motor_position(motor_axis(j), m.target_rad, m.stiffness, m.damping)
+            .limits(motor_axis(j), [-range, range]);
+    }
+    b.build()
+}
+
+/// The body box and the hip blocks rigid with it (kg); the box's inertia is computed with
+/// this mass (the hips sit at its sides, a few % of it).
+fn carried_mass_kg(p: &RobotParams) -> f64 {
+    p.body_mass_kg() + p.legs as f64 * p.hip_mass_kg()
 }
 
 /// The nominal substep (s).

@@ -53,7 +53,7 @@ pub struct RobotParams {
     pub density_kg_m3: f64,
     /// Payload carried at the body's centre (kg), 0..=100 mg. Default 0.
     pub payload_kg: f64,
-    /// Edge of the cubic hip link between the swing and lift joints (m). Default 0.4 mm.
+    /// Edge of the cubic hip block at each leg pivot, rigid with the body (m). Default 0.4 mm.
     pub hip_size_m: f64,
     /// Leg link length, pivot to foot centre (m). Default 2 mm.
     pub leg_length_m: f64,
@@ -75,8 +75,8 @@ pub struct RobotParams {
     /// Solver substeps per step (rapier `num_solver_iterations`), 1..=16. Default 4.
     pub solver_substeps: usize,
     /// PGS iterations inside each substep (rapier `num_internal_pgs_iterations`), 1..=16.
-    /// Default 4: with 1 the lift joint, hung on the light hip link, errs by 3e-4 rad against
-    /// the joint model (4e-5 with 4), at ~40 % more cost per step.
+    /// Default 1: both motors act on the leg link itself, which the coupling recipe
+    /// follows to ~5e-5 rad with one iteration (the earlier hip-link chain needed 4).
     pub pgs_iterations: usize,
     /// Contact natural frequency (Hz), ≥ 3 kHz keeps mm feet from sinking (the static contact
     /// gets twice this). Default 3000.
@@ -105,7 +105,7 @@ impl Default for RobotParams {
             gravity_m_s2: 9.81,
             dt_ns: 20_000,
             solver_substeps: 4,
-            pgs_iterations: 4,
+            pgs_iterations: 1,
             contact_frequency_hz: 3000.0,
             spawn_clearance_m: 0.0,
             terrain: TerrainParams::default(),
