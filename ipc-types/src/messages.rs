@@ -336,7 +336,9 @@ impl_message!(EndOfRun);
 #[type_name("piezogait::Inject")]
 pub struct Inject {
     pub header: Header,
-    /// 1 friction, 2 payload, 3 push, 4 joint.
+    /// 1 friction, 2 payload, 3 push, 4 joint, 5 terrain patch (friction `value` over the
+    /// ground-frame rectangle x0 = `impulse_n_s[0]`, z0 = `impulse_n_s[1]`, x1 =
+    /// `impulse_n_s[2]`, z1 = `stiffness`, in m: added without changing the layout).
     pub kind: u32,
     pub leg: u32,
     pub joint: u32,

@@ -17,7 +17,8 @@ use plant_proc::disturbance::Disturbance;
     after_help = "The run id is printed when a run starts (and is in summary.json).\n\
 Examples:\n  piezogait inject --run hexapod-tripod-flat-… friction 0.3\n  \
 piezogait inject --run … payload 2e-5\n  piezogait inject --run … push 0 0 1e-7\n  \
-piezogait inject --run … joint 2 1 0.9 0.95"
+piezogait inject --run … joint 2 1 0.9 0.95\n  \
+piezogait inject --run … patch 0.01 -0.005 0.02 0.005 0.2"
 )]
 pub struct InjectArgs {
     /// Run id of a running multi-process robot run.
@@ -34,6 +35,7 @@ enum What {
     /// Payload mass on the body (kg).
     Payload { kg: f64 },
     /// An impulse on the body (N·s, x y z; y is up).
+    #[command(allow_negative_numbers = true)]
     Push { x: f64, y: f64, z: f64 },
     /// Scale one joint's stiffness a1 and gain b (actuator ageing).
     Joint {
@@ -41,6 +43,15 @@ enum What {
         joint: usize,
         stiffness: f64,
         gain: f64,
+    },
+    /// A friction patch MU appearing over the ground-frame rectangle [X0, X1] × [Z0, Z1] (m).
+    #[command(allow_negative_numbers = true)]
+    Patch {
+        x0: f64,
+        z0: f64,
+        x1: f64,
+        z1: f64,
+        mu: f64,
     },
 }
 
@@ -69,6 +80,11 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
             stiffness: Some(stiffness),
             gain: Some(gain),
             ..Disturbance::of_kind("joint", 0.0)
+        },
+        What::Patch { x0, z0, x1, z1, mu } => Disturbance {
+            value: Some(mu),
+            rect_m: Some([x0, z0, x1, z1]),
+            ..Disturbance::of_kind("terrain-patch", 0.0)
         },
     };
     d.validate(0, ipc_types::MAX_LEGS)
@@ -123,12 +139,18 @@ pub fn replay(a: &ReplayArgs) -> Result<()> {
     if let Ok(text) = std::fs::read_to_string(&log) {
         for line in text.lines().skip(1) {
             let f: Vec<&str> = line.split(',').collect();
-            if f.len() != 10 {
+            // 10 columns before terrain patches, 14 (with the patch rectangle) since.
+            if f.len() != 10 && f.len() != 14 {
                 bail!("{log:?}: malformed line {line:?}");
             }
             let t_ns: u64 = f[0].parse()?;
+            let rect = if f[1] == "terrain-patch" && f.len() == 14 {
+                format!(", rect_m = [{}, {}, {}, {}]", f[10], f[11], f[12], f[13])
+            } else {
+                String::new()
+            };
             events.push(format!(
-                "{{t_s = {:e}, kind = \"{}\", value = {}, impulse_n_s = [{}, {}, {}], leg = {}, joint = {}, stiffness = {}, gain = {}}}",
+                "{{t_s = {:e}, kind = \"{}\", value = {}, impulse_n_s = [{}, {}, {}], leg = {}, joint = {}, stiffness = {}, gain = {}{rect}}}",
                 t_ns as f64 * 1e-9, f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9]
             ));
         }

@@ -1,5 +1,5 @@
 //! Disturbances: changes to the robot while it runs (friction, payload, a push, a joint's
-//! stiffness or gain). Scheduled in the scenario at simulation times; each is applied at the
+//! stiffness or gain, a friction patch appearing on the ground). Scheduled in the scenario at simulation times; each is applied at the
 //! first rendezvous at or after its time, logged with that rendezvous time, and enters the
 //! trajectory hash — so a run can be replayed from its log bit for bit.
 
@@ -13,9 +13,11 @@ use crate::config::{FieldError, check_range, field_error};
 pub struct Disturbance {
     /// Simulation time (s) from which it applies.
     pub t_s: f64,
-    /// `"friction"` (value = new friction coefficient), `"payload"` (value = payload, kg),
-    /// `"push"` (impulse_n_s on the body), `"joint"` (leg, joint: multiply stiffness a1 and
-    /// gain b by `stiffness` and `gain`, e.g. actuator ageing).
+    /// `"friction"` (value = the effective friction of every ground contact from now on,
+    /// patches included), `"payload"` (value = payload, kg), `"push"` (impulse_n_s on the
+    /// body), `"joint"` (leg, joint: multiply stiffness a1 and gain b by `stiffness` and
+    /// `gain`, e.g. actuator ageing), `"terrain-patch"` (a friction patch `value` appears over
+    /// the ground-frame rectangle `rect_m`).
     pub kind: String,
     #[serde(default)]
     pub value: Option<f64>,
@@ -29,6 +31,9 @@ pub struct Disturbance {
     pub stiffness: Option<f64>,
     #[serde(default)]
     pub gain: Option<f64>,
+    /// `"terrain-patch"`: [x0, z0, x1, z1] (m) in the ground's frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rect_m: Option<[f64; 4]>,
 }
 
 impl Disturbance {
@@ -43,6 +48,7 @@ impl Disturbance {
             joint: None,
             stiffness: None,
             gain: None,
+            rect_m: None,
         }
     }
 
@@ -53,12 +59,18 @@ impl Disturbance {
             2 => "payload",
             3 => "push",
             4 => "joint",
+            5 => "terrain-patch",
             _ => return None,
         };
         let mut d = Disturbance::of_kind(kind, t_s);
         match m.kind {
             1 | 2 => d.value = Some(m.value),
             3 => d.impulse_n_s = Some(m.impulse_n_s),
+            5 => {
+                let [x0, z0, x1] = m.impulse_n_s;
+                d.value = Some(m.value);
+                d.rect_m = Some([x0, z0, x1, m.stiffness]);
+            }
             _ => {
                 d.leg = Some(m.leg as usize);
                 d.joint = Some(m.joint as usize);
@@ -69,14 +81,22 @@ impl Disturbance {
         Some(d)
     }
 
-    /// The message `piezogait inject` sends for this disturbance.
+    /// The message `piezogait inject` sends for this disturbance. A terrain patch travels in
+    /// the fields the other kinds use (see [`ipc_types::Inject`]), so the layout is unchanged.
     pub fn to_inject(&self) -> ipc_types::Inject {
         let kind = match self.kind.as_str() {
             "friction" => 1,
             "payload" => 2,
             "push" => 3,
+            "terrain-patch" => 5,
             _ => 4,
         };
+        let mut impulse_n_s = self.impulse_n_s.unwrap_or([0.0; 3]);
+        let mut stiffness = self.stiffness.unwrap_or(1.0);
+        if let Some([x0, z0, x1, z1]) = self.rect_m {
+            impulse_n_s = [x0, z0, x1];
+            stiffness = z1;
+        }
         ipc_types::Inject {
             header: ipc_types::Header::at(0),
             kind,
@@ -84,8 +104,8 @@ impl Disturbance {
             joint: self.joint.unwrap_or(0) as u32,
             _reserved: 0,
             value: self.value.unwrap_or(0.0),
-            impulse_n_s: self.impulse_n_s.unwrap_or([0.0; 3]),
-            stiffness: self.stiffness.unwrap_or(1.0),
+            impulse_n_s,
+            stiffness,
             gain: self.gain.unwrap_or(1.0),
         }
     }
@@ -96,6 +116,17 @@ impl Disturbance {
         let need = |v: Option<f64>, k: &str| v.ok_or_else(|| field_error(&f(k), "is missing"));
         match self.kind.as_str() {
             "friction" => check_range(&f("value"), need(self.value, "value")?, 0.0, 10.0, ""),
+            "terrain-patch" => {
+                check_range(&f("value"), need(self.value, "value")?, 0.0, 10.0, "")?;
+                let [x0, z0, x1, z1] = self
+                    .rect_m
+                    .ok_or_else(|| field_error(&f("rect_m"), "is missing ([x0, z0, x1, z1], m)"))?;
+                let r = f("rect_m");
+                check_range(&format!("{r}[0] (x0)"), x0, -100.0, 100.0, "m")?;
+                check_range(&format!("{r}[1] (z0)"), z0, -100.0, 100.0, "m")?;
+                check_range(&format!("{r}[2] (x1)"), x1, x0, 100.0, "m")?;
+                check_range(&format!("{r}[3] (z1)"), z1, z0, 100.0, "m")
+            }
             "payload" => check_range(&f("value"), need(self.value, "value")?, 0.0, 1e-3, "kg"),
             "push" => {
                 let p = self
@@ -136,23 +167,81 @@ impl Disturbance {
             }
             k => Err(field_error(
                 &f("kind"),
-                format!("is {k:?}; allowed: \"friction\", \"payload\", \"push\", \"joint\""),
+                format!(
+                    "is {k:?}; allowed: \"friction\", \"payload\", \"push\", \"joint\", \"terrain-patch\""
+                ),
             )),
         }
     }
 
-    /// The numbers that enter the hash, in a fixed order.
+    /// The numbers that enter the hash, in a fixed order: the injection message's fields
+    /// (so a patch's rectangle is in them).
     pub fn hash_words(&self) -> [f64; 8] {
-        let p = self.impulse_n_s.unwrap_or([0.0; 3]);
+        let m = self.to_inject();
+        let p = m.impulse_n_s;
         [
             self.kind.len() as f64 + f64::from(self.kind.as_bytes()[0]),
-            self.value.unwrap_or(0.0),
+            m.value,
             p[0],
             p[1],
             p[2],
-            self.leg.unwrap_or(0) as f64 * 16.0 + self.joint.unwrap_or(0) as f64,
-            self.stiffness.unwrap_or(1.0),
-            self.gain.unwrap_or(1.0),
+            f64::from(m.leg) * 16.0 + f64::from(m.joint),
+            m.stiffness,
+            m.gain,
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn patch() -> Disturbance {
+        Disturbance {
+            value: Some(0.2),
+            rect_m: Some([-1e-3, -2e-3, 3e-3, 4e-3]),
+            ..Disturbance::of_kind("terrain-patch", 0.5)
+        }
+    }
+
+    #[test]
+    fn a_patch_survives_the_injection_message() {
+        let d = patch();
+        d.validate(0, 6).unwrap();
+        let back = Disturbance::from_inject(&d.to_inject(), 0.5).unwrap();
+        assert_eq!(back, d);
+        assert_eq!(back.hash_words(), d.hash_words());
+        for k in ["friction", "payload", "push", "joint"] {
+            let w = Disturbance::of_kind(k, 0.0).hash_words()[0];
+            assert_ne!(w, d.hash_words()[0], "{k}");
+        }
+    }
+
+    #[test]
+    fn patch_errors_name_the_field() {
+        let e = Disturbance {
+            rect_m: Some([1e-3, 0.0, 0.0, 1e-3]),
+            ..patch()
+        }
+        .validate(2, 6)
+        .unwrap_err();
+        assert!(
+            e.field.contains("plant.disturbances[2].rect_m[2] (x1)"),
+            "{e:?}"
+        );
+        let e = Disturbance {
+            value: Some(f64::NAN),
+            ..patch()
+        }
+        .validate(0, 6)
+        .unwrap_err();
+        assert_eq!(e.field, "plant.disturbances[0].value");
+        let e = Disturbance {
+            rect_m: None,
+            ..patch()
+        }
+        .validate(0, 6)
+        .unwrap_err();
+        assert_eq!(e.field, "plant.disturbances[0].rect_m");
     }
 }

@@ -273,13 +273,14 @@ pub fn write_truth(dir: &Path, t: &Truth) -> std::io::Result<()> {
         let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("events.csv"))?);
         writeln!(
             f,
-            "t_ns,kind,value,impulse_x,impulse_y,impulse_z,leg,joint,stiffness,gain"
+            "t_ns,kind,value,impulse_x,impulse_y,impulse_z,leg,joint,stiffness,gain,x0_m,z0_m,x1_m,z1_m"
         )?;
         for (t, d) in &t.disturbances {
             let p = d.impulse_n_s.unwrap_or([0.0; 3]);
+            let r = d.rect_m.unwrap_or([0.0; 4]);
             writeln!(
                 f,
-                "{t},{},{},{},{},{},{},{},{},{}",
+                "{t},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 d.kind,
                 d.value.unwrap_or(0.0),
                 p[0],
@@ -288,7 +289,11 @@ pub fn write_truth(dir: &Path, t: &Truth) -> std::io::Result<()> {
                 d.leg.unwrap_or(0),
                 d.joint.unwrap_or(0),
                 d.stiffness.unwrap_or(1.0),
-                d.gain.unwrap_or(1.0)
+                d.gain.unwrap_or(1.0),
+                r[0],
+                r[1],
+                r[2],
+                r[3]
             )?;
         }
         f.flush()?;

@@ -28,6 +28,7 @@ use crate::joint::JointPreset;
 
 use super::coupling::{JointCoupling, LaggedInput};
 use super::params::{RobotError, RobotParams};
+use super::terrain::{FrictionPatch, Ground};
 use super::{JOINTS_PER_LEG, LIFT, SWING};
 
 /// Body pose for trajectories.
@@ -55,8 +56,7 @@ pub struct RobotBody {
     u_max_v: f64,
     world: PhysicsWorld,
     body: RigidBodyHandle,
-    body_collider: ColliderHandle,
-    ground: ColliderHandle,
+    ground: Ground,
     legs: Vec<Leg>,
     time_ns: u64,
     steps: u64,
@@ -78,10 +78,9 @@ fn inertia_about(axis: Vector, com: Vector, mass: f64, principal: Vector, frame:
 }
 
 impl RobotBody {
-    /// Builds the world at rest, feet `spawn_clearance_m` above the ground. `seed` is reserved
-    /// for seeded terrain (roughness); flat and sloped ground do not use it.
+    /// Builds the world at rest, the highest foot `spawn_clearance_m` above the ground under
+    /// it. `seed` draws rough terrain (flat and sloped ground do not use it).
     pub fn new(params: &RobotParams, preset: &JointPreset, seed: u64) -> Result<Self, RobotError> {
-        let _ = seed;
         params.validate()?;
         let p = params.clone();
         let mut world = PhysicsWorld::new();
@@ -99,23 +98,22 @@ impl RobotBody {
         let tilt = Rotation::from_rotation_z(p.terrain.tilt_rad());
         let place = |x: Vector| Pose::from_parts(tilt * x, tilt);
 
-        let ground_half_h = 1e-3;
-        let e = p.terrain.half_extent_m;
-        let ground = world.colliders.insert(
-            ColliderBuilder::cuboid(e, ground_half_h, e)
-                .position(place(Vector::new(0.0, -ground_half_h, 0.0)))
-                .friction(p.friction)
-                .collision_groups(InteractionGroups::new(
-                    GROUND,
-                    ROBOT,
-                    InteractionTestMode::And,
-                )),
+        let ground_groups = InteractionGroups::new(GROUND, ROBOT, InteractionTestMode::And);
+        let ground = Ground::build(
+            &mut world.colliders,
+            &p.terrain,
+            p.friction,
+            ground_groups,
+            seed,
         );
         let robot_groups = InteractionGroups::new(ROBOT, GROUND, InteractionTestMode::And);
 
         let alpha = p.leg_down_deg.to_radians();
-        let centre_y = p.leg_length_m * alpha.sin() + p.foot_radius_m + p.spawn_clearance_m;
         let (bl, bw, bh) = (p.body_length_m, p.body_width_m, p.body_height_m);
+        let centre_y = p.leg_length_m * alpha.sin()
+            + p.foot_radius_m
+            + p.spawn_clearance_m
+            + spawn_lift(&p, &ground);
         let mb = p.body_mass_kg();
         let body_inertia = Vector::new(
             mb * (bh * bh + bw * bw) / 12.0,
@@ -123,7 +121,7 @@ impl RobotBody {
             mb * (bl * bl + bh * bh) / 12.0,
         );
         let centre = Vector::new(0.0, centre_y, 0.0);
-        let (body, body_collider) = world.insert(
+        let (body, _) = world.insert(
             RigidBodyBuilder::dynamic()
                 .pose(place(centre))
                 .can_sleep(false)
@@ -132,9 +130,10 @@ impl RobotBody {
                     mb + p.payload_kg,
                     body_inertia,
                 )),
+            // Friction 0: the ground's coefficient rules every contact (see `terrain::ground`).
             ColliderBuilder::cuboid(bl / 2.0, bh / 2.0, bw / 2.0)
                 .density(0.0)
-                .friction(p.friction)
+                .friction(0.0)
                 .collision_groups(robot_groups),
         );
 
@@ -184,7 +183,7 @@ impl RobotBody {
                     )),
                 ColliderBuilder::ball(p.foot_radius_m)
                     .density(0.0)
-                    .friction(p.friction)
+                    .friction(0.0)
                     .collision_groups(robot_groups),
             );
             let lift_i = inertia_about(lift_axis, leg_com, ml, leg_principal, leg_frame);
@@ -223,7 +222,6 @@ impl RobotBody {
             u_max_v: preset.u_max_v,
             world,
             body,
-            body_collider,
             ground,
             legs,
             time_ns: 0,
@@ -271,13 +269,29 @@ impl RobotBody {
         self.world.bodies[self.body].set_body_type(t, true);
     }
 
-    /// Friction of the ground and every foot and the body (rapier averages the pair).
+    /// The effective friction of every contact with the ground becomes `mu`, on patches too
+    /// (they are removed).
     pub fn set_friction(&mut self, mu: f64) {
-        let handles = [self.ground, self.body_collider];
-        let feet = self.legs.iter().map(|l| l.foot);
-        for h in handles.into_iter().chain(feet) {
-            self.world.colliders[h].set_friction(mu);
-        }
+        self.ground.set_friction(&mut self.world.colliders, mu);
+    }
+
+    /// Lays a friction patch on the ground (over earlier ones).
+    pub fn add_friction_patch(&mut self, patch: FrictionPatch) {
+        self.ground.add_patch(&mut self.world.colliders, patch);
+    }
+
+    /// The ground (its friction patches).
+    pub fn ground(&self) -> &Ground {
+        &self.ground
+    }
+
+    /// World position of each foot's centre.
+    pub fn foot_positions(&self) -> Vec<[f64; 3]> {
+        let c = &self.world.colliders;
+        self.legs
+            .iter()
+            .map(|l| v3(c[l.foot].position().translation))
+            .collect()
     }
 
     /// Replaces the payload (kg), a point mass at the body's centre.
@@ -323,7 +337,7 @@ impl RobotBody {
             }
         }
         self.world.integration_parameters.dt = dt;
-        self.world.step();
+        self.world.step_with_events(self.ground.friction_map(), &());
         self.steps += 1;
         // No later averaging window starts before t + dt − h_max/2 (steps are ≤ dt).
         let keep_from = t_s + dt - world_h(&self.params) / 2.0;
@@ -344,6 +358,24 @@ impl RobotBody {
             .expect("robot joints are revolute")
             .angle(r1, r2)
     }
+}
+
+/// How far to raise the spawn pose so no foot starts inside the ground: the highest ground
+/// under any foot's rest position (0 on plain ground).
+fn spawn_lift(p: &RobotParams, ground: &Ground) -> f64 {
+    let alpha = p.leg_down_deg.to_radians();
+    let reach = p.body_width_m / 2.0 + p.hip_size_m / 2.0 + p.leg_length_m * alpha.cos();
+    let r = p.foot_radius_m;
+    let mut lift: f64 = 0.0;
+    for k in 0..p.pairs() {
+        let x = p.body_length_m / 2.0 - p.body_length_m * (k as f64 + 0.5) / p.pairs() as f64;
+        for z in [reach, -reach] {
+            for (dx, dz) in [(0.0, 0.0), (r, 0.0), (-r, 0.0), (0.0, r), (0.0, -r)] {
+                lift = lift.max(ground.height_at(x + dx, z + dz));
+            }
+        }
+    }
+    lift
 }
 
 /// The nominal substep (s).
@@ -419,6 +451,17 @@ impl PlantBody for RobotBody {
     fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
         match d.kind.as_str() {
             "friction" => self.set_friction(d.value.unwrap_or(self.params.friction)),
+            "terrain-patch" => {
+                let [x0_m, z0_m, x1_m, z1_m] = d.rect_m.ok_or("terrain-patch without rect_m")?;
+                let friction = d.value.ok_or("terrain-patch without value")?;
+                self.add_friction_patch(FrictionPatch {
+                    x0_m,
+                    z0_m,
+                    x1_m,
+                    z1_m,
+                    friction,
+                });
+            }
             "payload" => self.set_payload_kg(d.value.unwrap_or(0.0)),
             "push" => self.apply_push(d.impulse_n_s.unwrap_or([0.0; 3])),
             "joint" => self.set_joint_scales(

@@ -4,7 +4,8 @@
 //! - [`params`]: [`RobotParams`], the immutable geometry, masses and solver settings.
 //! - [`coupling`]: how one piezo joint becomes a rapier joint motor ([`JointCoupling`]) and the
 //!   lagged input averaging that honours switching instants inside a physics step.
-//! - [`terrain`]: the ground (flat or a uniform slope).
+//! - [`terrain`]: the ground (flat, a slope or a seeded rough heightfield; friction patches and
+//!   step obstacles).
 //! - [`gait`]: per-leg phase offsets (tripod, wave, ripple).
 //! - [`body`]: [`RobotBody`], world building and stepping.
 //!

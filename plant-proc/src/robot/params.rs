@@ -13,9 +13,16 @@ pub enum RobotError {
     /// A parameter is out of range; `field` is the dotted scenario key.
     #[error("plant.robot.{field} = {value} is out of range: expected {range}")]
     OutOfRange {
-        field: &'static str,
+        field: String,
         value: f64,
         range: String,
+    },
+    /// A list is longer than allowed.
+    #[error("plant.robot.{field} has {count} entries; allowed: at most {max}")]
+    TooMany {
+        field: String,
+        count: usize,
+        max: usize,
     },
     /// The joint preset is not the companion-form second-order model the coupling needs.
     #[error(
@@ -25,12 +32,12 @@ pub enum RobotError {
 }
 
 /// Checks `lo <= value <= hi` (and finite).
-pub(crate) fn check(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), RobotError> {
+pub(crate) fn check(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), RobotError> {
     if value.is_finite() && (lo..=hi).contains(&value) {
         Ok(())
     } else {
         Err(RobotError::OutOfRange {
-            field,
+            field: field.to_owned(),
             value,
             range: format!("[{lo}, {hi}]"),
         })
@@ -66,7 +73,8 @@ pub struct RobotParams {
     /// Joint end stops at ±this (deg). Default 24, the leg's travel; a full step from rest
     /// (peak ≈ 0.44 rad) touches the stop.
     pub joint_range_deg: f64,
-    /// Coulomb friction of feet and ground. Default 0.8.
+    /// Coulomb friction of every contact with the ground (outside friction patches): the
+    /// ground's coefficient rules the pair, the feet's and body's own do not enter. Default 0.8.
     pub friction: f64,
     /// Gravity (m/s², pointing −y). Default 9.81.
     pub gravity_m_s2: f64,
@@ -118,7 +126,7 @@ impl RobotParams {
     pub fn validate(&self) -> Result<(), RobotError> {
         if self.legs < 2 || self.legs > 24 || !self.legs.is_multiple_of(2) {
             return Err(RobotError::OutOfRange {
-                field: "legs",
+                field: "legs".into(),
                 value: self.legs as f64,
                 range: "an even number in [2, 24]".into(),
             });
