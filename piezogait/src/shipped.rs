@@ -26,6 +26,7 @@ pub const ALL: &[(&str, &str)] = shipped![
     "open-loop-mems",
     "hexapod-tripod-flat",
     "hexapod-disturbances",
+    "hexapod-rough",
 ];
 
 /// Loads a scenario file, or a shipped scenario by name.

@@ -115,7 +115,7 @@ pub struct TerrainParams {
     pub slope_deg: f64,
     /// Half extent of the ground in x and z (m). Default 0.5 m.
     pub half_extent_m: f64,
-    /// `kind = "rough"`: RMS height of the field (m), in [0, 1 mm]; peaks reach about 3×.
+    /// `kind = "rough"`: RMS height of the field (m), in [0, 1 mm]; peaks reach about 3.5×.
     /// Default 0.05 mm.
     pub roughness_amplitude_m: f64,
     /// `kind = "rough"`: typical wavelength of the field (m), in [4 cells, 0.1 m]; its

@@ -154,6 +154,7 @@ mod tests {
         let rms = (vals.iter().map(|v| v * v).sum::<f64>() / vals.len() as f64).sqrt();
         assert!((rms / 0.1e-3 - 1.0).abs() < 0.25, "rms {rms:e}");
         let peak = vals.iter().fold(0f64, |m, v| m.max(v.abs()));
+        println!("rms {rms:e}, peak {peak:e}");
         assert!(peak < 4.0 * 0.1e-3, "peak {peak:e}");
         // The edge meets the flat ground.
         for k in 0..h.nrows() {
