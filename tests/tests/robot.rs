@@ -68,7 +68,7 @@ fn runtime_injection_is_logged_and_replay_is_bit_identical() {
             "--out",
             d.to_str().unwrap(),
             "--set",
-            "plant.iterations=40",
+            "plant.iterations=60",
         ])
         .stderr(std::process::Stdio::piped())
         .stdout(std::process::Stdio::null())
@@ -89,12 +89,19 @@ fn runtime_injection_is_logged_and_replay_is_bit_identical() {
         .expect("run id on the first stderr line");
     let o = piezogait_tests::piezogait_cmd(&["inject", "--run", run_id, "friction", "0.3"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A friction patch, negative coordinates and all (x0 z0 x1 z1 μ).
+    let patch = [
+        "inject", "--run", run_id, "patch", "-0.01", "-0.02", "0.05", "0.02", "0.9",
+    ];
+    let o = piezogait_tests::piezogait_cmd(&patch);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let ok = child.wait().unwrap().success();
     let rest = drain.join().unwrap();
     assert!(ok, "the run failed: {rest}");
     let log = std::fs::read_to_string(d.join("events.csv")).unwrap();
-    assert_eq!(log.lines().count(), 2, "{log}");
+    assert_eq!(log.lines().count(), 3, "{log}");
     assert!(log.contains("friction,0.3"));
+    assert!(log.contains("terrain-patch,0.9,") && log.ends_with("-0.01,-0.02,0.05,0.02\n"));
     let o = piezogait_tests::piezogait_cmd(&["replay", d.to_str().unwrap()]);
     assert!(
         o.status.success(),
