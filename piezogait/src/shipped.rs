@@ -27,6 +27,7 @@ pub const ALL: &[(&str, &str)] = shipped![
     "hexapod-tripod-flat",
     "hexapod-tripod-open-loop",
     "hexapod-disturbances",
+    "hexapod-rough",
 ];
 
 /// Loads a scenario file, or a shipped scenario by name.
