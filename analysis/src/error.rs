@@ -37,4 +37,61 @@ pub enum AnalysisError {
     /// A configuration value is out of range.
     #[error("configuration: {0}")]
     Config(&'static str),
+    /// A numeric parameter is outside its allowed range.
+    #[error("{name} = {value}: allowed {allowed}")]
+    Param {
+        /// The parameter's name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
+    /// The controller rejected its parameters.
+    #[error("controller parameters: {0}")]
+    Controller(#[from] controller_proc::config::ConfigError),
+    /// The controller asked for something the in-process driver does not do (an analog
+    /// program, or a new program in the middle of an iteration).
+    #[error("in-process driver: {0}")]
+    Unsupported(&'static str),
+}
+
+impl AnalysisError {
+    /// `Err(Param)` unless `lo < value ≤ hi` (finite).
+    pub(crate) fn open_closed(
+        name: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+        allowed: &'static str,
+    ) -> Result<(), AnalysisError> {
+        if value.is_finite() && value > lo && value <= hi {
+            Ok(())
+        } else {
+            Err(AnalysisError::Param {
+                name,
+                value,
+                allowed,
+            })
+        }
+    }
+
+    /// `Err(Param)` unless `lo ≤ value ≤ hi` (finite).
+    pub(crate) fn closed(
+        name: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+        allowed: &'static str,
+    ) -> Result<(), AnalysisError> {
+        if value.is_finite() && value >= lo && value <= hi {
+            Ok(())
+        } else {
+            Err(AnalysisError::Param {
+                name,
+                value,
+                allowed,
+            })
+        }
+    }
 }

@@ -22,6 +22,11 @@ pub mod grid;
 pub mod ha_region;
 mod volterra;
 
+// Chapter 4: convergence-rate estimation for HA (rate_ha) and SAA (rate_saa), and the pieces
+// they share (rate).
+pub mod rate;
+pub use rate::{RatePoint, Reading};
+
 pub use bounds::{BoundAnalyzer, BoundModel, ChangeBound, ErrorBound, SampleChange, Solver};
 pub use error::AnalysisError;
 pub use grid::{OnOffSchedule, TimeGrid, Trajectory, nominal_trajectory};
