@@ -25,7 +25,12 @@ mod volterra;
 // Chapter 4: convergence-rate estimation for HA (rate_ha) and SAA (rate_saa), and the pieces
 // they share (rate).
 pub mod rate;
+pub mod rate_ha;
 pub use rate::{RatePoint, Reading};
+pub use rate_ha::{
+    GammaSupport, HaInitial, HaMeasured, HaRateComparison, HaRateConfig, HaRateEstimate,
+    compare_ha, estimate_ha, ha_iterations_to_target, measure_ha,
+};
 
 pub use bounds::{BoundAnalyzer, BoundModel, ChangeBound, ErrorBound, SampleChange, Solver};
 pub use error::AnalysisError;
