@@ -26,10 +26,15 @@ mod volterra;
 // they share (rate).
 pub mod rate;
 pub mod rate_ha;
+pub mod rate_saa;
 pub use rate::{RatePoint, Reading};
 pub use rate_ha::{
     GammaSupport, HaInitial, HaMeasured, HaRateComparison, HaRateConfig, HaRateEstimate,
     compare_ha, estimate_ha, ha_iterations_to_target, measure_ha,
+};
+pub use rate_saa::{
+    SaaInitial, SaaMeasured, SaaRateComparison, SaaRateConfig, SaaRateEstimate, compare_saa,
+    estimate_saa, measure_saa, saa_iterations_to_target,
 };
 
 pub use bounds::{BoundAnalyzer, BoundModel, ChangeBound, ErrorBound, SampleChange, Solver};
