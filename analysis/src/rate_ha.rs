@@ -33,6 +33,8 @@
 //!   δτ_max; the gain of law ℓ is taken as γ_ℓ·min(1, δτ_max,ℓ/(γ_ℓ E_ℓ)) with E_ℓ the bound of
 //!   its error signal in iteration 1 (E_p = w_1, E_s = w_1 + w_2, E_d = mean w_{3..N}), the
 //!   smallest effective gain while w does not grow. The range clamps of τ are not modelled.
+//! - **Plant.** F is the nominal kernel ((4.12) is linear superposition; §4.3.1 takes the
+//!   nominal (3.31)); the family bounds (3.4) of the preset enter nowhere in (4.8)-(4.20).
 //! - **Scalar errors.** The controller's error max(|y_p − r|, |y_s − y_p|, |y_d − r|) is a
 //!   linear function of ε when z^* satisfies the three HA conditions, so it is bounded by
 //!   max(w_1, w_1 + w_2, mean w_{3..N}); that is [`HaRateEstimate::predicted_error`].
@@ -98,7 +100,8 @@ pub struct HaRateConfig {
 }
 
 impl HaRateConfig {
-    /// `params` with the estimator's defaults: 30 iterations, w¹ = F‖η¹‖₁, 2000 iterations for τ^*.
+    /// `params` with the estimator's defaults: 30 iterations, w¹ = F‖η¹‖₁, 2000 iterations for
+    /// τ^*, the consistent reading of (4.14) and the causal Γ of (4.10).
     pub fn new(params: HaParams) -> Self {
         Self {
             params,
@@ -135,7 +138,7 @@ pub fn sample_times(p: &HaParams) -> Vec<f64> {
 }
 
 /// F of (4.14)/(4.15) (1/s per unit input): F_{n,i} = sup over s ∈ [t_{i−1}, t_i] of
-/// |C e^{A(t_n − s)} B| for i ≤ n, else 0. The t_n factor of (4.14) is dropped (module doc).
+/// |C e^{A(t_n − s)} B| for i ≤ n, else 0; times t_n for [`Reading::AsPrinted`] (module doc).
 pub fn f_matrix(preset: &JointPreset, t: &[f64], scale: Reading) -> DMatrix<f64> {
     let n = t.len();
     let edge = |i: usize| if i == 0 { 0.0 } else { t[i - 1] };
