@@ -38,7 +38,7 @@ pub enum AnalysisError {
     #[error("configuration: {0}")]
     Config(&'static str),
     /// A named parameter is outside its allowed range.
-    #[error("{name} = {value}: must be {allowed}")]
+    #[error("{name} = {value}: allowed {allowed}")]
     OutOfRange {
         /// The parameter, as the API or configuration names it.
         name: &'static str,
@@ -57,4 +57,51 @@ pub enum AnalysisError {
         /// The grid step (s).
         step: f64,
     },
+    /// The controller rejected its parameters.
+    #[error("controller parameters: {0}")]
+    Controller(#[from] controller_proc::config::ConfigError),
+    /// The controller asked for something the in-process driver does not do (an analog
+    /// program, or a new program in the middle of an iteration).
+    #[error("in-process driver: {0}")]
+    Unsupported(&'static str),
+}
+
+impl AnalysisError {
+    /// `Err(OutOfRange)` unless `lo < value ≤ hi` (finite).
+    pub(crate) fn open_closed(
+        name: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+        allowed: &'static str,
+    ) -> Result<(), AnalysisError> {
+        if value.is_finite() && value > lo && value <= hi {
+            Ok(())
+        } else {
+            Err(AnalysisError::OutOfRange {
+                name,
+                value,
+                allowed,
+            })
+        }
+    }
+
+    /// `Err(OutOfRange)` unless `lo ≤ value ≤ hi` (finite).
+    pub(crate) fn closed(
+        name: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+        allowed: &'static str,
+    ) -> Result<(), AnalysisError> {
+        if value.is_finite() && value >= lo && value <= hi {
+            Ok(())
+        } else {
+            Err(AnalysisError::OutOfRange {
+                name,
+                value,
+                allowed,
+            })
+        }
+    }
 }

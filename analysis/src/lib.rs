@@ -26,6 +26,21 @@ pub mod ha_region;
 pub mod saa_minima;
 mod volterra;
 
+// Chapter 4: convergence-rate estimation for HA (rate_ha) and SAA (rate_saa), and the pieces
+// they share (rate).
+pub mod rate;
+pub mod rate_ha;
+pub mod rate_saa;
+pub use rate::{RatePoint, Reading};
+pub use rate_ha::{
+    GammaSupport, HaInitial, HaMeasured, HaRateComparison, HaRateConfig, HaRateEstimate,
+    compare_ha, estimate_ha, ha_iterations_to_target, measure_ha,
+};
+pub use rate_saa::{
+    SaaInitial, SaaMeasured, SaaRateComparison, SaaRateConfig, SaaRateEstimate, compare_saa,
+    estimate_saa, measure_saa, saa_iterations_to_target,
+};
+
 pub use bounds::{BoundAnalyzer, BoundModel, ChangeBound, ErrorBound, SampleChange, Solver};
 pub use error::AnalysisError;
 pub use grid::{OnOffSchedule, TimeGrid, Trajectory, nominal_trajectory};
