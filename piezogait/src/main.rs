@@ -4,14 +4,17 @@
 mod bench;
 mod bench_robot;
 mod compare;
+mod energy_plan;
 mod inject;
 mod inproc;
 mod iterations;
 mod launch;
 mod live;
+mod plot;
 mod probe;
 mod procs;
 mod progress;
+mod rate_report;
 mod reconverge;
 mod scenario;
 mod shipped;
@@ -97,6 +100,12 @@ fails."
     /// Benchmarks (reported, never asserted in tests).
     #[command(subcommand)]
     Bench(bench::BenchCmd),
+    /// (temporary) Energy planning.
+    #[command(hide = true)]
+    AnalyzeEnergy(energy_plan::EnergyArgs),
+    /// (temporary) Rate.
+    #[command(hide = true)]
+    AnalyzeRate(rate_report::RateArgs),
     /// List the shipped scenarios.
     Scenarios,
     /// Check a scenario (and overrides) without running it.
@@ -161,6 +170,8 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         Cmd::Replay(args) => inject::replay(&args),
         Cmd::Compare(args) => compare::compare(&args),
         Cmd::Bench(b) => bench::run(&b),
+        Cmd::AnalyzeEnergy(a) => energy_plan::run(&a),
+        Cmd::AnalyzeRate(a) => rate_report::run(&a),
         Cmd::Scenarios => {
             for (name, text) in shipped::ALL {
                 let s = scenario::Scenario::from_str(text, name, name, &[])?;

@@ -31,11 +31,20 @@ pub struct IterationRow {
 /// Rows per (leg, joint), in iteration order.
 pub type Records = BTreeMap<(usize, usize), Vec<IterationRow>>;
 
-/// Reads `iterations-<p>.csv` of every controller process.
+/// Reads `iterations-<p>.csv` of every controller process (before the launcher merges
+/// them), or else the merged `iterations.csv` of a finished run.
 pub fn read_records(dir: &Path, procs: usize) -> Result<Records> {
     let mut out = Records::new();
-    for p in 0..procs {
-        let path = dir.join(format!("iterations-{p}.csv"));
+    let parts: Vec<_> = (0..procs)
+        .map(|p| dir.join(format!("iterations-{p}.csv")))
+        .collect();
+    let merged = dir.join("iterations.csv");
+    let files = if parts.iter().all(|p| p.exists()) || !merged.exists() {
+        parts
+    } else {
+        vec![merged]
+    };
+    for path in files {
         let text = std::fs::read_to_string(&path).with_context(|| format!("reading {path:?}"))?;
         for (n, line) in text.lines().enumerate() {
             if line.starts_with("leg,") || line.is_empty() {
