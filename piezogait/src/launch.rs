@@ -213,6 +213,9 @@ fn run_staged(
         serde_json::to_vec_pretty(&summary)?,
     )?;
     crate::iterations::merge_csv(dir, h.run.controller_procs())?;
+    if h.plant.plant.is_robot() {
+        crate::robot_plots::write(dir, &summary, h.run.controller_procs())?;
+    }
     Ok(summary)
 }
 

@@ -16,6 +16,7 @@ mod procs;
 mod progress;
 mod rate_report;
 mod reconverge;
+mod robot_plots;
 mod scenario;
 mod shipped;
 mod summary;

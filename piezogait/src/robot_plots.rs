@@ -1,0 +1,106 @@
+//! Plots of a robot run, written next to its `summary.json`: the body's path seen from above
+//! (`trajectory.png/.svg`), every joint controller's error per step (`joint-errors`), and the
+//! cumulative electrical energy per leg (`power-per-leg`). Disturbance times are in the titles.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+
+use crate::plot::{Chart, Series, write_both};
+
+pub fn write(dir: &Path, summary: &serde_json::Value, procs: usize) -> Result<()> {
+    let events: Vec<String> = summary["robot"]["disturbances"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|d| format!("{} at {} s", d["kind"].as_str().unwrap_or("?"), d["t_s"]))
+        .collect();
+    let note = if events.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", events.join(", "))
+    };
+    trajectory(dir, &note)?;
+    joint_errors(dir, procs, &note)?;
+    power_per_leg(dir, summary, &note)
+}
+
+fn trajectory(dir: &Path, note: &str) -> Result<()> {
+    let text = std::fs::read_to_string(dir.join("body.csv")).context("body.csv")?;
+    let points: Vec<(f64, f64)> = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let f: Vec<f64> = l.split(',').filter_map(|x| x.parse().ok()).collect();
+            (f.len() >= 4).then(|| (f[1] * 1e3, f[3] * 1e3))
+        })
+        .collect();
+    let title = format!("body path seen from above{note}");
+    let chart = Chart {
+        title: &title,
+        x_desc: "x (mm, forward)",
+        y_desc: "z (mm)",
+        log_y: false,
+    };
+    let s = [Series {
+        label: "body centre".into(),
+        points,
+        markers: false,
+    }];
+    write_both(dir, "trajectory", &chart, &s)
+}
+
+fn joint_errors(dir: &Path, procs: usize, note: &str) -> Result<()> {
+    let rec = crate::reconverge::read_records(dir, procs)?;
+    let series: Vec<Series> = rec
+        .iter()
+        .map(|(&(leg, joint), rows)| Series {
+            label: format!("leg {leg} {}", if joint == 0 { "lift" } else { "swing" }),
+            points: rows
+                .iter()
+                .filter(|r| r.error.is_finite() && r.error > 0.0)
+                .map(|r| (r.iteration as f64, r.error))
+                .collect(),
+            markers: true,
+        })
+        .filter(|s| !s.points.is_empty())
+        .collect();
+    if series.is_empty() {
+        return Ok(()); // open loop: nothing measured
+    }
+    let title = format!("measured joint error per step{note}");
+    let chart = Chart {
+        title: &title,
+        x_desc: "step (iteration)",
+        y_desc: "rad (log)",
+        log_y: true,
+    };
+    write_both(dir, "joint-errors", &chart, &series)
+}
+
+fn power_per_leg(dir: &Path, summary: &serde_json::Value, note: &str) -> Result<()> {
+    let series: Vec<Series> = summary["power"]["legs"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .enumerate()
+        .map(|(i, leg)| Series {
+            label: format!("leg {i}"),
+            points: leg["energy_through_iteration_uj"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|e| Some((e["time_s"].as_f64()?, e["total"].as_f64()?)))
+                .collect(),
+            markers: false,
+        })
+        .collect();
+    let title = format!("electrical energy per leg{note}");
+    let chart = Chart {
+        title: &title,
+        x_desc: "simulated time (s)",
+        y_desc: "µJ",
+        log_y: false,
+    };
+    write_both(dir, "power-per-leg", &chart, &series)
+}
