@@ -152,6 +152,12 @@ fn hexapod_walks_at_a_steady_speed_under_its_saa_controllers() {
     assert!((v1 - v2).abs() < 0.15 * v1.max(v2), "{v1} vs {v2} mm/s");
     assert!(r["forward_mm"].as_f64().unwrap() > 0.0);
     assert!(r["heading_drift_deg"].as_f64().is_some_and(f64::is_finite));
+    for plot in ["trajectory", "joint-errors", "power-per-leg"] {
+        for ext in ["png", "svg"] {
+            let p = d.join(format!("{plot}.{ext}"));
+            assert!(std::fs::metadata(&p).is_ok_and(|m| m.len() > 1000), "{p:?}");
+        }
+    }
 }
 
 /// The acceptance: after a friction drop and a payload change every leg's
