@@ -15,14 +15,17 @@
 //! - The γs denominator of (3.34) is read as |(z_s − z_p)^{k+1} − (z_s − z_p)^k| + CΔ(t2) +
 //!   CΔ(t1), the change of the error the τs law feeds back.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use plant_proc::joint::JointPreset;
+use serde::Serialize;
 
 use crate::bounds::{BoundAnalyzer, BoundModel, Solver};
 use crate::{AnalysisError, OnOffSchedule, TimeGrid};
 
 /// The dissertation's reported results for `macro-testbed` (§3.3.3), for δτ limits
 /// 100/10/100 µs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DissertationHa {
     /// Candidate reference range 0.16 < r < 0.65 (3.30), output units.
     pub r_range: (f64, f64),
@@ -43,7 +46,7 @@ pub const DISSERTATION_HA: DissertationHa = DissertationHa {
 };
 
 /// Configuration of the HA analysis. Times in seconds, frequencies in Hz.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HaConfig {
     /// Steady-state switching frequency f_d of (3.20). Default 150 Hz.
     pub drive_frequency_hz: f64,
@@ -166,7 +169,7 @@ pub fn ha_instants(tau: [f64; 3], f_d: f64, count: usize) -> Vec<f64> {
 }
 
 /// The analysis of one grid point (τp, τs, τd).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HaPoint {
     /// (τp, τs, τd) (s).
     pub tau_s: [f64; 3],
@@ -193,7 +196,7 @@ impl HaPoint {
 }
 
 /// Gain bounds (3.34), s per unit output error.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct HaGains {
     /// γp < this.
     pub gamma_p: f64,
@@ -205,7 +208,7 @@ pub struct HaGains {
 
 /// The result of [`analyze_ha`]: every point, the region and what (3.30)/(3.34) give, next to
 /// the dissertation's figures.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HaRegion {
     /// The configuration used.
     pub config: HaConfig,
@@ -400,9 +403,18 @@ impl Ctx<'_> {
 ///    r upper = max over τ* of min(z_p − CΔ(t1), z_s − CΔ(t2), z_d − CΔ_d);
 /// 3. (3.34): γ < δτ_max / max over τ* and shifts of the row's denominator (×f_d for γd).
 ///
-/// Work is split over `config.threads` scoped threads; the result does not depend on the
-/// thread count.
+/// Work is shared by `config.threads` scoped threads, one grid point at a time; the result
+/// does not depend on the thread count.
 pub fn analyze_ha(preset: &JointPreset, config: &HaConfig) -> Result<HaRegion, AnalysisError> {
+    analyze_ha_with_progress(preset, config, &|_, _| {})
+}
+
+/// [`analyze_ha`], calling `progress(done, total)` from the workers after every grid point.
+pub fn analyze_ha_with_progress(
+    preset: &JointPreset,
+    config: &HaConfig,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<HaRegion, AnalysisError> {
     config.validate()?;
     let grid = config.grid()?;
     let an = BoundAnalyzer::new(BoundModel::from_preset(preset), grid);
@@ -428,20 +440,7 @@ pub fn analyze_ha(preset: &JointPreset, config: &HaConfig) -> Result<HaRegion, A
                 .flat_map(move |&s| config.tau_d_s.iter().map(move |&d| [p, s, d]))
         })
         .collect();
-    let chunk = taus.len().div_ceil(config.threads).max(1);
-    let points: Vec<HaPoint> = std::thread::scope(|scope| {
-        let handles: Vec<_> = taus
-            .chunks(chunk)
-            .map(|part| {
-                let ctx = &ctx;
-                scope.spawn(move || part.iter().map(|&t| ctx.point(t)).collect::<Vec<_>>())
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().expect("analysis worker panicked"))
-            .collect()
-    });
+    let points = run_points(&ctx, &taus, config.threads, progress);
     let region: Vec<&HaPoint> = points.iter().filter(|p| p.in_region()).collect();
     let row_counts = [0, 1, 2].map(|r| points.iter().filter(|p| p.valid && p.rows_ok[r]).count());
     let r_bounds = (!region.is_empty()).then(|| {
@@ -485,4 +484,39 @@ pub fn analyze_ha(preset: &JointPreset, config: &HaConfig) -> Result<HaRegion, A
         gains,
         dissertation: DISSERTATION_HA,
     })
+}
+
+/// Every point of `taus` on `threads` workers that take the next point as they finish one
+/// (points cost very different amounts: invalid ones stop early), back in `taus` order.
+fn run_points(
+    ctx: &Ctx<'_>,
+    taus: &[[f64; 3]],
+    threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Vec<HaPoint> {
+    let total = taus.len();
+    let (next, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let mut parts: Vec<(usize, HaPoint)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads.min(total.max(1)))
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut out = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= total {
+                            break out;
+                        }
+                        out.push((i, ctx.point(taus[i])));
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                    }
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("analysis worker panicked"))
+            .collect()
+    });
+    parts.sort_by_key(|(i, _)| *i);
+    parts.into_iter().map(|(_, p)| p).collect()
 }

@@ -6,6 +6,8 @@
 //! - [`ha_region`]: the HA convergence analysis of §3.3.2-3.3.3: criterion (3.28) on a grid of
 //!   switching times and shifts, the region where (3.21) holds, the reference range (3.30) and
 //!   the gain bounds (3.34), next to the dissertation's figures.
+//! - [`ha_closed`]: the closed-set test (3.29) for a reference and gains: the part of that
+//!   region the adaptation law cannot leave (Figure 3.6's circle points).
 //! - [`saa_minima`]: the SAA local-minimum analysis of §3.4.2.2, (3.50)-(3.57) and Appendix C:
 //!   ranges of ∂y_f/∂τ_q over the plant family at one τ, and a grid scan giving the output
 //!   range free of local minima and a box of initial switching times, next to the
@@ -16,12 +18,11 @@
 //! All bounds are computed numerically on a uniform grid (trapezoid rule for the state terms,
 //! cell maximum of the kernel |e^{Aτ}|, conservative to first order in h); tests check them
 //! against true responses of plant-family members (corners and random draws).
-//!
-//! Not yet here: the closed-set test (3.29) for a given r and gains.
 
 pub mod bounds;
 mod error;
 pub mod grid;
+pub mod ha_closed;
 pub mod ha_region;
 pub mod saa_minima;
 mod volterra;
@@ -29,7 +30,8 @@ mod volterra;
 pub use bounds::{BoundAnalyzer, BoundModel, ChangeBound, ErrorBound, SampleChange, Solver};
 pub use error::AnalysisError;
 pub use grid::{OnOffSchedule, TimeGrid, Trajectory, nominal_trajectory};
-pub use ha_region::{HaConfig, HaPoint, HaRegion, analyze_ha};
+pub use ha_closed::{HaClosedSet, HaLaw, closed_set};
+pub use ha_region::{HaConfig, HaPoint, HaRegion, analyze_ha, analyze_ha_with_progress};
 pub use saa_minima::{
     DerivativeForm, GronwallForm, MinimaModel, PointSensitivity, SaaAnalyzer, SaaMinima,
     SaaMinimaConfig, SaaMinimaSummary, analyze_saa_minima,

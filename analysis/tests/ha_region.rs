@@ -98,3 +98,68 @@ fn default_grid_report() {
         r.points.len()
     );
 }
+
+#[test]
+fn progress_version_matches_and_counts_every_point() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let p = preset("macro-testbed").unwrap();
+    let mut cfg = coarse();
+    cfg.tau_p_s.truncate(2);
+    let runs: Vec<_> = [1, 2]
+        .into_iter()
+        .map(|threads| {
+            let (calls, last) = (AtomicUsize::new(0), AtomicUsize::new(0));
+            let mut r = analysis::analyze_ha_with_progress(
+                &p,
+                &HaConfig {
+                    threads,
+                    ..cfg.clone()
+                },
+                &|done, total| {
+                    calls.fetch_add(1, Ordering::Relaxed);
+                    last.fetch_max(done, Ordering::Relaxed);
+                    assert_eq!(total, 2 * 3 * 3);
+                },
+            )
+            .unwrap();
+            assert_eq!(calls.into_inner(), r.points.len());
+            assert_eq!(last.into_inner(), r.points.len());
+            // Everything but the thread count asked for must agree.
+            r.config.threads = cfg.threads;
+            r
+        })
+        .collect();
+    assert_eq!(runs[0], runs[1]);
+    assert_eq!(runs[0], analyze_ha(&p, &cfg).unwrap());
+}
+
+#[test]
+fn closed_set_is_inside_the_region_and_whole_region_at_zero_gain() {
+    use analysis::{HaLaw, closed_set};
+    let p = preset("macro-testbed").unwrap();
+    let r = analyze_ha(&p, &coarse()).unwrap();
+    let law = HaLaw::SECTION_3_3_4;
+    let c = closed_set(&r, &law).unwrap();
+    assert_eq!(c.members.len(), r.points.len());
+    assert!(c.count <= r.region_count);
+    assert!(
+        r.points
+            .iter()
+            .zip(&c.members)
+            .all(|(p, m)| !m || p.in_region())
+    );
+    let still = HaLaw {
+        gamma_p: 0.0,
+        gamma_s: 0.0,
+        gamma_d_over_fd: 0.0,
+        ..law
+    };
+    let c0 = closed_set(&r, &still).unwrap();
+    assert_eq!(c0.count, r.region_count);
+    assert_eq!(c0.passes, 1);
+    let bad = HaLaw {
+        gamma_p: -1.0,
+        ..law
+    };
+    assert!(closed_set(&r, &bad).is_err());
+}
