@@ -22,6 +22,8 @@ pub enum BenchCmd {
     /// Robot co-simulation µs per physics step and real-time factor vs bare rapier, for
     /// 6, 12 and 24 legs.
     Robot(crate::bench_robot::RobotArgs),
+    /// Time of the macro-testbed HA region map at Figure 3.6's resolution, on 2 threads.
+    Analyze(crate::bench_analyze::AnalyzeBenchArgs),
     /// (internal) The echo side of the bare ping-pong.
     #[command(hide = true)]
     Pong {
@@ -48,6 +50,7 @@ pub fn run(cmd: &BenchCmd) -> Result<()> {
     match cmd {
         BenchCmd::Ipc(a) => ipc(a),
         BenchCmd::Robot(a) => crate::bench_robot::run(a),
+        BenchCmd::Analyze(a) => crate::bench_analyze::run(a),
         BenchCmd::Pong {
             prefix,
             spin,

@@ -87,7 +87,10 @@ pub fn run(a: &RobotArgs) -> Result<()> {
 fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
     let probe = crate::shipped::load(&a.scenario, &[])?;
     if !probe.plant.is_robot() {
-        bail!("--scenario {}: not a robot scenario (plant.model = \"robot\")", a.scenario);
+        bail!(
+            "--scenario {}: not a robot scenario (plant.model = \"robot\")",
+            a.scenario
+        );
     }
     let iterations = (a.sim_s / probe.plant.step_period_s).ceil().max(1.0) as u64;
     let sets = [
@@ -101,7 +104,10 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         ..crate::launch::RunOptions::into_dir(out.clone())
     };
     let r = crate::launch::run(&s, &opts);
-    let edges = r.as_ref().ok().map(|r| read_edges(&r.dir.join("edges.csv")));
+    let edges = r
+        .as_ref()
+        .ok()
+        .map(|r| read_edges(&r.dir.join("edges.csv")));
     let _ = std::fs::remove_dir_all(&out);
     let summary = r?.summary;
     let mut levels = EdgeReplay::new(edges.transpose()?.unwrap_or_default());
@@ -182,7 +188,9 @@ impl EdgeReplay {
 }
 
 fn print_table(rows: &[Row]) {
-    println!("| legs | dt (µs) | co-simulation µs/step | bare rapier µs/step | ratio | real-time factor | µs/leg/step |");
+    println!(
+        "| legs | dt (µs) | co-simulation µs/step | bare rapier µs/step | ratio | real-time factor | µs/leg/step |"
+    );
     println!("|---|---|---|---|---|---|---|");
     for r in rows {
         println!(

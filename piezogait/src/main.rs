@@ -1,7 +1,9 @@
 //! `piezogait`: run co-simulations of piezoelectric micro-robot joints under low-power on-off
 //! control, as real processes over iceoryx2 in deterministic lockstep.
 
+mod analyze;
 mod bench;
+mod bench_analyze;
 mod bench_robot;
 mod compare;
 mod inject;
@@ -87,6 +89,9 @@ fails."
     Sweep(sweep::SweepArgs),
     /// Print the noise-free output of a joint preset under an on-off schedule, as JSON.
     Probe(probe::ProbeArgs),
+    /// Offline analyses of the controllers: error bounds, HA region, SAA local minima.
+    #[command(subcommand)]
+    Analyze(analyze::AnalyzeCmd),
     /// Benchmarks (reported, never asserted in tests).
     #[command(subcommand)]
     Bench(bench::BenchCmd),
@@ -137,6 +142,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         Cmd::Inject(args) => inject::inject(&args),
         Cmd::Replay(args) => inject::replay(&args),
         Cmd::Compare(args) => compare::compare(&args),
+        Cmd::Analyze(a) => analyze::run(&a),
         Cmd::Bench(b) => bench::run(&b),
         Cmd::Scenarios => {
             for (name, text) in shipped::ALL {

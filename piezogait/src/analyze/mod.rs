@@ -1,0 +1,42 @@
+//! `piezogait analyze …`: the offline analyses of the `analysis` crate from the command line.
+//! Each subcommand checks its flags, runs one analysis, prints the model's figures next to the
+//! dissertation's, and writes `<sub>.json` and its plots (PNG and SVG) into a staging directory
+//! that becomes `--out` only when everything was written.
+
+mod args;
+mod bounds;
+mod ha_region;
+pub mod out;
+mod plot;
+mod saa_minima;
+#[cfg(test)]
+mod tests;
+
+use anyhow::Result;
+use clap::Subcommand;
+
+pub use args::say;
+pub use ha_region::{HaRegionArgs, analyze as analyze_ha_region, config as ha_config, fig_3_6_grid, write_map};
+
+#[derive(Debug, Subcommand)]
+pub enum AnalyzeCmd {
+    /// Δ(t) of (3.25b) for one schedule, and Δ_DT/Δ_IC of (3.26)/(3.27) for a change of it.
+    #[command(long_about = bounds::LONG_ABOUT, after_help = bounds::AFTER_HELP)]
+    Bounds(bounds::BoundsArgs),
+    /// HA convergence region (3.21)/(3.28), reference range (3.30), gain bounds (3.34) and the
+    /// closed set (3.29), next to the dissertation's §3.3.3 figures.
+    #[command(long_about = ha_region::LONG_ABOUT, after_help = ha_region::AFTER_HELP)]
+    HaRegion(HaRegionArgs),
+    /// SAA local-minimum-free output range and initial switching-time box, (3.50)-(3.57) and
+    /// Appendix C, next to the dissertation's §3.4.2.2 figures.
+    #[command(long_about = saa_minima::LONG_ABOUT, after_help = saa_minima::AFTER_HELP)]
+    SaaMinima(saa_minima::SaaMinimaArgs),
+}
+
+pub fn run(cmd: &AnalyzeCmd) -> Result<()> {
+    match cmd {
+        AnalyzeCmd::Bounds(a) => bounds::run(a),
+        AnalyzeCmd::HaRegion(a) => ha_region::run(a),
+        AnalyzeCmd::SaaMinima(a) => saa_minima::run(a),
+    }
+}
