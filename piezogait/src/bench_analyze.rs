@@ -16,7 +16,7 @@ use analysis::HaLaw;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::analyze::{say, analyze_ha_region, fig_3_6_grid, ha_config, out::Staged, write_map};
+use crate::analyze::{analyze_ha_region, fig_3_6_grid, ha_config, out::Staged, say, write_map};
 
 #[derive(Debug, Args)]
 pub struct AnalyzeBenchArgs {
@@ -50,7 +50,8 @@ pub fn run(a: &AnalyzeBenchArgs) -> Result<()> {
     let law = HaLaw::SECTION_3_3_4;
     let load_before = load_average();
     let (region, closed, analysis_s) = analyze_ha_region(&cfg, &law)?;
-    let scratch = std::env::temp_dir().join(format!("piezogait-bench-analyze-{}", std::process::id()));
+    let scratch =
+        std::env::temp_dir().join(format!("piezogait-bench-analyze-{}", std::process::id()));
     let t = Instant::now();
     {
         // Dropped uncommitted: the drawing is timed, then removed.
@@ -68,7 +69,11 @@ analysis {analysis_s:.2} s ({:.1} ms per point), drawing {draw_s:.2} s; total {:
         cfg.threads,
         analysis_s * 1e3 / n.max(1) as f64,
         analysis_s + draw_s,
-        if analysis_s + draw_s < 60.0 { "yes" } else { "no" }
+        if analysis_s + draw_s < 60.0 {
+            "yes"
+        } else {
+            "no"
+        }
     ));
     say(&format!(
         "  τ* {} points, closed set {} points; load average before {:?} on {} cores\n",

@@ -100,12 +100,19 @@ pub struct Comparison {
     dissertation_text: String,
 }
 
+/// More than 5% apart; a NaN figure counts as apart.
 fn apart(m: f64, d: f64) -> bool {
-    !((m - d).abs() <= 0.05 * d.abs())
+    let close = (m - d).abs() <= 0.05 * d.abs();
+    !close
 }
 
 impl Comparison {
-    pub fn number(quantity: &str, model: Option<f64>, dissertation: f64, fmt: fn(f64) -> String) -> Self {
+    pub fn number(
+        quantity: &str,
+        model: Option<f64>,
+        dissertation: f64,
+        fmt: fn(f64) -> String,
+    ) -> Self {
         Self {
             quantity: quantity.to_owned(),
             model: model.map_or(serde_json::Value::Null, |v| v.into()),
@@ -156,8 +163,18 @@ impl Comparison {
 
 /// The side-by-side table, with a closing line listing what differs.
 pub fn table(title: &str, rows: &[Comparison]) -> String {
-    let w0 = rows.iter().map(|r| r.quantity.chars().count()).max().unwrap_or(8).max(8);
-    let w1 = rows.iter().map(|r| r.model_text.chars().count()).max().unwrap_or(5).max(5);
+    let w0 = rows
+        .iter()
+        .map(|r| r.quantity.chars().count())
+        .max()
+        .unwrap_or(8)
+        .max(8);
+    let w1 = rows
+        .iter()
+        .map(|r| r.model_text.chars().count())
+        .max()
+        .unwrap_or(5)
+        .max(5);
     let w2 = rows
         .iter()
         .map(|r| r.dissertation_text.chars().count())

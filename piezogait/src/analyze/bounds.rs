@@ -12,7 +12,7 @@ use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 use serde_json::json;
 
-use super::args::{say, Level, Preset, finite, non_negative_s, on_grid, positive_s, require};
+use super::args::{Level, Preset, finite, non_negative_s, on_grid, positive_s, require, say};
 use super::out::Staged;
 use super::plot::{Area, Figure, pe, write_both};
 
@@ -156,13 +156,23 @@ fn plan(a: &BoundsArgs) -> Result<Plan> {
             fmt_list(&a.schedule),
             "nondecreasing instants",
         )?;
-        require(a.schedule.len() <= 1000, "--schedule", a.schedule.len(), "at most 1000 instants")?;
+        require(
+            a.schedule.len() <= 1000,
+            "--schedule",
+            a.schedule.len(),
+            "at most 1000 instants",
+        )?;
         Form::Instants(a.schedule.clone())
     } else if !a.ha.is_empty() || macro_ {
         let tau = if a.ha.is_empty() {
             [0.002, 0.010, 0.001]
         } else {
-            require(a.ha.len() == 3, "--ha", fmt_list(&a.ha), "three values τp,τs,τd (s)")?;
+            require(
+                a.ha.len() == 3,
+                "--ha",
+                fmt_list(&a.ha),
+                "three values τp,τs,τd (s)",
+            )?;
             [a.ha[0], a.ha[1], a.ha[2]]
         };
         check_ha(tau, a.fd_hz, "--ha")?;
@@ -187,7 +197,12 @@ fn plan(a: &BoundsArgs) -> Result<Plan> {
         s.resize(n_params, 0.0);
         s
     };
-    let shifted: Vec<f64> = form.params().iter().zip(&shift).map(|(p, d)| p + d).collect();
+    let shifted: Vec<f64> = form
+        .params()
+        .iter()
+        .zip(&shift)
+        .map(|(p, d)| p + d)
+        .collect();
     match &form {
         Form::Ha { fd, .. } => check_ha([shifted[0], shifted[1], shifted[2]], *fd, "--shift")?,
         Form::Instants(_) => require(
@@ -222,7 +237,11 @@ fn plan(a: &BoundsArgs) -> Result<Plan> {
         bail!("--samples: none of the default sample times is on the grid; give --samples");
     }
     Ok(Plan {
-        initial_on: a.initial.map_or(matches!(form, Form::Ha { .. }) || macro_, |l| l == Level::On),
+        initial_on: a
+            .initial
+            .map_or(matches!(form, Form::Ha { .. }) || macro_, |l| {
+                l == Level::On
+            }),
         form,
         t_end,
         step,
@@ -237,12 +256,18 @@ fn check_ha(tau: [f64; 3], fd: f64, flag: &str) -> Result<()> {
         tp <= ts && td > 0.0 && td < 1.0 / fd,
         flag,
         fmt_list(&tau),
-        &format!("τp <= τs and 0 < τd < 1/f_d = {:.6} s (else (3.20) is no on-off pattern)", 1.0 / fd),
+        &format!(
+            "τp <= τs and 0 < τd < 1/f_d = {:.6} s (else (3.20) is no on-off pattern)",
+            1.0 / fd
+        ),
     )
 }
 
 fn fmt_list(v: &[f64]) -> String {
-    v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(",")
+    v.iter()
+        .map(|x| format!("{x}"))
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 /// Everything the table, the JSON and the plot need.
@@ -278,7 +303,10 @@ fn compute(p: &Plan, preset: Preset, solver: Solver) -> Result<Computed> {
     };
     let traj = an.trajectory(&sk)?;
     let traj1 = an.trajectory(&sk1)?;
-    let (d, d1) = (an.error_bound(&traj, solver), an.error_bound(&traj1, solver));
+    let (d, d1) = (
+        an.error_bound(&traj, solver),
+        an.error_bound(&traj1, solver),
+    );
     let cb = an.change_bound(&sk, &traj, &sk1, &traj1, &d1)?;
     let c: Vec<f64> = an.model().model.c.iter().copied().collect();
     let nodes = 0..grid.len;
@@ -295,7 +323,11 @@ fn compute(p: &Plan, preset: Preset, solver: Solver) -> Result<Computed> {
         delta_state: nodes.map(|j| d.at(j).to_vec()).collect(),
         instants: sk.instants_s.clone(),
         instants1: sk1.instants_s.clone(),
-        dt_switch: cb.dt_at_switches.iter().map(|v| an.output_bound(v)).collect(),
+        dt_switch: cb
+            .dt_at_switches
+            .iter()
+            .map(|v| an.output_bound(v))
+            .collect(),
         rows: Vec::new(),
         iterations: d.iterations,
     };
@@ -362,7 +394,10 @@ pub fn run(a: &BoundsArgs) -> Result<()> {
         "bounds",
     )?;
     let dir = staged.commit()?;
-    say(&format!("wrote {}/{{bounds.json,bounds.png,bounds.svg}}\n", dir.display()));
+    say(&format!(
+        "wrote {}/{{bounds.json,bounds.png,bounds.svg}}\n",
+        dir.display()
+    ));
     Ok(())
 }
 
@@ -410,11 +445,10 @@ fn report(p: &Plan, preset: Preset, solver: SolverKind, r: &Computed, unit: &str
         },
         r.iterations
     );
-    let (jmax, cmax) = r
-        .cd
-        .iter()
-        .enumerate()
-        .fold((0, 0.0), |b, (j, v)| if *v > b.1 { (j, *v) } else { b });
+    let (jmax, cmax) =
+        r.cd.iter()
+            .enumerate()
+            .fold((0, 0.0), |b, (j, v)| if *v > b.1 { (j, *v) } else { b });
     let _ = writeln!(
         s,
         "  largest |C|Δ(t) = {cmax:.4} ({unit}) at t = {} ms",
@@ -423,7 +457,11 @@ fn report(p: &Plan, preset: Preset, solver: SolverKind, r: &Computed, unit: &str
     let _ = writeln!(
         s,
         "Change of schedule: parameters shifted by ({}) ms; (3.27) at the samples:",
-        p.shift.iter().map(|v| format!("{:+.3}", v * 1e3)).collect::<Vec<_>>().join(", ")
+        p.shift
+            .iter()
+            .map(|v| format!("{:+.3}", v * 1e3))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let _ = writeln!(
         s,
@@ -441,7 +479,11 @@ fn report(p: &Plan, preset: Preset, solver: SolverKind, r: &Computed, unit: &str
             g("dz"),
             g("c_delta_dt"),
             g("c_delta_ic"),
-            if row["sure_direction"].as_bool() == Some(true) { "yes" } else { "no" }
+            if row["sure_direction"].as_bool() == Some(true) {
+                "yes"
+            } else {
+                "no"
+            }
         );
     }
     match preset {
@@ -492,8 +534,16 @@ impl Figure for BoundsFig<'_> {
         let (top, bottom) = root.split_vertically(440);
         let t_ms: Vec<f64> = r.t.iter().map(|t| t * 1e3).collect();
         let x_max = *t_ms.last().unwrap_or(&1.0);
-        let lo = r.y.iter().zip(&r.cd).map(|(y, c)| y - c).fold(f64::INFINITY, f64::min);
-        let hi = r.y.iter().zip(&r.cd).map(|(y, c)| y + c).fold(f64::NEG_INFINITY, f64::max);
+        let lo =
+            r.y.iter()
+                .zip(&r.cd)
+                .map(|(y, c)| y - c)
+                .fold(f64::INFINITY, f64::min);
+        let hi =
+            r.y.iter()
+                .zip(&r.cd)
+                .map(|(y, c)| y + c)
+                .fold(f64::NEG_INFINITY, f64::max);
         let pad = 0.05 * (hi - lo).max(1e-9);
         let mut ch = ChartBuilder::on(&top)
             .caption(&self.title, ("sans-serif", 20))
@@ -524,7 +574,9 @@ impl Figure for BoundsFig<'_> {
         ch.draw_series(std::iter::once(Polygon::new(band, blue.mix(0.2).filled())))
             .map_err(pe)?
             .label("nominal ± |C|Δ(t)")
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], blue.mix(0.2).filled()));
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 14, y + 5)], blue.mix(0.2).filled())
+            });
         let violet = RGBColor(0x94, 0x67, 0xbd);
         ch.draw_series(
             r.instants
@@ -557,13 +609,18 @@ impl Figure for BoundsFig<'_> {
             .draw()
             .map_err(pe)?;
         // Lower panel: the bounds themselves.
-        let bmax = r
-            .cd
-            .iter()
-            .chain(r.ic.iter().filter(|v| v.is_finite()))
-            .chain(r.rows.iter().filter_map(|row| row["c_delta_dt"].as_f64()).collect::<Vec<_>>().iter())
-            .copied()
-            .fold(1e-12, f64::max);
+        let bmax =
+            r.cd.iter()
+                .chain(r.ic.iter().filter(|v| v.is_finite()))
+                .chain(
+                    r.rows
+                        .iter()
+                        .filter_map(|row| row["c_delta_dt"].as_f64())
+                        .collect::<Vec<_>>()
+                        .iter(),
+                )
+                .copied()
+                .fold(1e-12, f64::max);
         let mut cb = ChartBuilder::on(&bottom)
             .margin(12)
             .x_label_area_size(35)

@@ -10,7 +10,7 @@ use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 
-use super::args::{say, Comparison, f4, finite, gain, positive_s, require, table};
+use super::args::{Comparison, f4, finite, gain, positive_s, require, say, table};
 use super::out::Staged;
 use super::plot::{Area, Figure, columns, pe, pick, swatches, write_both};
 
@@ -106,7 +106,11 @@ fn plan(a: &HaRegionArgs) -> Result<(HaConfig, HaLaw)> {
         [p, s, d] => [*p as usize, *s as usize, *d as usize],
         _ => bail!(
             "--grid {}: allowed one number or three (NP,NS,ND), each 1..=64",
-            a.grid.iter().map(u32::to_string).collect::<Vec<_>>().join(",")
+            a.grid
+                .iter()
+                .map(u32::to_string)
+                .collect::<Vec<_>>()
+                .join(",")
         ),
     };
     let mut cfg = config(grid, a.threads as usize);
@@ -122,7 +126,9 @@ fn plan(a: &HaRegionArgs) -> Result<(HaConfig, HaLaw)> {
     }
     if !a.shift_fractions.is_empty() {
         require(
-            a.shift_fractions.iter().all(|f| *f != 0.0 && f.abs() <= 1.0)
+            a.shift_fractions
+                .iter()
+                .all(|f| *f != 0.0 && f.abs() <= 1.0)
                 && a.shift_fractions.len() <= 16,
             "--shift-fractions",
             list(&a.shift_fractions),
@@ -141,7 +147,10 @@ fn plan(a: &HaRegionArgs) -> Result<(HaConfig, HaLaw)> {
             gamma_s: *s,
             gamma_d_over_fd: *d,
         },
-        g => bail!("--gains {}: allowed three values γp,γs,γd/f_d >= 0", list(g)),
+        g => bail!(
+            "--gains {}: allowed three values γp,γs,γd/f_d >= 0",
+            list(g)
+        ),
     };
     Ok((cfg, law))
 }
@@ -388,11 +397,7 @@ impl Figure for RegionMap<'_> {
                     let n = base + j * nd + k;
                     self.closed.members[n].then(|| {
                         let p = &self.region.points[n];
-                        Circle::new(
-                            (p.tau_s[1] * 1e3, p.tau_s[2] * 1e3),
-                            4,
-                            RED.stroke_width(2),
-                        )
+                        Circle::new((p.tau_s[1] * 1e3, p.tau_s[2] * 1e3), 4, RED.stroke_width(2))
                     })
                 })
             }))

@@ -16,7 +16,9 @@ use anyhow::Result;
 use clap::Subcommand;
 
 pub use args::say;
-pub use ha_region::{HaRegionArgs, analyze as analyze_ha_region, config as ha_config, fig_3_6_grid, write_map};
+pub use ha_region::{
+    HaRegionArgs, analyze as analyze_ha_region, config as ha_config, fig_3_6_grid, write_map,
+};
 
 #[derive(Debug, Subcommand)]
 pub enum AnalyzeCmd {

@@ -21,7 +21,10 @@ pub struct Staged {
 impl Staged {
     pub fn new(out: &Path) -> Result<Self> {
         if out.exists() && !out.is_dir() {
-            bail!("--out {}: allowed a directory (this is a file)", out.display());
+            bail!(
+                "--out {}: allowed a directory (this is a file)",
+                out.display()
+            );
         }
         let name = out
             .file_name()

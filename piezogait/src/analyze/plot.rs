@@ -48,7 +48,11 @@ pub fn ramp(v: f64) -> RGBColor {
         (0.75, [94.0, 201.0, 98.0]),
         (1.0, [253.0, 231.0, 37.0]),
     ];
-    let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+    let v = if v.is_finite() {
+        v.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let k = STOPS
         .windows(2)
         .position(|w| v <= w[1].0)
@@ -72,10 +76,17 @@ where
     for (label, color) in items {
         area.draw(&Rectangle::new([(x, y), (x + 16, y + 16)], color.filled()))
             .map_err(pe)?;
-        area.draw(&Rectangle::new([(x, y), (x + 16, y + 16)], BLACK.stroke_width(1)))
-            .map_err(pe)?;
-        area.draw(&Text::new(label.clone(), (x + 22, y + 1), ("sans-serif", 15)))
-            .map_err(pe)?;
+        area.draw(&Rectangle::new(
+            [(x, y), (x + 16, y + 16)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(pe)?;
+        area.draw(&Text::new(
+            label.clone(),
+            (x + 22, y + 1),
+            ("sans-serif", 15),
+        ))
+        .map_err(pe)?;
         x += 30 + 8 * label.chars().count() as i32;
     }
     Ok(())
@@ -95,5 +106,7 @@ pub fn pick(len: usize, n: usize) -> Vec<usize> {
 
 /// Columns of a grid of `n` small panels: about square, at most 5 wide.
 pub fn columns(n: usize) -> usize {
-    ((n as f64).sqrt().ceil() as usize).clamp(1, 5).max(n.min(3))
+    ((n as f64).sqrt().ceil() as usize)
+        .clamp(1, 5)
+        .max(n.min(3))
 }

@@ -13,7 +13,7 @@ use anyhow::Result;
 use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 
-use super::args::{say, Comparison, Level, f3, on_grid, positive_s, require, table};
+use super::args::{Comparison, Level, f3, on_grid, positive_s, require, say, table};
 use super::out::Staged;
 use super::plot::{Area, Figure, pe, ramp, write_both};
 
@@ -240,7 +240,11 @@ pub fn run(a: &SaaMinimaArgs) -> Result<()> {
     write_both(&Outputs { r: &r }, &mut staged, "saa-minima-outputs")?;
     files.extend(["saa-minima-outputs.png", "saa-minima-outputs.svg"]);
     let dir = staged.commit()?;
-    say(&format!("wrote {}/{{{}}}\n", dir.display(), files.join(",")));
+    say(&format!(
+        "wrote {}/{{{}}}\n",
+        dir.display(),
+        files.join(",")
+    ));
     Ok(())
 }
 
@@ -291,7 +295,10 @@ fn report(r: &SaaMinima, a: &SaaMinimaArgs, secs: f64, rows: &[Comparison]) -> S
             .join(", ")
     );
     let boxes = [
-        ("largest box free of possible stationary points", &s.initial_box),
+        (
+            "largest box free of possible stationary points",
+            &s.initial_box,
+        ),
         ("largest sign-certain (monotone) box", &s.monotone_box),
     ];
     for (what, b) in boxes {
@@ -327,7 +334,10 @@ fn report(r: &SaaMinima, a: &SaaMinimaArgs, secs: f64, rows: &[Comparison]) -> S
         );
     }
     for (what, p) in [
-        ("dissertation's initial guess 0.7, 1.1, 1.7 ms", &s.at_initial_guess),
+        (
+            "dissertation's initial guess 0.7, 1.1, 1.7 ms",
+            &s.at_initial_guess,
+        ),
         ("reported optimum 0.5, 0.89, 1.27 ms", &s.at_optimum),
     ] {
         if let Some(p) = p {
@@ -357,11 +367,8 @@ impl<'a> Slice<'a> {
             return None;
         }
         let ax = &r.config.axes_s[0];
-        let i = (0..ax.len()).min_by(|&a, &b| {
-            (ax[a] - 0.5e-3)
-                .abs()
-                .total_cmp(&(ax[b] - 0.5e-3).abs())
-        })?;
+        let i = (0..ax.len())
+            .min_by(|&a, &b| (ax[a] - 0.5e-3).abs().total_cmp(&(ax[b] - 0.5e-3).abs()))?;
         let axis_ms: Vec<f64> = r.config.axes_s[1].iter().map(|t| t * 1e3).collect();
         Some(Self {
             pts: r.points.iter().filter(|p| p.index[0] == i).collect(),
@@ -386,16 +393,24 @@ impl Figure for Slice<'_> {
         DB::ErrorType: 'static,
     {
         let (main, bar) = root.split_horizontally(790);
-        let (lo, hi) = self.pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.sensitivity.y_f_nominal), b.max(p.sensitivity.y_f_nominal))
-        });
+        let (lo, hi) = self
+            .pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (
+                    a.min(p.sensitivity.y_f_nominal),
+                    b.max(p.sensitivity.y_f_nominal),
+                )
+            });
         let span = (hi - lo).max(1e-9);
         let h = self.step_ms / 2.0;
         let span_of = |q: usize| {
-            self.pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-                let t = p.sensitivity.tau_s[q] * 1e3;
-                (a.min(t), b.max(t))
-            })
+            self.pts
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                    let t = p.sensitivity.tau_s[q] * 1e3;
+                    (a.min(t), b.max(t))
+                })
         };
         let ((x0, x1), (y0, y1)) = (span_of(1), span_of(2));
         let mut ch = ChartBuilder::on(&main)
@@ -520,26 +535,44 @@ impl Figure for Outputs<'_> {
             )))
             .map_err(pe)?
             .label(format!("model: free y_f {:.3}–{:.3} rad", f.lo, f.hi))
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], green.mix(0.3).filled()));
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 14, y + 5)], green.mix(0.3).filled())
+            });
         }
         let d = s.dissertation.free_output_rad;
         for (k, v) in [d.lo, d.hi].into_iter().enumerate() {
             let series = ch
-                .draw_series(LineSeries::new([(x.start, v), (x.end, v)], BLACK.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    [(x.start, v), (x.end, v)],
+                    BLACK.stroke_width(2),
+                ))
                 .map_err(pe)?;
             if k == 0 {
                 series
-                    .label(format!("dissertation: free y_f {:.2}–{:.2} rad", d.lo, d.hi))
-                    .legend(|(x, y)| PathElement::new([(x, y), (x + 14, y)], BLACK.stroke_width(2)));
+                    .label(format!(
+                        "dissertation: free y_f {:.2}–{:.2} rad",
+                        d.lo, d.hi
+                    ))
+                    .legend(|(x, y)| {
+                        PathElement::new([(x, y), (x + 14, y)], BLACK.stroke_width(2))
+                    });
             }
         }
         let red = RGBColor(0xd6, 0x27, 0x28);
-        let stat: Vec<&GridPoint> = self.r.points.iter().filter(|p| p.possibly_stationary()).collect();
+        let stat: Vec<&GridPoint> = self
+            .r
+            .points
+            .iter()
+            .filter(|p| p.possibly_stationary())
+            .collect();
         // Points sharing τ1 are spread a little so their ranges stay apart.
         let dx = 0.3 * (ax.get(1).unwrap_or(&ax[0]) - ax[0]) * 1e3;
         ch.draw_series(stat.iter().enumerate().map(|(n, p)| {
             let t = p.sensitivity.tau_s[0] * 1e3 + dx * (((n % 7) as f64) / 6.0 - 0.5);
-            PathElement::new([(t, p.sensitivity.y_f.lo), (t, p.sensitivity.y_f.hi)], red.mix(0.6))
+            PathElement::new(
+                [(t, p.sensitivity.y_f.lo), (t, p.sensitivity.y_f.hi)],
+                red.mix(0.6),
+            )
         }))
         .map_err(pe)?
         .label("y_f range of a possible stationary point")
