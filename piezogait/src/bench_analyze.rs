@@ -21,13 +21,13 @@ use crate::analyze::{analyze_ha_region, fig_3_6_grid, ha_config, out::Staged, sa
 #[derive(Debug, Args)]
 pub struct AnalyzeBenchArgs {
     /// Interior grid points NP,NS,ND (default 17,17,14: our reading of Figure 3.6).
-    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u32).range(1..=64))]
+    #[arg(value_name = "NP,NS,ND", long, value_delimiter = ',', value_parser = clap::value_parser!(u32).range(1..=64))]
     grid: Vec<u32>,
     /// Worker threads.
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=64))]
+    #[arg(value_name = "N", long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=64))]
     threads: u32,
     /// Where to write the JSON report.
-    #[arg(long, default_value = "out/bench-analyze.json")]
+    #[arg(value_name = "FILE", long, default_value = "out/bench-analyze.json")]
     out: PathBuf,
 }
 

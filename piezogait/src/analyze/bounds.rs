@@ -57,35 +57,35 @@ pub struct BoundsArgs {
     #[arg(long, value_enum)]
     preset: Preset,
     /// Switching instants τ1,τ2,… (s, nondecreasing); the input toggles at each.
-    #[arg(long, value_delimiter = ',', value_parser = non_negative_s, conflicts_with = "ha")]
+    #[arg(value_name = "T1,T2,..", long, value_delimiter = ',', value_parser = non_negative_s, conflicts_with = "ha")]
     schedule: Vec<f64>,
     /// The HA schedule (3.20) from τp,τs,τd (s): on to τp, off to τs, then on for τd at the
     /// start of every period 1/f_d, to --t-end.
-    #[arg(long, value_delimiter = ',', value_parser = non_negative_s)]
+    #[arg(value_name = "TP,TS,TD", long, value_delimiter = ',', value_parser = non_negative_s)]
     ha: Vec<f64>,
     /// Drive frequency f_d of (3.20) (Hz), for the HA schedule.
-    #[arg(long, default_value_t = 150.0, value_parser = positive_s)]
+    #[arg(value_name = "HZ", long, default_value_t = 150.0, value_parser = positive_s)]
     fd_hz: f64,
     /// Input level on [0, τ1) (default: on for HA, off for SAA; on for macro-testbed).
     #[arg(long, value_enum)]
     initial: Option<Level>,
     /// End of the analysed interval (s).
-    #[arg(long, value_parser = positive_s)]
+    #[arg(value_name = "S", long, value_parser = positive_s)]
     t_end: Option<f64>,
     /// Grid step of the bounds (s); samples must be multiples of it.
-    #[arg(long, value_parser = positive_s)]
+    #[arg(value_name = "S", long, value_parser = positive_s)]
     step: Option<f64>,
     /// Changes of the schedule parameters from iteration k to k+1 (s, comma-separated).
-    #[arg(long, value_delimiter = ',', value_parser = finite, allow_hyphen_values = true)]
+    #[arg(value_name = "D1,D2,..", long, value_delimiter = ',', value_parser = finite, allow_hyphen_values = true)]
     shift: Vec<f64>,
     /// Measurement times (s, comma-separated, multiples of --step, at most --t-end).
-    #[arg(long, value_delimiter = ',', value_parser = positive_s)]
+    #[arg(value_name = "T1,T2,..", long, value_delimiter = ',', value_parser = positive_s)]
     samples: Vec<f64>,
     /// How (3.25b) is solved.
     #[arg(long, value_enum, default_value = "fixed-point")]
     solver: SolverKind,
     /// Output directory (default out/analyze-bounds).
-    #[arg(long)]
+    #[arg(value_name = "DIR", long)]
     out: Option<PathBuf>,
 }
 

@@ -40,7 +40,7 @@ across, τd up, each cell coloured by the rows of (3.28) that hold there, closed
 circled.\n\nExamples:\n  piezogait analyze ha-region --preset macro-testbed\n  piezogait \
 analyze ha-region --preset macro-testbed --grid 17,17,14\n  piezogait analyze ha-region \
 --preset macro-testbed --r 0.3 --gains 0.005,0.0007,0.003\n  piezogait analyze ha-region \
---preset macro-testbed --shift-max 0.0001,0.00001,0.0001 --shift-fractions -1,1";
+--preset macro-testbed --shift-fractions -1,1";
 
 /// The HA analysis is parameterised for the macro-testbed's sampling (§3.3.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -55,29 +55,29 @@ pub struct HaRegionArgs {
     #[arg(long, value_enum)]
     pub preset: HaPreset,
     /// Interior grid points per axis: N (all axes) or NP,NS,ND, each 1..=64.
-    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u32).range(1..=64))]
+    #[arg(value_name = "N|NP,NS,ND", long, value_delimiter = ',', value_parser = clap::value_parser!(u32).range(1..=64))]
     pub grid: Vec<u32>,
     /// δτ_max for τp,τs,τd (s). Default 0.0001,0.00001,0.0001 (§3.3.3).
-    #[arg(long, value_delimiter = ',', value_parser = positive_s)]
+    #[arg(value_name = "DP,DS,DD", long, value_delimiter = ',', value_parser = positive_s)]
     pub shift_max: Vec<f64>,
     /// Shifts tested, as fractions of δτ_max: non-zero, in [-1, 1]. Default -1,-0.5,0.5,1.
-    #[arg(long, value_delimiter = ',', value_parser = finite, allow_hyphen_values = true)]
+    #[arg(value_name = "F1,F2,..", long, value_delimiter = ',', value_parser = finite, allow_hyphen_values = true)]
     pub shift_fractions: Vec<f64>,
     /// Grid nodes of the bounds per sample period (grid step Ts/N).
-    #[arg(long, default_value_t = 83, value_parser = clap::value_parser!(u32).range(8..=400))]
+    #[arg(value_name = "N", long, default_value_t = 83, value_parser = clap::value_parser!(u32).range(8..=400))]
     pub steps_per_sample: u32,
     /// Reference r of the closed-set test (3.29) (output units).
-    #[arg(long, default_value_t = 0.5, value_parser = finite, allow_hyphen_values = true)]
+    #[arg(value_name = "R", long, default_value_t = 0.5, value_parser = finite, allow_hyphen_values = true)]
     pub r: f64,
     /// Gains γp,γs,γd/f_d of (3.18) for (3.29) (s per unit error). Default §3.3.4's
     /// 0.009,0.008,0.008.
-    #[arg(long, value_delimiter = ',', value_parser = gain)]
+    #[arg(value_name = "GP,GS,GD", long, value_delimiter = ',', value_parser = gain)]
     pub gains: Vec<f64>,
     /// Worker threads.
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=64))]
+    #[arg(value_name = "N", long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub threads: u32,
     /// Output directory (default out/analyze-ha-region).
-    #[arg(long)]
+    #[arg(value_name = "DIR", long)]
     pub out: Option<PathBuf>,
 }
 

@@ -75,16 +75,16 @@ pub struct SaaMinimaArgs {
     #[arg(long, value_enum)]
     preset: SaaPreset,
     /// Measurement time t_f (s).
-    #[arg(long, default_value_t = 2e-3, value_parser = positive_s)]
+    #[arg(value_name = "S", long, default_value_t = 2e-3, value_parser = positive_s)]
     t_f: f64,
     /// Grid step of the bounds (s); t_f and --tau-step must be multiples of it.
-    #[arg(long, default_value_t = 10e-6, value_parser = positive_s)]
+    #[arg(value_name = "S", long, default_value_t = 10e-6, value_parser = positive_s)]
     step: f64,
     /// Spacing of the switching-time axes (s); each runs from it to t_f minus it.
-    #[arg(long, default_value_t = 50e-6, value_parser = positive_s)]
+    #[arg(value_name = "S", long, default_value_t = 50e-6, value_parser = positive_s)]
     tau_step: f64,
     /// Number of switching instants Q.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=4))]
+    #[arg(value_name = "Q", long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=4))]
     instants: u32,
     /// Input level on [0, τ_1): off for (3.40).
     #[arg(long, value_enum, default_value = "off")]
@@ -96,10 +96,10 @@ pub struct SaaMinimaArgs {
     #[arg(long, value_enum, default_value = "printed")]
     form: Form,
     /// Worker threads.
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=64))]
+    #[arg(value_name = "N", long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=64))]
     threads: u32,
     /// Output directory (default out/analyze-saa-minima).
-    #[arg(long)]
+    #[arg(value_name = "DIR", long)]
     out: Option<PathBuf>,
 }
 
