@@ -76,10 +76,10 @@ analysis {analysis_s:.2} s ({:.1} ms per point), drawing {draw_s:.2} s; total {:
         }
     ));
     say(&format!(
-        "  τ* {} points, closed set {} points; load average before {:?} on {} cores\n",
+        "  τ* {} points, closed set {} points; 1-minute load average before {} on {} cores\n",
         region.region_count,
         closed.count,
-        load_before,
+        load_before.map_or("unknown".to_owned(), |l| format!("{l:.2}")),
         std::thread::available_parallelism().map_or(0, |n| n.get())
     ));
     let report = serde_json::json!({
