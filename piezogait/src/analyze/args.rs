@@ -96,7 +96,9 @@ pub struct Comparison {
     /// More than 5% apart (each end of an interval against the dissertation's value), or the
     /// model has no figure.
     pub differs: bool,
+    #[serde(skip)]
     model_text: String,
+    #[serde(skip)]
     dissertation_text: String,
 }
 

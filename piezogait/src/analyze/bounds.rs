@@ -126,15 +126,19 @@ impl Form {
         }
     }
 
+    /// Instants up to `t_end` (HA: at most `MAX_INSTANTS + 1`, so a too fine drive shows).
     fn count(&self, t_end: f64) -> usize {
         match self {
-            Form::Ha { tau, fd } => (0..)
-                .take_while(|&n| ha_instants(*tau, *fd, n + 1)[n] <= t_end)
+            Form::Ha { tau, fd } => ha_instants(*tau, *fd, MAX_INSTANTS + 1)
+                .iter()
+                .take_while(|t| **t <= t_end)
                 .count(),
             Form::Instants(v) => v.len(),
         }
     }
 }
+
+const MAX_INSTANTS: usize = 10_000;
 
 fn plan(a: &BoundsArgs) -> Result<Plan> {
     let macro_ = a.preset == Preset::MacroTestbed;
@@ -176,7 +180,14 @@ fn plan(a: &BoundsArgs) -> Result<Plan> {
             [a.ha[0], a.ha[1], a.ha[2]]
         };
         check_ha(tau, a.fd_hz, "--ha")?;
-        Form::Ha { tau, fd: a.fd_hz }
+        let form = Form::Ha { tau, fd: a.fd_hz };
+        require(
+            form.count(t_end) <= MAX_INSTANTS,
+            "--fd-hz",
+            a.fd_hz,
+            "a drive with at most 10000 switching instants before --t-end",
+        )?;
+        form
     } else {
         Form::Instants(vec![0.5e-3, 0.89e-3, 1.27e-3])
     };
