@@ -1,10 +1,11 @@
 //! `piezogait`: run co-simulations of piezoelectric micro-robot joints under low-power on-off
 //! control, as real processes over iceoryx2 in deterministic lockstep.
 
+mod analyze;
 mod bench;
+mod bench_analyze;
 mod bench_robot;
 mod compare;
-mod energy_plan;
 mod inject;
 mod inproc;
 mod iterations;
@@ -14,7 +15,6 @@ mod plot;
 mod probe;
 mod procs;
 mod progress;
-mod rate_report;
 mod reconverge;
 mod robot_plots;
 mod scenario;
@@ -98,15 +98,13 @@ fails."
     Sweep(sweep::SweepArgs),
     /// Print the noise-free output of a joint preset under an on-off schedule, as JSON.
     Probe(probe::ProbeArgs),
+    /// Offline analyses of the controllers: error bounds, HA region, SAA local minima,
+    /// convergence rate (Chapter 4) and energy planning.
+    #[command(subcommand)]
+    Analyze(analyze::AnalyzeCmd),
     /// Benchmarks (reported, never asserted in tests).
     #[command(subcommand)]
     Bench(bench::BenchCmd),
-    /// (temporary) Energy planning.
-    #[command(hide = true)]
-    AnalyzeEnergy(energy_plan::EnergyArgs),
-    /// (temporary) Rate.
-    #[command(hide = true)]
-    AnalyzeRate(rate_report::RateArgs),
     /// List the shipped scenarios.
     Scenarios,
     /// Check a scenario (and overrides) without running it.
@@ -170,9 +168,8 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         Cmd::Inject(args) => inject::inject(&args),
         Cmd::Replay(args) => inject::replay(&args),
         Cmd::Compare(args) => compare::compare(&args),
+        Cmd::Analyze(a) => analyze::run(&a),
         Cmd::Bench(b) => bench::run(&b),
-        Cmd::AnalyzeEnergy(a) => energy_plan::run(&a),
-        Cmd::AnalyzeRate(a) => rate_report::run(&a),
         Cmd::Scenarios => {
             for (name, text) in shipped::ALL {
                 let s = scenario::Scenario::from_str(text, name, name, &[])?;

@@ -15,7 +15,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::Serialize;
 
-use crate::energy_plan::Planned;
+use super::energy::Planned;
 use crate::plot::{Chart, Series, write_both};
 
 #[derive(Debug, Args)]
