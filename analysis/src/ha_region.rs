@@ -15,8 +15,6 @@
 //! - The γs denominator of (3.34) is read as |(z_s − z_p)^{k+1} − (z_s − z_p)^k| + CΔ(t2) +
 //!   CΔ(t1), the change of the error the τs law feeds back.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use plant_proc::joint::JointPreset;
 use serde::Serialize;
 
@@ -494,29 +492,5 @@ fn run_points(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Vec<HaPoint> {
-    let total = taus.len();
-    let (next, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let mut parts: Vec<(usize, HaPoint)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads.min(total.max(1)))
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut out = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, Ordering::Relaxed);
-                        if i >= total {
-                            break out;
-                        }
-                        out.push((i, ctx.point(taus[i])));
-                        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-                    }
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().expect("analysis worker panicked"))
-            .collect()
-    });
-    parts.sort_by_key(|(i, _)| *i);
-    parts.into_iter().map(|(_, p)| p).collect()
+    crate::par::map_in_order(taus, threads, progress, |t| ctx.point(*t))
 }

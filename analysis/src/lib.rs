@@ -24,6 +24,7 @@ mod error;
 pub mod grid;
 pub mod ha_closed;
 pub mod ha_region;
+mod par;
 pub mod saa_minima;
 mod volterra;
 

@@ -39,13 +39,19 @@ const COLORS: [RGBColor; 12] = [
 pub fn write_both(dir: &Path, stem: &str, chart: &Chart, series: &[Series]) -> Result<()> {
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
+    write_pair(&png, &svg, chart, series)
+}
+
+/// Writes the chart to a PNG and an SVG file.
+pub fn write_pair(png: &Path, svg: &Path, chart: &Chart, series: &[Series]) -> Result<()> {
+    let size = (960, 560);
     draw(
-        BitMapBackend::new(&png, (960, 560)).into_drawing_area(),
+        BitMapBackend::new(png, size).into_drawing_area(),
         chart,
         series,
     )?;
     draw(
-        SVGBackend::new(&svg, (960, 560)).into_drawing_area(),
+        SVGBackend::new(svg, size).into_drawing_area(),
         chart,
         series,
     )

@@ -1,7 +1,5 @@
 //! The grid scan over τ: ∂y_f/∂τ_q ranges at every ordered grid point, on both cores.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use serde::Serialize;
 
 use super::linalg::Interval;
@@ -262,32 +260,9 @@ fn run_parallel(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<PointSensitivity>, AnalysisError> {
-    let total = work.len();
-    let (next, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let mut parts: Vec<(usize, Result<PointSensitivity, AnalysisError>)> =
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..threads.min(total.max(1)))
-                .map(|_| {
-                    scope.spawn(|| {
-                        let mut out = Vec::new();
-                        loop {
-                            let i = next.fetch_add(1, Ordering::Relaxed);
-                            if i >= total {
-                                break out;
-                            }
-                            out.push((i, an.at_nodes(&work[i].1)));
-                            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-                        }
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .flat_map(|h| h.join().expect("saa-minima worker panicked"))
-                .collect()
-        });
-    parts.sort_by_key(|(i, _)| *i);
-    parts.into_iter().map(|(_, r)| r).collect()
+    crate::par::map_in_order(work, threads, progress, |w| an.at_nodes(&w.1))
+        .into_iter()
+        .collect()
 }
 
 /// A certain sign next to the opposite certain sign means a zero lies between: mark both.

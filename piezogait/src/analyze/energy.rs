@@ -18,7 +18,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 
-use crate::plot::{Chart, Series, write_both};
+use crate::plot::{Chart, Series, write_pair};
 use crate::scenario::Scenario;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
@@ -481,20 +481,14 @@ fn report(a: &EnergyArgs, name: &str, tol: f64, settings: Vec<Setting>) -> serde
 }
 
 fn write(out: &Path, report: &serde_json::Value) -> Result<()> {
-    let staging = out.with_extension("partial");
-    let _ = std::fs::remove_dir_all(&staging);
-    std::fs::create_dir_all(&staging).with_context(|| format!("creating {staging:?}"))?;
-    std::fs::write(
-        staging.join("energy.json"),
-        serde_json::to_vec_pretty(report)?,
-    )?;
-    plots(&staging, report)?;
-    let _ = std::fs::remove_dir_all(out);
-    std::fs::rename(&staging, out).with_context(|| format!("moving results to {out:?}"))?;
+    let mut staged = super::out::Staged::new(out)?;
+    staged.write("energy.json", &serde_json::to_vec_pretty(report)?)?;
+    plots(&mut staged, report)?;
+    staged.commit()?;
     Ok(())
 }
 
-fn plots(dir: &Path, r: &serde_json::Value) -> Result<()> {
+fn plots(staged: &mut super::out::Staged, r: &serde_json::Value) -> Result<()> {
     let settings = r["settings"].as_array().cloned().unwrap_or_default();
     let ha = r["controller"] == "ha";
     let x_desc = if ha {
@@ -532,7 +526,8 @@ fn plots(dir: &Path, r: &serde_json::Value) -> Result<()> {
         y_desc: "µJ (log)",
         log_y: true,
     };
-    write_both(dir, "energy", &chart, &series)?;
+    let (png, svg) = (staged.path("energy.png"), staged.path("energy.svg"));
+    write_pair(&png, &svg, &chart, &series)?;
     let evolution: Vec<Series> = settings
         .iter()
         .map(|s| Series {
@@ -555,7 +550,9 @@ fn plots(dir: &Path, r: &serde_json::Value) -> Result<()> {
         y_desc: "µJ",
         log_y: false,
     };
-    write_both(dir, "energy-evolution", &chart, &evolution)
+    let png = staged.path("energy-evolution.png");
+    let svg = staged.path("energy-evolution.svg");
+    write_pair(&png, &svg, &chart, &evolution)
 }
 
 fn print_table(r: &serde_json::Value) {

@@ -16,7 +16,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::energy::Planned;
-use crate::plot::{Chart, Series, write_both};
+use crate::plot::{Chart, Series, write_pair};
 
 #[derive(Debug, Args)]
 #[command(
@@ -218,13 +218,8 @@ fn saa_cosim(
 }
 
 fn write(out: &Path, report: &serde_json::Value, points: &[Point]) -> Result<()> {
-    let staging = out.with_extension("partial");
-    let _ = std::fs::remove_dir_all(&staging);
-    std::fs::create_dir_all(&staging).with_context(|| format!("creating {staging:?}"))?;
-    std::fs::write(
-        staging.join("rate.json"),
-        serde_json::to_vec_pretty(report)?,
-    )?;
+    let mut staged = super::out::Staged::new(out)?;
+    staged.write("rate.json", &serde_json::to_vec_pretty(report)?)?;
     let k = |f: &dyn Fn(&Point) -> Option<f64>| -> Vec<(f64, f64)> {
         points
             .iter()
@@ -258,8 +253,8 @@ fn write(out: &Path, report: &serde_json::Value, points: &[Point]) -> Result<()>
         y_desc: "error (log)",
         log_y: true,
     };
-    write_both(&staging, "rate", &chart, &series)?;
-    let _ = std::fs::remove_dir_all(out);
-    std::fs::rename(&staging, out).with_context(|| format!("moving results to {out:?}"))?;
+    let (png, svg) = (staged.path("rate.png"), staged.path("rate.svg"));
+    write_pair(&png, &svg, &chart, &series)?;
+    staged.commit()?;
     Ok(())
 }
