@@ -32,6 +32,10 @@ pub struct RobotArgs {
     /// Run the co-simulation as threads (`--in-process`) instead of processes.
     #[arg(long)]
     in_process: bool,
+    /// Scenario overrides, e.g. --set plant.robot.solver_substeps=2 (real time at 20 µs,
+    /// joint fidelity 2.9e-4 rad instead of 5e-5).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
     /// Where to write the JSON report.
     #[arg(long, default_value = "out/bench-robot.json")]
     out: PathBuf,
@@ -76,6 +80,7 @@ pub fn run(a: &RobotArgs) -> Result<()> {
         "scenario": a.scenario,
         "sim_s": a.sim_s,
         "mode": if a.in_process { "in-process" } else { "multi-process" },
+        "sets": a.sets,
         "rows": rows,
     });
     std::fs::write(&a.out, serde_json::to_vec_pretty(&report)?)
@@ -85,7 +90,7 @@ pub fn run(a: &RobotArgs) -> Result<()> {
 }
 
 fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
-    let probe = crate::shipped::load(&a.scenario, &[])?;
+    let probe = crate::shipped::load(&a.scenario, &a.sets)?;
     if !probe.plant.is_robot() {
         bail!(
             "--scenario {}: not a robot scenario (plant.model = \"robot\")",
@@ -93,10 +98,11 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         );
     }
     let iterations = (a.sim_s / probe.plant.step_period_s).ceil().max(1.0) as u64;
-    let sets = [
+    let mut sets = a.sets.clone();
+    sets.extend([
         format!("plant.legs={legs}"),
         format!("plant.iterations={iterations}"),
-    ];
+    ]);
     let s = crate::shipped::load(&a.scenario, &sets)?;
     let out = std::env::temp_dir().join(format!("piezogait-bench-robot-{}", std::process::id()));
     let opts = crate::launch::RunOptions {
