@@ -75,15 +75,7 @@ impl AnalysisError {
         hi: f64,
         allowed: &'static str,
     ) -> Result<(), AnalysisError> {
-        if value.is_finite() && value > lo && value <= hi {
-            Ok(())
-        } else {
-            Err(AnalysisError::OutOfRange {
-                name,
-                value,
-                allowed,
-            })
-        }
+        Self::require(value > lo && value <= hi, name, value, allowed)
     }
 
     /// `Err(OutOfRange)` unless `lo ≤ value ≤ hi` (finite).
@@ -94,7 +86,16 @@ impl AnalysisError {
         hi: f64,
         allowed: &'static str,
     ) -> Result<(), AnalysisError> {
-        if value.is_finite() && value >= lo && value <= hi {
+        Self::require(value >= lo && value <= hi, name, value, allowed)
+    }
+
+    fn require(
+        ok: bool,
+        name: &'static str,
+        value: f64,
+        allowed: &'static str,
+    ) -> Result<(), AnalysisError> {
+        if ok && value.is_finite() {
             Ok(())
         } else {
             Err(AnalysisError::OutOfRange {
