@@ -26,6 +26,7 @@ pub const ALL: &[(&str, &str)] = shipped![
     "open-loop-mems",
     "hexapod-tripod-flat",
     "hexapod-tripod-open-loop",
+    "hexapod-ha",
     "hexapod-disturbances",
     "hexapod-rough",
 ];
