@@ -80,6 +80,11 @@ impl RunServices {
     pub fn inject_ack(&self) -> String {
         self.name("inject/ack")
     }
+    /// Rung instead of `inject_ack` when the plant took an injection but refused it (not
+    /// valid for this run: a leg or joint it does not have, another protocol version).
+    pub fn inject_reject(&self) -> String {
+        self.name("inject/reject")
+    }
 }
 
 #[cfg(test)]

@@ -107,17 +107,35 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
     let f = iox::open_stream::<_, ipc_types::Inject>(&node, &name, StreamShape::INJECT)?;
     let tx = iox::IoxSender::new(&f, &name)?;
     let (_ack_f, mut ack) = iox::doorbell(&node, &names.inject_ack())?;
+    let (_reject_f, mut reject) = iox::doorbell(&node, &names.inject_reject())?;
     iox::wait_for_subscribers(&f, &name, 1, Duration::from_secs(5))?;
     let mut out = ipc_types::transport::OutStream::new(name.clone(), Box::new(tx));
     out.send(d.to_inject()).context("sending the injection")?;
     // Stay until the plant took it: the sample lives in this process's shared memory.
-    ipc_types::transport::await_ring(
-        ack.as_mut(),
-        "the plant to take the injection",
-        Duration::from_secs(10),
-    )?;
-    println!("injected {} into run {}", d.kind, a.run);
-    Ok(())
+    let start = std::time::Instant::now();
+    loop {
+        if ack
+            .wait(Duration::from_millis(20))
+            .map_err(anyhow::Error::msg)?
+        {
+            println!("injected {} into run {}", d.kind, a.run);
+            return Ok(());
+        }
+        if reject.wait(Duration::ZERO).map_err(anyhow::Error::msg)? {
+            bail!(
+                "run {} refused the {} injection: not valid for that run (e.g. a leg or joint \
+                 it does not have: see its plant.stderr); nothing was applied",
+                a.run,
+                d.kind
+            );
+        }
+        if start.elapsed() > Duration::from_secs(10) {
+            bail!(
+                "run {}: the plant did not take the injection within 10 s",
+                a.run
+            );
+        }
+    }
 }
 
 #[derive(Debug, Args)]

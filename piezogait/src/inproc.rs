@@ -162,6 +162,7 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
                     // Runtime injection needs the iceoryx2 service of a multi-process run.
                     inject: None,
                     inject_ack: None,
+                    inject_reject: None,
                 };
                 let report = lockstep.run(&mut ports)?;
                 write_truth(dir, &report.truth)?;

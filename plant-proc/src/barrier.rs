@@ -53,6 +53,8 @@ pub struct PlantPorts {
     pub inject: Option<Box<dyn ipc_types::transport::RawReceiver<ipc_types::Inject>>>,
     /// Rung after each injection taken.
     pub inject_ack: Option<Box<dyn Bell>>,
+    /// Rung for an injection the plant refused.
+    pub inject_reject: Option<Box<dyn Bell>>,
 }
 
 /// When iterations happen and how long the run lasts.
@@ -349,22 +351,48 @@ impl<B: PlantBody> Lockstep<B> {
             let _ = rx.connect();
         }
         while let Ok(Some(m)) = rx.try_recv() {
-            if let Some(ack) = ports.inject_ack.as_mut() {
-                let _ = ack.ring();
-            }
-            let legs = self.body.legs();
-            let d = Disturbance::from_inject(&m, t as f64 * 1e-9)
-                .filter(|_| m.header.protocol == ipc_types::PROTOCOL_VERSION)
-                .filter(|d| d.validate(0, legs).is_ok());
-            match d {
-                Some(d) if self.body.disturb(&d).is_ok() => {
-                    self.hasher.u64(t);
-                    self.hasher.f64s(&d.hash_words());
-                    self.truth.disturbance(t, d);
+            let applied = match self.check_injection(&m, t) {
+                Ok(d) => match self.body.disturb(&d) {
+                    Ok(()) => {
+                        self.hasher.u64(t);
+                        self.hasher.f64s(&d.hash_words());
+                        self.truth.disturbance(t, d);
+                        true
+                    }
+                    Err(e) => {
+                        eprintln!("piezogait-plant: refused an injection: {e}");
+                        false
+                    }
+                },
+                Err(e) => {
+                    eprintln!("piezogait-plant: refused an injection: {e}");
+                    false
                 }
-                _ => eprintln!("piezogait-plant: ignored an invalid injection {m:?}"),
+            };
+            let bell = if applied {
+                ports.inject_ack.as_mut()
+            } else {
+                ports.inject_reject.as_mut()
+            };
+            if let Some(b) = bell {
+                let _ = b.ring();
             }
         }
+    }
+
+    /// An injection as a disturbance valid for this run, or why not.
+    fn check_injection(&self, m: &ipc_types::Inject, t: u64) -> Result<Disturbance, String> {
+        if m.header.protocol != ipc_types::PROTOCOL_VERSION {
+            return Err(format!(
+                "protocol version {} (this plant speaks {})",
+                m.header.protocol,
+                ipc_types::PROTOCOL_VERSION
+            ));
+        }
+        let d = Disturbance::from_inject(m, t as f64 * 1e-9)
+            .ok_or_else(|| format!("unknown injection kind {}", m.kind))?;
+        d.validate(0, self.body.legs()).map_err(|e| e.to_string())?;
+        Ok(d)
     }
 
     /// Runs the whole scenario.

@@ -88,6 +88,18 @@ fn runtime_injection_is_logged_and_replay_is_bit_identical() {
         .split_whitespace()
         .nth(2)
         .expect("run id on the first stderr line");
+    // A joint of a leg the run does not have is refused by the plant, and said so.
+    let o =
+        piezogait_tests::piezogait_cmd(&["inject", "--run", run_id, "joint", "10", "0", "1", "1"]);
+    assert!(
+        !o.status.success(),
+        "a 6-leg run took an injection for leg 10"
+    );
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("refused"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let o = piezogait_tests::piezogait_cmd(&["inject", "--run", run_id, "friction", "0.3"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // A friction patch, negative coordinates and all (x0 z0 x1 z1 μ).

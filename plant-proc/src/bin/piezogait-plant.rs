@@ -72,6 +72,7 @@ fn run() -> Result<()> {
         iox::open_stream::<_, ipc_types::Inject>(&node, &names.inject(), StreamShape::INJECT)?;
     let inject = iox::IoxReceiver::new(&inject_f, &names.inject())?;
     let (ack_f, inject_ack) = iox::bell(&node, &names.inject_ack())?;
+    let (reject_f, inject_reject) = iox::bell(&node, &names.inject_reject())?;
     let (f1, doorbell) = iox::doorbell(&node, &names.plant_wake())?;
     let (f2, monitor_bell) = iox::bell(&node, &names.monitor_wake())?;
     let (f3, mut monitor_done) = iox::doorbell(&node, &names.monitor_done())?;
@@ -106,6 +107,7 @@ fn run() -> Result<()> {
         monitor_bell,
         inject: Some(Box::new(inject)),
         inject_ack: Some(inject_ack),
+        inject_reject: Some(inject_reject),
     };
     let report = lockstep.run(&mut ports)?;
     iox::await_monitor(monitor_done.as_mut(), timeout)?;
@@ -123,6 +125,7 @@ fn run() -> Result<()> {
         f3,
         inject_f,
         ack_f,
+        reject_f,
     ));
     Ok(())
 }
