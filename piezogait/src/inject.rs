@@ -31,26 +31,44 @@ pub struct InjectArgs {
 #[derive(Debug, Subcommand)]
 enum What {
     /// Friction coefficient from now on.
-    Friction { value: f64 },
+    Friction {
+        #[arg(allow_hyphen_values = true)]
+        value: f64,
+    },
     /// Payload mass on the body (kg).
-    Payload { kg: f64 },
-    /// An impulse on the body (N·s, x y z; y is up).
-    #[command(allow_negative_numbers = true)]
-    Push { x: f64, y: f64, z: f64 },
+    Payload {
+        #[arg(allow_hyphen_values = true)]
+        kg: f64,
+    },
+    /// An impulse on the body (N·s, x y z; y is up). Negative values need no `--`.
+    Push {
+        #[arg(allow_hyphen_values = true)]
+        x: f64,
+        #[arg(allow_hyphen_values = true)]
+        y: f64,
+        #[arg(allow_hyphen_values = true)]
+        z: f64,
+    },
     /// Scale one joint's stiffness a1 and gain b (actuator ageing).
     Joint {
         leg: usize,
         joint: usize,
+        #[arg(allow_hyphen_values = true)]
         stiffness: f64,
+        #[arg(allow_hyphen_values = true)]
         gain: f64,
     },
     /// A friction patch MU appearing over the ground-frame rectangle [X0, X1] × [Z0, Z1] (m).
-    #[command(allow_negative_numbers = true)]
     Patch {
+        #[arg(allow_hyphen_values = true)]
         x0: f64,
+        #[arg(allow_hyphen_values = true)]
         z0: f64,
+        #[arg(allow_hyphen_values = true)]
         x1: f64,
+        #[arg(allow_hyphen_values = true)]
         z1: f64,
+        #[arg(allow_hyphen_values = true)]
         mu: f64,
     },
 }
@@ -87,8 +105,15 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
             ..Disturbance::of_kind("terrain-patch", 0.0)
         },
     };
-    d.validate(0, ipc_types::MAX_LEGS)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // Disturbance checks name scenario keys; here the argument is what the user typed.
+    d.validate(0, ipc_types::MAX_LEGS).map_err(|e| {
+        let msg = e.to_string();
+        anyhow::anyhow!(
+            "inject {} {}",
+            d.kind,
+            msg.replace("plant.disturbances[0].", "")
+        )
+    })?;
     iox::quiet_logs();
     let names = RunServices::new(&a.run).map_err(anyhow::Error::msg)?;
     let name = names.inject();

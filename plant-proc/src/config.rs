@@ -230,12 +230,36 @@ impl PlantConfig {
             1e3,
             "output units",
         )?;
+        if let Some(r) = &self.robot {
+            let default = crate::robot::RobotParams::default().legs;
+            if r.legs != self.legs && r.legs != default {
+                return Err(field_error(
+                    "plant.robot.legs",
+                    &format!(
+                        "is {} but plant.legs is {}; allowed: leave it out (plant.legs sets the leg count)",
+                        r.legs, self.legs
+                    ),
+                ));
+            }
+        }
         for (i, d) in self.disturbances.iter().enumerate() {
             d.validate(i, self.legs)?;
             if !self.is_robot() {
                 return Err(field_error(
                     &format!("plant.disturbances[{i}]"),
                     "disturbances need model = \"robot\"",
+                ));
+            }
+            // The last leg starts up to a step late (gait phases), so the run ends by then.
+            let end_s = (self.iterations + 1) as f64 * self.step_period_s;
+            if d.t_s >= end_s {
+                return Err(field_error(
+                    &format!("plant.disturbances[{i}].t_s"),
+                    &format!(
+                        "is {} s, after the run ends; allowed: [0, {end_s}) s \
+                         (plant.iterations × plant.step_period_s, plus a step)",
+                        d.t_s
+                    ),
                 ));
             }
             if i > 0 && d.t_s < self.disturbances[i - 1].t_s {

@@ -127,7 +127,8 @@ impl Disturbance {
                 check_range(&format!("{r}[2] (x1)"), x1, x0, 100.0, "m")?;
                 check_range(&format!("{r}[3] (z1)"), z1, z0, 100.0, "m")
             }
-            "payload" => check_range(&f("value"), need(self.value, "value")?, 0.0, 1e-3, "kg"),
+            // The same range as plant.robot.payload_kg: the disturbance replaces it.
+            "payload" => check_range(&f("value"), need(self.value, "value")?, 0.0, 1e-4, "kg"),
             "push" => {
                 let p = self
                     .impulse_n_s

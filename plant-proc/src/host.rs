@@ -147,6 +147,12 @@ pub struct BodyMotion {
     pub height_change_m: f64,
 }
 
+/// An angle difference in (−180, 180] degrees.
+fn wrap_deg(d: f64) -> f64 {
+    let w = d.rem_euclid(360.0);
+    if w > 180.0 { w - 360.0 } else { w }
+}
+
 fn yaw_deg(q: &[f64]) -> f64 {
     // Rotation about y of the quaternion [x, y, z, w].
     let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
@@ -165,7 +171,7 @@ fn body_motion(t: &Truth, mass_kg: Option<f64>) -> Option<BodyMotion> {
         end_m: [b[0], b[1], b[2]],
         distance_m: dx.hypot(dz),
         forward_m: dx,
-        heading_drift_deg: yaw_deg(&b[3..7]) - yaw_deg(&a[3..7]),
+        heading_drift_deg: wrap_deg(yaw_deg(&b[3..7]) - yaw_deg(&a[3..7])),
         height_change_m: b[1] - a[1],
     })
 }

@@ -37,7 +37,7 @@ default, --processes for iceoryx2 processes; both give the same results). Writes
 energy.png/.svg (energy and iterations to convergence per setting, measured and predicted) and \
 energy-evolution.png/.svg (cumulative energy per iteration: the slope drops when sensing turns \
 off).\n\nExamples:\n  piezogait analyze energy --controller ha --rates-hz 70,100,120,150,200\n  \
-piezogait analyze energy --controller saa --switches 2,3,4,5,6 --seeds 10"
+piezogait analyze energy --controller saa --switches 1,2,3,4,5,6 --seeds 10"
 )]
 pub struct EnergyArgs {
     /// Which controller to plan for.
@@ -58,7 +58,7 @@ pub struct EnergyArgs {
     #[arg(long)]
     drive_at_sample_rate: bool,
     /// SAA switching-instant counts Q (1..=12).
-    #[arg(long, value_delimiter = ',', default_value = "2,3,4,5,6")]
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
     switches: Vec<usize>,
     /// Seeded runs per setting (plant draw and noise change with the seed).
     #[arg(long, default_value_t = 4)]
@@ -267,7 +267,9 @@ fn grid(a: &EnergyArgs, base: &Scenario) -> Result<Vec<(f64, String, Vec<String>
                 ];
                 crate::shipped::load(&base.name, &sets)
                     .with_context(|| format!("--switches {q}"))?;
-                Ok((q as f64, format!("Q = {q}"), sets))
+                // An odd count leaves the input on at t_f, where SAA turns it off.
+                let toggles = q + q % 2;
+                Ok((q as f64, format!("Q = {q} ({toggles} switches)"), sets))
             })
             .collect(),
     }
