@@ -235,7 +235,7 @@ impl PlantConfig {
             if r.legs != self.legs && r.legs != default {
                 return Err(field_error(
                     "plant.robot.legs",
-                    &format!(
+                    format!(
                         "is {} but plant.legs is {}; allowed: leave it out (plant.legs sets the leg count)",
                         r.legs, self.legs
                     ),
@@ -255,7 +255,7 @@ impl PlantConfig {
             if d.t_s >= end_s {
                 return Err(field_error(
                     &format!("plant.disturbances[{i}].t_s"),
-                    &format!(
+                    format!(
                         "is {} s, after the run ends; allowed: [0, {end_s}) s \
                          (plant.iterations × plant.step_period_s, plus a step)",
                         d.t_s
