@@ -80,6 +80,7 @@ fn run(
         monitor_bell: bell(&mbell),
         inject: None,
         inject_ack: None,
+        inject_reject: None,
     };
     let r = ls.run(&mut ports);
     drop(ports);
