@@ -115,6 +115,12 @@ fails."
     },
 }
 
+fn warn_late_disturbances(s: &scenario::Scenario) {
+    for w in s.plant.late_disturbances() {
+        eprintln!("warning: {w}");
+    }
+}
+
 /// `--realtime` factor: finite, in [0.001, 1000].
 fn parse_realtime(s: &str) -> Result<f64, String> {
     let f: f64 = s
@@ -152,6 +158,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
             quiet,
         } => {
             let s = shipped::load(&scenario, &sets)?;
+            warn_late_disturbances(&s);
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
             let opts = launch::RunOptions {
                 out,
@@ -179,6 +186,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         }
         Cmd::Validate { scenario, sets } => {
             let s = shipped::load(&scenario, &sets)?;
+            warn_late_disturbances(&s);
             println!(
                 "{}: ok ({} controller on {}, {} leg(s), {} iterations)",
                 s.name,

@@ -250,18 +250,6 @@ impl PlantConfig {
                     "disturbances need model = \"robot\"",
                 ));
             }
-            // The last leg starts up to a step late (gait phases), so the run ends by then.
-            let end_s = (self.iterations + 1) as f64 * self.step_period_s;
-            if d.t_s >= end_s {
-                return Err(field_error(
-                    &format!("plant.disturbances[{i}].t_s"),
-                    format!(
-                        "is {} s, after the run ends; allowed: [0, {end_s}) s \
-                         (plant.iterations × plant.step_period_s, plus a step)",
-                        d.t_s
-                    ),
-                ));
-            }
             if i > 0 && d.t_s < self.disturbances[i - 1].t_s {
                 return Err(field_error(
                     &format!("plant.disturbances[{i}].t_s"),
@@ -359,6 +347,24 @@ impl PlantConfig {
 
     pub fn is_robot(&self) -> bool {
         self.model == "robot"
+    }
+
+    /// Scheduled disturbances that fall after the run's end (the last leg starts up to a
+    /// step late), as warnings: a shortened run (`--set plant.iterations=3`) is legitimate,
+    /// but nobody should wonder where the disturbance went.
+    pub fn late_disturbances(&self) -> Vec<String> {
+        let end_s = (self.iterations + 1) as f64 * self.step_period_s;
+        self.disturbances
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.t_s >= end_s)
+            .map(|(i, d)| {
+                format!(
+                    "plant.disturbances[{i}] ({}) at t_s = {} s is after the run's end ({end_s} s) and will not be applied",
+                    d.kind, d.t_s
+                )
+            })
+            .collect()
     }
 
     /// Joints per leg: two (lift, swing) on the robot, one otherwise.
@@ -476,4 +482,45 @@ fn custom_preset(c: &CustomModel) -> Result<JointPreset, FieldError> {
         u_max_v: c.u_max_v,
         output_unit: "1",
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot_with_disturbance(t_s: f64) -> PlantConfig {
+        serde_json::from_value(serde_json::json!({
+            "model": "robot", "preset": "mems-leg", "legs": 6, "iterations": 3,
+            "step_period_s": 0.02,
+            "disturbances": [{"t_s": t_s, "kind": "friction", "value": 0.3}],
+        }))
+        .unwrap()
+    }
+
+    #[test]
+    fn disturbances_after_the_run_are_warned_about_not_refused() {
+        let late = robot_with_disturbance(1.0);
+        assert!(late.validate().is_ok());
+        let w = late.late_disturbances();
+        assert_eq!(w.len(), 1);
+        assert!(
+            w[0].contains("plant.disturbances[0]") && w[0].contains("0.08 s"),
+            "{w:?}"
+        );
+        assert!(robot_with_disturbance(0.05).late_disturbances().is_empty());
+    }
+
+    #[test]
+    fn robot_legs_must_not_contradict_plant_legs() {
+        let mut c = robot_with_disturbance(0.05);
+        c.robot = Some(crate::robot::RobotParams {
+            legs: 8,
+            ..Default::default()
+        });
+        let e = c.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("plant.robot.legs") && e.contains("plant.legs"),
+            "{e}"
+        );
+    }
 }
