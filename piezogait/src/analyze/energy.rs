@@ -10,6 +10,13 @@
 //! taken. "Energy to convergence" is the total through the iteration at which the controller
 //! turned sensing off; "horizon energy" adds the open-loop replay up to `--iterations`.
 
+/// Prints a line; a closed stdout (`| head`) is not an error worth a panic.
+macro_rules! out {
+    ($($t:tt)*) => {
+        super::say(&format!("{}\n", format_args!($($t)*)))
+    };
+}
+
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -173,7 +180,7 @@ pub fn run(a: &EnergyArgs) -> Result<()> {
     });
     write(&out, &report)?;
     print_table(&report);
-    println!("wrote {}", out.join("energy.json").display());
+    out!("wrote {}", out.join("energy.json").display());
     Ok(())
 }
 
@@ -558,13 +565,13 @@ fn plots(staged: &mut super::out::Staged, r: &serde_json::Value) -> Result<()> {
 }
 
 fn print_table(r: &serde_json::Value) {
-    println!(
+    out!(
         "| setting | converged | iterations (measured) | iterations (predicted; as printed) | energy to converge µJ | predicted µJ | horizon µJ | µJ/iteration adapting → replay |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    out!("|---|---|---|---|---|---|---|---|");
     let f = |v: &serde_json::Value| v.as_f64().map_or("–".into(), |x| format!("{x:.1}"));
     for s in r["settings"].as_array().into_iter().flatten() {
-        println!(
+        out!(
             "| {} | {:.0}% | {} | {} | {} | {} | {} | {} → {} |",
             s["label"].as_str().unwrap_or(""),
             s["fraction_converged"].as_f64().unwrap_or(0.0) * 100.0,
@@ -578,7 +585,7 @@ fn print_table(r: &serde_json::Value) {
         );
     }
     let pick = |k: &str| r[k]["label"].as_str().unwrap_or("none").to_owned();
-    println!(
+    out!(
         "recommended (measured minimum of energy to convergence): {}; over the horizon: {}; Chapter 4's pick: {} (dissertation: {})",
         pick("recommended"),
         pick("recommended_for_horizon"),

@@ -9,6 +9,13 @@
 //! max(|y_p − r|, |y_s − y_p|, |y_d − r|). SAA: `--runs` seeded co-simulations of `saa-mems`;
 //! the error is |y(t_f) − r| of the noise-free truth probe, averaged over runs.
 
+/// Prints a line; a closed stdout (`| head`) is not an error worth a panic.
+macro_rules! out {
+    ($($t:tt)*) => {
+        super::say(&format!("{}\n", format_args!($($t)*)))
+    };
+}
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -149,14 +156,14 @@ pub fn run(a: &RateArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(format!("analyze-rate-{kind}")));
     write(&out, &report, &points)?;
-    println!(
+    out!(
         "{name}: bound {} over {} iterations; first ≤ 0.01: predicted {}, measured {}",
         if holds { "holds" } else { "does NOT hold" },
         a.iterations,
         report["first_at_or_below_0_01"]["predicted"],
         report["first_at_or_below_0_01"]["measured_cosim"]
     );
-    println!("wrote {}", out.join("rate.json").display());
+    out!("wrote {}", out.join("rate.json").display());
     Ok(())
 }
 

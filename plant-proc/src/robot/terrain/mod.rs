@@ -189,6 +189,49 @@ impl TerrainParams {
         for (i, s) in self.steps.iter().enumerate() {
             s.validate(&format!("terrain.steps[{i}]"), e)?;
         }
+        self.check_kind_fields()
+    }
+
+    /// A field another kind uses, changed from its default, is refused rather than silently
+    /// ignored (`slope_deg = 5` on flat ground is a mistake, not a no-op).
+    fn check_kind_fields(&self) -> Result<(), RobotError> {
+        let d = TerrainParams::default();
+        let foreign = |field: &str, value: f64, kind: &str| RobotError::OutOfRange {
+            field: format!("terrain.{field}"),
+            value,
+            range: format!("its default here: it applies only to kind = \"{kind}\""),
+        };
+        if self.kind != TerrainKind::Slope && self.slope_deg != d.slope_deg {
+            return Err(foreign("slope_deg", self.slope_deg, "slope"));
+        }
+        if self.kind != TerrainKind::Rough {
+            for (field, value, default) in [
+                (
+                    "roughness_amplitude_m",
+                    self.roughness_amplitude_m,
+                    d.roughness_amplitude_m,
+                ),
+                (
+                    "roughness_wavelength_m",
+                    self.roughness_wavelength_m,
+                    d.roughness_wavelength_m,
+                ),
+                (
+                    "roughness_cell_m",
+                    self.roughness_cell_m,
+                    d.roughness_cell_m,
+                ),
+                (
+                    "roughness_half_extent_m",
+                    self.roughness_half_extent_m,
+                    d.roughness_half_extent_m,
+                ),
+            ] {
+                if value != default {
+                    return Err(foreign(field, value, "rough"));
+                }
+            }
+        }
         Ok(())
     }
 
@@ -217,6 +260,27 @@ mod tests {
             ..TerrainParams::default()
         };
         rough.validate().unwrap();
+    }
+
+    #[test]
+    fn fields_of_another_kind_are_refused() {
+        let e = err(TerrainParams {
+            slope_deg: 5.0,
+            ..TerrainParams::default()
+        });
+        assert!(
+            e.contains("terrain.slope_deg") && e.contains("kind = \"slope\""),
+            "{e}"
+        );
+        let e = err(TerrainParams {
+            kind: TerrainKind::Slope,
+            roughness_amplitude_m: 0.1e-3,
+            ..TerrainParams::default()
+        });
+        assert!(
+            e.contains("terrain.roughness_amplitude_m") && e.contains("rough"),
+            "{e}"
+        );
     }
 
     #[test]
