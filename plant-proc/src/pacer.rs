@@ -31,8 +31,10 @@ pub struct PacingReport {
 #[derive(Debug, Clone)]
 pub struct Pacer {
     factor: f64,
-    /// Wall instant and simulation time (ns) the schedule is anchored at.
-    anchor: Option<(Instant, u64)>,
+    /// Origin of the wall times below.
+    epoch: Instant,
+    /// Wall time (since `epoch`) and simulation time (ns) the schedule is anchored at.
+    anchor: Option<(Duration, u64)>,
     report: PacingReport,
 }
 
@@ -44,6 +46,7 @@ impl Pacer {
     pub fn new(factor: f64) -> Self {
         Pacer {
             factor,
+            epoch: Instant::now(),
             anchor: None,
             report: PacingReport {
                 factor,
@@ -57,17 +60,24 @@ impl Pacer {
 
     /// Waits until the wall time of simulation time `t_ns` (the first call anchors).
     pub fn pace(&mut self, t_ns: u64) {
+        if let Some(wait) = self.schedule(self.epoch.elapsed(), t_ns) {
+            std::thread::sleep(wait);
+        }
+    }
+
+    /// The pacing decision for a rendezvous at simulation time `t_ns` reached at wall time
+    /// `now` (since `epoch`): how long to wait, if at all. Updates the report and, after an
+    /// overrun, the anchor. Separate from the sleeping so it can be checked without a clock.
+    fn schedule(&mut self, now: Duration, t_ns: u64) -> Option<Duration> {
         self.report.rendezvous += 1;
-        let now = Instant::now();
         let Some((wall0, sim0)) = self.anchor else {
             self.anchor = Some((now, t_ns));
-            return;
+            return None;
         };
         let due = wall0 + self.wall_of(t_ns.saturating_sub(sim0));
         if now < due {
-            std::thread::sleep(due - now);
             self.report.waited_s += (due - now).as_secs_f64();
-            return;
+            return Some(due - now);
         }
         let lag = now - due;
         self.report.max_lag_ms = self.report.max_lag_ms.max(lag.as_secs_f64() * 1e3);
@@ -75,6 +85,7 @@ impl Pacer {
             self.report.overruns += 1;
             self.anchor = Some((now, t_ns));
         }
+        None
     }
 
     fn wall_of(&self, sim_ns: u64) -> Duration {
@@ -90,30 +101,32 @@ impl Pacer {
 mod tests {
     use super::*;
 
+    const MS: Duration = Duration::from_millis(1);
+
     #[test]
     fn holds_rendezvous_to_the_scaled_wall_clock() {
-        // 2 ms of simulation at factor 0.5 take 4 ms of wall time.
+        // Factor 0.5: 0.5 ms of simulation is due 1 ms of wall time after the anchor.
         let mut p = Pacer::new(0.5);
-        let start = Instant::now();
-        for k in 0..=4 {
-            p.pace(k * 500_000);
-        }
-        let took = start.elapsed();
-        assert!(took >= Duration::from_millis(4), "{took:?}");
+        assert_eq!(p.schedule(Duration::ZERO, 0), None);
+        assert_eq!(p.schedule(MS / 4, 500_000), Some(MS * 3 / 4));
+        assert_eq!(p.schedule(2 * MS, 1_000_000), None); // on time
         let r = p.report();
-        assert_eq!(r.rendezvous, 5);
-        assert!(r.waited_s > 0.003, "{r:?}");
+        assert_eq!((r.rendezvous, r.overruns), (3, 0));
+        assert!((r.waited_s - 0.75e-3).abs() < 1e-12, "{r:?}");
     }
 
     #[test]
     fn a_stall_counts_one_overrun_and_re_anchors() {
         let mut p = Pacer::new(1.0);
-        p.pace(0);
-        std::thread::sleep(Duration::from_millis(10));
-        p.pace(1_000_000); // due at 1 ms, reached at ≥ 10 ms
-        p.pace(1_500_000); // on the new anchor: due 0.5 ms later, not late
+        p.schedule(Duration::ZERO, 0);
+        // Due at 1 ms, reached at 10 ms: 9 ms late, beyond the 2 ms tolerance.
+        assert_eq!(p.schedule(10 * MS, 1_000_000), None);
+        // On the new anchor (10 ms, 1 ms sim): due 0.5 ms later, so not late.
+        assert_eq!(p.schedule(10 * MS, 1_500_000), Some(MS / 2));
+        // 1 ms late is within the tolerance: counted as lag, not as an overrun.
+        assert_eq!(p.schedule(12 * MS, 2_000_000), None);
         let r = p.report();
         assert_eq!(r.overruns, 1, "{r:?}");
-        assert!(r.max_lag_ms >= 8.0, "{r:?}");
+        assert!((r.max_lag_ms - 9.0).abs() < 1e-9, "{r:?}");
     }
 }

@@ -1,7 +1,6 @@
 //! The rapier robot body as a lockstep physics backend (issue 6): joint fidelity against the
-//! reference joint model, standing still, bitwise determinism, and cost per step.
-
-use std::time::Instant;
+//! reference joint model, standing still and bitwise determinism (cost per step: `piezogait
+//! bench robot`).
 
 use ipc_types::JointProgram;
 use plant_proc::bank::PlantBody;
@@ -197,18 +196,4 @@ fn identical_runs_are_bit_identical() {
         last.position[1] * 1e3,
         last.position[2] * 1e3
     );
-}
-
-/// Informational: wall time per physics step (not asserted).
-#[test]
-fn cost_per_step() {
-    for legs in [6, 12, 24] {
-        let start = Instant::now();
-        let (_, body) = tripod_run(legs, 50_000_000);
-        let us = start.elapsed().as_secs_f64() * 1e6 / body.steps() as f64;
-        println!(
-            "{legs} legs: {us:.1} µs per step of 20 µs ({:.2} µs per leg)",
-            us / legs as f64
-        );
-    }
 }

@@ -218,14 +218,10 @@ fn paced_runs_keep_the_trajectory_and_report_their_pacing() {
     assert!(fast["realtime"].is_null());
     let rt = &paced["realtime"];
     assert_eq!(rt["factor"], 0.5);
-    assert!(rt["rendezvous"].as_u64().unwrap() > 0, "{rt}");
+    // Every rendezvous was paced (the pacing arithmetic itself is unit-tested in
+    // plant-proc/src/pacer.rs without a clock).
+    assert_eq!(rt["rendezvous"], paced["rendezvous_count"], "{rt}");
     assert!(rt["overruns"].as_u64().is_some(), "{rt}");
-    // 60 ms simulated at half speed cannot take less than 120 ms of the plant's loop.
-    let sim = paced["sim_time_s"].as_f64().unwrap();
-    assert!(
-        paced["plant_loop_wall_s"].as_f64().unwrap() >= sim / 0.5 * 0.99,
-        "{paced}"
-    );
     // A factor outside its range is refused by name before anything starts.
     let o = piezogait_tests::piezogait_cmd(&["run", "hexapod-tripod-flat", "--realtime", "nan"]);
     assert!(!o.status.success());
