@@ -44,6 +44,19 @@ impl SamplePlan {
         measure: true,
     };
 
+    /// The plan two joints of one leg can share (a leg is sampled once per instant, all its
+    /// joints together): equal plans, or either one if the other asks for no samples. `None`
+    /// if they conflict.
+    pub fn shared_with(self, other: SamplePlan) -> Option<SamplePlan> {
+        if other.count == 0 || self == other {
+            Some(self)
+        } else if self.count == 0 {
+            Some(other)
+        } else {
+            None
+        }
+    }
+
     /// Offset of sample `i` after the iteration start.
     pub fn offset_ns(&self, i: u32) -> u64 {
         self.first_ns + u64::from(i) * self.period_ns
@@ -104,4 +117,23 @@ pub trait JointController: Send {
 pub struct Gains {
     pub lqr: Vec<f64>,
     pub kalman: Vec<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn joints_share_equal_plans_or_one_that_asks_for_none() {
+        let at = |first_ns| SamplePlan {
+            first_ns,
+            period_ns: first_ns,
+            count: 1,
+            measure: true,
+        };
+        assert_eq!(at(3).shared_with(at(3)), Some(at(3)));
+        assert_eq!(at(3).shared_with(SamplePlan::NONE), Some(at(3)));
+        assert_eq!(SamplePlan::NONE.shared_with(at(3)), Some(at(3)));
+        assert_eq!(at(3).shared_with(at(2)), None);
+    }
 }

@@ -234,7 +234,8 @@ fn answer(
                     detail,
                 })?;
                 st.sampled[j] = p.samples.count > 0;
-                plan = merge_plans(plan, p.samples).map_err(|q| ServeError::Controller {
+                let q = plan.unwrap_or(p.samples);
+                plan = Some(q.shared_with(p.samples).ok_or_else(|| ServeError::Controller {
                     leg: leg.leg,
                     joint: j,
                     detail: format!(
@@ -242,7 +243,7 @@ fn answer(
                          one leg share one sensing schedule (a joint may ask for none)",
                         p.samples
                     ),
-                })?;
+                })?);
             }
             let plan = plan.unwrap_or(SamplePlan::NONE);
             cmd.sample_first_ns = plan.first_ns;
@@ -276,20 +277,6 @@ fn answer(
     st.compute
         .saturating_record(started.elapsed().as_nanos().max(1) as u64);
     Ok(cmd)
-}
-
-/// The leg's plan so far merged with one joint's: plans asking for samples must agree; a
-/// joint asking for none fits any. `Err` carries the plan it disagrees with.
-fn merge_plans(
-    leg: Option<SamplePlan>,
-    joint: SamplePlan,
-) -> Result<Option<SamplePlan>, SamplePlan> {
-    match leg {
-        None => Ok(Some(joint)),
-        Some(q) if joint.count == 0 || q == joint => Ok(Some(q)),
-        Some(q) if q.count == 0 => Ok(Some(joint)),
-        Some(q) => Err(q),
-    }
 }
 
 fn close_iteration(

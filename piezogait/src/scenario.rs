@@ -229,24 +229,28 @@ impl Scenario {
 
 /// Builds the controller and plans its first iteration, so a schedule that cannot fit the
 /// plant's iteration or a message is refused before anything starts.
-/// The joints of a leg are sampled together (one observation per leg and instant), so every
-/// joint's controller must ask for the same sample plan; checked on the first iteration.
+/// The joints of a leg are sampled together (one observation per leg and instant), so the
+/// joints' first-iteration plans must be shareable, by the same rule the controller shell
+/// applies every iteration ([`SamplePlan::shared_with`]).
 fn same_sensing_schedule(
     plans: &[SamplePlan],
     default_plan: SamplePlan,
     joints: usize,
 ) -> Result<(), String> {
     let plan = |j: usize| plans.get(j).copied().unwrap_or(default_plan);
-    let first = plan(0);
-    match (1..joints).find(|&j| plan(j) != first) {
-        None => Ok(()),
-        Some(j) => Err(format!(
-            "joint_controller[{j}]: samples at {} but joint 0 at {}; allowed: the joints of a \
-             leg share one sensing schedule (same sample instants, e.g. the same t_f_s)",
-            describe_plan(plan(j)),
-            describe_plan(first)
-        )),
+    let mut leg = plan(0);
+    for j in 1..joints {
+        leg = leg.shared_with(plan(j)).ok_or_else(|| {
+            format!(
+                "joint_controller[{j}]: samples at {} but the leg's other joints at {}; allowed: \
+                 the joints of a leg share one sensing schedule (same sample instants, e.g. the \
+                 same t_f_s, or none)",
+                describe_plan(plan(j)),
+                describe_plan(leg)
+            )
+        })?;
     }
+    Ok(())
 }
 
 fn describe_plan(p: SamplePlan) -> String {
