@@ -207,14 +207,21 @@ fn run_staged(
         run_processes(&h, dir)?
     };
     let wall = started.elapsed().as_secs_f64();
-    let summary = summary::merge(s, &h.run, dir, processes, opts.in_process, wall)?;
+    // Per-iteration records feed the robot's convergence report and plots; joint runs
+    // (sweeps of hundreds of runs) need neither, so they skip the read.
+    let records = if h.plant.plant.is_robot() {
+        crate::reconverge::read_records(dir, h.run.controller_procs())?
+    } else {
+        Default::default()
+    };
+    let summary = summary::merge(s, &h.run, dir, processes, opts.in_process, wall, &records)?;
     std::fs::write(
         dir.join("summary.json"),
         serde_json::to_vec_pretty(&summary)?,
     )?;
     crate::iterations::merge_csv(dir, h.run.controller_procs())?;
     if h.plant.plant.is_robot() {
-        crate::robot_plots::write(dir, &summary, h.run.controller_procs())?;
+        crate::robot_plots::write(dir, &summary, &records)?;
     }
     Ok(summary)
 }

@@ -8,7 +8,11 @@ use anyhow::{Context, Result};
 
 use crate::plot::{Chart, Series, write_both};
 
-pub fn write(dir: &Path, summary: &serde_json::Value, procs: usize) -> Result<()> {
+pub fn write(
+    dir: &Path,
+    summary: &serde_json::Value,
+    records: &crate::reconverge::Records,
+) -> Result<()> {
     let events: Vec<String> = summary["robot"]["disturbances"]
         .as_array()
         .into_iter()
@@ -21,7 +25,7 @@ pub fn write(dir: &Path, summary: &serde_json::Value, procs: usize) -> Result<()
         format!(" ({})", events.join(", "))
     };
     trajectory(dir, &note)?;
-    joint_errors(dir, procs, &note)?;
+    joint_errors(dir, records, &note)?;
     power_per_leg(dir, summary, &note)
 }
 
@@ -50,8 +54,7 @@ fn trajectory(dir: &Path, note: &str) -> Result<()> {
     write_both(dir, "trajectory", &chart, &s)
 }
 
-fn joint_errors(dir: &Path, procs: usize, note: &str) -> Result<()> {
-    let rec = crate::reconverge::read_records(dir, procs)?;
+fn joint_errors(dir: &Path, rec: &crate::reconverge::Records, note: &str) -> Result<()> {
     let series: Vec<Series> = rec
         .iter()
         .map(|(&(leg, joint), rows)| Series {

@@ -37,6 +37,7 @@ pub fn merge(
     processes: Vec<ProcessInfo>,
     in_process: bool,
     wall_time_s: f64,
+    records: &reconverge::Records,
 ) -> Result<serde_json::Value> {
     let plant: PlantSummary = read(dir, "plant.json")?;
     let mon: MonitorSummary = read(dir, "monitor.json")?;
@@ -48,7 +49,6 @@ pub fn merge(
         )?);
     }
     legs.sort_by_key(|l| l.leg);
-    let records = crate::reconverge::read_records(dir, run.controller_procs())?;
     if mon.plant_trajectory_hash != plant.trajectory_hash {
         bail!(
             "the monitor saw trajectory hash {} but the plant reported {}",
@@ -129,7 +129,7 @@ pub fn merge(
         "samples": plant.samples,
         "legs": legs,
         "power": power_section(&mon.power),
-        "robot": robot_section(&plant, &mon.power, run.legs, &records),
+        "robot": robot_section(&plant, &mon.power, run.legs, records),
     }))
 }
 
