@@ -182,18 +182,14 @@ impl RobotBody {
                     .friction(0.0)
                     .collision_groups(robot_groups),
             );
-            let mut couplings = [
-                JointCoupling::from_preset(preset, 1.0)?,
-                JointCoupling::from_preset(preset, 1.0)?,
+            // Indexed by joint slot: the axis each slot's motor turns about.
+            let mut axes = [lift_axis; JOINTS_PER_LEG];
+            axes[SWING] = swing_axis;
+            let inertia = |axis| inertia_about(axis, leg_com, ml, leg_principal, leg_frame);
+            let couplings = [
+                JointCoupling::from_preset(preset, inertia(axes[0]))?,
+                JointCoupling::from_preset(preset, inertia(axes[1]))?,
             ];
-            couplings[LIFT] = JointCoupling::from_preset(
-                preset,
-                inertia_about(lift_axis, leg_com, ml, leg_principal, leg_frame),
-            )?;
-            couplings[SWING] = JointCoupling::from_preset(
-                preset,
-                inertia_about(swing_axis, leg_com, ml, leg_principal, leg_frame),
-            )?;
             let joint = universal_joint(
                 [anchor, -d * l],
                 joint_frame(lift_axis, swing_axis),
