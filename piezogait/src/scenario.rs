@@ -179,6 +179,17 @@ impl Scenario {
         })
     }
 
+    /// The same scenario with `run.seed = seed`, re-validated from its resolved text (so
+    /// `scenario.toml` in the run directory shows the seed that ran).
+    pub fn with_seed(&self, seed: u64) -> Result<Scenario, ScenarioError> {
+        Scenario::from_str(
+            &self.resolved_toml,
+            &self.name,
+            &self.name,
+            &[format!("run.seed={seed}")],
+        )
+    }
+
     pub fn controller_kind(&self) -> &'static str {
         match self.controller.kind {
             ControllerKind::Ha => "ha",

@@ -131,23 +131,22 @@ pub fn run(a: &EnergyArgs) -> Result<()> {
     });
     let base = crate::shipped::load(&name, &[])?;
     check_kind(&base, a.controller)?;
-    let grid = grid(a, &base)?;
+    let grid = grid(a, &name, &base)?;
     let tol = base.tolerance().unwrap_or(0.01);
     let jobs_total = grid.len() * a.seeds as usize;
     let bar = crate::progress::bar(jobs_total as u64, "co-simulations");
     let scratch = std::env::temp_dir().join(format!("piezogait-energy-{}", std::process::id()));
-    let runs = run_grid(a, &name, &grid, &scratch, &bar)?;
+    let runs = run_grid(a, &grid, &scratch, &bar)?;
     bar.finish_and_clear();
     let _ = std::fs::remove_dir_all(&scratch);
     let preset = base.plant.preset()?;
     let mut settings = Vec::new();
-    for ((value, label, sets), seeds) in grid.iter().zip(runs) {
-        let s = crate::shipped::load(&name, sets)?;
+    for ((value, label, s), seeds) in grid.iter().zip(runs) {
         let reading = analysis::rate::Reading::Consistent;
         let predicted = predict(
             a.controller,
             &preset,
-            &s,
+            s,
             *value,
             a.drive_at_sample_rate,
             tol,
@@ -161,7 +160,7 @@ pub fn run(a: &EnergyArgs) -> Result<()> {
             let k = predict(
                 a.controller,
                 &preset,
-                &s,
+                s,
                 *value,
                 a.drive_at_sample_rate,
                 tol,
@@ -241,7 +240,9 @@ fn saa_initial(q: usize, t_f: f64) -> Vec<f64> {
 }
 
 /// (value, label, scenario overrides) per grid point.
-fn grid(a: &EnergyArgs, base: &Scenario) -> Result<Vec<(f64, String, Vec<String>)>> {
+/// (value, label, validated scenario) per grid point. `name` is what the user gave (a file
+/// or a shipped name), `base` its scenario.
+fn grid(a: &EnergyArgs, name: &str, base: &Scenario) -> Result<Vec<(f64, String, Scenario)>> {
     let horizon = format!("plant.iterations={}", a.iterations);
     match a.controller {
         Planned::Ha => a
@@ -257,9 +258,9 @@ fn grid(a: &EnergyArgs, base: &Scenario) -> Result<Vec<(f64, String, Vec<String>
                     sets.push(format!("controller.ha.f_d_hz={hz}"));
                 }
                 // Validates (≥ 3 samples within t_N) before anything runs.
-                crate::shipped::load(&base.name, &sets)
+                let s = crate::shipped::load(name, &sets)
                     .with_context(|| format!("--rates-hz {hz}"))?;
-                Ok((hz, format!("{hz} Hz"), sets))
+                Ok((hz, format!("{hz} Hz"), s))
             })
             .collect(),
         Planned::Saa => a
@@ -272,11 +273,11 @@ fn grid(a: &EnergyArgs, base: &Scenario) -> Result<Vec<(f64, String, Vec<String>
                     horizon.clone(),
                     format!("controller.saa.tau_init_s=[{}]", list.join(", ")),
                 ];
-                crate::shipped::load(&base.name, &sets)
-                    .with_context(|| format!("--switches {q}"))?;
+                let s =
+                    crate::shipped::load(name, &sets).with_context(|| format!("--switches {q}"))?;
                 // An odd count leaves the input on at t_f, where SAA turns it off.
                 let toggles = q + q % 2;
-                Ok((q as f64, format!("Q = {q} ({toggles} switches)"), sets))
+                Ok((q as f64, format!("Q = {q} ({toggles} switches)"), s))
             })
             .collect(),
     }
@@ -285,8 +286,7 @@ fn grid(a: &EnergyArgs, base: &Scenario) -> Result<Vec<(f64, String, Vec<String>
 /// Runs every (grid point, seed), `jobs` at a time; results per grid point in seed order.
 fn run_grid(
     a: &EnergyArgs,
-    name: &str,
-    grid: &[(f64, String, Vec<String>)],
+    grid: &[(f64, String, Scenario)],
     scratch: &Path,
     bar: &indicatif::ProgressBar,
 ) -> Result<Vec<Vec<SeedRun>>> {
@@ -305,7 +305,7 @@ fn run_grid(
             scope.spawn(|| {
                 while let Some(&(g, seed)) = work.get(next.fetch_add(1, Ordering::Relaxed)) {
                     let dir = scratch.join(format!("{g}-{seed}"));
-                    match one_run(a, name, &grid[g].2, seed, &dir) {
+                    match one_run(a, &grid[g].2, seed, &dir) {
                         Ok(r) => done.lock().unwrap().push((g, r)),
                         Err(e) => failed
                             .lock()
@@ -335,15 +335,8 @@ fn run_grid(
     Ok(per)
 }
 
-fn one_run(a: &EnergyArgs, name: &str, sets: &[String], seed: u64, dir: &Path) -> Result<SeedRun> {
-    let mut sets = sets.to_vec();
-    sets.push(format!("run.seed={seed}"));
-    let s = crate::shipped::load(name, &sets)?;
-    let opts = crate::launch::RunOptions {
-        in_process: !a.processes,
-        ..crate::launch::RunOptions::into_dir(dir.to_path_buf())
-    };
-    let r = crate::launch::run(&s, &opts)?;
+fn one_run(a: &EnergyArgs, s: &Scenario, seed: u64, dir: &Path) -> Result<SeedRun> {
+    let r = super::cosimulate(&s.with_seed(seed)?, dir, !a.processes)?;
     let _ = std::fs::remove_dir_all(dir);
     let leg = &r.summary["legs"][0];
     let curve: Vec<f64> = r.summary["power"]["legs"][0]["energy_through_iteration_uj"]

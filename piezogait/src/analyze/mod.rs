@@ -43,6 +43,20 @@ pub enum AnalyzeCmd {
     Energy(energy::EnergyArgs),
 }
 
+/// One co-simulation of `s` into `dir` (threads, or processes over iceoryx2), for the
+/// analyses that measure what the controllers do.
+fn cosimulate(
+    s: &crate::scenario::Scenario,
+    dir: &std::path::Path,
+    in_process: bool,
+) -> Result<crate::launch::RunResult> {
+    let opts = crate::launch::RunOptions {
+        in_process,
+        ..crate::launch::RunOptions::into_dir(dir.to_path_buf())
+    };
+    crate::launch::run(s, &opts)
+}
+
 pub fn run(cmd: &AnalyzeCmd) -> Result<()> {
     match cmd {
         AnalyzeCmd::Bounds(a) => bounds::run(a),

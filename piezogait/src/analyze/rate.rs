@@ -172,12 +172,7 @@ fn scratch(tag: &str) -> PathBuf {
 }
 
 fn cosim(s: &crate::scenario::Scenario, dir: &Path) -> Result<()> {
-    let opts = crate::launch::RunOptions {
-        in_process: true,
-        ..crate::launch::RunOptions::into_dir(dir.to_path_buf())
-    };
-    crate::launch::run(s, &opts)?;
-    Ok(())
+    super::cosimulate(s, dir, true).map(|_| ())
 }
 
 /// The controller's error per iteration from `iterations.csv` (leg 0, joint 0).
@@ -201,8 +196,7 @@ fn saa_cosim(
     let r = s.controller.saa.r;
     let mut sum: Vec<f64> = Vec::new();
     for seed in 1..=u64::from(runs) {
-        let mut one = s.clone();
-        one.run.seed = seed;
+        let one = s.with_seed(seed)?;
         let dir = scratch(&format!("saa-{seed}"));
         cosim(&one, &dir)?;
         let text = std::fs::read_to_string(dir.join("truth.csv")).context("truth.csv")?;
