@@ -85,6 +85,11 @@ fn saa_rate_mean_over_40_runs_matches_the_driver() {
     );
 }
 
+/// Energy of one switch (µJ): ½·C·V² on the actuator plus the drive's E_switch, with the
+/// dissertation's 1 nF, 20 V and 0.15 µJ (Tables 5.1/5.2), written out here rather than taken
+/// from the monitor's defaults so the test checks them.
+const PER_SWITCH_UJ: f64 = (0.5 * 1e-9 * 20.0 * 20.0 + 0.15e-6) * 1e6;
+
 /// Energy planning over SAA switch counts: real runs, the recommendation is their measured
 /// minimum, and after sensing turns off each motion costs exactly its switches × (½CV² +
 /// E_switch) = toggles × 0.35 µJ (1 nF, 20 V, 0.15 µJ; Tables 5.1/5.2).
@@ -124,7 +129,7 @@ fn energy_plan_recommends_the_measured_minimum() {
         let toggles = q + q % 2; // an odd count ends on, so the motion adds an off at t_f
         let replay = s["energy_per_replay_iteration_uj"].as_f64().unwrap();
         assert!(
-            (replay - toggles as f64 * 0.35).abs() < 1e-9,
+            (replay - toggles as f64 * PER_SWITCH_UJ).abs() < 1e-9,
             "Q = {q}: {replay} µJ"
         );
         assert_eq!(s["runs"].as_array().unwrap().len(), 2);

@@ -184,7 +184,11 @@ fn every_joint_reconverges_after_a_friction_drop_and_a_payload() {
     );
     let dist = s["robot"]["disturbances"].as_array().unwrap();
     assert_eq!(dist.len(), 2, "{dist:?}");
-    for (d, kind, from) in [(&dist[0], "friction", 51), (&dist[1], "payload", 101)] {
+    let period_s = 0.02; // hexapod-disturbances' step period
+    for (d, kind) in [(&dist[0], "friction"), (&dist[1], "payload")] {
+        // The first step starting at or after t_s: tripod legs start at 0 or half a step,
+        // and both disturbances fall on whole steps.
+        let from = (d["t_s"].as_f64().unwrap() / period_s).round() as u64 + 1;
         assert_eq!(d["kind"], kind);
         let joints = d["joints"].as_array().unwrap();
         assert_eq!(joints.len(), 12);
@@ -195,8 +199,7 @@ fn every_joint_reconverges_after_a_friction_drop_and_a_payload() {
                 "{kind}: {j}"
             );
             assert!(m.unwrap() <= it.unwrap(), "one sample per SAA motion: {j}");
-            // Counted from the first step made under the disturbance (tripod legs start
-            // at 0 or half a step, so at 1 s and 2 s that is step 51 or 101).
+            // Counted from the first step made entirely under the disturbance.
             assert_eq!(j["from_iteration"], from, "{j}");
         }
         let slowest = joints.iter().filter_map(|j| j["iterations"].as_u64()).max();
