@@ -1,11 +1,10 @@
 //! Tests of Δ (3.25b) and Δ_DT/Δ_IC (3.26)/(3.27).
+mod common;
 
 use analysis::ha_region::ha_instants;
 use analysis::{BoundAnalyzer, BoundModel, OnOffSchedule, Solver, TimeGrid};
 use nalgebra::{DMatrix, DVector, RowDVector};
-use plant_proc::joint::{
-    CORNER_COUNT, LinearModel, TruePlant, UncertaintySpec, preset, simulate_on_off,
-};
+use plant_proc::joint::{LinearModel, TruePlant, UncertaintySpec, preset, simulate_on_off};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -123,14 +122,6 @@ fn true_outputs(spec: UncertaintySpec, seed: u64, s: &OnOffSchedule, t: &[f64]) 
     simulate_on_off(&plant, s.initial_on, &s.instants_s, t)
 }
 
-fn specs() -> Vec<(UncertaintySpec, u64)> {
-    let mut v: Vec<_> = (0..CORNER_COUNT)
-        .map(|i| (UncertaintySpec::Corner(i), 0))
-        .collect();
-    v.extend((1..=6).map(|seed| (UncertaintySpec::Draw, seed)));
-    v
-}
-
 #[test]
 fn bound_contains_true_plant_responses() {
     let an = macro_analyzer(1.0);
@@ -140,7 +131,7 @@ fn bound_contains_true_plant_responses() {
         let traj = an.trajectory(&s).unwrap();
         let d = an.error_bound(&traj, Solver::March);
         let nominal = true_outputs(UncertaintySpec::None, 0, &s, &samples);
-        for (spec, seed) in specs() {
+        for (spec, seed) in common::family_specs() {
             let y = true_outputs(spec, seed, &s, &samples);
             for (n, t) in samples.iter().enumerate() {
                 let j = an.grid().node_of(*t).unwrap();
@@ -179,7 +170,7 @@ fn change_bound_contains_true_change_of_response() {
         let cb = an.change_bound(&s, &t0, &s1, &t1, &d1).unwrap();
         let z0 = true_outputs(UncertaintySpec::None, 0, &s, &samples);
         let z1 = true_outputs(UncertaintySpec::None, 0, &s1, &samples);
-        for (spec, seed) in specs() {
+        for (spec, seed) in common::family_specs() {
             let y0 = true_outputs(spec, seed, &s, &samples);
             let y1 = true_outputs(spec, seed, &s1, &samples);
             for (n, t) in samples.iter().enumerate() {

@@ -1,4 +1,5 @@
 //! Tests of the SAA local-minimum analysis (3.53)-(3.57), Appendix C.
+mod common;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -7,9 +8,7 @@ use analysis::{
     AnalysisError, DerivativeForm, GronwallForm, MinimaModel, SaaAnalyzer, SaaMinimaConfig,
     analyze_saa_minima,
 };
-use plant_proc::joint::{
-    CORNER_COUNT, JointPreset, TruePlant, UncertaintySpec, preset, simulate_on_off,
-};
+use plant_proc::joint::{JointPreset, TruePlant, UncertaintySpec, preset, simulate_on_off};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -148,14 +147,6 @@ fn ranges_shrink_monotonically_with_the_bounds() {
     }
 }
 
-fn specs() -> Vec<(UncertaintySpec, u64)> {
-    let mut v: Vec<_> = (0..CORNER_COUNT)
-        .map(|i| (UncertaintySpec::Corner(i), 0))
-        .collect();
-    v.extend((1..=6).map(|seed| (UncertaintySpec::Draw, seed)));
-    v
-}
-
 #[test]
 fn every_sampled_plant_has_its_derivative_and_output_inside_the_ranges() {
     for (g, tight, initial_on) in [
@@ -169,7 +160,7 @@ fn every_sampled_plant_has_its_derivative_and_output_inside_the_ranges() {
         let an = analyzer(MinimaModel::from_preset(&j), initial_on, g);
         for tau in taus() {
             let s = an.sensitivity(&tau).unwrap();
-            for (spec, seed) in specs() {
+            for (spec, seed) in common::family_specs() {
                 let y = y_f_of(&j, spec, seed, initial_on, &tau);
                 assert!(
                     s.y_f.contains(y),
@@ -203,7 +194,7 @@ fn the_family_really_spreads_the_derivative() {
     let tau = [0.5e-3, 0.89e-3, 1.27e-3];
     let s = an.sensitivity(&tau).unwrap();
     let sw = &s.switches[0];
-    let spread = specs()
+    let spread = common::family_specs()
         .into_iter()
         .map(|(spec, seed)| (fd(spec, seed, false, &tau, 0, 1e-6) - sw.nominal).abs())
         .fold(0.0, f64::max);
