@@ -2,8 +2,8 @@
 //! and the bounds Δ_DT, Δ_IC on the error in the *change* of response when switching times
 //! change from iteration k to k+1, (3.26)/(3.27) with Appendix B (B.4)-(B.9).
 
+use models::joint::{JointPreset, LinearModel};
 use nalgebra::DMatrix;
-use plant_proc::joint::{JointPreset, LinearModel};
 
 use crate::AnalysisError;
 use crate::grid::{AbsKernel, OnOffSchedule, TimeGrid, Trajectory, abs_expm, nominal_trajectory};

@@ -21,7 +21,7 @@ pub enum AnalysisError {
     },
     /// A switching schedule is not finite, non-negative and nondecreasing (3.13).
     #[error("schedule: {0}")]
-    Schedule(#[from] plant_proc::joint::ScheduleError),
+    Schedule(#[from] models::joint::ScheduleError),
     /// The schedules of iterations k and k+1 must start at the same level and have the same
     /// number of instants, so that instant q of one corresponds to instant q of the other.
     #[error("schedules k and k+1 differ in initial level or number of instants ({k} vs {k1})")]
@@ -59,7 +59,7 @@ pub enum AnalysisError {
     },
     /// The controller rejected its parameters.
     #[error("controller parameters: {0}")]
-    Controller(#[from] controller_proc::config::ConfigError),
+    Controller(#[from] controllers::config::ConfigError),
     /// The controller asked for something the in-process driver does not do (an analog
     /// program, or a new program in the middle of an iteration).
     #[error("in-process driver: {0}")]

@@ -1,7 +1,7 @@
 //! Time grid, on-off schedules and the exact nominal trajectory (3.10) sampled on the grid.
 
+use models::joint::{LinearModel, TruePlant, validate_schedule};
 use nalgebra::DMatrix;
-use plant_proc::joint::{LinearModel, TruePlant, validate_schedule};
 
 use crate::AnalysisError;
 

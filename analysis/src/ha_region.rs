@@ -15,7 +15,7 @@
 //! - The γs denominator of (3.34) is read as |(z_s − z_p)^{k+1} − (z_s − z_p)^k| + CΔ(t2) +
 //!   CΔ(t1), the change of the error the τs law feeds back.
 
-use plant_proc::joint::JointPreset;
+use models::joint::JointPreset;
 use serde::Serialize;
 
 use crate::bounds::{BoundAnalyzer, BoundModel, Solver};
@@ -78,7 +78,7 @@ pub fn interior_points(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 
 impl Default for HaConfig {
     fn default() -> Self {
-        let ts = 0.0083;
+        let ts = models::defaults::HA_SAMPLE_PERIOD_S;
         let fd = 150.0;
         Self {
             drive_frequency_hz: fd,

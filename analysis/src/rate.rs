@@ -3,10 +3,10 @@
 //! the per-iteration result rows, and an in-process driver that runs a real controller against a
 //! plant-proc joint without IPC.
 
-use controller_proc::api::{JointController, Program};
+use controllers::api::{JointController, Program};
+use models::joint::{LinearModel, TruePlant, simulate_on_off};
+use models::noise::SensorNoise;
 use nalgebra::DMatrix;
-use plant_proc::joint::{LinearModel, TruePlant, simulate_on_off};
-use plant_proc::sensing::SensorNoise;
 use serde::Serialize;
 
 use crate::AnalysisError;
@@ -170,7 +170,7 @@ pub(crate) fn run_motion(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use plant_proc::joint::preset;
+    use models::joint::preset;
 
     #[test]
     fn impulse_sup_matches_a_dense_scan() {

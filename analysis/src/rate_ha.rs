@@ -49,11 +49,11 @@
 //! iteration: it holds from the exact w¹ but needs hundreds of iterations where the controller
 //! needs 5; from w¹ = F‖η¹‖₁ it starts below the true error (it bounds t_n|ε_n|, not |ε_n|).
 
-use controller_proc::ha::{HaController, HaMeasurement, HaParams};
-use controller_proc::sensing_off::SensingOffParams;
+use controllers::ha::{HaController, HaMeasurement, HaParams};
+use controllers::sensing_off::SensingOffParams;
+use models::joint::{JointPreset, TruePlant, simulate_on_off};
+use models::noise::{NoiseSpec, SensorNoise};
 use nalgebra::{DMatrix, DVector};
-use plant_proc::joint::{JointPreset, TruePlant, simulate_on_off};
-use plant_proc::sensing::{NoiseSpec, SensorNoise};
 use serde::Serialize;
 
 use crate::AnalysisError;

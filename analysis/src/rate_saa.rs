@@ -37,11 +37,11 @@
 //! zero-mean part J/(c_k σ_q); only its mean −a_k ∂J/∂τ_q descends ((4.23) does not imply
 //! (4.9)). As printed, F = t_f·386 ≈ 0.77 and E[Γ] carries another factor w, so w hardly moves.
 
-use controller_proc::saa::{SaaController, SaaParams};
-use controller_proc::sensing_off::SensingOffParams;
-use controller_proc::spsa::GainSequence;
-use plant_proc::joint::{JointPreset, LinearModel, TruePlant, simulate_on_off};
-use plant_proc::sensing::{NoiseSpec, SensorNoise};
+use controllers::saa::{SaaController, SaaParams};
+use controllers::sensing_off::SensingOffParams;
+use controllers::spsa::GainSequence;
+use models::joint::{JointPreset, LinearModel, TruePlant, simulate_on_off};
+use models::noise::{NoiseSpec, SensorNoise};
 use serde::Serialize;
 
 use crate::AnalysisError;
@@ -179,7 +179,7 @@ pub fn gain_a(preset: &JointPreset, p: &SaaParams) -> f64 {
             (e * sign * h).abs()
         })
         .fold(0.0_f64, f64::max);
-    controller_proc::spsa::gain_from_desired_change(
+    controllers::spsa::gain_from_desired_change(
         p.desired_change_s,
         g_max.max(1e-12),
         p.a_g,
@@ -309,7 +309,7 @@ pub struct SaaMeasured {
 /// The seed of run `run` for the controller's perturbation stream, as the controller host
 /// derives it for leg 0, joint 0.
 pub fn controller_seed(run: u64) -> u64 {
-    ipc_types::seed::derive(run, "controller", 0, 0)
+    models::seed::controller_seed(run, 0, 0)
 }
 
 /// Runs [`SaaController`] with `config.params` (sensing always on, so that every motion adapts

@@ -3,8 +3,8 @@ mod common;
 
 use analysis::ha_region::ha_instants;
 use analysis::{BoundAnalyzer, BoundModel, OnOffSchedule, Solver, TimeGrid};
+use models::joint::{LinearModel, TruePlant, UncertaintySpec, preset, simulate_on_off};
 use nalgebra::{DMatrix, DVector, RowDVector};
-use plant_proc::joint::{LinearModel, TruePlant, UncertaintySpec, preset, simulate_on_off};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

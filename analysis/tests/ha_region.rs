@@ -2,7 +2,7 @@
 
 use analysis::ha_region::interior_points;
 use analysis::{HaConfig, analyze_ha};
-use plant_proc::joint::preset;
+use models::joint::preset;
 
 fn coarse() -> HaConfig {
     let ts = 0.0083;

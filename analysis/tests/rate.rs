@@ -14,10 +14,10 @@ use analysis::{
     compare_ha, compare_saa, estimate_ha, estimate_saa, ha_iterations_to_target, measure_saa,
     saa_iterations_to_target,
 };
-use controller_proc::ha::HaParams;
-use controller_proc::saa::{SaaParams, SaaVariant};
-use controller_proc::spsa::GainSequence;
-use plant_proc::joint::{JointPreset, preset};
+use controllers::ha::HaParams;
+use controllers::saa::{SaaParams, SaaVariant};
+use controllers::spsa::GainSequence;
+use models::joint::{JointPreset, preset};
 
 fn macro_testbed() -> JointPreset {
     preset("macro-testbed").unwrap()

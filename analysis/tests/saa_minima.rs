@@ -8,7 +8,7 @@ use analysis::{
     AnalysisError, DerivativeForm, GronwallForm, MinimaModel, SaaAnalyzer, SaaMinimaConfig,
     analyze_saa_minima,
 };
-use plant_proc::joint::{JointPreset, TruePlant, UncertaintySpec, preset, simulate_on_off};
+use models::joint::{JointPreset, TruePlant, UncertaintySpec, preset, simulate_on_off};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

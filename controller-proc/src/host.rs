@@ -8,10 +8,10 @@ use ipc_types::run::RunParams;
 use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::{Deserialize, Serialize};
 
-use crate::api::JointController;
-use crate::config::ControllerConfig;
-use crate::lqg::NominalModel;
 use crate::shell::LegOutcome;
+use controllers::api::JointController;
+use controllers::config::ControllerConfig;
+use controllers::lqg::NominalModel;
 
 /// The nominal joint model as plain numbers (rows of A, B, C, u_max).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,7 +67,7 @@ pub fn build_leg(
                 .get(j)
                 .unwrap_or(&host.controller_toml);
             let cfg = parse_controller(text).map_err(anyhow::Error::msg)?;
-            let seed = ipc_types::seed::derive(host.run.seed, "controller", leg as u32, j as u32);
+            let seed = models::seed::controller_seed(host.run.seed, leg as u32, j as u32);
             cfg.build(Some(&model), seed)
                 .map_err(|e| anyhow::anyhow!("leg {leg} joint {j}: {e}"))
         })

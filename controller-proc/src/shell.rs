@@ -12,7 +12,7 @@ use ipc_types::{
     ObservationKind,
 };
 
-use crate::api::{IterationReport, JointController, Program, SamplePlan};
+use controllers::api::{IterationReport, JointController, Program, SamplePlan};
 
 /// One hosted leg: its joint controllers and its two streams.
 pub struct HostedLeg {
@@ -82,7 +82,7 @@ pub struct LegOutcome {
     pub iterations: Vec<IterationRecord>,
     pub compute_ns: Histogram<u64>,
     /// Gains of joint 0's controller, if model-based.
-    pub gains: Option<crate::api::Gains>,
+    pub gains: Option<controllers::api::Gains>,
     pub samples_last_iteration: u32,
 }
 

@@ -8,7 +8,7 @@ pub mod capacity;
 pub mod hash;
 pub mod messages;
 pub mod run;
-pub mod seed;
+
 pub mod services;
 pub mod transport;
 

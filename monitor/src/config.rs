@@ -5,11 +5,11 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::models::actuator::{ActuatorSwitchingModel, AnalogActuatorModel};
-use crate::models::analog_drive::AnalogDriveParams;
-use crate::models::battery::{DEFAULT_BATTERY_J, DEFAULT_BUDGET_W};
-use crate::models::sensing::{DEFAULT_IQ_A, SensingModel};
-use crate::models::switching_drive::E_SWITCH_J;
+use models::power::actuator::{ActuatorSwitchingModel, AnalogActuatorModel};
+use models::power::analog_drive::AnalogDriveParams;
+use models::power::battery::{DEFAULT_BATTERY_J, DEFAULT_BUDGET_W};
+use models::power::sensing::{DEFAULT_IQ_A, SensingModel};
+use models::power::switching_drive::E_SWITCH_J;
 
 /// Which sensing circuit is charged per sample (TOML: `"eq2_31"` or `"state_of_the_art"`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

@@ -23,9 +23,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::config::PowerConfig;
-use crate::models::actuator::{AnalogActuatorModel, step_energy_j, switch_energy_j};
-use crate::models::battery;
-use crate::models::sensing::SensingModel;
+use models::power::actuator::{AnalogActuatorModel, step_energy_j, switch_energy_j};
+use models::power::battery;
+use models::power::sensing::SensingModel;
 
 /// An energy consumer; `Total` appears only in reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -492,7 +492,7 @@ mod tests {
     #[test]
     fn eq2_1b_doubles_actuator_and_repeats_are_free() {
         let cfg = PowerConfig {
-            actuator_model: crate::models::actuator::ActuatorSwitchingModel::Eq2_1b,
+            actuator_model: models::power::actuator::ActuatorSwitchingModel::Eq2_1b,
             ..Default::default()
         };
         let mut l = Ledger::new(cfg, 1, 1);

@@ -1,8 +1,8 @@
-//! The power monitor's pure logic: Chapter 2 power models (`models`) and the energy ledger
-//! (`ledger`). The binary in `src/bin/` only wires iceoryx2 to it.
+//! The power monitor's logic: the energy ledger (`ledger`) over the Chapter 2 power models of
+//! the `models` crate, and what the monitor process is configured with and reports. The binary
+//! in `src/bin/` only wires iceoryx2 to it.
 
 pub mod config;
 pub mod host;
 pub mod ledger;
-pub mod models;
 pub mod shell;

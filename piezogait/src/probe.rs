@@ -2,7 +2,7 @@
 
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
-use plant_proc::joint::UncertaintySpec;
+use models::joint::UncertaintySpec;
 use serde_json::json;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -60,11 +60,11 @@ pub fn run(a: &ProbeArgs) -> Result<()> {
         Uncertainty::None => UncertaintySpec::None,
         Uncertainty::Draw => UncertaintySpec::Draw,
         Uncertainty::Corners => {
-            if a.corner >= plant_proc::joint::CORNER_COUNT {
+            if a.corner >= models::joint::CORNER_COUNT {
                 bail!(
                     "--corner {}: allowed 0..={}",
                     a.corner,
-                    plant_proc::joint::CORNER_COUNT - 1
+                    models::joint::CORNER_COUNT - 1
                 );
             }
             UncertaintySpec::Corner(a.corner)

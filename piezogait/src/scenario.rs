@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use controller_proc::api::SamplePlan;
-use controller_proc::config::{ControllerConfig, ControllerKind};
 use controller_proc::host::{NominalWire, parse_controller};
+use controllers::api::SamplePlan;
+use controllers::config::{ControllerConfig, ControllerKind};
 use monitor::config::PowerConfig;
 use plant_proc::config::PlantConfig;
 use serde::Deserialize;
@@ -278,10 +278,10 @@ fn describe_plan(p: SamplePlan) -> String {
 /// Builds the controller and checks its first iteration against the plant; returns its
 /// sample plan.
 fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<SamplePlan, String> {
-    use controller_proc::api::Program;
+    use controllers::api::Program;
     let p = plant.preset().map_err(|e| e.to_string())?;
     let m = &p.model;
-    let model = controller_proc::lqg::NominalModel {
+    let model = controllers::lqg::NominalModel {
         a: m.a.clone(),
         b: m.b.clone(),
         c: m.c.clone(),

@@ -6,7 +6,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use plant_proc::joint::{Deviations, TruePlant, UncertaintySpec, preset, simulate_on_off};
+use models::joint::{Deviations, TruePlant, UncertaintySpec, preset, simulate_on_off};
 use rand::SeedableRng;
 
 /// One span of constant input, optionally ending in a sample.
@@ -48,7 +48,7 @@ fn ha_instants() -> Vec<f64> {
 }
 
 /// Runs one iteration from rest; returns the sum of samples so nothing is optimised away.
-fn iteration(plant: &TruePlant, state: &mut plant_proc::joint::JointState, spans: &[Span]) -> f64 {
+fn iteration(plant: &TruePlant, state: &mut models::joint::JointState, spans: &[Span]) -> f64 {
     state.x.fill(0.0);
     let mut acc = 0.0;
     for s in spans {

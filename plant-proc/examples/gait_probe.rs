@@ -21,9 +21,9 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use ipc_types::JointProgram;
+use models::joint::preset;
 use plant_proc::bank::PlantBody;
 use plant_proc::drive::JointDrive;
-use plant_proc::joint::preset;
 use plant_proc::robot::{GaitKind, LIFT, RobotBody, RobotParams, SWING, phase_offsets};
 
 const WINDOW_NS: u64 = 1_000_000;

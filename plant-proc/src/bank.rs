@@ -2,7 +2,7 @@
 //! true plant (3.2) driven by its own [`JointDrive`].
 
 use crate::drive::{DriveEvent, JointDrive};
-use crate::joint::{JointState, TruePlant};
+use models::joint::{JointState, TruePlant};
 
 /// Physics the lockstep engine can advance: every joint's output between rendezvous.
 pub trait PlantBody {

@@ -33,8 +33,8 @@ use ipc_types::{
 use crate::bank::PlantBody;
 use crate::disturbance::Disturbance;
 use crate::drive::JointDrive;
-use crate::sensing::SensorNoise;
 use crate::truth::{PowerTruth, Truth};
+use models::noise::{NoiseScale, SensorNoise};
 
 /// The plant's ends of every stream.
 pub struct PlantPorts {
@@ -113,35 +113,6 @@ struct LegClock {
     next_sample: u32,
     probed: bool,
     done: bool,
-}
-
-/// How a standard noise draw becomes a measurement error.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum NoiseScale {
-    /// The [`SensorNoise`] streams already carry σ.
-    Fixed,
-    /// σ from the sensing circuit's noise (2.32) at the sample's period, in output units:
-    /// the streams give N(0, 1) and σ = sqrt(v_n²(T_s)) / sensitivity.
-    Circuit {
-        vn_op_v_per_rthz: f64,
-        sensitivity_v_per_unit: f64,
-    },
-}
-
-impl NoiseScale {
-    /// σ multiplier for a sample taken at period `ts_s`.
-    pub fn factor(&self, ts_s: f64) -> f64 {
-        match *self {
-            NoiseScale::Fixed => 1.0,
-            NoiseScale::Circuit {
-                vn_op_v_per_rthz,
-                sensitivity_v_per_unit,
-            } => {
-                monitor::models::sensing::eq2_32_noise_v2(vn_op_v_per_rthz, ts_s).sqrt()
-                    / sensitivity_v_per_unit
-            }
-        }
-    }
 }
 
 /// The plant side of the lockstep, generic over the physics.

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::joint::{self, Deviations, JointPreset, LinearModel, UncertaintySpec};
+use models::joint::{self, Deviations, JointPreset, LinearModel, UncertaintySpec};
 
 /// Which plant family member each joint runs against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -127,7 +127,7 @@ pub enum NoiseModel {
 #[serde(deny_unknown_fields)]
 pub struct SensorCircuit {
     /// Op-amp voltage noise density v_n,op (V/√Hz); (2.33) cannot supply it (see
-    /// `monitor::models::sensing::eq2_33_vn_op`).
+    /// `models::power::sensing::eq2_33_vn_op`).
     pub vn_op_v_per_rthz: f64,
     /// Sensing circuit output per unit of joint output (V/rad for mems-leg).
     pub sensitivity_v_per_unit: f64,

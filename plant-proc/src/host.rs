@@ -8,11 +8,13 @@ use ipc_types::run::RunParams;
 use serde::{Deserialize, Serialize};
 
 use crate::bank::JointBank;
-use crate::barrier::{Lockstep, NoiseScale, PlantReport, Timeline};
+use crate::barrier::{Lockstep, PlantReport, Timeline};
 use crate::config::{FieldError, NoiseModel, PlantConfig, field_error};
-use crate::joint::TruePlant;
-use crate::sensing::{NoiseSpec, SensorNoise, stream_rng};
 use crate::truth::Truth;
+use models::joint::TruePlant;
+use models::noise::NoiseScale;
+use models::noise::{NoiseSpec, SensorNoise};
+use models::seed::{PLANT_DRAW_STREAM, stream_rng};
 
 /// What the plant process is started with.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -27,7 +29,7 @@ pub fn build_plants(plant: &PlantConfig, run: &RunParams) -> Result<Vec<TruePlan
     let mut out = Vec::with_capacity(run.legs * run.joints_per_leg);
     for leg in 0..run.legs {
         for j in 0..run.joints_per_leg {
-            let mut rng = stream_rng(run.seed, "plant-draw", leg as u32, j as u32);
+            let mut rng = stream_rng(run.seed, PLANT_DRAW_STREAM, leg as u32, j as u32);
             let p = if plant.uncertainty == crate::config::UncertaintyKind::ParametricCorners {
                 TruePlant::from_model(plant.parametric_corner(leg)?, preset.u_max_v)
             } else {

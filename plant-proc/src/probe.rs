@@ -2,11 +2,11 @@
 
 use thiserror::Error;
 
-use crate::joint::{
+use models::joint::{
     ModelError, PRESET_NAMES, ScheduleError, TruePlant, UncertaintySpec, preset, simulate_on_off,
     validate_schedule,
 };
-use crate::sensing::{PLANT_DRAW_STREAM, stream_rng};
+use models::seed::{PLANT_DRAW_STREAM, stream_rng};
 
 /// Why [`probe`] refused its arguments.
 #[derive(Debug, Clone, PartialEq, Error)]

@@ -7,10 +7,10 @@ use std::time::Duration;
 use ipc_types::transport::channel::{self, ChannelBell};
 use ipc_types::transport::{Doorbell, InStream, OutStream, WaitMode, recv_wait};
 use ipc_types::{Command, JointProgram, Observation, ObservationKind};
+use models::joint::{TruePlant, preset};
+use models::noise::{NoiseScale, NoiseSpec, SensorNoise};
 use plant_proc::bank::JointBank;
-use plant_proc::barrier::{Lockstep, LockstepError, NoiseScale, PlantPorts, PlantReport, Timeline};
-use plant_proc::joint::{TruePlant, preset};
-use plant_proc::sensing::{NoiseSpec, SensorNoise};
+use plant_proc::barrier::{Lockstep, LockstepError, PlantPorts, PlantReport, Timeline};
 
 /// What the scripted controller answers at each observation.
 type Script = fn(&Observation) -> Command;
@@ -110,7 +110,7 @@ fn samples_are_taken_exactly_at_the_requested_instants_from_rest() {
         // Every iteration restarts from rest (3.8): identical outputs, bit for bit.
         assert_eq!(smp.truth.to_bits(), s[0].truth.to_bits());
     }
-    let expected = plant_proc::joint::simulate_on_off(
+    let expected = models::joint::simulate_on_off(
         &TruePlant::nominal(&preset("mems-leg").unwrap()),
         false,
         &[0.5e-3, 0.89e-3, 1.27e-3, 2e-3],

@@ -3,9 +3,9 @@
 //! bench robot`).
 
 use ipc_types::JointProgram;
+use models::joint::{TruePlant, preset, simulate_on_off};
 use plant_proc::bank::PlantBody;
 use plant_proc::drive::{DriveEvent, JointDrive};
-use plant_proc::joint::{TruePlant, preset, simulate_on_off};
 use plant_proc::robot::{BodyPose, GaitKind, LIFT, RobotBody, RobotParams, SWING, phase_offsets};
 
 const INSTANTS: [f64; 3] = [0.5e-3, 0.89e-3, 1.27e-3];

@@ -3,10 +3,10 @@
 //! and rough ground.
 
 use ipc_types::JointProgram;
+use models::joint::preset;
 use plant_proc::bank::PlantBody;
 use plant_proc::disturbance::Disturbance;
 use plant_proc::drive::JointDrive;
-use plant_proc::joint::preset;
 use plant_proc::robot::terrain::{FrictionPatch, Ground, StepObstacle};
 use plant_proc::robot::{
     GaitKind, RobotBody, RobotParams, SWING, TerrainKind, TerrainParams, phase_offsets,

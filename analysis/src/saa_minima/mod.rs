@@ -145,7 +145,7 @@ pub const DISSERTATION_SAA_MINIMA: DissertationSaaMinima = DissertationSaaMinima
     box_targets_rad: Interval { lo: 0.12, hi: 0.42 },
     figure_3_11_split_rad: Interval { lo: 0.15, hi: 0.42 },
     initial_guess_s: [0.7e-3, 1.1e-3, 1.7e-3],
-    optimum_s: [0.5e-3, 0.89e-3, 1.27e-3],
+    optimum_s: models::defaults::SAA_REPORTED_OPTIMUM_S,
 };
 
 /// The result of [`analyze_saa_minima`].

@@ -1,6 +1,6 @@
 //! The model the local-minimum analysis runs on: nominal (3.1) plus the bounds (3.3)/(3.4).
 
-use plant_proc::joint::{JointPreset, LinearModel, UncertaintyBounds};
+use models::joint::{JointPreset, LinearModel, UncertaintyBounds};
 
 use crate::AnalysisError;
 use crate::bounds::BoundModel;

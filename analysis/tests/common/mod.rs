@@ -1,6 +1,6 @@
 //! What the bound tests check against: members of the bounded family (3.4).
 
-use plant_proc::joint::{CORNER_COUNT, UncertaintySpec};
+use models::joint::{CORNER_COUNT, UncertaintySpec};
 
 /// Every corner of the family and six seeded random draws, as (spec, seed).
 pub fn family_specs() -> Vec<(UncertaintySpec, u64)> {

@@ -23,8 +23,8 @@ impl Preset {
         }
     }
 
-    pub fn joint(self) -> plant_proc::joint::JointPreset {
-        plant_proc::joint::preset(self.name()).expect("built-in preset")
+    pub fn joint(self) -> models::joint::JointPreset {
+        models::joint::preset(self.name()).expect("built-in preset")
     }
 }
 

@@ -142,7 +142,7 @@ const MAX_INSTANTS: usize = 10_000;
 
 fn plan(a: &BoundsArgs) -> Result<Plan> {
     let macro_ = a.preset == Preset::MacroTestbed;
-    let ts = 0.0083;
+    let ts = models::defaults::HA_SAMPLE_PERIOD_S;
     let t_end = a.t_end.unwrap_or(if macro_ { 0.05 } else { 2e-3 });
     let step = a.step.unwrap_or(if macro_ { ts / 83.0 } else { 10e-6 });
     require(step <= t_end, "--step", step, "at most --t-end")?;

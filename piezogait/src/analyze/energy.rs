@@ -358,7 +358,7 @@ fn one_run(a: &EnergyArgs, s: &Scenario, seed: u64, dir: &Path) -> Result<SeedRu
 /// Chapter 4's prediction of iterations to `tol` for one grid point.
 fn predict(
     k: Planned,
-    preset: &plant_proc::joint::JointPreset,
+    preset: &models::joint::JointPreset,
     s: &Scenario,
     value: f64,
     drive_at_sample_rate: bool,

@@ -161,7 +161,7 @@ fn list(v: &[f64]) -> String {
 
 /// Runs the analysis with a progress bar; returns the region, the closed set and the seconds.
 pub fn analyze(cfg: &HaConfig, law: &HaLaw) -> Result<(HaRegion, HaClosedSet, f64)> {
-    let preset = plant_proc::joint::preset("macro-testbed").expect("built-in preset");
+    let preset = models::joint::preset("macro-testbed").expect("built-in preset");
     let bar = crate::progress::bar(0, "grid points");
     let start = Instant::now();
     let region = analyze_ha_with_progress(&preset, cfg, &|done, total| {

@@ -212,7 +212,7 @@ pub fn run(a: &SaaMinimaArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/analyze-saa-minima"));
     let mut staged = Staged::new(&out)?;
-    let model = MinimaModel::from_preset(&plant_proc::joint::preset("mems-leg").expect("built-in"));
+    let model = MinimaModel::from_preset(&models::joint::preset("mems-leg").expect("built-in"));
     let bar = crate::progress::bar(0, "grid points");
     let start = Instant::now();
     let r = analyze_saa_minima(&model, &cfg, &|done, total| {

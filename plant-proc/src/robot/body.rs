@@ -29,7 +29,7 @@ use rapier3d_f64::prelude::*;
 
 use crate::bank::PlantBody;
 use crate::drive::{DriveEvent, JointDrive};
-use crate::joint::JointPreset;
+use models::joint::JointPreset;
 
 use super::coupling::{JointCoupling, LaggedInput, MotorCommand};
 use super::params::{RobotError, RobotParams};

@@ -16,7 +16,7 @@
 
 use std::collections::VecDeque;
 
-use crate::joint::JointPreset;
+use models::joint::JointPreset;
 
 use super::params::RobotError;
 
@@ -154,7 +154,7 @@ impl LaggedInput {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::joint::preset;
+    use models::joint::preset;
 
     #[test]
     fn motor_matches_the_recipe() {

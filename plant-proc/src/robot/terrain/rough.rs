@@ -42,7 +42,7 @@ fn unit(bits: u64) -> f64 {
 impl RoughField {
     /// The field of run `seed` for these (validated) parameters.
     pub fn new(t: &TerrainParams, seed: u64) -> Self {
-        let mut rng = crate::sensing::stream_rng(seed, "terrain", 0, 0);
+        let mut rng = models::seed::stream_rng(seed, models::seed::TERRAIN_STREAM, 0, 0);
         let tau = std::f64::consts::TAU;
         let waves = std::array::from_fn(|_| {
             let dir = tau * unit(rng.next_u64());

@@ -9,7 +9,7 @@
 
 use serde::Deserialize;
 
-use crate::config::{ConfigError, Fields};
+use crate::fields::{ConfigError, Fields};
 
 /// `[controller.<kind>.sensing_off]`.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]

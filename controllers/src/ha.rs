@@ -20,7 +20,7 @@
 use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
-use crate::config::{ConfigError, Fields, s_to_ns};
+use crate::fields::{ConfigError, Fields, s_to_ns};
 use crate::open_loop::OnOffSchedule;
 use crate::sensing_off::{ConvergenceStats, Mode, SensingOff, SensingOffParams, Verdict};
 
@@ -75,7 +75,7 @@ impl Default for HaParams {
             gamma_s: 0.008,
             gamma_d_eff_s: 0.008,
             f_d_hz: 150.0,
-            sample_period_ns: 8_300_000,
+            sample_period_ns: models::defaults::HA_SAMPLE_PERIOD_NS,
             step_duration_s: 0.05,
             max_change_p_s: 0.005,
             max_change_s_s: 0.005,

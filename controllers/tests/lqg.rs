@@ -3,9 +3,9 @@
 mod common;
 
 use common::*;
-use controller_proc::api::{JointController, Program};
-use controller_proc::lqg::{LqgController, LqgParams, LqgPreset, NominalModel, zoh};
-use controller_proc::riccati::spectral_radius;
+use controllers::api::{JointController, Program};
+use controllers::lqg::{LqgController, LqgParams, LqgPreset, NominalModel, zoh};
+use controllers::riccati::spectral_radius;
 use nalgebra::{DMatrix, DVector};
 
 const TS: f64 = 1e-3;

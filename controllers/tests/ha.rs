@@ -3,10 +3,10 @@
 mod common;
 
 use common::*;
-use controller_proc::api::JointController;
-use controller_proc::ha::{HaController, HaMeasurement, HaParams};
-use controller_proc::sensing_off::SensingOffParams;
-use plant_proc::joint::{TruePlant, UncertaintySpec, preset};
+use controllers::api::JointController;
+use controllers::ha::{HaController, HaMeasurement, HaParams};
+use controllers::sensing_off::SensingOffParams;
+use models::joint::{TruePlant, UncertaintySpec, preset};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 

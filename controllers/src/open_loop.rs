@@ -4,7 +4,7 @@
 use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
-use crate::config::{ConfigError, Fields};
+use crate::fields::{ConfigError, Fields};
 
 /// An on-off input (3.12) over one iteration: `initial_on` from t = 0, each instant of
 /// `toggles_s` (seconds after the iteration start, non-decreasing, finite, ≥ 0) flips it.

@@ -1,5 +1,5 @@
 //! DARE solver: closed forms, residuals, degenerate and failing cases.
-use controller_proc::riccati::{RiccatiError, dare_rhs, solve_dare, spectral_radius, stein};
+use controllers::riccati::{RiccatiError, dare_rhs, solve_dare, spectral_radius, stein};
 use nalgebra::DMatrix;
 
 fn m(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {

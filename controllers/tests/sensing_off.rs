@@ -2,9 +2,9 @@
 mod common;
 
 use common::*;
-use controller_proc::api::JointController;
-use controller_proc::open_loop::{OnOffSchedule, OpenLoopController, OpenLoopParams};
-use controller_proc::sensing_off::{Mode, SensingOff, SensingOffParams, Verdict};
+use controllers::api::JointController;
+use controllers::open_loop::{OnOffSchedule, OpenLoopController, OpenLoopParams};
+use controllers::sensing_off::{Mode, SensingOff, SensingOffParams, Verdict};
 
 #[test]
 fn hold_then_replay_with_rechecks() {

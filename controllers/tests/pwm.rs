@@ -2,9 +2,9 @@
 mod common;
 
 use common::*;
-use controller_proc::api::{JointController, Program};
-use controller_proc::lqg::{LqgParams, LqgPreset};
-use controller_proc::pwm::{PwmController, PwmParams, pwm_schedule};
+use controllers::api::{JointController, Program};
+use controllers::lqg::{LqgParams, LqgPreset};
+use controllers::pwm::{PwmController, PwmParams, pwm_schedule};
 
 const TS: f64 = 1e-3;
 
@@ -139,7 +139,7 @@ fn pwm_programs_and_replay() {
         else {
             panic!()
         };
-        let s = controller_proc::open_loop::OnOffSchedule {
+        let s = controllers::open_loop::OnOffSchedule {
             initial_on,
             toggles_s,
         };
@@ -170,7 +170,7 @@ fn pwm_programs_and_replay() {
         else {
             panic!()
         };
-        let s = controller_proc::open_loop::OnOffSchedule {
+        let s = controllers::open_loop::OnOffSchedule {
             initial_on,
             toggles_s,
         };

@@ -6,7 +6,7 @@
 use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program};
-use crate::config::{ConfigError, Fields, ns_to_s};
+use crate::fields::{ConfigError, Fields, ns_to_s};
 use crate::lqg::{LqgController, LqgParams, NominalModel};
 use crate::open_loop::OnOffSchedule;
 

@@ -1,8 +1,8 @@
 //! `[controller]` parsing, defaults and validation errors naming the dotted field.
-use controller_proc::config::{ConfigError, ControllerConfig, ControllerKind};
-use controller_proc::ha::HaParams;
-use controller_proc::lqg::{LqgParams, LqgPreset, NominalModel};
-use controller_proc::saa::{SaaParams, SaaVariant};
+use controllers::config::{ConfigError, ControllerConfig, ControllerKind};
+use controllers::ha::HaParams;
+use controllers::lqg::{LqgParams, LqgPreset, NominalModel};
+use controllers::saa::{SaaParams, SaaVariant};
 use nalgebra::{DMatrix, DVector, RowDVector};
 
 fn parse(text: &str) -> Result<ControllerConfig, String> {

@@ -56,7 +56,7 @@ use rand_chacha::rand_core::SeedableRng;
 use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
-use crate::config::{ConfigError, Fields, s_to_ns};
+use crate::fields::{ConfigError, Fields, s_to_ns};
 use crate::open_loop::OnOffSchedule;
 use crate::sensing_off::{ConvergenceStats, Mode, SensingOff, SensingOffParams, Verdict};
 use crate::spsa::{self, GainSequence, LocalLinearModel};

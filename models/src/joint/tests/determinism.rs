@@ -1,7 +1,8 @@
 //! Seeds: identical draws and noise for a seed, independent streams across legs and joints.
 
 use crate::joint::{Deviations, TruePlant, UncertaintySpec, preset, simulate_on_off};
-use crate::sensing::{NoiseSpec, PLANT_DRAW_STREAM, SensorNoise, stream_rng, stream_seed};
+use crate::noise::{NoiseSpec, SensorNoise};
+use crate::seed::{PLANT_DRAW_STREAM, stream_rng, stream_seed};
 
 use super::{SAA_INSTANTS, T_F};
 

@@ -21,7 +21,7 @@ use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
-use crate::config::{ConfigError, Fields, ns_to_s, s_to_ns};
+use crate::fields::{ConfigError, Fields, ns_to_s, s_to_ns};
 use crate::riccati::{self, RiccatiError};
 
 /// The nominal linear model of a joint (plain nalgebra values; no plant-proc types).

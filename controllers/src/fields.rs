@@ -1,24 +1,5 @@
-//! Scenario configuration of one joint controller (`[controller]` table) and the validation
-//! helpers every parameter struct uses.
-//!
-//! ```toml
-//! [controller]
-//! kind = "saa"            # "ha" | "saa" | "lqg" | "pwm" | "open-loop"
-//! [controller.saa]        # only the table of the selected kind is validated
-//! r = 0.3
-//! ```
-//!
-//! Every error names the dotted field (`controller.<kind>.<field>`) and the allowed range.
-//! NaN is rejected everywhere.
-
-use serde::Deserialize;
-
-use crate::api::JointController;
-use crate::ha::{HaController, HaParams};
-use crate::lqg::{LqgController, LqgParams, NominalModel};
-use crate::open_loop::{OpenLoopController, OpenLoopParams};
-use crate::pwm::{PwmController, PwmParams};
-use crate::saa::{SaaController, SaaParams};
+//! Validation helpers every parameter struct uses: one error type naming the dotted field and
+//! the allowed range, and the range checks behind it. NaN is rejected everywhere.
 
 /// A configuration value outside its allowed range, or a configuration that cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -119,75 +100,6 @@ impl Fields<'_> {
                 format!("[lo, hi] with {lo_min} <= lo <= hi <= {hi_max}"),
             ))
         }
-    }
-}
-
-/// Which controller a joint runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ControllerKind {
-    Ha,
-    Saa,
-    Lqg,
-    Pwm,
-    OpenLoop,
-}
-
-/// The `[controller]` table: the selected kind plus one optional table per kind (defaults
-/// apply to missing tables and fields). PWM uses both `[controller.lqg]` (the voltage
-/// command) and `[controller.pwm]` (the carrier).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ControllerConfig {
-    pub kind: ControllerKind,
-    #[serde(default)]
-    pub ha: HaParams,
-    #[serde(default)]
-    pub saa: SaaParams,
-    #[serde(default)]
-    pub lqg: LqgParams,
-    #[serde(default)]
-    pub pwm: PwmParams,
-    #[serde(default)]
-    pub open_loop: OpenLoopParams,
-}
-
-impl ControllerConfig {
-    /// Validates the table of the selected kind (and `lqg` for PWM).
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        match self.kind {
-            ControllerKind::Ha => self.ha.validate(),
-            ControllerKind::Saa => self.saa.validate(),
-            ControllerKind::Lqg => self.lqg.validate(),
-            ControllerKind::Pwm => {
-                self.lqg.validate()?;
-                self.pwm.validate()
-            }
-            ControllerKind::OpenLoop => self.open_loop.validate(),
-        }
-    }
-
-    /// Builds the selected controller. `model` (the joint preset's nominal model) is needed by
-    /// LQG and PWM only; `seed` seeds the SAA perturbation stream (ChaCha8).
-    pub fn build(
-        &self,
-        model: Option<&NominalModel>,
-        seed: u64,
-    ) -> Result<Box<dyn JointController>, ConfigError> {
-        self.validate()?;
-        Ok(match self.kind {
-            ControllerKind::Ha => Box::new(HaController::new(self.ha.clone())?),
-            ControllerKind::Saa => Box::new(SaaController::with_seed(self.saa.clone(), seed)?),
-            ControllerKind::Lqg => {
-                let m = model.ok_or(ConfigError::MissingModel { kind: "lqg" })?;
-                Box::new(LqgController::new(self.lqg.clone(), m)?)
-            }
-            ControllerKind::Pwm => {
-                let m = model.ok_or(ConfigError::MissingModel { kind: "pwm" })?;
-                Box::new(PwmController::new(self.lqg.clone(), self.pwm.clone(), m)?)
-            }
-            ControllerKind::OpenLoop => Box::new(OpenLoopController::new(self.open_loop.clone())?),
-        })
     }
 }
 

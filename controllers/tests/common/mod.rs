@@ -2,7 +2,7 @@
 //! programs piecewise (split at toggles and sample instants) from rest.
 #![allow(dead_code)]
 
-use controller_proc::api::{JointController, Program};
+use controllers::api::{JointController, Program};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
@@ -16,8 +16,8 @@ pub trait Plant {
     fn y(&self, s: &Self::State) -> f64;
 }
 
-impl Plant for plant_proc::joint::TruePlant {
-    type State = plant_proc::joint::JointState;
+impl Plant for models::joint::TruePlant {
+    type State = models::joint::JointState;
     fn rest(&self) -> Self::State {
         self.rest_state()
     }
@@ -30,27 +30,27 @@ impl Plant for plant_proc::joint::TruePlant {
 }
 
 /// The preset's nominal plant.
-pub fn nominal(name: &str) -> plant_proc::joint::TruePlant {
-    plant_proc::joint::TruePlant::nominal(&plant_proc::joint::preset(name).expect("preset"))
+pub fn nominal(name: &str) -> models::joint::TruePlant {
+    models::joint::TruePlant::nominal(&models::joint::preset(name).expect("preset"))
 }
 
 /// A linear plant-proc plant with the preset's model scaled: stiffness a1·(1 + ds), damping
 /// a2·(1 + dd), gain b·(1 + dg).
-pub fn scaled(name: &str, ds: f64, dd: f64, dg: f64) -> plant_proc::joint::TruePlant {
-    let p = plant_proc::joint::preset(name).expect("preset");
+pub fn scaled(name: &str, ds: f64, dd: f64, dg: f64) -> models::joint::TruePlant {
+    let p = models::joint::preset(name).expect("preset");
     let mut a = p.model.a.clone();
     let mut b = p.model.b.clone();
     a[(1, 0)] *= 1.0 + ds;
     a[(1, 1)] *= 1.0 + dd;
     b[1] *= 1.0 + dg;
-    let m = plant_proc::joint::LinearModel::new(a, b, p.model.c.clone()).expect("model");
-    plant_proc::joint::TruePlant::from_model(m, p.u_max_v).expect("plant")
+    let m = models::joint::LinearModel::new(a, b, p.model.c.clone()).expect("model");
+    models::joint::TruePlant::from_model(m, p.u_max_v).expect("plant")
 }
 
 /// The nominal model of a preset as the controller library takes it.
-pub fn nominal_model(name: &str) -> controller_proc::lqg::NominalModel {
-    let p = plant_proc::joint::preset(name).expect("preset");
-    controller_proc::lqg::NominalModel {
+pub fn nominal_model(name: &str) -> controllers::lqg::NominalModel {
+    let p = models::joint::preset(name).expect("preset");
+    controllers::lqg::NominalModel {
         a: p.model.a.clone(),
         b: p.model.b.clone(),
         c: p.model.c.clone(),

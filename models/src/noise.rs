@@ -1,18 +1,12 @@
-//! Sensing: measurement noise d_v of (3.5) and the named, reproducible random streams of a run.
-//!
-//! Every random quantity of a run comes from its own ChaCha8 stream, derived from
-//! (run seed, stream name, leg, joint) by [`stream_rng`], so adding a consumer or a leg never
-//! shifts another stream. Suggested names: `"sensor-noise"` (used by [`SensorNoise`]) and
-//! `"plant-draw"` (for [`TruePlant::from_spec`](crate::joint::TruePlant::from_spec)).
+//! Measurement noise d_v of (3.5): a standard draw per joint from its own named stream
+//! ([`SENSOR_NOISE_STREAM`]), scaled either by a fixed σ or by the sensing circuit's noise
+//! (2.32) at the sample's period ([`NoiseScale`]).
 
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
-/// Stream name [`SensorNoise`] draws from.
-pub const SENSOR_NOISE_STREAM: &str = "sensor-noise";
-/// Suggested stream name for plant draws.
-pub const PLANT_DRAW_STREAM: &str = "plant-draw";
+use crate::seed::{SENSOR_NOISE_STREAM, stream_rng};
 
 /// The measurement noise d_v of (3.5): white, zero-mean Gaussian.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,6 +84,35 @@ impl SensorNoise {
     }
 }
 
+/// How a standard noise draw becomes a measurement error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NoiseScale {
+    /// The [`SensorNoise`] streams already carry σ.
+    Fixed,
+    /// σ from the sensing circuit's noise (2.32) at the sample's period, in output units:
+    /// the streams give N(0, 1) and σ = sqrt(v_n²(T_s)) / sensitivity.
+    Circuit {
+        vn_op_v_per_rthz: f64,
+        sensitivity_v_per_unit: f64,
+    },
+}
+
+impl NoiseScale {
+    /// σ multiplier for a sample taken at period `ts_s` (s).
+    pub fn factor(&self, ts_s: f64) -> f64 {
+        match *self {
+            NoiseScale::Fixed => 1.0,
+            NoiseScale::Circuit {
+                vn_op_v_per_rthz,
+                sensitivity_v_per_unit,
+            } => {
+                crate::power::sensing::eq2_32_noise_v2(vn_op_v_per_rthz, ts_s).sqrt()
+                    / sensitivity_v_per_unit
+            }
+        }
+    }
+}
+
 /// Two independent standard normals by the Box–Muller transform. Written here rather than taken
 /// from `rand_distr` so a seed's noise depends only on the ChaCha8 stream, not on a crate
 /// version's sampling algorithm.
@@ -106,54 +129,9 @@ fn unit(bits: u64) -> f64 {
     (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// The ChaCha8 generator of stream `stream` for `(leg, joint)` in run `run_seed`.
-///
-/// The 256-bit seed is [`stream_seed`]: a stable hash written here (FNV-1a of the name, then
-/// SplitMix64 mixing of every field), not `std`'s `DefaultHasher`, whose output may change
-/// between Rust versions. Distinct inputs give unrelated streams.
-pub fn stream_rng(run_seed: u64, stream: &str, leg: u32, joint: u32) -> ChaCha8Rng {
-    ChaCha8Rng::from_seed(stream_seed(run_seed, stream, leg, joint))
-}
-
-/// The 32-byte seed behind [`stream_rng`]; stable across platforms and versions.
-pub fn stream_seed(run_seed: u64, stream: &str, leg: u32, joint: u32) -> [u8; 32] {
-    let mut h = splitmix64(run_seed ^ fnv1a(stream.as_bytes()));
-    h = splitmix64(h ^ u64::from(leg));
-    h = splitmix64(h ^ (u64::from(joint) << 32 | 0x5eed));
-    let mut seed = [0u8; 32];
-    for chunk in seed.chunks_exact_mut(8) {
-        h = splitmix64(h);
-        chunk.copy_from_slice(&h.to_le_bytes());
-    }
-    seed
-}
-
-/// 64-bit FNV-1a.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
-/// SplitMix64's output function (Steele, Lea & Flood 2014) applied to `x + golden gamma`.
-fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn hash_is_pinned() {
-        // Guards the stability promise: these values must never change.
-        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(splitmix64(0), 0xe220_a839_7b1d_cdaf);
-    }
 
     #[test]
     fn none_is_zero_and_sigma_scales() {

@@ -3,10 +3,10 @@
 mod common;
 
 use common::*;
-use controller_proc::api::{JointController, Program};
-use controller_proc::saa::{SaaController, SaaParams, SaaVariant};
-use controller_proc::sensing_off::SensingOffParams;
-use plant_proc::joint::{TruePlant, UncertaintySpec, preset};
+use controllers::api::{JointController, Program};
+use controllers::saa::{SaaController, SaaParams, SaaVariant};
+use controllers::sensing_off::SensingOffParams;
+use models::joint::{TruePlant, UncertaintySpec, preset};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 
