@@ -3,24 +3,14 @@
 
 mod analyze;
 mod bench;
-mod bench_analyze;
-mod bench_robot;
-mod compare;
-mod inject;
-mod inproc;
-mod iterations;
-mod launch;
-mod live;
 mod plot;
 mod probe;
-mod procs;
 mod progress;
-mod reconverge;
-mod robot_plots;
-mod scenario;
-mod shipped;
-mod summary;
-mod sweep;
+mod run;
+mod staging;
+
+use analyze::{compare, sweep};
+use run::{inject, launch, scenario, shipped};
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -5,12 +5,12 @@
 
 mod args;
 mod bounds;
+pub mod compare;
 pub mod energy;
 mod ha_region;
-pub mod out;
-mod plot;
 mod rate;
 mod saa_minima;
+pub mod sweep;
 #[cfg(test)]
 mod tests;
 
@@ -46,15 +46,15 @@ pub enum AnalyzeCmd {
 /// One co-simulation of `s` into `dir` (threads, or processes over iceoryx2), for the
 /// analyses that measure what the controllers do.
 fn cosimulate(
-    s: &crate::scenario::Scenario,
+    s: &crate::run::scenario::Scenario,
     dir: &std::path::Path,
     in_process: bool,
-) -> Result<crate::launch::RunResult> {
-    let opts = crate::launch::RunOptions {
+) -> Result<crate::run::launch::RunResult> {
+    let opts = crate::run::launch::RunOptions {
         in_process,
-        ..crate::launch::RunOptions::into_dir(dir.to_path_buf())
+        ..crate::run::launch::RunOptions::into_dir(dir.to_path_buf())
     };
-    crate::launch::run(s, &opts)
+    crate::run::launch::run(s, &opts)
 }
 
 pub fn run(cmd: &AnalyzeCmd) -> Result<()> {

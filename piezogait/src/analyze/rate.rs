@@ -12,7 +12,7 @@
 /// Prints a line; a closed stdout (`| head`) is not an error worth a panic.
 macro_rules! out {
     ($($t:tt)*) => {
-        super::say(&format!("{}\n", format_args!($($t)*)))
+        crate::analyze::args::say(&format!("{}\n", format_args!($($t)*)))
     };
 }
 
@@ -22,8 +22,8 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::Serialize;
 
-use super::energy::Planned;
-use crate::plot::{Chart, Series, write_pair};
+use crate::analyze::energy::Planned;
+use crate::plot::lines::{Chart, Series, write_pair};
 
 #[derive(Debug, Args)]
 #[command(
@@ -79,7 +79,7 @@ pub fn run(a: &RateArgs) -> Result<()> {
         format!("plant.iterations={}", a.iterations),
         format!("controller.{kind}.sensing_off.hold_iterations=0"),
     ]);
-    let s = crate::shipped::load(name, &sets)?;
+    let s = crate::run::shipped::load(name, &sets)?;
     let preset = s.plant.preset()?;
     let reading = if a.as_printed {
         analysis::rate::Reading::AsPrinted
@@ -171,15 +171,15 @@ fn scratch(tag: &str) -> PathBuf {
     std::env::temp_dir().join(format!("piezogait-rate-{}-{tag}", std::process::id()))
 }
 
-fn cosim(s: &crate::scenario::Scenario, dir: &Path) -> Result<()> {
-    super::cosimulate(s, dir, true).map(|_| ())
+fn cosim(s: &crate::run::scenario::Scenario, dir: &Path) -> Result<()> {
+    crate::analyze::cosimulate(s, dir, true).map(|_| ())
 }
 
 /// The controller's error per iteration from `iterations.csv` (leg 0, joint 0).
-fn ha_cosim(s: &crate::scenario::Scenario) -> Result<Vec<f64>> {
+fn ha_cosim(s: &crate::run::scenario::Scenario) -> Result<Vec<f64>> {
     let dir = scratch("ha");
     cosim(s, &dir)?;
-    let rec = crate::reconverge::read_records(&dir, 1)?;
+    let rec = crate::run::reconverge::read_records(&dir, 1)?;
     let _ = std::fs::remove_dir_all(&dir);
     Ok(rec
         .get(&(0, 0))
@@ -189,7 +189,7 @@ fn ha_cosim(s: &crate::scenario::Scenario) -> Result<Vec<f64>> {
 
 /// Mean over `runs` seeds (1..=runs) of |truth(t_f) − r| per iteration.
 fn saa_cosim(
-    s: &crate::scenario::Scenario,
+    s: &crate::run::scenario::Scenario,
     runs: u32,
     bar: &indicatif::ProgressBar,
 ) -> Result<Vec<f64>> {
@@ -219,7 +219,7 @@ fn saa_cosim(
 }
 
 fn write(out: &Path, report: &serde_json::Value, points: &[Point]) -> Result<()> {
-    let mut staged = super::out::Staged::new(out)?;
+    let mut staged = crate::staging::Staged::new(out)?;
     staged.write("rate.json", &serde_json::to_vec_pretty(report)?)?;
     let k = |f: &dyn Fn(&Point) -> Option<f64>| -> Vec<(f64, f64)> {
         points

@@ -16,9 +16,9 @@ use ipc_types::transport::iox;
 use monitor::host::MonitorHost;
 use plant_proc::host::PlantHost;
 
-use crate::procs::{self, Child, Role};
-use crate::scenario::Scenario;
-use crate::summary::{self, ProcessInfo};
+use crate::run::procs::{self, Child, Role};
+use crate::run::scenario::Scenario;
+use crate::run::summary::{self, ProcessInfo};
 
 /// Options of one run beyond the scenario.
 #[derive(Debug, Clone)]
@@ -202,7 +202,7 @@ fn run_staged(
     std::fs::write(dir.join("scenario.toml"), &s.resolved_toml)?;
     let started = Instant::now();
     let processes = if opts.in_process {
-        crate::inproc::run(&h, dir)?
+        crate::run::inproc::run(&h, dir)?
     } else {
         run_processes(&h, dir)?
     };
@@ -210,7 +210,7 @@ fn run_staged(
     // Per-iteration records feed the robot's convergence report and plots; joint runs
     // (sweeps of hundreds of runs) need neither, so they skip the read.
     let records = if h.plant.plant.is_robot() {
-        crate::reconverge::read_records(dir, h.run.controller_procs())?
+        crate::run::reconverge::read_records(dir, h.run.controller_procs())?
     } else {
         Default::default()
     };
@@ -219,9 +219,9 @@ fn run_staged(
         dir.join("summary.json"),
         serde_json::to_vec_pretty(&summary)?,
     )?;
-    crate::iterations::merge_csv(dir, h.run.controller_procs())?;
+    crate::run::iterations::merge_csv(dir, h.run.controller_procs())?;
     if h.plant.plant.is_robot() {
-        crate::robot_plots::write(dir, &summary, &records)?;
+        crate::run::robot_plots::write(dir, &summary, &records)?;
     }
     Ok(summary)
 }
@@ -272,7 +272,7 @@ fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     }
     let infos = children.iter().map(Child::info).collect();
     let total_s = h.plant.plant.iterations as f64 * h.plant.plant.step_period_s;
-    let mut view = crate::live::Viewer::new(dir, total_s);
+    let mut view = crate::run::live::Viewer::new(dir, total_s);
     let supervised = procs::supervise(&mut children, &mut || view.tick());
     view.finish();
     supervised?;

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use crate::reconverge;
+use crate::run::reconverge;
 use anyhow::{Context, Result, bail};
 use controller_proc::host::LegResult;
 use ipc_types::run::RunParams;
@@ -12,7 +12,7 @@ use plant_proc::host::PlantSummary;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use crate::scenario::Scenario;
+use crate::run::scenario::Scenario;
 
 /// Version of the `summary.json` layout.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -137,7 +137,7 @@ pub fn merge(
 /// for joint runs. Cost of transport: electrical energy / (m·g·distance), dimensionless.
 /// `convergence`: every joint from the start; each disturbance carries its re-convergence
 /// (the slowest joint's iterations and measurements, and every joint's; see
-/// [`crate::reconverge`]).
+/// [`crate::run::reconverge`]).
 fn robot_section(
     plant: &PlantSummary,
     power: &monitor::ledger::PowerReport,

@@ -10,9 +10,9 @@ use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 
-use super::args::{Comparison, f4, finite, gain, positive_s, require, say, table};
-use super::out::Staged;
-use super::plot::{Area, Figure, columns, pe, pick, swatches, write_both};
+use crate::analyze::args::{Comparison, f4, finite, gain, positive_s, require, say, table};
+use crate::plot::{Area, Figure, columns, pe, pick, swatches, write_both};
+use crate::staging::Staged;
 
 pub const LONG_ABOUT: &str = "The HA convergence analysis of §3.3.2-3.3.3 for macro-testbed.\n\n\
 Under the input law (3.20) (on to τp, off to τs, then on for τd every 1/f_d) the controller \

@@ -6,12 +6,12 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use crate::plot::{Chart, Series, write_both};
+use crate::plot::lines::{Chart, Series, write_both};
 
 pub fn write(
     dir: &Path,
     summary: &serde_json::Value,
-    records: &crate::reconverge::Records,
+    records: &crate::run::reconverge::Records,
 ) -> Result<()> {
     let events: Vec<String> = summary["robot"]["disturbances"]
         .as_array()
@@ -54,7 +54,7 @@ fn trajectory(dir: &Path, note: &str) -> Result<()> {
     write_both(dir, "trajectory", &chart, &s)
 }
 
-fn joint_errors(dir: &Path, rec: &crate::reconverge::Records, note: &str) -> Result<()> {
+fn joint_errors(dir: &Path, rec: &crate::run::reconverge::Records, note: &str) -> Result<()> {
     let series: Vec<Series> = rec
         .iter()
         .map(|(&(leg, joint), rows)| Series {

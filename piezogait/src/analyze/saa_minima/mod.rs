@@ -13,9 +13,9 @@ use anyhow::Result;
 use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 
-use super::args::{Comparison, Level, f3, on_grid, positive_s, require, say, table};
-use super::out::Staged;
-use super::plot::{Area, Figure, pe, ramp, write_both};
+use crate::analyze::args::{Comparison, Level, f3, on_grid, positive_s, require, say, table};
+use crate::plot::{Area, Figure, pe, ramp, write_both};
+use crate::staging::Staged;
 
 pub const LONG_ABOUT: &str = "The SAA local-minimum analysis of §3.4.2.2 for mems-leg.\n\n\
 SAA minimises J = ½(y_f − r)² (3.41) over the switching times τ_1..τ_Q of (3.40). Since \

@@ -10,8 +10,8 @@ use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 use serde::Serialize;
 
-use crate::launch::{RunOptions, run};
-use crate::shipped;
+use crate::run::launch::{RunOptions, run};
+use crate::run::shipped;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum Case {

@@ -90,7 +90,7 @@ pub fn run(a: &RobotArgs) -> Result<()> {
 }
 
 fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
-    let probe = crate::shipped::load(&a.scenario, &a.sets)?;
+    let probe = crate::run::shipped::load(&a.scenario, &a.sets)?;
     if !probe.plant.is_robot() {
         bail!(
             "--scenario {}: not a robot scenario (plant.model = \"robot\")",
@@ -103,13 +103,13 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         format!("plant.legs={legs}"),
         format!("plant.iterations={iterations}"),
     ]);
-    let s = crate::shipped::load(&a.scenario, &sets)?;
+    let s = crate::run::shipped::load(&a.scenario, &sets)?;
     let out = std::env::temp_dir().join(format!("piezogait-bench-robot-{}", std::process::id()));
-    let opts = crate::launch::RunOptions {
+    let opts = crate::run::launch::RunOptions {
         in_process: a.in_process,
-        ..crate::launch::RunOptions::into_dir(out.clone())
+        ..crate::run::launch::RunOptions::into_dir(out.clone())
     };
-    let r = crate::launch::run(&s, &opts);
+    let r = crate::run::launch::run(&s, &opts);
     let edges = r
         .as_ref()
         .ok()

@@ -12,9 +12,11 @@ use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 use serde_json::json;
 
-use super::args::{Level, Preset, finite, non_negative_s, on_grid, positive_s, require, say};
-use super::out::Staged;
-use super::plot::{Area, Figure, pe, write_both};
+use crate::analyze::args::{
+    Level, Preset, finite, non_negative_s, on_grid, positive_s, require, say,
+};
+use crate::plot::{Area, Figure, pe, write_both};
+use crate::staging::Staged;
 
 pub const LONG_ABOUT: &str = "Δ(t) of (3.25b) around the nominal response to one schedule, \
 and the bounds Δ_DT, Δ_IC of (3.26)/(3.27) for a change of that schedule.\n\n\

@@ -13,7 +13,7 @@
 /// Prints a line; a closed stdout (`| head`) is not an error worth a panic.
 macro_rules! out {
     ($($t:tt)*) => {
-        super::say(&format!("{}\n", format_args!($($t)*)))
+        crate::analyze::args::say(&format!("{}\n", format_args!($($t)*)))
     };
 }
 
@@ -25,8 +25,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 
-use crate::plot::{Chart, Series, write_pair};
-use crate::scenario::Scenario;
+use crate::plot::lines::{Chart, Series, write_pair};
+use crate::run::scenario::Scenario;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -129,7 +129,7 @@ pub fn run(a: &EnergyArgs) -> Result<()> {
         }
         .to_owned()
     });
-    let base = crate::shipped::load(&name, &[])?;
+    let base = crate::run::shipped::load(&name, &[])?;
     check_kind(&base, a.controller)?;
     let grid = grid(a, &name, &base)?;
     let tol = base.tolerance().unwrap_or(0.01);
@@ -258,7 +258,7 @@ fn grid(a: &EnergyArgs, name: &str, base: &Scenario) -> Result<Vec<(f64, String,
                     sets.push(format!("controller.ha.f_d_hz={hz}"));
                 }
                 // Validates (≥ 3 samples within t_N) before anything runs.
-                let s = crate::shipped::load(name, &sets)
+                let s = crate::run::shipped::load(name, &sets)
                     .with_context(|| format!("--rates-hz {hz}"))?;
                 Ok((hz, format!("{hz} Hz"), s))
             })
@@ -273,8 +273,8 @@ fn grid(a: &EnergyArgs, name: &str, base: &Scenario) -> Result<Vec<(f64, String,
                     horizon.clone(),
                     format!("controller.saa.tau_init_s=[{}]", list.join(", ")),
                 ];
-                let s =
-                    crate::shipped::load(name, &sets).with_context(|| format!("--switches {q}"))?;
+                let s = crate::run::shipped::load(name, &sets)
+                    .with_context(|| format!("--switches {q}"))?;
                 // An odd count leaves the input on at t_f, where SAA turns it off.
                 let toggles = q + q % 2;
                 Ok((q as f64, format!("Q = {q} ({toggles} switches)"), s))
@@ -336,7 +336,7 @@ fn run_grid(
 }
 
 fn one_run(a: &EnergyArgs, s: &Scenario, seed: u64, dir: &Path) -> Result<SeedRun> {
-    let r = super::cosimulate(&s.with_seed(seed)?, dir, !a.processes)?;
+    let r = crate::analyze::cosimulate(&s.with_seed(seed)?, dir, !a.processes)?;
     let _ = std::fs::remove_dir_all(dir);
     let leg = &r.summary["legs"][0];
     let curve: Vec<f64> = r.summary["power"]["legs"][0]["energy_through_iteration_uj"]
@@ -483,14 +483,14 @@ fn report(a: &EnergyArgs, name: &str, tol: f64, settings: Vec<Setting>) -> serde
 }
 
 fn write(out: &Path, report: &serde_json::Value) -> Result<()> {
-    let mut staged = super::out::Staged::new(out)?;
+    let mut staged = crate::staging::Staged::new(out)?;
     staged.write("energy.json", &serde_json::to_vec_pretty(report)?)?;
     plots(&mut staged, report)?;
     staged.commit()?;
     Ok(())
 }
 
-fn plots(staged: &mut super::out::Staged, r: &serde_json::Value) -> Result<()> {
+fn plots(staged: &mut crate::staging::Staged, r: &serde_json::Value) -> Result<()> {
     let settings = r["settings"].as_array().cloned().unwrap_or_default();
     let ha = r["controller"] == "ha";
     let x_desc = if ha {

@@ -24,8 +24,8 @@ use monitor::shell::MonitorPorts;
 use plant_proc::barrier::PlantPorts;
 use plant_proc::host::{build_lockstep, summarize, write_truth};
 
-use crate::launch::Hosts;
-use crate::summary::ProcessInfo;
+use crate::run::launch::Hosts;
+use crate::run::summary::ProcessInfo;
 
 const LOCKSTEP: usize = 16;
 const BULK: usize = 512;

@@ -10,7 +10,7 @@ use anyhow::{Context, Result, bail};
 use iceoryx2::prelude::ipc;
 use ipc_types::transport::iox;
 
-use crate::summary::ProcessInfo;
+use crate::run::summary::ProcessInfo;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {

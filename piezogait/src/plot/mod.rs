@@ -1,11 +1,13 @@
 //! One drawing, two files: every figure draws on a generic plotters backend and is rendered
 //! to SVG (for papers) and PNG (for a quick look).
 
+pub mod lines;
+
 use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::out::Staged;
+use crate::staging::Staged;
 
 pub type Area<DB> = DrawingArea<DB, Shift>;
 

@@ -16,7 +16,8 @@ use analysis::HaLaw;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::analyze::{analyze_ha_region, fig_3_6_grid, ha_config, out::Staged, say, write_map};
+use crate::analyze::{analyze_ha_region, fig_3_6_grid, ha_config, say, write_map};
+use crate::staging::Staged;
 
 #[derive(Debug, Args)]
 pub struct AnalyzeBenchArgs {

@@ -21,9 +21,9 @@ pub enum BenchCmd {
     Ipc(IpcArgs),
     /// Robot co-simulation µs per physics step and real-time factor vs bare rapier, for
     /// 6, 12 and 24 legs.
-    Robot(crate::bench_robot::RobotArgs),
+    Robot(crate::bench::robot::RobotArgs),
     /// Time of the macro-testbed HA region map at Figure 3.6's resolution, on 2 threads.
-    Analyze(crate::bench_analyze::AnalyzeBenchArgs),
+    Analyze(crate::bench::analyze::AnalyzeBenchArgs),
     /// (internal) The echo side of the bare ping-pong.
     #[command(hide = true)]
     Pong {
@@ -49,8 +49,8 @@ pub struct IpcArgs {
 pub fn run(cmd: &BenchCmd) -> Result<()> {
     match cmd {
         BenchCmd::Ipc(a) => ipc(a),
-        BenchCmd::Robot(a) => crate::bench_robot::run(a),
-        BenchCmd::Analyze(a) => crate::bench_analyze::run(a),
+        BenchCmd::Robot(a) => crate::bench::robot::run(a),
+        BenchCmd::Analyze(a) => crate::bench::analyze::run(a),
         BenchCmd::Pong {
             prefix,
             spin,
@@ -133,9 +133,9 @@ fn lockstep(wait: &str, rounds: u64) -> Result<Quantiles> {
         "controller.open_loop.sample_period_ns=20000".into(),
     ]
     .into();
-    let s = crate::shipped::load("open-loop-mems", &sets)?;
+    let s = crate::run::shipped::load("open-loop-mems", &sets)?;
     let out = std::env::temp_dir().join(format!("piezogait-bench-{}", std::process::id()));
-    let r = crate::launch::run(&s, &crate::launch::RunOptions::into_dir(out.clone()))?;
+    let r = crate::run::launch::run(&s, &crate::run::launch::RunOptions::into_dir(out.clone()))?;
     let q = &r.summary["ipc_round_trip_us"];
     let get = |k: &str| q[k].as_f64().unwrap_or(f64::NAN);
     let _ = std::fs::remove_dir_all(out);

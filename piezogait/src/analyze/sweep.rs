@@ -10,8 +10,8 @@ use clap::Args;
 use serde::Serialize;
 use serde_json::json;
 
-use crate::launch::{RunOptions, run};
-use crate::shipped;
+use crate::run::launch::{RunOptions, run};
+use crate::run::shipped;
 
 #[derive(Debug, Args)]
 #[command(

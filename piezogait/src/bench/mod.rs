@@ -1,0 +1,7 @@
+//! Benchmarks.
+
+pub mod analyze;
+pub mod ipc;
+pub mod robot;
+
+pub use ipc::{BenchCmd, run};
