@@ -12,6 +12,8 @@
 //!   ranges of ∂y_f/∂τ_q over the plant family at one τ, and a grid scan giving the output
 //!   range free of local minima and a box of initial switching times, next to the
 //!   dissertation's figures.
+//! - [`par`]: the work-sharing map the grid analyses (and the launcher's batches of
+//!   co-simulations) run on: results in item order whatever the thread count.
 //! - [`grid`]: the time grid, on-off schedules and exact nominal trajectories (3.10).
 //!
 //! SI units throughout: seconds, the model's state units, the normalised input u ∈ {0, 1}.
@@ -24,7 +26,7 @@ mod error;
 pub mod grid;
 pub mod ha_closed;
 pub mod ha_region;
-mod par;
+pub mod par;
 pub mod saa_minima;
 mod volterra;
 

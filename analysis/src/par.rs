@@ -1,6 +1,7 @@
 //! The grid analyses' work sharing: `threads` workers take the next item as they finish one
 //! (items cost very different amounts: invalid grid points stop early) and the results come
-//! back in item order, so the output does not depend on the thread count.
+//! back in item order, so the output does not depend on the thread count. The launcher runs
+//! its batches of co-simulations (sweeps, energy planning) on the same map.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 

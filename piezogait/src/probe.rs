@@ -1,4 +1,5 @@
-//! `piezogait probe`: the noise-free output of a joint preset under an on-off schedule.
+//! `piezogait probe`: the noise-free output of a joint preset under an on-off schedule
+//! ([`plant_proc::probe::probe`]), printed as JSON.
 
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
@@ -55,7 +56,8 @@ pub struct ProbeArgs {
     seed: u64,
 }
 
-pub fn run(a: &ProbeArgs) -> Result<()> {
+/// `piezogait probe`: prints the samples as JSON.
+pub fn command(a: &ProbeArgs) -> Result<()> {
     let spec = match a.uncertainty {
         Uncertainty::None => UncertaintySpec::None,
         Uncertainty::Draw => UncertaintySpec::Draw,

@@ -1,6 +1,16 @@
 //! `piezogait compare macro-testbed|mems-leg`: the analogue of Table 5.1 / 5.2 from real
 //! co-simulations of the LQG, PWM and on-off (HA or SAA) scenarios, with sensing off after
 //! convergence (§5.1). Every number comes from the runs and the power models.
+//!
+//! ```no_run
+//! use piezogait::analyze::compare::{Case, CompareArgs, compare};
+//!
+//! let table = compare(&CompareArgs::new(Case::MemsLeg))?;
+//! for r in &table.rows {
+//!     println!("{}: {:.1} µW, {:.1} µJ", r.controller, r.total_uw, r.energy_uj);
+//! }
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -10,9 +20,12 @@ use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 use serde::Serialize;
 
-use crate::run::launch::{RunOptions, run};
+use crate::plot::{Area, Figure, pe};
+use crate::run::hosts::RunOptions;
+use crate::run::launch::run;
 use crate::run::shipped;
 
+/// Which table.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum Case {
     /// Table 5.1: macro-testbed (3.31), LQG vs PWM (5 kHz) vs HA, energy through 20 motions.
@@ -29,13 +42,37 @@ first iteration open-loop afterwards, HA and SAA stop sampling once converged (�
 )]
 pub struct CompareArgs {
     #[arg(value_enum)]
-    case: Case,
+    pub case: Case,
     /// Output directory (default out/compare).
     #[arg(long, default_value = "out/compare")]
-    out: PathBuf,
+    pub out: PathBuf,
     /// Scenario overrides applied to all three runs (e.g. run.seed=3).
     #[arg(long = "set", value_name = "KEY=VALUE")]
-    sets: Vec<String>,
+    pub sets: Vec<String>,
+}
+
+impl CompareArgs {
+    /// `case` with the command line's defaults.
+    pub fn new(case: Case) -> Self {
+        Self {
+            case,
+            out: PathBuf::from("out/compare"),
+            sets: Vec::new(),
+        }
+    }
+}
+
+/// The table: one row per controller, from one co-simulation each.
+#[derive(Debug, Clone)]
+pub struct CompareReport {
+    /// The preset: `macro-testbed` or `mems-leg`.
+    pub name: &'static str,
+    /// The dissertation's table this is the analogue of (`5.1`, `5.2`).
+    pub table: &'static str,
+    /// Motions per run; energies are through the last.
+    pub iterations: u64,
+    /// LQG, PWM, then the on-off controller.
+    pub rows: Vec<Row>,
 }
 
 /// One column of the table.
@@ -100,11 +137,12 @@ fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Resu
         total_uw: f(&p["total"]),
         energy_uj: energy,
         iterations,
-        trajectory_hash: sum["trajectory_hash"].as_str().unwrap_or("").to_owned(),
+        trajectory_hash: r.trajectory_hash().to_owned(),
     })
 }
 
-pub fn compare(a: &CompareArgs) -> Result<()> {
+/// Runs the three co-simulations of `a.case` (no file written).
+pub fn compare(a: &CompareArgs) -> Result<CompareReport> {
     let (name, scenarios, iterations, table) = match a.case {
         Case::MacroTestbed => (
             "macro-testbed",
@@ -123,18 +161,46 @@ pub fn compare(a: &CompareArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     let _ = std::fs::remove_dir_all(&scratch);
+    Ok(CompareReport {
+        name,
+        table,
+        iterations,
+        rows,
+    })
+}
+
+impl CompareReport {
+    /// The table as Markdown (what the command prints).
+    pub fn markdown(&self) -> String {
+        markdown(self.name, self.table, self.iterations, &self.rows)
+    }
+
+    /// Writes `compare-<name>.{md,csv,json,svg,png}` into `out`; returns the path stem.
+    pub fn write(&self, out: &Path) -> Result<PathBuf> {
+        std::fs::create_dir_all(out)?;
+        let stem = format!("compare-{}", self.name);
+        let path = out.join(&stem);
+        std::fs::write(path.with_extension("md"), self.markdown())?;
+        std::fs::write(path.with_extension("csv"), csv(&self.rows))?;
+        std::fs::write(
+            path.with_extension("json"),
+            serde_json::to_vec_pretty(&self.rows)?,
+        )?;
+        let bars = Bars {
+            name: self.name,
+            rows: &self.rows,
+        };
+        crate::plot::write(&bars, out, &stem)?;
+        Ok(path)
+    }
+}
+
+/// `piezogait compare`: the table printed, and written into `--out`.
+pub fn command(a: &CompareArgs) -> Result<()> {
+    let report = compare(a)?;
     std::fs::create_dir_all(&a.out)?;
-    let stem = a.out.join(format!("compare-{name}"));
-    let md = markdown(name, table, iterations, &rows);
-    print!("{md}");
-    std::fs::write(stem.with_extension("md"), &md)?;
-    std::fs::write(stem.with_extension("csv"), csv(&rows))?;
-    std::fs::write(
-        stem.with_extension("json"),
-        serde_json::to_vec_pretty(&rows)?,
-    )?;
-    chart(&stem.with_extension("svg"), name, &rows, true)?;
-    chart(&stem.with_extension("png"), name, &rows, false)?;
+    print!("{}", report.markdown());
+    let stem = report.write(&a.out)?;
     println!("wrote {}.{{md,csv,json,svg,png}}", stem.display());
     Ok(())
 }
@@ -210,84 +276,81 @@ fn csv(rows: &[Row]) -> String {
 type Part = (&'static str, fn(&Row) -> f64, RGBColor);
 
 /// Grouped bars (log scale) of average power per component and controller.
-fn chart(path: &Path, name: &str, rows: &[Row], svg: bool) -> Result<()> {
-    if svg {
-        let root = SVGBackend::new(path, (900, 540)).into_drawing_area();
-        draw(root, name, rows)
-    } else {
-        let root = BitMapBackend::new(path, (900, 540)).into_drawing_area();
-        draw(root, name, rows)
-    }
+struct Bars<'a> {
+    name: &'a str,
+    rows: &'a [Row],
 }
 
-fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    name: &str,
-    rows: &[Row],
-) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    if rows.is_empty() {
-        bail!("nothing to plot");
+impl Figure for Bars<'_> {
+    fn size(&self) -> (u32, u32) {
+        (900, 540)
     }
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("plotting: {x:?}");
-    root.fill(&WHITE).map_err(e)?;
-    let parts: [Part; 4] = [
-        ("sensing", |r| r.sensing_uw, RGBColor(0x1f, 0x77, 0xb4)),
-        ("driving", |r| r.driving_uw, RGBColor(0xff, 0x7f, 0x0e)),
-        ("actuator", |r| r.actuator_uw, RGBColor(0x2c, 0xa0, 0x2c)),
-        ("total", |r| r.total_uw, RGBColor(0x44, 0x44, 0x44)),
-    ];
-    // Headroom above the tallest bar for the legend.
-    let max = rows.iter().map(|r| r.total_uw).fold(1.0, f64::max) * 40.0;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{name}: average power per component (µW, log scale)"),
-            ("sans-serif", 22),
-        )
-        .margin(20)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0f64..rows.len() as f64, (0.01f64..max).log_scale())
-        .map_err(e)?;
-    let labels: Vec<String> = rows.iter().map(|r| r.controller.clone()).collect();
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(rows.len() * 2 + 1)
-        .x_label_formatter(&|x| {
-            let i = x.floor() as usize;
-            if (x - x.floor() - 0.5).abs() < 0.26 && i < labels.len() {
-                labels[i].clone()
-            } else {
-                String::new()
-            }
-        })
-        .y_desc("µW")
-        .draw()
-        .map_err(e)?;
-    let w = 0.8 / parts.len() as f64;
-    for (k, (label, get, color)) in parts.iter().enumerate() {
-        let color = *color;
+
+    fn draw<DB: DrawingBackend>(&self, root: &Area<DB>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let (name, rows) = (self.name, self.rows);
+        if rows.is_empty() {
+            bail!("nothing to plot");
+        }
+        let parts: [Part; 4] = [
+            ("sensing", |r| r.sensing_uw, RGBColor(0x1f, 0x77, 0xb4)),
+            ("driving", |r| r.driving_uw, RGBColor(0xff, 0x7f, 0x0e)),
+            ("actuator", |r| r.actuator_uw, RGBColor(0x2c, 0xa0, 0x2c)),
+            ("total", |r| r.total_uw, RGBColor(0x44, 0x44, 0x44)),
+        ];
+        // Headroom above the tallest bar for the legend.
+        let max = rows.iter().map(|r| r.total_uw).fold(1.0, f64::max) * 40.0;
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                format!("{name}: average power per component (µW, log scale)"),
+                ("sans-serif", 22),
+            )
+            .margin(20)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..rows.len() as f64, (0.01f64..max).log_scale())
+            .map_err(pe)?;
+        let labels: Vec<String> = rows.iter().map(|r| r.controller.clone()).collect();
         chart
-            .draw_series(rows.iter().enumerate().map(|(i, r)| {
-                let x0 = i as f64 + 0.1 + k as f64 * w;
-                Rectangle::new(
-                    [(x0, 0.01), (x0 + w * 0.9, get(r).max(0.011))],
-                    color.filled(),
-                )
-            }))
-            .map_err(e)?
-            .label(*label)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(rows.len() * 2 + 1)
+            .x_label_formatter(&|x| {
+                let i = x.floor() as usize;
+                if (x - x.floor() - 0.5).abs() < 0.26 && i < labels.len() {
+                    labels[i].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc("µW")
+            .draw()
+            .map_err(pe)?;
+        let w = 0.8 / parts.len() as f64;
+        for (k, (label, get, color)) in parts.iter().enumerate() {
+            let color = *color;
+            chart
+                .draw_series(rows.iter().enumerate().map(|(i, r)| {
+                    let x0 = i as f64 + 0.1 + k as f64 * w;
+                    Rectangle::new(
+                        [(x0, 0.01), (x0 + w * 0.9, get(r).max(0.011))],
+                        color.filled(),
+                    )
+                }))
+                .map_err(pe)?
+                .label(*label)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(pe)?;
+        Ok(())
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
 }

@@ -1,15 +1,26 @@
-//! `piezogait analyze …`: the offline analyses of the `analysis` crate from the command line.
-//! Each subcommand checks its flags, runs one analysis, prints the model's figures next to the
-//! dissertation's, and writes `<sub>.json` and its plots (PNG and SVG) into a staging directory
-//! that becomes `--out` only when everything was written.
+//! What is computed from the models and from runs: the `piezogait analyze …` subcommands
+//! (the offline analyses of the `analysis` crate, Chapter 4's rate and energy planning),
+//! Monte Carlo sweeps and the Table 5.1/5.2 comparison.
+//!
+//! Each analysis module has the same shape: its flags (`…Args`, the subcommand's clap
+//! struct, usable from Rust), `analyze(&Args) -> Result<Report>` returning what was computed,
+//! and `command(&Args)`, the subcommand: it checks the flags, prints the model's figures
+//! next to the dissertation's and writes `<sub>.json` and its plots (PNG and SVG) through a
+//! [`Staging`](crate::staging::Staging) that becomes `--out` only when everything was written.
+//!
+//! * [`bounds`], [`ha_region`], [`saa_minima`]: the offline analyses (Chapter 3).
+//! * [`rate`], [`energy`]: Chapter 4's estimates against co-simulations.
+//! * [`sweep`], [`compare`]: batches of co-simulations (`piezogait sweep`, `compare`).
+//! * [`args`], [`comparison`]: the flags they share and the model-vs-dissertation table.
 
-mod args;
-mod bounds;
+pub mod args;
+pub mod bounds;
 pub mod compare;
+pub mod comparison;
 pub mod energy;
-mod ha_region;
-mod rate;
-mod saa_minima;
+pub mod ha_region;
+pub mod rate;
+pub mod saa_minima;
 pub mod sweep;
 #[cfg(test)]
 mod tests;
@@ -17,11 +28,7 @@ mod tests;
 use anyhow::Result;
 use clap::Subcommand;
 
-pub use args::say;
-pub use ha_region::{
-    HaRegionArgs, analyze as analyze_ha_region, config as ha_config, fig_3_6_grid, write_map,
-};
-
+/// The `analyze` subcommands.
 #[derive(Debug, Subcommand)]
 pub enum AnalyzeCmd {
     /// Δ(t) of (3.25b) for one schedule, and Δ_DT/Δ_IC of (3.26)/(3.27) for a change of it.
@@ -30,7 +37,7 @@ pub enum AnalyzeCmd {
     /// HA convergence region (3.21)/(3.28), reference range (3.30), gain bounds (3.34) and the
     /// closed set (3.29), next to the dissertation's §3.3.3 figures.
     #[command(long_about = ha_region::LONG_ABOUT, after_help = ha_region::AFTER_HELP)]
-    HaRegion(HaRegionArgs),
+    HaRegion(ha_region::HaRegionArgs),
     /// SAA local-minimum-free output range and initial switching-time box, (3.50)-(3.57) and
     /// Appendix C, next to the dissertation's §3.4.2.2 figures.
     #[command(long_about = saa_minima::LONG_ABOUT, after_help = saa_minima::AFTER_HELP)]
@@ -43,26 +50,13 @@ pub enum AnalyzeCmd {
     Energy(energy::EnergyArgs),
 }
 
-/// One co-simulation of `s` into `dir` (threads, or processes over iceoryx2), for the
-/// analyses that measure what the controllers do.
-fn cosimulate(
-    s: &crate::run::scenario::Scenario,
-    dir: &std::path::Path,
-    in_process: bool,
-) -> Result<crate::run::launch::RunResult> {
-    let opts = crate::run::launch::RunOptions {
-        in_process,
-        ..crate::run::launch::RunOptions::into_dir(dir.to_path_buf())
-    };
-    crate::run::launch::run(s, &opts)
-}
-
-pub fn run(cmd: &AnalyzeCmd) -> Result<()> {
+/// `piezogait analyze SUB`.
+pub fn command(cmd: &AnalyzeCmd) -> Result<()> {
     match cmd {
-        AnalyzeCmd::Bounds(a) => bounds::run(a),
-        AnalyzeCmd::HaRegion(a) => ha_region::run(a),
-        AnalyzeCmd::SaaMinima(a) => saa_minima::run(a),
-        AnalyzeCmd::Rate(a) => rate::run(a),
-        AnalyzeCmd::Energy(a) => energy::run(a),
+        AnalyzeCmd::Bounds(a) => bounds::command(a),
+        AnalyzeCmd::HaRegion(a) => ha_region::command(a),
+        AnalyzeCmd::SaaMinima(a) => saa_minima::command(a),
+        AnalyzeCmd::Rate(a) => rate::command(a),
+        AnalyzeCmd::Energy(a) => energy::command(a),
     }
 }

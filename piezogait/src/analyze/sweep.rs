@@ -1,16 +1,30 @@
 //! `piezogait sweep`: N seeded co-simulations of one scenario (uncertainty draws and noise
-//! change with the seed), two at a time, summarised in `sweep.json`.
+//! change with the seed), `--jobs` at a time, summarised in `sweep.json`.
+//!
+//! ```no_run
+//! use piezogait::analyze::sweep::{SweepArgs, sweep};
+//!
+//! let args = SweepArgs {
+//!     sets: vec!["plant.iterations=50".to_owned()],
+//!     in_process: true,
+//!     ..SweepArgs::new("saa-mems", 20)
+//! };
+//! let report = sweep(&args)?;
+//! for r in &report.runs {
+//!     println!("seed {}: converged after {:?}", r.seed, r.iterations_to_converge);
+//! }
+//! println!("{}", report.headline());
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::Serialize;
-use serde_json::json;
 
-use crate::run::launch::{RunOptions, run};
+use crate::run::hosts::RunOptions;
+use crate::run::launch::run;
 use crate::run::shipped;
 
 #[derive(Debug, Args)]
@@ -25,31 +39,81 @@ controller.saa.variant=plain"
 )]
 pub struct SweepArgs {
     /// A scenario file or shipped scenario name.
-    scenario: String,
+    pub scenario: String,
     /// Number of seeds.
     #[arg(long)]
-    seeds: u64,
+    pub seeds: u64,
     /// First seed.
     #[arg(long, default_value_t = 1)]
-    first_seed: u64,
+    pub first_seed: u64,
     /// Scenario overrides, as for `run`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
-    sets: Vec<String>,
+    pub sets: Vec<String>,
     /// Error tolerance for first_within and fraction_end_within (output units; default: the
     /// controller's sensing-off tolerance, else 0.01).
     #[arg(long)]
-    tolerance: Option<f64>,
+    pub tolerance: Option<f64>,
     /// Runs at once (default: the number of cores).
     #[arg(long)]
-    jobs: Option<usize>,
+    pub jobs: Option<usize>,
     /// Threads instead of processes (same results, less start-up cost).
     #[arg(long)]
-    in_process: bool,
+    pub in_process: bool,
     /// Output directory for sweep.json (default out/sweep-<scenario>).
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub out: Option<PathBuf>,
 }
 
+impl SweepArgs {
+    /// `seeds` seeds of `scenario` (a file or shipped name) from seed 1, the command line's
+    /// defaults otherwise.
+    pub fn new(scenario: &str, seeds: u64) -> Self {
+        Self {
+            scenario: scenario.to_owned(),
+            seeds,
+            first_seed: 1,
+            sets: Vec::new(),
+            tolerance: None,
+            jobs: None,
+            in_process: false,
+            out: None,
+        }
+    }
+}
+
+/// What `sweep.json` holds: the runs and their aggregate.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepReport {
+    pub scenario: String,
+    pub seeds: u64,
+    pub first_seed: u64,
+    pub overrides: Vec<String>,
+    /// The error tolerance used (output units).
+    pub tolerance: f64,
+    /// `multi-process` or `in-process`.
+    pub mode: &'static str,
+    /// One per seed and leg, in that order.
+    pub runs: Vec<SeedResult>,
+    pub aggregate: Aggregate,
+}
+
+/// Medians and fractions over the runs; the medians leave out runs that never got there,
+/// which the fractions count.
+#[derive(Debug, Clone, Serialize)]
+pub struct Aggregate {
+    /// Median of `iterations_to_converge` over the runs that converged.
+    pub median: Option<f64>,
+    /// Nearest-rank 90th percentile of the same.
+    pub p90: Option<f64>,
+    pub fraction_converged: f64,
+    pub fraction_end_within: f64,
+    pub first_within_median: Option<f64>,
+    pub first_within_p90: Option<f64>,
+    pub fraction_reached: f64,
+    pub measurements_median: Option<f64>,
+}
+
+/// One leg of one seed's run.
 #[derive(Debug, Clone, Serialize)]
 pub struct SeedResult {
     pub seed: u64,
@@ -105,7 +169,8 @@ fn first_within(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Option<u64> {
     })
 }
 
-pub fn sweep(a: &SweepArgs) -> Result<()> {
+/// Runs the sweep (no file written): every seed's result and the aggregate.
+pub fn sweep(a: &SweepArgs) -> Result<SweepReport> {
     if a.seeds == 0 || a.seeds > 100_000 {
         bail!("--seeds {}: allowed 1..=100000", a.seeds);
     }
@@ -115,40 +180,21 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         bail!("--tolerance {tol}: allowed a finite number > 0");
     }
     let r = base.reference();
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", base.name)));
     let scratch = std::env::temp_dir().join(format!("piezogait-sweep-{}", std::process::id()));
-    let jobs = a
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
-        .max(1);
-    let next = AtomicU64::new(0);
-    let results = Mutex::new(Vec::new());
-    let failures = Mutex::new(Vec::new());
+    let seeds: Vec<u64> = (0..a.seeds).map(|i| a.first_seed + i).collect();
     let bar = crate::progress::bar(a.seeds, "seeds");
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    if i >= a.seeds {
-                        break;
-                    }
-                    let seed = a.first_seed + i;
-                    match one_seed(a, seed, r, tol, &scratch) {
-                        Ok(mut rs) => results.lock().unwrap().append(&mut rs),
-                        Err(e) => failures.lock().unwrap().push(format!("seed {seed}: {e:#}")),
-                    }
-                    bar.inc(1);
-                }
-            });
-        }
+    let outcomes = crate::pool::map(&seeds, crate::pool::jobs(a.jobs), &bar, |&seed| {
+        one_seed(a, seed, r, tol, &scratch).map_err(|e| format!("seed {seed}: {e:#}"))
     });
     bar.finish_and_clear();
     let _ = std::fs::remove_dir_all(&scratch);
-    let failures = failures.into_inner().unwrap();
+    let (mut results, mut failures) = (Vec::new(), Vec::new());
+    for o in outcomes {
+        match o {
+            Ok(mut rs) => results.append(&mut rs),
+            Err(e) => failures.push(e),
+        }
+    }
     if !failures.is_empty() {
         bail!(
             "{} of {} runs failed:\n{}",
@@ -157,25 +203,61 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
             failures.join("\n")
         );
     }
-    let mut results = results.into_inner().unwrap();
     results.sort_by_key(|r| (r.seed, r.leg));
-    let report = aggregate(&base.name, a, tol, &results);
-    std::fs::create_dir_all(&out)?;
-    let path = out.join("sweep.json");
-    std::fs::write(&path, serde_json::to_vec_pretty(&report)?)?;
-    let g = &report["aggregate"];
-    println!(
-        "{} × {} seeds: converged {:.0}%, end within {} {:.0}%; iterations to converge median {} p90 {}; first within median {} p90 {}",
-        base.name,
-        a.seeds,
-        g["fraction_converged"].as_f64().unwrap_or(0.0) * 100.0,
-        tol,
-        g["fraction_end_within"].as_f64().unwrap_or(0.0) * 100.0,
-        g["median"],
-        g["p90"],
-        g["first_within_median"],
-        g["first_within_p90"]
-    );
+    Ok(SweepReport {
+        scenario: base.name,
+        seeds: a.seeds,
+        first_seed: a.first_seed,
+        overrides: a.sets.clone(),
+        tolerance: tol,
+        mode: if a.in_process {
+            "in-process"
+        } else {
+            "multi-process"
+        },
+        aggregate: aggregate(&results),
+        runs: results,
+    })
+}
+
+impl SweepReport {
+    /// Writes `out/sweep.json`; returns its path.
+    pub fn write(&self, out: &Path) -> Result<PathBuf> {
+        std::fs::create_dir_all(out)?;
+        let path = out.join("sweep.json");
+        // Through a JSON value, so keys come out sorted as they always have.
+        let doc = serde_json::to_value(self)?;
+        std::fs::write(&path, serde_json::to_vec_pretty(&doc)?)?;
+        Ok(path)
+    }
+
+    /// The one-line summary the command prints.
+    pub fn headline(&self) -> String {
+        let g = serde_json::to_value(&self.aggregate).unwrap_or_default();
+        format!(
+            "{} × {} seeds: converged {:.0}%, end within {} {:.0}%; iterations to converge median {} p90 {}; first within median {} p90 {}",
+            self.scenario,
+            self.seeds,
+            self.aggregate.fraction_converged * 100.0,
+            self.tolerance,
+            self.aggregate.fraction_end_within * 100.0,
+            g["median"],
+            g["p90"],
+            g["first_within_median"],
+            g["first_within_p90"]
+        )
+    }
+}
+
+/// `piezogait sweep`: the sweep, written to `sweep.json` and summarised on stdout.
+pub fn command(a: &SweepArgs) -> Result<()> {
+    let report = sweep(a)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", report.scenario)));
+    let path = report.write(&out)?;
+    println!("{}", report.headline());
     println!("wrote {}", path.display());
     Ok(())
 }
@@ -193,10 +275,7 @@ fn one_seed(
     let dir = scratch.join(format!("seed-{seed}"));
     let res = run(
         &s,
-        &RunOptions {
-            in_process: a.in_process,
-            ..RunOptions::into_dir(dir.clone())
-        },
+        &RunOptions::into_dir(dir.clone()).with_in_process(a.in_process),
     )?;
     let legs = res.summary["legs"].as_array().context("summary has legs")?;
     let out = legs
@@ -214,10 +293,7 @@ fn one_seed(
                 final_error,
                 end_within: final_error.is_some_and(|e| e <= tol),
                 measurements_used: l["measurements_used"].as_u64().unwrap_or(0),
-                trajectory_hash: res.summary["trajectory_hash"]
-                    .as_str()
-                    .unwrap_or("")
-                    .to_owned(),
+                trajectory_hash: res.trajectory_hash().to_owned(),
             }
         })
         .collect();
@@ -225,7 +301,7 @@ fn one_seed(
     Ok(out)
 }
 
-fn aggregate(name: &str, a: &SweepArgs, tol: f64, rs: &[SeedResult]) -> serde_json::Value {
+fn aggregate(rs: &[SeedResult]) -> Aggregate {
     let n = rs.len().max(1) as f64;
     let mut conv: Vec<u64> = rs.iter().filter_map(|r| r.iterations_to_converge).collect();
     conv.sort_unstable();
@@ -233,25 +309,16 @@ fn aggregate(name: &str, a: &SweepArgs, tol: f64, rs: &[SeedResult]) -> serde_js
     first.sort_unstable();
     let mut meas: Vec<u64> = rs.iter().map(|r| r.measurements_used).collect();
     meas.sort_unstable();
-    json!({
-        "scenario": name,
-        "seeds": a.seeds,
-        "first_seed": a.first_seed,
-        "overrides": a.sets,
-        "tolerance": tol,
-        "mode": if a.in_process { "in-process" } else { "multi-process" },
-        "runs": rs,
-        "aggregate": {
-            "median": median(&conv),
-            "p90": percentile(&conv, 0.9),
-            "fraction_converged": conv.len() as f64 / n,
-            "fraction_end_within": rs.iter().filter(|r| r.end_within).count() as f64 / n,
-            "first_within_median": median(&first),
-            "first_within_p90": percentile(&first, 0.9),
-            "fraction_reached": first.len() as f64 / n,
-            "measurements_median": median(&meas),
-        }
-    })
+    Aggregate {
+        median: median(&conv),
+        p90: percentile(&conv, 0.9),
+        fraction_converged: conv.len() as f64 / n,
+        fraction_end_within: rs.iter().filter(|r| r.end_within).count() as f64 / n,
+        first_within_median: median(&first),
+        first_within_p90: percentile(&first, 0.9),
+        fraction_reached: first.len() as f64 / n,
+        measurements_median: median(&meas),
+    }
 }
 
 #[cfg(test)]

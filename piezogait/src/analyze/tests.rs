@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::{CommandFactory, Parser};
 
-use super::{AnalyzeCmd, run};
+use super::{AnalyzeCmd, command as run};
 
 #[derive(Parser)]
 struct Cli {

@@ -16,20 +16,21 @@ use analysis::HaLaw;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::analyze::{analyze_ha_region, fig_3_6_grid, ha_config, say, write_map};
-use crate::staging::Staged;
+use crate::analyze::args::say;
+use crate::analyze::ha_region::{config, fig_3_6_grid, scan, write_map};
+use crate::staging::Staging;
 
 #[derive(Debug, Args)]
 pub struct AnalyzeBenchArgs {
     /// Interior grid points NP,NS,ND (default 17,17,14: our reading of Figure 3.6).
     #[arg(value_name = "NP,NS,ND", long, value_delimiter = ',', value_parser = clap::value_parser!(u32).range(1..=64))]
-    grid: Vec<u32>,
+    pub grid: Vec<u32>,
     /// Worker threads.
     #[arg(value_name = "N", long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=64))]
-    threads: u32,
+    pub threads: u32,
     /// Where to write the JSON report.
     #[arg(value_name = "FILE", long, default_value = "out/bench-analyze.json")]
-    out: PathBuf,
+    pub out: PathBuf,
 }
 
 fn load_average() -> Option<f64> {
@@ -41,23 +42,25 @@ fn load_average() -> Option<f64> {
         .ok()
 }
 
-pub fn run(a: &AnalyzeBenchArgs) -> Result<()> {
+/// `piezogait bench analyze`: the map analysed and drawn, timed, printed and written to
+/// `--out`.
+pub fn command(a: &AnalyzeBenchArgs) -> Result<()> {
     let grid = match a.grid.as_slice() {
         [] => fig_3_6_grid(),
         [p, s, d] => [*p as usize, *s as usize, *d as usize],
         g => bail!("--grid {g:?}: allowed three values NP,NS,ND, each 1..=64"),
     };
-    let cfg = ha_config(grid, a.threads as usize);
+    let cfg = config(grid, a.threads as usize);
     let law = HaLaw::SECTION_3_3_4;
     let load_before = load_average();
-    let (region, closed, analysis_s) = analyze_ha_region(&cfg, &law)?;
+    let (region, closed, analysis_s) = scan(&cfg, &law)?;
     let scratch =
         std::env::temp_dir().join(format!("piezogait-bench-analyze-{}", std::process::id()));
     let t = Instant::now();
     {
         // Dropped uncommitted: the drawing is timed, then removed.
-        let mut staged = Staged::new(&scratch)?;
-        write_map(&region, &closed, &mut staged)?;
+        let staged = Staging::beside(&scratch)?;
+        write_map(&region, &closed, staged.dir())?;
     }
     let draw_s = t.elapsed().as_secs_f64();
     let n = region.points.len();

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use clap::{Args, Subcommand};
+use clap::Args;
 use hdrhistogram::Histogram;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -15,48 +15,18 @@ use ipc_types::transport::iox;
 use ipc_types::{Command, Header, Observation};
 use serde_json::json;
 
-#[derive(Debug, Subcommand)]
-pub enum BenchCmd {
-    /// Lockstep round trip vs bare iceoryx2 ping-pong, spin and blocking.
-    Ipc(IpcArgs),
-    /// Robot co-simulation µs per physics step and real-time factor vs bare rapier, for
-    /// 6, 12 and 24 legs.
-    Robot(crate::bench::robot::RobotArgs),
-    /// Time of the macro-testbed HA region map at Figure 3.6's resolution, on 2 threads.
-    Analyze(crate::bench::analyze::AnalyzeBenchArgs),
-    /// (internal) The echo side of the bare ping-pong.
-    #[command(hide = true)]
-    Pong {
-        #[arg(long)]
-        prefix: String,
-        #[arg(long)]
-        spin: bool,
-        #[arg(long)]
-        count: u64,
-    },
-}
+use crate::run::hosts::RunOptions;
+use crate::run::launch::run;
+use crate::run::shipped;
 
 #[derive(Debug, Args)]
 pub struct IpcArgs {
     /// Round trips per measurement (after 10% warm-up).
     #[arg(long, default_value_t = 20_000)]
-    rounds: u64,
+    pub rounds: u64,
     /// Where to write the JSON report.
     #[arg(long, default_value = "out/bench-ipc.json")]
-    out: PathBuf,
-}
-
-pub fn run(cmd: &BenchCmd) -> Result<()> {
-    match cmd {
-        BenchCmd::Ipc(a) => ipc(a),
-        BenchCmd::Robot(a) => crate::bench::robot::run(a),
-        BenchCmd::Analyze(a) => crate::bench::analyze::run(a),
-        BenchCmd::Pong {
-            prefix,
-            spin,
-            count,
-        } => pong(prefix, *spin, *count),
-    }
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Clone, Copy, serde::Serialize)]
@@ -77,7 +47,8 @@ fn quantiles(h: &Histogram<u64>) -> Quantiles {
     }
 }
 
-fn ipc(a: &IpcArgs) -> Result<()> {
+/// `piezogait bench ipc`: both wait strategies, printed and written to `--out`.
+pub fn command(a: &IpcArgs) -> Result<()> {
     if a.rounds < 100 {
         bail!("--rounds {}: allowed >= 100", a.rounds);
     }
@@ -133,9 +104,9 @@ fn lockstep(wait: &str, rounds: u64) -> Result<Quantiles> {
         "controller.open_loop.sample_period_ns=20000".into(),
     ]
     .into();
-    let s = crate::run::shipped::load("open-loop-mems", &sets)?;
+    let s = shipped::load("open-loop-mems", &sets)?;
     let out = std::env::temp_dir().join(format!("piezogait-bench-{}", std::process::id()));
-    let r = crate::run::launch::run(&s, &crate::run::launch::RunOptions::into_dir(out.clone()))?;
+    let r = run(&s, &RunOptions::into_dir(out.clone()))?;
     let q = &r.summary["ipc_round_trip_us"];
     let get = |k: &str| q[k].as_f64().unwrap_or(f64::NAN);
     let _ = std::fs::remove_dir_all(out);
@@ -149,53 +120,53 @@ fn lockstep(wait: &str, rounds: u64) -> Result<Quantiles> {
 
 type ObsFactory =
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Observation, ()>;
+type CmdFactory =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Command, ()>;
 
-struct Ends {
+/// The ping-pong's services as one side opens them: its node, both streams, its own wake-up
+/// event (to wait on) and its peer's (to ring).
+struct Services {
     _node: Node<ipc::Service>,
-    obs_factory: ObsFactory,
+    obs: ObsFactory,
+    cmd: CmdFactory,
+    me: iox::EventFactory<ipc::Service>,
+    peer: iox::EventFactory<ipc::Service>,
+}
+
+fn services(prefix: &str, me: &str, peer: &str) -> Result<Services> {
+    let node = iox::create_node::<ipc::Service>(&format!("bench-{me}"))?;
+    let shape = iox::StreamShape::LOCKSTEP;
+    Ok(Services {
+        obs: iox::open_stream::<_, Observation>(&node, &format!("{prefix}/obs"), shape)?,
+        cmd: iox::open_stream::<_, Command>(&node, &format!("{prefix}/cmd"), shape)?,
+        me: iox::open_event(&node, &format!("{prefix}/{me}"))?,
+        peer: iox::open_event(&node, &format!("{prefix}/{peer}"))?,
+        _node: node,
+    })
+}
+
+/// iceoryx2's port errors, as text.
+fn port<T, E: std::fmt::Debug>(r: Result<T, E>) -> Result<T> {
+    r.map_err(|e| anyhow::anyhow!("{e:?}"))
+}
+
+/// The pinger's ends: it publishes observations and receives commands.
+struct Ends {
     obs: iceoryx2::port::publisher::Publisher<ipc::Service, Observation, ()>,
     cmd: iceoryx2::port::subscriber::Subscriber<ipc::Service, Command, ()>,
     wake_peer: Notifier<ipc::Service>,
     wake_me: Listener<ipc::Service>,
-    _keep: Vec<Box<dyn std::any::Any>>,
+    services: Services,
 }
 
-fn open(prefix: &str, ping: bool) -> Result<Ends> {
-    let node = iox::create_node::<ipc::Service>(if ping { "bench-ping" } else { "bench-pong" })?;
-    let shape = iox::StreamShape::LOCKSTEP;
-    let fo = iox::open_stream::<_, Observation>(&node, &format!("{prefix}/obs"), shape)?;
-    let fc = iox::open_stream::<_, Command>(&node, &format!("{prefix}/cmd"), shape)?;
-    let (me, peer) = if ping {
-        ("ping", "pong")
-    } else {
-        ("pong", "ping")
-    };
-    let em = iox::open_event(&node, &format!("{prefix}/{me}"))?;
-    let ep = iox::open_event(&node, &format!("{prefix}/{peer}"))?;
-    let obs = fo
-        .publisher_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let cmd = fc
-        .subscriber_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let wake_me = em
-        .listener_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let wake_peer = ep
-        .notifier_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+fn open(prefix: &str) -> Result<Ends> {
+    let sv = services(prefix, "ping", "pong")?;
     Ok(Ends {
-        _node: node,
-        obs_factory: fo,
-        obs,
-        cmd,
-        wake_peer,
-        wake_me,
-        _keep: vec![Box::new(fc), Box::new(em), Box::new(ep)],
+        obs: port(sv.obs.publisher_builder().create())?,
+        cmd: port(sv.cmd.subscriber_builder().create())?,
+        wake_me: port(sv.me.listener_builder().create())?,
+        wake_peer: port(sv.peer.notifier_builder().create())?,
+        services: sv,
     })
 }
 
@@ -231,7 +202,7 @@ fn obs_msg(i: u64) -> Observation {
 fn bare_ping_pong(spin: bool, rounds: u64) -> Result<Quantiles> {
     iox::quiet_logs();
     let prefix = format!("piezogait/bench-{}-{}", std::process::id(), u8::from(spin));
-    let e = open(&prefix, true)?;
+    let e = open(&prefix)?;
     let warm = rounds / 10;
     let exe = std::env::current_exe()?;
     let mut child = std::process::Command::new(exe)
@@ -241,7 +212,7 @@ fn bare_ping_pong(spin: bool, rounds: u64) -> Result<Quantiles> {
         .spawn()
         .context("starting the pong process")?;
     let t0 = Instant::now();
-    while e.obs_factory.dynamic_config().number_of_subscribers() == 0 {
+    while e.services.obs.dynamic_config().number_of_subscribers() == 0 {
         if t0.elapsed() > Duration::from_secs(10) {
             let _ = child.kill();
             bail!("the pong process never connected");
@@ -270,31 +241,14 @@ fn bare_ping_pong(spin: bool, rounds: u64) -> Result<Quantiles> {
 }
 
 /// The echo side: answers every Observation with a Command.
-fn pong(prefix: &str, spin: bool, count: u64) -> Result<()> {
+pub fn pong(prefix: &str, spin: bool, count: u64) -> Result<()> {
     iox::quiet_logs();
-    let node = iox::create_node::<ipc::Service>("bench-pong")?;
-    let shape = iox::StreamShape::LOCKSTEP;
-    let fo = iox::open_stream::<_, Observation>(&node, &format!("{prefix}/obs"), shape)?;
-    let fc = iox::open_stream::<_, Command>(&node, &format!("{prefix}/cmd"), shape)?;
-    let em = iox::open_event(&node, &format!("{prefix}/pong"))?;
-    let ep = iox::open_event(&node, &format!("{prefix}/ping"))?;
-    let sub = fo
-        .subscriber_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let publ = fc
-        .publisher_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let listener = em
-        .listener_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let notifier = ep
-        .notifier_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    iox::wait_for_subscribers(&fc, "bench cmd", 1, Duration::from_secs(10))?;
+    let sv = services(prefix, "pong", "ping")?;
+    let sub = port(sv.obs.subscriber_builder().create())?;
+    let publ = port(sv.cmd.publisher_builder().create())?;
+    let listener = port(sv.me.listener_builder().create())?;
+    let notifier = port(sv.peer.notifier_builder().create())?;
+    iox::wait_for_subscribers(&sv.cmd, "bench cmd", 1, Duration::from_secs(10))?;
     let mut answered = 0;
     while answered < count {
         match sub.receive().map_err(|e| anyhow::anyhow!("{e:?}"))? {

@@ -18,27 +18,31 @@ use clap::Args;
 use plant_proc::robot::RobotBody;
 use serde::Serialize;
 
+use crate::run::hosts::RunOptions;
+use crate::run::launch::run;
+use crate::run::shipped;
+
 #[derive(Debug, Args)]
 pub struct RobotArgs {
     /// Leg counts to measure (even, 2..=24).
     #[arg(long, value_delimiter = ',', default_value = "6,12,24")]
-    legs: Vec<usize>,
+    pub legs: Vec<usize>,
     /// Simulated time per measurement (s).
     #[arg(long, default_value_t = 0.4)]
-    sim_s: f64,
+    pub sim_s: f64,
     /// Scenario whose robot, gait and controllers are measured.
     #[arg(long, default_value = "hexapod-tripod-flat")]
-    scenario: String,
+    pub scenario: String,
     /// Run the co-simulation as threads (`--in-process`) instead of processes.
     #[arg(long)]
-    in_process: bool,
+    pub in_process: bool,
     /// Scenario overrides, e.g. --set plant.robot.solver_substeps=2 (real time at 20 µs,
     /// joint fidelity 2.9e-4 rad instead of 5e-5).
     #[arg(long = "set", value_name = "KEY=VALUE")]
-    sets: Vec<String>,
+    pub sets: Vec<String>,
     /// Where to write the JSON report.
     #[arg(long, default_value = "out/bench-robot.json")]
-    out: PathBuf,
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Serialize)]
@@ -56,7 +60,8 @@ struct Row {
     us_per_leg_per_step: f64,
 }
 
-pub fn run(a: &RobotArgs) -> Result<()> {
+/// `piezogait bench robot`: every leg count measured, printed and written to `--out`.
+pub fn command(a: &RobotArgs) -> Result<()> {
     if !(a.sim_s.is_finite() && (0.01..=60.0).contains(&a.sim_s)) {
         bail!("--sim-s {}: allowed [0.01, 60] s", a.sim_s);
     }
@@ -90,7 +95,7 @@ pub fn run(a: &RobotArgs) -> Result<()> {
 }
 
 fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
-    let probe = crate::run::shipped::load(&a.scenario, &a.sets)?;
+    let probe = shipped::load(&a.scenario, &a.sets)?;
     if !probe.plant.is_robot() {
         bail!(
             "--scenario {}: not a robot scenario (plant.model = \"robot\")",
@@ -103,13 +108,10 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         format!("plant.legs={legs}"),
         format!("plant.iterations={iterations}"),
     ]);
-    let s = crate::run::shipped::load(&a.scenario, &sets)?;
+    let s = shipped::load(&a.scenario, &sets)?;
     let out = std::env::temp_dir().join(format!("piezogait-bench-robot-{}", std::process::id()));
-    let opts = crate::run::launch::RunOptions {
-        in_process: a.in_process,
-        ..crate::run::launch::RunOptions::into_dir(out.clone())
-    };
-    let r = crate::run::launch::run(&s, &opts);
+    let opts = RunOptions::into_dir(out.clone()).with_in_process(a.in_process);
+    let r = run(&s, &opts);
     let edges = r
         .as_ref()
         .ok()

@@ -1,18 +1,24 @@
-//! One drawing, two files: every figure draws on a generic plotters backend and is rendered
-//! to SVG (for papers) and PNG (for a quick look).
+//! The one plot writer: every figure draws itself on any plotters backend ([`Figure`]), and
+//! [`write`](fn@write) renders it to `<stem>.svg` (for papers) and `<stem>.png` (for a quick look).
+//!
+//! [`lines`] is the line chart most commands plot with; [`parts`] holds the pieces the
+//! analyses' own figures share (colour ramp, swatch legend, panel layout, series legend).
 
 pub mod lines;
+pub mod parts;
+
+use std::path::Path;
 
 use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::staging::Staged;
-
+/// A whole figure's drawing area.
 pub type Area<DB> = DrawingArea<DB, Shift>;
 
-/// A figure that can draw itself on any backend.
+/// A figure that can draw itself on any backend (on a white area [`write`](fn@write) prepared).
 pub trait Figure {
+    /// Width and height in pixels.
     fn size(&self) -> (u32, u32);
     fn draw<DB: DrawingBackend>(&self, root: &Area<DB>) -> Result<()>
     where
@@ -24,91 +30,24 @@ pub fn pe<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("plotting: {e:?}")
 }
 
-/// Writes `<stem>.svg` and `<stem>.png` into the staging directory.
-pub fn write_both(fig: &impl Figure, out: &mut Staged, stem: &str) -> Result<()> {
-    let svg = out.path(&format!("{stem}.svg"));
-    {
-        let root = SVGBackend::new(&svg, fig.size()).into_drawing_area();
-        root.fill(&WHITE).map_err(pe)?;
-        fig.draw(&root)?;
-        root.present().map_err(pe)?;
-    }
-    let png = out.path(&format!("{stem}.png"));
-    let root = BitMapBackend::new(&png, fig.size()).into_drawing_area();
+/// Writes `dir/<stem>.svg` and `dir/<stem>.png`.
+pub fn write(fig: &impl Figure, dir: &Path, stem: &str) -> Result<()> {
+    render(
+        SVGBackend::new(&dir.join(format!("{stem}.svg")), fig.size()).into_drawing_area(),
+        fig,
+    )?;
+    render(
+        BitMapBackend::new(&dir.join(format!("{stem}.png")), fig.size()).into_drawing_area(),
+        fig,
+    )
+}
+
+fn render<DB: DrawingBackend>(root: Area<DB>, fig: &impl Figure) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE).map_err(pe)?;
     fig.draw(&root)?;
     root.present().map_err(pe)?;
     Ok(())
-}
-
-/// A perceptually ordered ramp (dark blue → teal → yellow) for v in [0, 1].
-pub fn ramp(v: f64) -> RGBColor {
-    const STOPS: [(f64, [f64; 3]); 5] = [
-        (0.0, [68.0, 1.0, 84.0]),
-        (0.25, [59.0, 82.0, 139.0]),
-        (0.5, [33.0, 145.0, 140.0]),
-        (0.75, [94.0, 201.0, 98.0]),
-        (1.0, [253.0, 231.0, 37.0]),
-    ];
-    let v = if v.is_finite() {
-        v.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let k = STOPS
-        .windows(2)
-        .position(|w| v <= w[1].0)
-        .unwrap_or(STOPS.len() - 2);
-    let ((a, ca), (b, cb)) = (STOPS[k], STOPS[k + 1]);
-    let f = (v - a) / (b - a);
-    let c = |i: usize| (ca[i] + f * (cb[i] - ca[i])).round() as u8;
-    RGBColor(c(0), c(1), c(2))
-}
-
-/// A legend of filled swatches in one row of `area`, starting `y` pixels from its top.
-pub fn swatches<DB: DrawingBackend>(
-    area: &Area<DB>,
-    y: i32,
-    items: &[(String, RGBColor)],
-) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    let mut x = 10;
-    for (label, color) in items {
-        area.draw(&Rectangle::new([(x, y), (x + 16, y + 16)], color.filled()))
-            .map_err(pe)?;
-        area.draw(&Rectangle::new(
-            [(x, y), (x + 16, y + 16)],
-            BLACK.stroke_width(1),
-        ))
-        .map_err(pe)?;
-        area.draw(&Text::new(
-            label.clone(),
-            (x + 22, y + 1),
-            ("sans-serif", 15),
-        ))
-        .map_err(pe)?;
-        x += 30 + 8 * label.chars().count() as i32;
-    }
-    Ok(())
-}
-
-/// Evenly spaced indices, at most `n` of `len` (all of them when `len <= n`).
-pub fn pick(len: usize, n: usize) -> Vec<usize> {
-    if len <= n {
-        return (0..len).collect();
-    }
-    let mut v: Vec<usize> = (0..n)
-        .map(|i| ((i as f64) * (len - 1) as f64 / (n - 1).max(1) as f64).round() as usize)
-        .collect();
-    v.dedup();
-    v
-}
-
-/// Columns of a grid of `n` small panels: about square, at most 5 wide.
-pub fn columns(n: usize) -> usize {
-    ((n as f64).sqrt().ceil() as usize)
-        .clamp(1, 5)
-        .max(n.min(3))
 }

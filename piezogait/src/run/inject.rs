@@ -201,7 +201,7 @@ pub fn replay(a: &ReplayArgs) -> Result<()> {
     sets.push(format!("plant.disturbances=[{}]", events.join(", ")));
     let s = crate::run::scenario::Scenario::load(&scenario, &sets)?;
     let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("replay"));
-    let r = crate::run::launch::run(&s, &crate::run::launch::RunOptions::into_dir(out.clone()))?;
+    let r = crate::run::launch::run(&s, &crate::run::hosts::RunOptions::into_dir(out.clone()))?;
     let original: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.run_dir.join("summary.json"))?)?;
     let (h0, h1) = (&original["trajectory_hash"], &r.summary["trajectory_hash"]);

@@ -24,7 +24,7 @@ use monitor::shell::MonitorPorts;
 use plant_proc::barrier::PlantPorts;
 use plant_proc::host::{build_lockstep, summarize, write_truth};
 
-use crate::run::launch::Hosts;
+use crate::run::hosts::Hosts;
 use crate::run::summary::ProcessInfo;
 
 const LOCKSTEP: usize = 16;

@@ -1,5 +1,20 @@
-//! One co-simulation run.
+//! One co-simulation run, from a scenario to `summary.json`.
+//!
+//! * [`scenario`] and [`shipped`]: loading and validating a scenario (a file or a shipped name,
+//!   with `--set` overrides).
+//! * [`hosts`]: the run's options and the host configuration of each of its processes.
+//! * [`launch`]: one run end to end ([`run`]): staging, starting, merging.
+//! * [`procs`]: the processes over iceoryx2 and their supervision; [`inproc`]: the same
+//!   components as threads (`--in-process`).
+//! * [`live`]: the progress and power view while a run goes.
+//! * [`summary`]: `summary.json` merged from what every process wrote; [`reconverge`]: the
+//!   robot's convergence and re-convergence after disturbances; [`iterations`]: the merged
+//!   `iterations.csv`; [`robot_plots`]: a robot run's plots.
+//! * [`inject`]: disturbances into a running robot run, and replaying a finished run.
+//! * [`command`]: the `run`, `validate` and `scenarios` subcommands.
 
+pub mod command;
+pub mod hosts;
 pub mod inject;
 pub mod inproc;
 pub mod iterations;
@@ -11,3 +26,7 @@ pub mod robot_plots;
 pub mod scenario;
 pub mod shipped;
 pub mod summary;
+
+pub use hosts::RunOptions;
+pub use launch::{RunResult, run};
+pub use scenario::Scenario;

@@ -1,5 +1,5 @@
-//! Child processes of a run: spawning them, watching them, and stopping them all when one
-//! fails, naming the one that did.
+//! The multi-process run ([`run_processes`]) and its child processes: spawning them,
+//! watching them, and stopping them all when one fails, naming the one that did.
 
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
@@ -10,10 +10,13 @@ use anyhow::{Context, Result, bail};
 use iceoryx2::prelude::ipc;
 use ipc_types::transport::iox;
 
+use crate::run::hosts::Hosts;
+use crate::run::live::Viewer;
 use crate::run::summary::ProcessInfo;
 
+/// What a child process is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Role {
+enum Role {
     Plant,
     Controller(usize),
     Monitor,
@@ -28,7 +31,7 @@ impl Role {
         }
     }
 
-    pub fn role(self) -> &'static str {
+    fn role(self) -> &'static str {
         match self {
             Role::Plant => "plant",
             Role::Controller(_) => "controller",
@@ -44,7 +47,8 @@ impl Role {
     }
 }
 
-pub struct Child {
+/// A spawned child and where its stderr goes.
+struct Child {
     role: Role,
     legs: Vec<usize>,
     proc: std::process::Child,
@@ -53,7 +57,7 @@ pub struct Child {
 }
 
 impl Child {
-    pub fn info(&self) -> ProcessInfo {
+    fn info(&self) -> ProcessInfo {
         ProcessInfo {
             role: self.role.role().to_owned(),
             legs: self.legs.clone(),
@@ -79,7 +83,8 @@ pub fn bin_dir() -> Result<PathBuf> {
     Ok(exe.parent().map(Path::to_path_buf).unwrap_or_default())
 }
 
-pub fn spawn(role: Role, legs: Vec<usize>, host: &Path, dir: &Path) -> Result<Child> {
+/// Starts the binary of `role` on the host file `host`, writing into `dir`.
+fn spawn(role: Role, legs: Vec<usize>, host: &Path, dir: &Path) -> Result<Child> {
     let bin = bin_dir()?.join(role.binary());
     let stderr = dir.join(format!("{}.stderr", role.file_stem()));
     let err_file = std::fs::File::create(&stderr)?;
@@ -107,7 +112,8 @@ pub fn spawn(role: Role, legs: Vec<usize>, host: &Path, dir: &Path) -> Result<Ch
     })
 }
 
-pub fn kill_all(children: &mut [Child]) {
+/// Kills and reaps every child still running.
+fn kill_all(children: &mut [Child]) {
     for c in children.iter_mut().filter(|c| !c.done) {
         let _ = c.proc.kill();
     }
@@ -163,7 +169,7 @@ fn silent_controllers(children: &[Child], plant_stderr: &str) -> String {
 
 /// Waits for every child. The first one to fail is named (with the tail of its stderr), the
 /// others are stopped, and what dead processes left in shared memory is removed.
-pub fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
+fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
     loop {
         tick();
         let mut failed = None;
@@ -198,5 +204,67 @@ pub fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
             return Ok(());
         }
         std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// Runs the hosts as processes over iceoryx2 (the host files and the processes' output go
+/// into `dir`), supervised until every one has finished; returns who ran.
+pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
+    if h.plant.plant.is_robot() {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "piezogait: run {} started (inject: piezogait inject --run {} friction 0.3)",
+            h.run.run_id,
+            h.run.run_id
+        );
+    }
+    iox::quiet_logs();
+    iox::cleanup_dead_nodes::<ipc::Service>();
+    let write = |name: &str, v: &dyn erased_json::Json| -> Result<PathBuf> {
+        let p = dir.join(name);
+        std::fs::write(&p, v.to_json()?)?;
+        Ok(p)
+    };
+    let mut children: Vec<Child> = Vec::new();
+    let spawned = (|| -> Result<()> {
+        let p = write("monitor.host.json", &h.monitor)?;
+        children.push(spawn(Role::Monitor, vec![], &p, dir)?);
+        for (i, c) in h.controllers.iter().enumerate() {
+            let p = write(&format!("controller-{i}.host.json"), c)?;
+            children.push(spawn(Role::Controller(i), h.run.legs_of(i), &p, dir)?);
+        }
+        let p = write("plant.host.json", &h.plant)?;
+        children.push(spawn(Role::Plant, (0..h.run.legs).collect(), &p, dir)?);
+        Ok(())
+    })();
+    if let Err(e) = spawned {
+        kill_all(&mut children);
+        iox::cleanup_dead_nodes::<ipc::Service>();
+        return Err(e);
+    }
+    let infos = children.iter().map(Child::info).collect();
+    let total_s = h.plant.plant.iterations as f64 * h.plant.plant.step_period_s;
+    let mut view = Viewer::new(dir, total_s);
+    let supervised = supervise(&mut children, &mut || view.tick());
+    view.finish();
+    supervised?;
+    let left = iox::services_of_run::<ipc::Service>(&h.run.run_id);
+    if !left.is_empty() {
+        iox::cleanup_dead_nodes::<ipc::Service>();
+        bail!("the run left iceoryx2 services behind: {left:?}");
+    }
+    Ok(infos)
+}
+
+/// Serialising the three host types through one closure.
+mod erased_json {
+    pub trait Json {
+        fn to_json(&self) -> anyhow::Result<Vec<u8>>;
+    }
+    impl<T: serde::Serialize> Json for T {
+        fn to_json(&self) -> anyhow::Result<Vec<u8>> {
+            Ok(serde_json::to_vec_pretty(self)?)
+        }
     }
 }

@@ -6,13 +6,11 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use crate::plot::lines::{Chart, Series, write_both};
+use crate::plot::lines::{LineChart, Series};
+use crate::run::reconverge::Records;
 
-pub fn write(
-    dir: &Path,
-    summary: &serde_json::Value,
-    records: &crate::run::reconverge::Records,
-) -> Result<()> {
+/// Writes the three plots into `dir` (a robot run's directory, `body.csv` in it).
+pub fn write(dir: &Path, summary: &serde_json::Value, records: &Records) -> Result<()> {
     let events: Vec<String> = summary["robot"]["disturbances"]
         .as_array()
         .into_iter()
@@ -39,46 +37,39 @@ fn trajectory(dir: &Path, note: &str) -> Result<()> {
             (f.len() >= 4).then(|| (f[1] * 1e3, f[3] * 1e3))
         })
         .collect();
-    let title = format!("body path seen from above{note}");
-    let chart = Chart {
-        title: &title,
-        x_desc: "x (mm, forward)",
-        y_desc: "z (mm)",
-        log_y: false,
-    };
-    let s = [Series {
-        label: "body centre".into(),
-        points,
-        markers: false,
-    }];
-    write_both(dir, "trajectory", &chart, &s)
+    let chart = LineChart::new(
+        format!("body path seen from above{note}"),
+        "x (mm, forward)",
+        "z (mm)",
+        vec![Series::line("body centre", points)],
+    );
+    crate::plot::write(&chart, dir, "trajectory")
 }
 
-fn joint_errors(dir: &Path, rec: &crate::run::reconverge::Records, note: &str) -> Result<()> {
+fn joint_errors(dir: &Path, rec: &Records, note: &str) -> Result<()> {
     let series: Vec<Series> = rec
         .iter()
-        .map(|(&(leg, joint), rows)| Series {
-            label: format!("leg {leg} {}", if joint == 0 { "lift" } else { "swing" }),
-            points: rows
-                .iter()
-                .filter(|r| r.error.is_finite() && r.error > 0.0)
-                .map(|r| (r.iteration as f64, r.error))
-                .collect(),
-            markers: true,
+        .map(|(&(leg, joint), rows)| {
+            Series::markers(
+                format!("leg {leg} {}", if joint == 0 { "lift" } else { "swing" }),
+                rows.iter()
+                    .filter(|r| r.error.is_finite() && r.error > 0.0)
+                    .map(|r| (r.iteration as f64, r.error))
+                    .collect(),
+            )
         })
         .filter(|s| !s.points.is_empty())
         .collect();
     if series.is_empty() {
         return Ok(()); // open loop: nothing measured
     }
-    let title = format!("measured joint error per step{note}");
-    let chart = Chart {
-        title: &title,
-        x_desc: "step (iteration)",
-        y_desc: "rad (log)",
-        log_y: true,
-    };
-    write_both(dir, "joint-errors", &chart, &series)
+    let chart = LineChart::new(
+        format!("measured joint error per step{note}"),
+        "step (iteration)",
+        "rad (log)",
+        series,
+    );
+    crate::plot::write(&chart.log_y(), dir, "joint-errors")
 }
 
 fn power_per_leg(dir: &Path, summary: &serde_json::Value, note: &str) -> Result<()> {
@@ -87,23 +78,23 @@ fn power_per_leg(dir: &Path, summary: &serde_json::Value, note: &str) -> Result<
         .into_iter()
         .flatten()
         .enumerate()
-        .map(|(i, leg)| Series {
-            label: format!("leg {i}"),
-            points: leg["energy_through_iteration_uj"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .filter_map(|e| Some((e["time_s"].as_f64()?, e["total"].as_f64()?)))
-                .collect(),
-            markers: false,
+        .map(|(i, leg)| {
+            Series::line(
+                format!("leg {i}"),
+                leg["energy_through_iteration_uj"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|e| Some((e["time_s"].as_f64()?, e["total"].as_f64()?)))
+                    .collect(),
+            )
         })
         .collect();
-    let title = format!("electrical energy per leg{note}");
-    let chart = Chart {
-        title: &title,
-        x_desc: "simulated time (s)",
-        y_desc: "µJ",
-        log_y: false,
-    };
-    write_both(dir, "power-per-leg", &chart, &series)
+    let chart = LineChart::new(
+        format!("electrical energy per leg{note}"),
+        "simulated time (s)",
+        "µJ",
+        series,
+    );
+    crate::plot::write(&chart, dir, "power-per-leg")
 }

@@ -1,18 +1,29 @@
 //! `piezogait analyze ha-region`: the HA convergence analysis of §3.3.2-3.3.3 on a grid of
-//! (τp, τs, τd), the closed set (3.29) for a reference and gains, and the region map.
+//! (τp, τs, τd), the closed set (3.29) for a reference and gains, and the region map
+//! ([`map`]).
+//!
+//! ```no_run
+//! use piezogait::analyze::ha_region::{HaRegionArgs, analyze};
+//!
+//! let h = analyze(&HaRegionArgs { grid: vec![3], ..HaRegionArgs::new() })?;
+//! println!("τ* holds at {} of {} points", h.region.region_count, h.region.points.len());
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
-use std::path::PathBuf;
+pub mod map;
+
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use analysis::ha_region::{HaRegion, interior_points};
 use analysis::{HaClosedSet, HaConfig, HaLaw, analyze_ha_with_progress, closed_set};
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
-use plotters::prelude::*;
 
-use crate::analyze::args::{Comparison, f4, finite, gain, positive_s, require, say, table};
-use crate::plot::{Area, Figure, columns, pe, pick, swatches, write_both};
-use crate::staging::Staged;
+use crate::analyze::args::{finite, gain, positive_s, require, say};
+use crate::analyze::comparison::{Comparison, f4, table};
+use crate::analyze::ha_region::map::RegionMap;
+use crate::staging::Staging;
 
 pub const LONG_ABOUT: &str = "The HA convergence analysis of §3.3.2-3.3.3 for macro-testbed.\n\n\
 Under the input law (3.20) (on to τp, off to τs, then on for τd every 1/f_d) the controller \
@@ -99,7 +110,9 @@ pub fn config(grid: [usize; 3], threads: usize) -> HaConfig {
     }
 }
 
-fn plan(a: &HaRegionArgs) -> Result<(HaConfig, HaLaw)> {
+/// The analysis configuration and the law of the closed-set test, from the flags (each
+/// error names its flag).
+pub fn plan(a: &HaRegionArgs) -> Result<(HaConfig, HaLaw)> {
     let grid = match a.grid.as_slice() {
         [] => [6, 6, 5],
         [n] => [*n as usize; 3],
@@ -160,7 +173,98 @@ fn list(v: &[f64]) -> String {
 }
 
 /// Runs the analysis with a progress bar; returns the region, the closed set and the seconds.
-pub fn analyze(cfg: &HaConfig, law: &HaLaw) -> Result<(HaRegion, HaClosedSet, f64)> {
+impl HaRegionArgs {
+    /// The command line's defaults (see `--help`).
+    pub fn new() -> Self {
+        Self {
+            preset: HaPreset::MacroTestbed,
+            grid: Vec::new(),
+            shift_max: Vec::new(),
+            shift_fractions: Vec::new(),
+            steps_per_sample: 83,
+            r: 0.5,
+            gains: Vec::new(),
+            threads: 2,
+            out: None,
+        }
+    }
+}
+
+impl Default for HaRegionArgs {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// One analysis: the region, the closed set, the wall time and the comparison table.
+#[derive(Debug, Clone)]
+pub struct HaRegionReport {
+    pub region: HaRegion,
+    pub closed: HaClosedSet,
+    pub elapsed_s: f64,
+    pub comparison: Vec<Comparison>,
+}
+
+/// Checks the flags and runs the analysis (a progress bar on a terminal).
+pub fn analyze(a: &HaRegionArgs) -> Result<HaRegionReport> {
+    let (cfg, law) = plan(a)?;
+    report(&cfg, &law)
+}
+
+fn report(cfg: &HaConfig, law: &HaLaw) -> Result<HaRegionReport> {
+    let (region, closed, elapsed_s) = scan(cfg, law)?;
+    let comparison = comparison(&region);
+    Ok(HaRegionReport {
+        region,
+        closed,
+        elapsed_s,
+        comparison,
+    })
+}
+
+/// `piezogait analyze ha-region`: the report printed, `ha-region.json` and the map written.
+pub fn command(a: &HaRegionArgs) -> Result<()> {
+    let (cfg, law) = plan(a)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/analyze-ha-region"));
+    let staging = Staging::beside(&out)?;
+    let r = report(&cfg, &law)?;
+    say(&r.text());
+    r.write(&staging)?;
+    let dir = staging.commit()?;
+    say(&format!(
+        "wrote {}/{{ha-region.json,ha-region-map.png,ha-region-map.svg}}\n",
+        dir.display()
+    ));
+    Ok(())
+}
+
+impl HaRegionReport {
+    /// What the command prints.
+    pub fn text(&self) -> String {
+        text(&self.region, &self.closed, self.elapsed_s, &self.comparison)
+    }
+
+    /// `ha-region.json`: the region with the closed set and the comparison.
+    pub fn json(&self) -> Result<serde_json::Value> {
+        let mut doc = serde_json::to_value(&self.region)?;
+        doc["preset"] = "macro-testbed".into();
+        doc["elapsed_s"] = self.elapsed_s.into();
+        doc["closed_set"] = serde_json::to_value(&self.closed)?;
+        doc["comparison"] = serde_json::to_value(&self.comparison)?;
+        Ok(doc)
+    }
+
+    /// `ha-region.json` and the map into `staging`.
+    pub fn write(&self, staging: &Staging) -> Result<()> {
+        staging.write("ha-region.json", &serde_json::to_vec_pretty(&self.json()?)?)?;
+        write_map(&self.region, &self.closed, staging.dir())
+    }
+}
+
+pub fn scan(cfg: &HaConfig, law: &HaLaw) -> Result<(HaRegion, HaClosedSet, f64)> {
     let preset = models::joint::preset("macro-testbed").expect("built-in preset");
     let bar = crate::progress::bar(0, "grid points");
     let start = Instant::now();
@@ -189,41 +293,16 @@ fn comparison(r: &HaRegion) -> Vec<Comparison> {
     ]
 }
 
-pub fn run(a: &HaRegionArgs) -> Result<()> {
-    let (cfg, law) = plan(a)?;
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out/analyze-ha-region"));
-    let mut staged = Staged::new(&out)?;
-    let (region, closed, secs) = analyze(&cfg, &law)?;
-    let rows = comparison(&region);
-    say(&report(&region, &closed, secs, &rows));
-    let mut doc = serde_json::to_value(&region)?;
-    doc["preset"] = "macro-testbed".into();
-    doc["elapsed_s"] = secs.into();
-    doc["closed_set"] = serde_json::to_value(&closed)?;
-    doc["comparison"] = serde_json::to_value(&rows)?;
-    staged.write("ha-region.json", &serde_json::to_vec_pretty(&doc)?)?;
-    write_map(&region, &closed, &mut staged)?;
-    let dir = staged.commit()?;
-    say(&format!(
-        "wrote {}/{{ha-region.json,ha-region-map.png,ha-region-map.svg}}\n",
-        dir.display()
-    ));
-    Ok(())
-}
-
-/// ha-region-map.png/.svg into `staged`.
-pub fn write_map(region: &HaRegion, closed: &HaClosedSet, staged: &mut Staged) -> Result<()> {
-    write_both(&RegionMap { region, closed }, staged, "ha-region-map")
+/// `ha-region-map.png/.svg` into `dir`.
+pub fn write_map(region: &HaRegion, closed: &HaClosedSet, dir: &Path) -> Result<()> {
+    crate::plot::write(&RegionMap { region, closed }, dir, "ha-region-map")
 }
 
 fn yes(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
 }
 
-fn report(r: &HaRegion, c: &HaClosedSet, secs: f64, rows: &[Comparison]) -> String {
+fn text(r: &HaRegion, c: &HaClosedSet, secs: f64, rows: &[Comparison]) -> String {
     let cfg = &r.config;
     let us = |v: f64| format!("{:.0}", v * 1e6);
     let mut s = format!(
@@ -268,141 +347,4 @@ closed set brackets r: {}; gains below (3.34): γp {}, γs {}, γd/f_d {}\n",
         rows,
     );
     s
-}
-
-/// Figure 3.6-like map: one panel per τp, (τs, τd) cells coloured by the rows of (3.28).
-struct RegionMap<'a> {
-    region: &'a HaRegion,
-    closed: &'a HaClosedSet,
-}
-
-/// Category of a point, its colour and legend text.
-const CATEGORIES: [(&str, RGBColor); 6] = [
-    ("τ*: all rows of (3.28)", RGBColor(0x08, 0x30, 0x6b)),
-    ("rows p, s", RGBColor(0x6b, 0xae, 0xd6)),
-    ("rows p, d", RGBColor(0xfd, 0xae, 0x6b)),
-    ("row p only", RGBColor(0xd9, 0xd9, 0xd9)),
-    ("other / none", RGBColor(0xf7, 0xf7, 0xf7)),
-    ("invalid schedule", RGBColor(0xf4, 0xcc, 0xcc)),
-];
-
-fn category(p: &analysis::HaPoint) -> usize {
-    if !p.valid {
-        return 5;
-    }
-    match p.rows_ok {
-        [true, true, true] => 0,
-        [true, true, false] => 1,
-        [true, false, true] => 2,
-        [true, false, false] => 3,
-        _ => 4,
-    }
-}
-
-/// Cell edges around each axis value: midpoints, half a spacing past the ends (ms).
-fn edges(axis: &[f64]) -> Vec<(f64, f64)> {
-    let ms: Vec<f64> = axis.iter().map(|t| t * 1e3).collect();
-    let n = ms.len();
-    (0..n)
-        .map(|i| {
-            let lo = if i > 0 {
-                (ms[i - 1] + ms[i]) / 2.0
-            } else if n > 1 {
-                ms[0] - (ms[1] - ms[0]) / 2.0
-            } else {
-                ms[0] - 0.5
-            };
-            let hi = if i + 1 < n {
-                (ms[i] + ms[i + 1]) / 2.0
-            } else if n > 1 {
-                ms[n - 1] + (ms[n - 1] - ms[n - 2]) / 2.0
-            } else {
-                ms[0] + 0.5
-            };
-            (lo, hi)
-        })
-        .collect()
-}
-
-impl Figure for RegionMap<'_> {
-    fn size(&self) -> (u32, u32) {
-        let n = pick(self.region.config.tau_p_s.len(), 20).len();
-        let cols = columns(n) as u32;
-        let rows = (n as u32).div_ceil(cols).max(1);
-        (280 * cols + 20, 260 * rows + 90)
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &Area<DB>) -> Result<()>
-    where
-        DB::ErrorType: 'static,
-    {
-        let cfg = &self.region.config;
-        let (head, body) = root.split_vertically(80);
-        head.draw(&Text::new(
-            format!(
-                "macro-testbed: where (3.28) holds over (τp, τs, τd); circles: closed set (3.29), r = {}",
-                self.closed.law.r
-            ),
-            (10, 10),
-            ("sans-serif", 18),
-        ))
-        .map_err(pe)?;
-        let legend: Vec<(String, RGBColor)> = CATEGORIES
-            .iter()
-            .map(|(l, c)| (l.to_string(), *c))
-            .collect();
-        swatches(&head, 44, &legend)?;
-        let slices = pick(cfg.tau_p_s.len(), 20);
-        let cols = columns(slices.len());
-        let rows = slices.len().div_ceil(cols).max(1);
-        let panels = body.split_evenly((rows, cols));
-        let (es, ed) = (edges(&cfg.tau_s_s), edges(&cfg.tau_d_s));
-        let x_range = es.first().map_or(0.0, |e| e.0)..es.last().map_or(1.0, |e| e.1);
-        let y_range = ed.first().map_or(0.0, |e| e.0)..ed.last().map_or(1.0, |e| e.1);
-        let (ns, nd) = (cfg.tau_s_s.len(), cfg.tau_d_s.len());
-        for (panel, &ip) in panels.iter().zip(&slices) {
-            let mut ch = ChartBuilder::on(panel)
-                .caption(
-                    format!("τp = {:.2} ms", cfg.tau_p_s[ip] * 1e3),
-                    ("sans-serif", 15),
-                )
-                .margin(6)
-                .x_label_area_size(28)
-                .y_label_area_size(36)
-                .build_cartesian_2d(x_range.clone(), y_range.clone())
-                .map_err(pe)?;
-            ch.configure_mesh()
-                .disable_mesh()
-                .x_labels(5)
-                .y_labels(5)
-                .x_desc("τs (ms)")
-                .y_desc("τd (ms)")
-                .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(pe)?;
-            let base = ip * ns * nd;
-            let (es, ed) = (&es, &ed);
-            ch.draw_series((0..ns).flat_map(|j| {
-                (0..nd).map(move |k| {
-                    let p = &self.region.points[base + j * nd + k];
-                    Rectangle::new(
-                        [(es[j].0, ed[k].0), (es[j].1, ed[k].1)],
-                        CATEGORIES[category(p)].1.filled(),
-                    )
-                })
-            }))
-            .map_err(pe)?;
-            ch.draw_series((0..ns).flat_map(|j| {
-                (0..nd).filter_map(move |k| {
-                    let n = base + j * nd + k;
-                    self.closed.members[n].then(|| {
-                        let p = &self.region.points[n];
-                        Circle::new((p.tau_s[1] * 1e3, p.tau_s[2] * 1e3), 4, RED.stroke_width(2))
-                    })
-                })
-            }))
-            .map_err(pe)?;
-        }
-        Ok(())
-    }
 }

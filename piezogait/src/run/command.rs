@@ -1,0 +1,162 @@
+//! The `run`, `validate` and `scenarios` subcommands: their flags, and what they print.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use crate::run::hosts::RunOptions;
+use crate::run::launch::{RunResult, run};
+use crate::run::scenario::Scenario;
+use crate::run::shipped;
+
+/// `piezogait run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// A scenario file, or the name of a shipped scenario (see `piezogait scenarios`).
+    pub scenario: String,
+    /// Output directory (default: out/<scenario name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a scenario key, e.g. --set plant.iterations=50 (TOML value syntax).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Run the plant, controllers and monitor as threads joined by channels instead of
+    /// processes over iceoryx2 (gives the same trajectory hash).
+    #[arg(long)]
+    pub in_process: bool,
+    /// Debug: every controller sleeps a random 0..=N µs before answering (results must
+    /// not change).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub debug_jitter_us: u64,
+    /// Pace simulation time to the wall clock: FACTOR simulated seconds per second
+    /// (1 = real time, 0.1 = ten times slower; bare --realtime means 1). Lets you watch
+    /// and `piezogait inject` by hand; results are unchanged (same trajectory hash), and
+    /// rendezvous that fall behind are counted in summary.json's `realtime.overruns`.
+    #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1.0",
+          value_parser = parse_realtime)]
+    pub realtime: Option<f64>,
+    /// Print only the path of summary.json.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `piezogait validate`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    pub scenario: String,
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+/// `--realtime` factor: finite, in [0.001, 1000].
+fn parse_realtime(s: &str) -> Result<f64, String> {
+    let f: f64 = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number; allowed: a factor in [0.001, 1000]"))?;
+    if f.is_finite() && (0.001..=1000.0).contains(&f) {
+        Ok(f)
+    } else {
+        Err(format!(
+            "{f}: allowed a factor in [0.001, 1000] (1 = real time)"
+        ))
+    }
+}
+
+fn warn_late_disturbances(s: &Scenario) {
+    for w in s.plant.late_disturbances() {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// `piezogait run`: one co-simulation, its result printed.
+pub fn run_command(a: &RunArgs) -> Result<()> {
+    let s = shipped::load(&a.scenario, &a.sets)?;
+    warn_late_disturbances(&s);
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
+    let opts = RunOptions {
+        out,
+        in_process: a.in_process,
+        jitter_us: a.debug_jitter_us,
+        realtime: a.realtime,
+    };
+    let r = run(&s, &opts)?;
+    print_result(&r, a.quiet);
+    Ok(())
+}
+
+/// `piezogait validate`: checks a scenario and says what it would run.
+pub fn validate(a: &ValidateArgs) -> Result<()> {
+    let s = shipped::load(&a.scenario, &a.sets)?;
+    warn_late_disturbances(&s);
+    println!(
+        "{}: ok ({} controller on {}, {} leg(s), {} iterations)",
+        s.name,
+        s.controller_kind(),
+        s.plant.preset,
+        s.plant.legs,
+        s.plant.iterations
+    );
+    Ok(())
+}
+
+/// `piezogait scenarios`: the shipped scenarios with their descriptions.
+pub fn scenarios() -> Result<()> {
+    for (name, text) in shipped::ALL {
+        let s = Scenario::from_str(text, name, name, &[])?;
+        println!("{name:<22} {}", s.description);
+    }
+    Ok(())
+}
+
+fn print_result(r: &RunResult, quiet: bool) {
+    let path = r.dir.join("summary.json");
+    if quiet {
+        println!("{}", path.display());
+        return;
+    }
+    let s = &r.summary;
+    println!(
+        "{} [{}, {}] sim {:.3} s in {:.3} s wall ({:.1}x real time)",
+        s["scenario"].as_str().unwrap_or(""),
+        s["mode"].as_str().unwrap_or(""),
+        s["wait"].as_str().unwrap_or(""),
+        s["sim_time_s"].as_f64().unwrap_or(0.0),
+        s["wall_time_s"].as_f64().unwrap_or(0.0),
+        s["realtime_factor"].as_f64().unwrap_or(0.0)
+    );
+    if let Some(legs) = s["legs"].as_array() {
+        for l in legs {
+            println!(
+                "  leg {} {:<9} iterations {:>4}  final error {:>10.3e}  converged after {}",
+                l["leg"],
+                l["controller"].as_str().unwrap_or(""),
+                l["iterations"],
+                l["final_error"].as_f64().unwrap_or(f64::NAN),
+                l["iterations_to_converge"]
+                    .as_u64()
+                    .map_or("-".to_owned(), |k| k.to_string())
+            );
+        }
+    }
+    let p = &s["power"]["components_uw"];
+    println!(
+        "  power (µW): sensing {:.1}  driving {:.1}  actuator {:.2}  total {:.1}",
+        p["sensing"].as_f64().unwrap_or(0.0),
+        p["driving"].as_f64().unwrap_or(0.0),
+        p["actuator"].as_f64().unwrap_or(0.0),
+        p["total"].as_f64().unwrap_or(0.0)
+    );
+    println!(
+        "  lockstep round trip p50 {:.1} µs, p99 {:.1} µs; {} rendezvous; lost messages {}; hash {}",
+        s["ipc_round_trip_us"]["p50"].as_f64().unwrap_or(0.0),
+        s["ipc_round_trip_us"]["p99"].as_f64().unwrap_or(0.0),
+        s["rendezvous_count"],
+        s["lost_messages"],
+        r.trajectory_hash()
+    );
+    println!("  results: {}", path.display());
+}

@@ -1,0 +1,95 @@
+//! What every process of a run is given: the run's options ([`RunOptions`]) and, from them
+//! and the scenario, the host configuration of the plant, each controller process and the
+//! monitor ([`Hosts`]). Both ways of running them, processes ([`crate::run::procs`]) and
+//! threads ([`crate::run::inproc`]), start from the same [`Hosts`].
+
+use std::path::PathBuf;
+
+use controller_proc::host::ControllerHost;
+use ipc_types::run::RunParams;
+use monitor::host::MonitorHost;
+use plant_proc::host::PlantHost;
+
+use crate::run::scenario::Scenario;
+
+/// Options of one run beyond the scenario.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// The output directory (`summary.json` and the rest go there).
+    pub out: PathBuf,
+    /// Threads joined by channels instead of processes over iceoryx2 (`--in-process`).
+    pub in_process: bool,
+    /// Debug: controllers sleep a random 0..=N µs before answering.
+    pub jitter_us: u64,
+    /// Paced mode: simulated seconds per wall second (`--realtime`).
+    pub realtime: Option<f64>,
+}
+
+impl RunOptions {
+    /// A plain multi-process run into `out`.
+    pub fn into_dir(out: PathBuf) -> Self {
+        RunOptions {
+            out,
+            in_process: false,
+            jitter_us: 0,
+            realtime: None,
+        }
+    }
+
+    /// The same options, as threads (`true`) or processes (`false`).
+    pub fn with_in_process(self, in_process: bool) -> Self {
+        RunOptions { in_process, ..self }
+    }
+}
+
+/// Host configurations of every process of the run.
+pub struct Hosts {
+    pub run: RunParams,
+    pub plant: PlantHost,
+    pub controllers: Vec<ControllerHost>,
+    pub monitor: MonitorHost,
+}
+
+/// The host configuration of every process of run `run_id` of scenario `s`.
+pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
+    let legs = s.plant.legs;
+    // A paced plant may hold a rendezvous back by up to a step's wall time.
+    let paced_wait_s = opts.realtime.map_or(0.0, |f| s.plant.step_period_s / f);
+    let run = RunParams {
+        run_id: run_id.to_owned(),
+        seed: s.run.seed,
+        wait: s.run.wait.clone(),
+        timeout_s: s.run.timeout_s + paced_wait_s,
+        legs,
+        joints_per_leg: s.plant.joints_per_leg(),
+        leg_host: RunParams::hosts(legs, s.run.legs_per_process),
+        jitter_us: opts.jitter_us,
+        realtime: opts.realtime,
+    };
+    let nominal = s.nominal();
+    let controllers = (0..run.controller_procs())
+        .map(|p| ControllerHost {
+            controller_toml: s.controller_toml.clone(),
+            joint_controller_toml: s.joint_controller_toml.clone(),
+            nominal: nominal.clone(),
+            run: run.clone(),
+            proc_index: p,
+        })
+        .collect();
+    Hosts {
+        plant: PlantHost {
+            plant: s.plant.clone(),
+            run: run.clone(),
+        },
+        controllers,
+        monitor: MonitorHost {
+            power: monitor::config::PowerConfig {
+                // (2.1a) averages over one motion: the plant's iteration period.
+                analog_motion_period_s: s.plant.step_period_s,
+                ..s.monitor
+            },
+            run: run.clone(),
+        },
+        run,
+    }
+}
