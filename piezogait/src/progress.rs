@@ -19,3 +19,17 @@ pub fn bar(len: u64, what: &str) -> ProgressBar {
     b.set_message(what.to_owned());
     b
 }
+
+/// Runs `f`, which reports `(done, total)` grid points to the progress callback it is given,
+/// under a "grid points" bar; returns its result and the seconds it took.
+pub fn grid<R>(f: impl FnOnce(&(dyn Fn(usize, usize) + Sync)) -> R) -> (R, f64) {
+    let bar = bar(0, "grid points");
+    let start = std::time::Instant::now();
+    let r = f(&|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    let secs = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    (r, secs)
+}

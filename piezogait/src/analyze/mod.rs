@@ -11,7 +11,8 @@
 //! * [`bounds`], [`ha_region`], [`saa_minima`]: the offline analyses (Chapter 3).
 //! * [`rate`], [`energy`]: Chapter 4's estimates against co-simulations.
 //! * [`sweep`], [`compare`]: batches of co-simulations (`piezogait sweep`, `compare`).
-//! * [`args`], [`comparison`]: the flags they share and the model-vs-dissertation table.
+//! * [`args`], [`comparison`], [`report`]: the flags they share, the model-vs-dissertation
+//!   table, and how the offline analyses print and write their reports.
 
 pub mod args;
 pub mod bounds;
@@ -20,6 +21,7 @@ pub mod comparison;
 pub mod energy;
 pub mod ha_region;
 pub mod rate;
+pub mod report;
 pub mod saa_minima;
 pub mod sweep;
 #[cfg(test)]

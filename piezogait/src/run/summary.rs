@@ -30,6 +30,8 @@ fn read<T: for<'de> Deserialize<'de>>(dir: &Path, name: &str) -> Result<T> {
     serde_json::from_str(&text).with_context(|| format!("parsing {p:?}"))
 }
 
+/// Merges `plant.json`, `monitor.json` and every `controller-<p>.json` in `dir` into the
+/// summary; fails if the monitor and the plant disagree on the hash or the message counts.
 pub fn merge(
     s: &Scenario,
     run: &RunParams,
@@ -79,25 +81,7 @@ pub fn merge(
                 .map(|(k, v)| (k.strip_prefix(&prefix).unwrap_or(k).to_owned(), *v))
                 .collect()
         };
-    let legs: Vec<serde_json::Value> = legs
-        .iter()
-        .map(|l| {
-            let mut v = serde_json::to_value(l).unwrap_or_default();
-            if let Some(p) = plant.legs.iter().find(|p| p.leg == l.leg) {
-                // Switches the plant actually applied, per iteration (truth, not intent).
-                let per = p.edges as f64 / p.iterations.max(1) as f64;
-                v["switches_per_iteration"] = json!(per);
-                v["samples"] = json!(p.samples);
-                v["samples_per_iteration"] = json!(p.samples as f64 / p.iterations.max(1) as f64);
-                if let (Some(t), Some(r)) = (&p.truth_final, s.reference()) {
-                    // The plant's ground truth at the probe instant of the last iteration.
-                    v["truth_final"] = json!(t);
-                    v["final_error_true"] = json!((t[0] - r).abs());
-                }
-            }
-            v
-        })
-        .collect();
+    let legs = legs_section(s, &plant, &legs);
     Ok(json!({
         "schema_version": SCHEMA_VERSION,
         "run_id": run.run_id,
@@ -131,6 +115,29 @@ pub fn merge(
         "power": power_section(&mon.power),
         "robot": robot_section(&plant, &mon.power, run.legs, records),
     }))
+}
+
+/// Each controller's leg results with what the plant applied to that leg: switches and
+/// samples per iteration and, with a truth probe, the true final error.
+fn legs_section(s: &Scenario, plant: &PlantSummary, legs: &[LegResult]) -> Vec<serde_json::Value> {
+    legs.iter()
+        .map(|l| {
+            let mut v = serde_json::to_value(l).unwrap_or_default();
+            if let Some(p) = plant.legs.iter().find(|p| p.leg == l.leg) {
+                // Switches the plant actually applied, per iteration (truth, not intent).
+                let per = p.edges as f64 / p.iterations.max(1) as f64;
+                v["switches_per_iteration"] = json!(per);
+                v["samples"] = json!(p.samples);
+                v["samples_per_iteration"] = json!(p.samples as f64 / p.iterations.max(1) as f64);
+                if let (Some(t), Some(r)) = (&p.truth_final, s.reference()) {
+                    // The plant's ground truth at the probe instant of the last iteration.
+                    v["truth_final"] = json!(t);
+                    v["final_error_true"] = json!((t[0] - r).abs());
+                }
+            }
+            v
+        })
+        .collect()
 }
 
 /// `robot` {legs, distance_mm, speed_mm_s, heading_drift_deg, cost_of_transport, ...}; null

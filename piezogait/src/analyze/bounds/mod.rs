@@ -27,10 +27,11 @@ use analysis::Solver;
 use anyhow::Result;
 use serde_json::json;
 
-use crate::analyze::args::{Preset, say};
+use crate::analyze::args::Preset;
 use crate::analyze::bounds::compute::{Computed, compute};
 use crate::analyze::bounds::figure::BoundsFig;
 use crate::analyze::bounds::plan::{Plan, plan};
+use crate::analyze::report::{Report, print_and_write};
 use crate::staging::Staging;
 
 pub use crate::analyze::bounds::plan::{BoundsArgs, SolverKind};
@@ -84,16 +85,7 @@ pub fn command(a: &BoundsArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/analyze-bounds"));
-    let staging = Staging::beside(&out)?;
-    let r = BoundsReport::compute(a, plan)?;
-    say(&r.text());
-    r.write(&staging)?;
-    let dir = staging.commit()?;
-    say(&format!(
-        "wrote {}/{{bounds.json,bounds.png,bounds.svg}}\n",
-        dir.display()
-    ));
-    Ok(())
+    print_and_write(&out, || BoundsReport::compute(a, plan)).map(drop)
 }
 
 impl BoundsReport {
@@ -119,17 +111,6 @@ impl BoundsReport {
     /// The largest |C|Δ(t) over the interval.
     pub fn max_c_delta(&self) -> f64 {
         self.computed.cd.iter().copied().fold(0.0, f64::max)
-    }
-
-    /// What the command prints.
-    pub fn text(&self) -> String {
-        report::text(
-            &self.plan,
-            self.preset,
-            self.solver,
-            &self.computed,
-            self.unit(),
-        )
     }
 
     /// `bounds.json`.
@@ -163,15 +144,28 @@ impl BoundsReport {
             "dissertation": "Figure 3.3 draws the bounds for macro-testbed at τp 1 ms, τs 9 ms, τd 3 ms; the text gives no values",
         })
     }
+}
 
-    /// `bounds.json` and `bounds.{png,svg}` into `staging`.
-    pub fn write(&self, staging: &Staging) -> Result<()> {
+impl Report for BoundsReport {
+    fn text(&self) -> String {
+        report::text(
+            &self.plan,
+            self.preset,
+            self.solver,
+            &self.computed,
+            self.unit(),
+        )
+    }
+
+    /// `bounds.json` and `bounds.{png,svg}`.
+    fn write(&self, staging: &Staging) -> Result<Vec<&'static str>> {
         staging.write("bounds.json", &serde_json::to_vec_pretty(&self.json())?)?;
         let fig = BoundsFig {
             r: &self.computed,
             unit: self.unit(),
             title: format!("{}: nominal output ± |C|Δ(t) (3.25b)", self.preset.name()),
         };
-        crate::plot::write(&fig, staging.dir(), "bounds")
+        crate::plot::write(&fig, staging.dir(), "bounds")?;
+        Ok(vec!["bounds.json", "bounds.png", "bounds.svg"])
     }
 }

@@ -93,6 +93,14 @@ pub fn text(p: &Plan, preset: Preset, solver: SolverKind, r: &Computed, unit: &s
             }
         );
     }
+    s += &dissertation(preset, r);
+    s
+}
+
+/// What the dissertation says about this case, next to the model's figure.
+fn dissertation(preset: Preset, r: &Computed) -> String {
+    let mut s = String::new();
+    let ms = |v: f64| format!("{:.3}", v * 1e3);
     match preset {
         Preset::MacroTestbed => {
             let _ = writeln!(

@@ -13,16 +13,16 @@
 pub mod map;
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use analysis::ha_region::{HaRegion, interior_points};
 use analysis::{HaClosedSet, HaConfig, HaLaw, analyze_ha_with_progress, closed_set};
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
-use crate::analyze::args::{finite, gain, positive_s, require, say};
+use crate::analyze::args::{finite, gain, positive_s, require};
 use crate::analyze::comparison::{Comparison, f4, table};
 use crate::analyze::ha_region::map::RegionMap;
+use crate::analyze::report::{Report, print_and_write};
 use crate::staging::Staging;
 
 pub const LONG_ABOUT: &str = "The HA convergence analysis of §3.3.2-3.3.3 for macro-testbed.\n\n\
@@ -229,24 +229,10 @@ pub fn command(a: &HaRegionArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/analyze-ha-region"));
-    let staging = Staging::beside(&out)?;
-    let r = report(&cfg, &law)?;
-    say(&r.text());
-    r.write(&staging)?;
-    let dir = staging.commit()?;
-    say(&format!(
-        "wrote {}/{{ha-region.json,ha-region-map.png,ha-region-map.svg}}\n",
-        dir.display()
-    ));
-    Ok(())
+    print_and_write(&out, || report(&cfg, &law)).map(drop)
 }
 
 impl HaRegionReport {
-    /// What the command prints.
-    pub fn text(&self) -> String {
-        text(&self.region, &self.closed, self.elapsed_s, &self.comparison)
-    }
-
     /// `ha-region.json`: the region with the closed set and the comparison.
     pub fn json(&self) -> Result<serde_json::Value> {
         let mut doc = serde_json::to_value(&self.region)?;
@@ -256,25 +242,35 @@ impl HaRegionReport {
         doc["comparison"] = serde_json::to_value(&self.comparison)?;
         Ok(doc)
     }
+}
 
-    /// `ha-region.json` and the map into `staging`.
-    pub fn write(&self, staging: &Staging) -> Result<()> {
+impl Report for HaRegionReport {
+    fn text(&self) -> String {
+        text(&self.region, &self.closed, self.elapsed_s, &self.comparison)
+    }
+
+    /// `ha-region.json` and `ha-region-map.{png,svg}`.
+    fn write(&self, staging: &Staging) -> Result<Vec<&'static str>> {
         staging.write("ha-region.json", &serde_json::to_vec_pretty(&self.json()?)?)?;
-        write_map(&self.region, &self.closed, staging.dir())
+        write_map(&self.region, &self.closed, staging.dir())?;
+        Ok(vec![
+            "ha-region.json",
+            "ha-region-map.png",
+            "ha-region-map.svg",
+        ])
     }
 }
 
+/// Runs the analysis and the closed-set test under a progress bar; returns the region, the
+/// closed set and the seconds both took.
 pub fn scan(cfg: &HaConfig, law: &HaLaw) -> Result<(HaRegion, HaClosedSet, f64)> {
     let preset = models::joint::preset("macro-testbed").expect("built-in preset");
-    let bar = crate::progress::bar(0, "grid points");
-    let start = Instant::now();
-    let region = analyze_ha_with_progress(&preset, cfg, &|done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })?;
-    let closed = closed_set(&region, law)?;
-    let secs = start.elapsed().as_secs_f64();
-    bar.finish_and_clear();
+    let (r, secs) = crate::progress::grid(|progress| -> Result<_> {
+        let region = analyze_ha_with_progress(&preset, cfg, progress)?;
+        let closed = closed_set(&region, law)?;
+        Ok((region, closed))
+    });
+    let (region, closed) = r?;
     Ok((region, closed, secs))
 }
 

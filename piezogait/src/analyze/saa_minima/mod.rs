@@ -17,13 +17,12 @@ pub mod plan;
 pub mod report;
 
 use std::path::PathBuf;
-use std::time::Instant;
 
 use analysis::{MinimaModel, SaaMinima, SaaMinimaConfig, analyze_saa_minima};
 use anyhow::Result;
 
-use crate::analyze::args::say;
 use crate::analyze::comparison::Comparison;
+use crate::analyze::report::{Report, print_and_write};
 use crate::analyze::saa_minima::figures::{Outputs, Slice};
 use crate::analyze::saa_minima::plan::plan;
 use crate::staging::Staging;
@@ -64,28 +63,30 @@ pub struct SaaMinimaReport {
     pub result: SaaMinima,
     pub elapsed_s: f64,
     pub comparison: Vec<Comparison>,
+    /// The τ axes' spacing (s) and the bounding choices it ran with.
+    pub tau_step_s: f64,
+    pub gronwall: Gronwall,
+    pub form: Form,
 }
 
 /// Checks the flags and runs the scan (a progress bar on a terminal).
 pub fn analyze(a: &SaaMinimaArgs) -> Result<SaaMinimaReport> {
-    scan(&plan(a)?)
+    scan(a, &plan(a)?)
 }
 
-fn scan(cfg: &SaaMinimaConfig) -> Result<SaaMinimaReport> {
+fn scan(a: &SaaMinimaArgs, cfg: &SaaMinimaConfig) -> Result<SaaMinimaReport> {
     let model = MinimaModel::from_preset(&models::joint::preset("mems-leg").expect("built-in"));
-    let bar = crate::progress::bar(0, "grid points");
-    let start = Instant::now();
-    let result = analyze_saa_minima(&model, cfg, &|done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })?;
-    let elapsed_s = start.elapsed().as_secs_f64();
-    bar.finish_and_clear();
+    let (result, elapsed_s) =
+        crate::progress::grid(|progress| analyze_saa_minima(&model, cfg, progress));
+    let result = result?;
     let comparison = report::comparison(&result);
     Ok(SaaMinimaReport {
         result,
         elapsed_s,
         comparison,
+        tau_step_s: a.tau_step,
+        gronwall: a.gronwall,
+        form: a.form,
     })
 }
 
@@ -97,17 +98,7 @@ pub fn command(a: &SaaMinimaArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/analyze-saa-minima"));
-    let staging = Staging::beside(&out)?;
-    let r = scan(&cfg)?;
-    say(&report::text(&r.result, a, r.elapsed_s, &r.comparison));
-    let files = r.write(&staging)?;
-    let dir = staging.commit()?;
-    say(&format!(
-        "wrote {}/{{{}}}\n",
-        dir.display(),
-        files.join(",")
-    ));
-    Ok(())
+    print_and_write(&out, || scan(a, &cfg)).map(drop)
 }
 
 impl SaaMinimaReport {
@@ -123,9 +114,23 @@ impl SaaMinimaReport {
             "points": r.points,
         })
     }
+}
 
-    /// `saa-minima.json` and the plots into `staging`; returns the files written.
-    pub fn write(&self, staging: &Staging) -> Result<Vec<&'static str>> {
+impl Report for SaaMinimaReport {
+    fn text(&self) -> String {
+        let (r, step) = (&self.result, self.tau_step_s);
+        report::text(
+            r,
+            step,
+            self.gronwall,
+            self.form,
+            self.elapsed_s,
+            &self.comparison,
+        )
+    }
+
+    /// `saa-minima.json`, `saa-minima-outputs.{png,svg}` and (Q = 3) the slice.
+    fn write(&self, staging: &Staging) -> Result<Vec<&'static str>> {
         let r = &self.result;
         staging.write("saa-minima.json", &serde_json::to_vec(&self.json())?)?;
         let mut files = vec!["saa-minima.json"];

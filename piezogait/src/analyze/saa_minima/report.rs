@@ -8,7 +8,7 @@ use analysis::saa_minima::Interval;
 use clap::ValueEnum;
 
 use crate::analyze::comparison::{Comparison, f3, table};
-use crate::analyze::saa_minima::plan::SaaMinimaArgs;
+use crate::analyze::saa_minima::plan::{Form, Gronwall};
 
 fn pair(i: Option<Interval>) -> Option<(f64, f64)> {
     i.map(|i| (i.lo, i.hi))
@@ -73,7 +73,14 @@ fn iv(i: Option<Interval>, scale: f64, unit: &str) -> String {
 }
 
 /// The printed report: counts, ranges, boxes, and the table.
-pub fn text(r: &SaaMinima, a: &SaaMinimaArgs, secs: f64, rows: &[Comparison]) -> String {
+pub fn text(
+    r: &SaaMinima,
+    tau_step: f64,
+    gronwall: Gronwall,
+    form: Form,
+    secs: f64,
+    rows: &[Comparison],
+) -> String {
     let s = &r.summary;
     let c = &r.config;
     let ax = &c.axes_s[0];
@@ -86,11 +93,11 @@ pub fn text(r: &SaaMinima, a: &SaaMinimaArgs, secs: f64, rows: &[Comparison]) ->
         c.t_f_s * 1e3,
         ax[0] * 1e3,
         ax[ax.len() - 1] * 1e3,
-        a.tau_step * 1e3,
+        tau_step * 1e3,
         s.points,
         c.step_s * 1e6,
-        name(a.gronwall),
-        name(a.form),
+        name(gronwall),
+        name(form),
         c.threads
     );
     let _ = writeln!(
