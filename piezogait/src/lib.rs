@@ -52,9 +52,11 @@
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 //!
-//! Every analysis has the same shape: `analyze(&Args) -> Result<Report>`; the `Args` are the
-//! subcommand's flags (with `new` giving the command line's defaults), and `command(&Args)`
-//! is the subcommand itself, which prints the report and writes its files.
+//! Every analysis has the same shape: `analyze(&Args) -> Result<…Report>`; the `Args` are the
+//! subcommand's flags (public fields, `new` giving the command line's defaults), the report
+//! holds what was computed, and `command(&Args)` is the subcommand itself, which prints the
+//! report and writes its files. The offline analyses' reports implement
+//! [`analyze::report::Report`] (their printed text and files).
 
 // Flag docs are the command line's help text too ("default out/sweep-<scenario>"), which
 // rustdoc would otherwise read as HTML.

@@ -6,12 +6,14 @@ use clap::{Args, ValueEnum};
 use models::joint::UncertaintySpec;
 use serde_json::json;
 
+/// The input level on [0, T1).
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum Level {
     Off,
     On,
 }
 
+/// Which member of the plant family is probed.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum Uncertainty {
     None,
@@ -19,6 +21,7 @@ pub enum Uncertainty {
     Corners,
 }
 
+/// The flags of `piezogait probe`.
 #[derive(Debug, Args)]
 #[command(
     after_help = "Prints {\"samples\": [{\"t\": .., \"y\": ..}, ...]} (seconds, output \
@@ -30,13 +33,13 @@ reported in §3.4.3):\n  piezogait probe --preset mems-leg --instants 0.0005,0.0
 pub struct ProbeArgs {
     /// Joint preset: macro-testbed or mems-leg.
     #[arg(long)]
-    preset: String,
+    pub preset: String,
     /// Switching instants in seconds, comma-separated, non-decreasing.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    instants: Vec<f64>,
+    pub instants: Vec<f64>,
     /// Input level on [0, first instant).
     #[arg(long, value_enum, default_value = "off")]
-    initial: Level,
+    pub initial: Level,
     /// Sample times in seconds, comma-separated.
     #[arg(
         long,
@@ -44,16 +47,16 @@ pub struct ProbeArgs {
         required = true,
         allow_hyphen_values = true
     )]
-    samples: Vec<f64>,
+    pub samples: Vec<f64>,
     /// Which member of the plant family: the nominal model, a seeded draw, or corner 0.
     #[arg(long, value_enum, default_value = "none")]
-    uncertainty: Uncertainty,
+    pub uncertainty: Uncertainty,
     /// Corner index (0..=7) with --uncertainty corners.
     #[arg(long, default_value_t = 0)]
-    corner: usize,
+    pub corner: usize,
     /// Seed of the draw with --uncertainty draw.
     #[arg(long, default_value_t = 1)]
-    seed: u64,
+    pub seed: u64,
 }
 
 /// `piezogait probe`: prints the samples as JSON.

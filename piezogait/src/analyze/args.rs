@@ -15,6 +15,7 @@ pub enum Preset {
 }
 
 impl Preset {
+    /// The preset's name in `models::joint`.
     pub fn name(self) -> &'static str {
         match self {
             Preset::MacroTestbed => "macro-testbed",
@@ -22,6 +23,7 @@ impl Preset {
         }
     }
 
+    /// The preset itself.
     pub fn joint(self) -> models::joint::JointPreset {
         models::joint::preset(self.name()).expect("built-in preset")
     }

@@ -34,6 +34,7 @@ pub enum Case {
     MemsLeg,
 }
 
+/// The flags of `piezogait compare`.
 #[derive(Debug, Args)]
 #[command(
     after_help = "Writes compare-<case>.json, .csv, .md, and a bar chart (.png, .svg) \

@@ -28,6 +28,7 @@ fn apart(m: f64, d: f64) -> bool {
 }
 
 impl Comparison {
+    /// A line comparing one number.
     pub fn number(
         quantity: &str,
         model: Option<f64>,
@@ -44,6 +45,7 @@ impl Comparison {
         }
     }
 
+    /// A line comparing an interval, end by end (an empty model interval differs).
     pub fn interval(
         quantity: &str,
         model: Option<(f64, f64)>,
@@ -128,10 +130,12 @@ pub fn table(title: &str, rows: &[Comparison]) -> String {
     s
 }
 
+/// Four decimals.
 pub fn f4(v: f64) -> String {
     format!("{v:.4}")
 }
 
+/// Three decimals.
 pub fn f3(v: f64) -> String {
     format!("{v:.3}")
 }

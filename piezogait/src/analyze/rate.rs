@@ -39,6 +39,7 @@ use crate::run::scenario::Scenario;
 use crate::run::shipped;
 use crate::staging::Staging;
 
+/// The flags of `piezogait analyze rate`.
 #[derive(Debug, Args)]
 #[command(
     after_help = "Writes rate.json (per iteration k: predicted bound, measured \

@@ -27,6 +27,7 @@ use crate::run::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::shipped;
 
+/// The flags of `piezogait sweep`.
 #[derive(Debug, Args)]
 #[command(
     after_help = "Each seed is a full co-simulation (real processes unless --in-process) \

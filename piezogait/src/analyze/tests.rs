@@ -6,7 +6,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::{CommandFactory, Parser};
 
-use super::{AnalyzeCmd, command as run};
+use super::args::{Planned, Preset};
+use super::{
+    AnalyzeCmd, bounds, command as run, compare, energy, ha_region, rate, saa_minima, sweep,
+};
 
 #[derive(Parser)]
 struct Cli {
@@ -391,4 +394,56 @@ fn help_teaches_equations_outputs_and_examples() {
             assert!(help.contains(n), "{sub} --help lacks {n:?}");
         }
     }
+}
+
+/// The Rust API's `new` gives what the command line gives without flags.
+#[test]
+fn new_gives_the_command_lines_defaults() {
+    let same = |args: &[&str], new: AnalyzeCmd| {
+        assert_eq!(
+            format!("{:?}", parse(args).unwrap()),
+            format!("{new:?}"),
+            "{args:?}"
+        );
+    };
+    same(
+        &["bounds", "--preset", "mems-leg"],
+        AnalyzeCmd::Bounds(bounds::BoundsArgs::new(Preset::MemsLeg)),
+    );
+    same(
+        &["ha-region", "--preset", "macro-testbed"],
+        AnalyzeCmd::HaRegion(ha_region::HaRegionArgs::new()),
+    );
+    same(
+        &["saa-minima", "--preset", "mems-leg"],
+        AnalyzeCmd::SaaMinima(saa_minima::SaaMinimaArgs::new()),
+    );
+    same(
+        &["rate", "--controller", "saa"],
+        AnalyzeCmd::Rate(rate::RateArgs::new(Planned::Saa)),
+    );
+    same(
+        &["energy", "--controller", "saa"],
+        AnalyzeCmd::Energy(energy::EnergyArgs::new(Planned::Saa)),
+    );
+    #[derive(Parser)]
+    struct Sweep {
+        #[command(flatten)]
+        a: sweep::SweepArgs,
+    }
+    let s = Sweep::try_parse_from(["sweep", "saa-mems", "--seeds", "3"]).unwrap();
+    assert_eq!(
+        format!("{:?}", s.a),
+        format!("{:?}", sweep::SweepArgs::new("saa-mems", 3))
+    );
+    #[derive(Parser)]
+    struct Compare {
+        #[command(flatten)]
+        a: compare::CompareArgs,
+    }
+    let c = Compare::try_parse_from(["compare", "mems-leg"]).unwrap();
+    assert_eq!(
+        format!("{:?}", c.a),
+        format!("{:?}", compare::CompareArgs::new(compare::Case::MemsLeg))
+    );
 }

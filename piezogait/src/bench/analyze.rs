@@ -20,6 +20,7 @@ use crate::analyze::args::say;
 use crate::analyze::ha_region::{config, fig_3_6_grid, scan, write_map};
 use crate::staging::Staging;
 
+/// The flags of `piezogait bench analyze`.
 #[derive(Debug, Args)]
 pub struct AnalyzeBenchArgs {
     /// Interior grid points NP,NS,ND (default 17,17,14: our reading of Figure 3.6).

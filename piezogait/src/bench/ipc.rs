@@ -19,6 +19,7 @@ use crate::run::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::shipped;
 
+/// The flags of `piezogait bench ipc`.
 #[derive(Debug, Args)]
 pub struct IpcArgs {
     /// Round trips per measurement (after 10% warm-up).

@@ -22,6 +22,7 @@ use crate::run::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::shipped;
 
+/// The flags of `piezogait bench robot`.
 #[derive(Debug, Args)]
 pub struct RobotArgs {
     /// Leg counts to measure (even, 2..=24).

@@ -12,6 +12,7 @@ use ipc_types::services::RunServices;
 use ipc_types::transport::iox::{self, StreamShape};
 use plant_proc::disturbance::Disturbance;
 
+/// The flags of `piezogait inject`.
 #[derive(Debug, Args)]
 #[command(
     after_help = "The run id is printed when a run starts (and is in summary.json).\n\
@@ -73,6 +74,7 @@ enum What {
     },
 }
 
+/// `piezogait inject`: sends the disturbance and waits until the plant took (or refused) it.
 pub fn inject(a: &InjectArgs) -> Result<()> {
     let d = match a.what {
         What::Friction { value } => Disturbance {
@@ -163,6 +165,7 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
     }
 }
 
+/// The flags of `piezogait replay`.
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
     /// A finished run's output directory (its scenario.toml and events.csv are replayed).

@@ -5,6 +5,8 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
+/// Concatenates `iterations-0.csv` … of `procs` controller processes into `iterations.csv`
+/// (each part removed).
 pub fn merge_csv(dir: &Path, procs: usize) -> Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(dir.join("iterations.csv"))?);
     for p in 0..procs {

@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// The live view of one run (its output directory's `live.json`).
 pub struct Viewer {
     file: PathBuf,
     total_s: f64,
@@ -17,6 +18,7 @@ pub struct Viewer {
 }
 
 impl Viewer {
+    /// A view of the run writing into `dir`, `total_s` simulated seconds long.
     pub fn new(dir: &std::path::Path, total_s: f64) -> Self {
         let tty = std::io::stderr().is_terminal();
         let bar = tty.then(|| {
@@ -42,6 +44,7 @@ impl Viewer {
         }
     }
 
+    /// Refreshes the view if it is due (every 200 ms on a terminal, 5 s otherwise).
     pub fn tick(&mut self) {
         if self.last.elapsed() < self.every {
             return;
@@ -87,6 +90,7 @@ impl Viewer {
         }
     }
 
+    /// Clears the bar.
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();

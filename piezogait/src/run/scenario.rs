@@ -102,6 +102,8 @@ impl Scenario {
         Self::from_str(&text, &p, &stem, sets)
     }
 
+    /// Parses `text` (read from `path`, named `default_name` unless it names itself),
+    /// applies `sets` and validates everything.
     pub fn from_str(
         text: &str,
         path: &str,
@@ -190,6 +192,7 @@ impl Scenario {
         )
     }
 
+    /// The controller's kind as scenarios spell it (`ha`, `saa`, `lqg`, `pwm`, `open-loop`).
     pub fn controller_kind(&self) -> &'static str {
         match self.controller.kind {
             ControllerKind::Ha => "ha",

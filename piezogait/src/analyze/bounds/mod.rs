@@ -36,6 +36,7 @@ use crate::staging::Staging;
 
 pub use crate::analyze::bounds::plan::{BoundsArgs, SolverKind};
 
+/// `--help` of `analyze bounds`: the equations.
 pub const LONG_ABOUT: &str = "Δ(t) of (3.25b) around the nominal response to one schedule, \
 and the bounds Δ_DT, Δ_IC of (3.26)/(3.27) for a change of that schedule.\n\n\
 Every plant within the bounds (3.3)/(3.4) of the preset, x_b' = A x_b + f_xb(x_b) + (B + \
@@ -47,6 +48,7 @@ k+1, the true change of output differs from the nominal change z^{k+1} − z^k b
 the later phases start from (Appendix B). A sample's direction of change is sure when \
 |z^{k+1} − z^k| exceeds that bound: this is the test (3.28) the HA region is built from.";
 
+/// `--help` of `analyze bounds`: defaults, outputs, examples.
 pub const AFTER_HELP: &str = "Defaults: macro-testbed runs HA (3.20) with the ha-macro \
 scenario's initial times τp 2 ms, τs 10 ms, τd 1 ms, f_d 150 Hz, input on at t = 0, over the \
 step duration 50 ms of §3.3.4, samples every Ts = 8.3 ms, a 100 µs grid, and the change δτp = \

@@ -22,6 +22,7 @@ pub enum SolverKind {
     March,
 }
 
+/// The flags of `piezogait analyze bounds`.
 #[derive(Debug, Args)]
 pub struct BoundsArgs {
     /// Joint preset.

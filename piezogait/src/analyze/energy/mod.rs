@@ -41,6 +41,7 @@ use crate::run::scenario::Scenario;
 use crate::run::shipped;
 use crate::staging::Staging;
 
+/// The flags of `piezogait analyze energy`.
 #[derive(Debug, Args)]
 #[command(
     after_help = "Each grid point is a full co-simulation per seed (threads by \

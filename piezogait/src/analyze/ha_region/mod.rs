@@ -25,6 +25,7 @@ use crate::analyze::ha_region::map::RegionMap;
 use crate::analyze::report::{Report, print_and_write};
 use crate::staging::Staging;
 
+/// `--help` of `analyze ha-region`: the equations.
 pub const LONG_ABOUT: &str = "The HA convergence analysis of §3.3.2-3.3.3 for macro-testbed.\n\n\
 Under the input law (3.20) (on to τp, off to τs, then on for τd every 1/f_d) the controller \
 measures y_p = y(t1), y_s = y(t2) and y_d = mean y(t3..t_N) and adapts τp, τs, τd (3.18). At \
@@ -37,6 +38,7 @@ and (3.34) bounds the gains by δτ_max over the largest possible change of outp
 (3.29) keeps the points of τ* from which one adaptation step with reference --r and gains --gains \
 cannot leave τ* (Figure 3.6's circle points).";
 
+/// `--help` of `analyze ha-region`: grid, outputs, examples.
 pub const AFTER_HELP: &str = "Grid: --grid NP,NS,ND interior points of 0 < τp < Ts, \
 Ts < τs < 2 Ts and 0 < τd < 1/f_d (Ts = 8.3 ms, f_d = 150 Hz; τd stops at the drive period, past \
 which (3.20) is no on-off pattern); one number sets all three. Default 6,6,5 (180 points, a few \
@@ -60,6 +62,7 @@ pub enum HaPreset {
     MacroTestbed,
 }
 
+/// The flags of `piezogait analyze ha-region`.
 #[derive(Debug, Args)]
 pub struct HaRegionArgs {
     /// Joint preset.

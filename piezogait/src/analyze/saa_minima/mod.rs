@@ -29,6 +29,7 @@ use crate::staging::Staging;
 
 pub use crate::analyze::saa_minima::plan::{Form, Gronwall, SaaMinimaArgs, SaaPreset};
 
+/// `--help` of `analyze saa-minima`: the equations.
 pub const LONG_ABOUT: &str = "The SAA local-minimum analysis of §3.4.2.2 for mems-leg.\n\n\
 SAA minimises J = ½(y_f − r)² (3.41) over the switching times τ_1..τ_Q of (3.40). Since \
 ∂J/∂τ = (∂y_f/∂τ)ᵀ(y_f − r) (3.50), a minimum other than y_f = r can only sit where every \
@@ -40,6 +41,7 @@ range: targets r there have no local minimum to trap the descent. A box of initi
 times with no possible stationary point inside is then a safe start for the targets its level \
 sets cross.";
 
+/// `--help` of `analyze saa-minima`: defaults, outputs, examples.
 pub const AFTER_HELP: &str = "Defaults: Q = 3 instants, t_f = 2 ms, each τ_q on 0.05 .. \
 1.95 ms by 0.05 ms (9139 ordered points), a 10 µs grid, the printed forms (3.53) and (C.1)/(C.4). \
 --gronwall kernel bounds the unknown parts with the transition kernel of (3.25b) instead; --form \

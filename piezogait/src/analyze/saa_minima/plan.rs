@@ -37,6 +37,7 @@ pub enum Form {
     Intersection,
 }
 
+/// The flags of `piezogait analyze saa-minima`.
 #[derive(Debug, Args)]
 pub struct SaaMinimaArgs {
     /// Joint preset.
