@@ -10,6 +10,8 @@
 //! * [`Staging::inside`] (runs): `OUT/.partial-RUN_ID`, so the run's processes write on the
 //!   output directory's file system; with [`Staging::replacing`] a commit first removes what
 //!   an earlier run left there, and [`Staging::skipping`] keeps scratch files out.
+//!
+//! [`scratch_dir`] names the temporary directories batches of runs use.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -165,6 +167,14 @@ impl Staging {
         }
         Ok(())
     }
+}
+
+/// A fresh scratch directory path (not created) under the system temp dir, unique within
+/// this process: batches of runs (sweeps, comparisons, planning grids, benchmarks) run there
+/// and remove it, so two batches never share one.
+pub fn scratch_dir(tag: &str) -> PathBuf {
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    std::env::temp_dir().join(format!("piezogait-{tag}-{}-{n}", std::process::id()))
 }
 
 impl Drop for Staging {

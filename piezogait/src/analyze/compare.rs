@@ -153,7 +153,7 @@ pub fn compare(a: &CompareArgs) -> Result<CompareReport> {
         ),
         Case::MemsLeg => ("mems-leg", ["lqg-mems", "pwm-mems", "saa-mems"], 100, "5.2"),
     };
-    let scratch = std::env::temp_dir().join(format!("piezogait-compare-{}", std::process::id()));
+    let scratch = crate::staging::scratch_dir("compare");
     let bar = crate::progress::bar(3, "runs");
     let mut rows = Vec::new();
     for s in scenarios {

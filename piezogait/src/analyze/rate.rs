@@ -37,7 +37,7 @@ use crate::run::launch::run;
 use crate::run::reconverge::read_records;
 use crate::run::scenario::Scenario;
 use crate::run::shipped;
-use crate::staging::Staging;
+use crate::staging::{Staging, scratch_dir};
 
 /// The flags of `piezogait analyze rate`.
 #[derive(Debug, Args)]
@@ -292,10 +292,6 @@ pub fn command(a: &RateArgs) -> Result<()> {
     Ok(())
 }
 
-fn scratch(tag: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("piezogait-rate-{}-{tag}", std::process::id()))
-}
-
 fn cosim(s: &Scenario, dir: &Path) -> Result<()> {
     run(
         s,
@@ -306,7 +302,7 @@ fn cosim(s: &Scenario, dir: &Path) -> Result<()> {
 
 /// The controller's error per iteration from `iterations.csv` (leg 0, joint 0).
 fn ha_cosim(s: &Scenario) -> Result<Vec<f64>> {
-    let dir = scratch("ha");
+    let dir = scratch_dir("rate-ha");
     cosim(s, &dir)?;
     let rec = read_records(&dir, 1)?;
     let _ = std::fs::remove_dir_all(&dir);
@@ -322,7 +318,7 @@ fn saa_cosim(s: &Scenario, runs: u32, bar: &ProgressBar) -> Result<Vec<f64>> {
     let mut sum: Vec<f64> = Vec::new();
     for seed in 1..=u64::from(runs) {
         let one = s.with_seed(seed)?;
-        let dir = scratch(&format!("saa-{seed}"));
+        let dir = scratch_dir(&format!("rate-saa-{seed}"));
         cosim(&one, &dir)?;
         let text = std::fs::read_to_string(dir.join("truth.csv")).context("truth.csv")?;
         let _ = std::fs::remove_dir_all(&dir);

@@ -181,7 +181,7 @@ pub fn sweep(a: &SweepArgs) -> Result<SweepReport> {
         bail!("--tolerance {tol}: allowed a finite number > 0");
     }
     let r = base.reference();
-    let scratch = std::env::temp_dir().join(format!("piezogait-sweep-{}", std::process::id()));
+    let scratch = crate::staging::scratch_dir("sweep");
     let seeds: Vec<u64> = (0..a.seeds).map(|i| a.first_seed + i).collect();
     let bar = crate::progress::bar(a.seeds, "seeds");
     let outcomes = crate::pool::map(&seeds, crate::pool::jobs(a.jobs), &bar, |&seed| {

@@ -55,8 +55,7 @@ pub fn command(a: &AnalyzeBenchArgs) -> Result<()> {
     let law = HaLaw::SECTION_3_3_4;
     let load_before = load_average();
     let (region, closed, analysis_s) = scan(&cfg, &law)?;
-    let scratch =
-        std::env::temp_dir().join(format!("piezogait-bench-analyze-{}", std::process::id()));
+    let scratch = crate::staging::scratch_dir("bench-analyze");
     let t = Instant::now();
     {
         // Dropped uncommitted: the drawing is timed, then removed.

@@ -106,7 +106,7 @@ fn lockstep(wait: &str, rounds: u64) -> Result<Quantiles> {
     ]
     .into();
     let s = shipped::load("open-loop-mems", &sets)?;
-    let out = std::env::temp_dir().join(format!("piezogait-bench-{}", std::process::id()));
+    let out = crate::staging::scratch_dir("bench-ipc");
     let r = run(&s, &RunOptions::into_dir(out.clone()))?;
     let q = &r.summary["ipc_round_trip_us"];
     let get = |k: &str| q[k].as_f64().unwrap_or(f64::NAN);

@@ -110,7 +110,7 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         format!("plant.iterations={iterations}"),
     ]);
     let s = shipped::load(&a.scenario, &sets)?;
-    let out = std::env::temp_dir().join(format!("piezogait-bench-robot-{}", std::process::id()));
+    let out = crate::staging::scratch_dir("bench-robot");
     let opts = RunOptions::into_dir(out.clone()).with_in_process(a.in_process);
     let r = run(&s, &opts);
     let edges = r

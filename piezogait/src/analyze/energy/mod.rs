@@ -138,7 +138,7 @@ pub fn analyze(a: &EnergyArgs) -> Result<EnergyReport> {
     };
     let tol = base.tolerance().unwrap_or(0.01);
     let bar = crate::progress::bar((grid.len() * a.seeds as usize) as u64, "co-simulations");
-    let scratch = std::env::temp_dir().join(format!("piezogait-energy-{}", std::process::id()));
+    let scratch = crate::staging::scratch_dir("energy");
     let jobs = crate::pool::jobs(a.jobs);
     let runs = grid::run_all(&grid, a.seeds, jobs, !a.processes, &scratch, &bar)?;
     bar.finish_and_clear();
