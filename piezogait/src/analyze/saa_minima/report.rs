@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 
 use analysis::SaaMinima;
 use analysis::saa_minima::Interval;
+use analysis::saa_minima::SaaMinimaSummary;
 use clap::ValueEnum;
 
 use crate::analyze::comparison::{Comparison, f3, table};
@@ -115,6 +116,15 @@ pub fn text(
             .collect::<Vec<_>>()
             .join(", ")
     );
+    o += &boxes(&r.summary);
+    o += &table("Model vs dissertation (§3.4.2.2):", rows);
+    o
+}
+
+/// The boxes (free of possible stationary points, sign-certain, the dissertation's) and the
+/// outputs at the dissertation's initial guess and reported optimum.
+fn boxes(s: &SaaMinimaSummary) -> String {
+    let mut o = String::new();
     let boxes = [
         (
             "largest box free of possible stationary points",
@@ -170,6 +180,5 @@ pub fn text(
             );
         }
     }
-    o += &table("Model vs dissertation (§3.4.2.2):", rows);
     o
 }
