@@ -1,0 +1,100 @@
+//! Plots of a robot run, written next to its `summary.json`: the body's path seen from above
+//! (`trajectory.png/.svg`), every joint controller's error per step (`joint-errors`), and the
+//! cumulative electrical energy per leg (`power-per-leg`). Disturbance times are in the titles.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+
+use crate::plot::lines::{LineChart, Series};
+use crate::run::reconverge::Records;
+
+/// Writes the three plots into `dir` (a robot run's directory, `body.csv` in it).
+pub fn write(dir: &Path, summary: &serde_json::Value, records: &Records) -> Result<()> {
+    let events: Vec<String> = summary["robot"]["disturbances"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|d| format!("{} at {} s", d["kind"].as_str().unwrap_or("?"), d["t_s"]))
+        .collect();
+    let note = if events.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", events.join(", "))
+    };
+    trajectory(dir, &note)?;
+    joint_errors(dir, records, &note)?;
+    power_per_leg(dir, summary, &note)
+}
+
+fn trajectory(dir: &Path, note: &str) -> Result<()> {
+    let text = std::fs::read_to_string(dir.join("body.csv")).context("body.csv")?;
+    let points: Vec<(f64, f64)> = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let f: Vec<f64> = l.split(',').filter_map(|x| x.parse().ok()).collect();
+            (f.len() >= 4).then(|| (f[1] * 1e3, f[3] * 1e3))
+        })
+        .collect();
+    let chart = LineChart::new(
+        format!("body path seen from above{note}"),
+        "x (mm, forward)",
+        "z (mm)",
+        vec![Series::line("body centre", points)],
+    );
+    crate::plot::write(&chart, dir, "trajectory")
+}
+
+fn joint_errors(dir: &Path, rec: &Records, note: &str) -> Result<()> {
+    let series: Vec<Series> = rec
+        .iter()
+        .map(|(&(leg, joint), rows)| {
+            Series::markers(
+                format!("leg {leg} {}", if joint == 0 { "lift" } else { "swing" }),
+                rows.iter()
+                    .filter(|r| r.error.is_finite() && r.error > 0.0)
+                    .map(|r| (r.iteration as f64, r.error))
+                    .collect(),
+            )
+        })
+        .filter(|s| !s.points.is_empty())
+        .collect();
+    if series.is_empty() {
+        return Ok(()); // open loop: nothing measured
+    }
+    let chart = LineChart::new(
+        format!("measured joint error per step{note}"),
+        "step (iteration)",
+        "rad (log)",
+        series,
+    );
+    crate::plot::write(&chart.log_y(), dir, "joint-errors")
+}
+
+fn power_per_leg(dir: &Path, summary: &serde_json::Value, note: &str) -> Result<()> {
+    let series: Vec<Series> = summary["power"]["legs"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .enumerate()
+        .map(|(i, leg)| {
+            Series::line(
+                format!("leg {i}"),
+                leg["energy_through_iteration_uj"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|e| Some((e["time_s"].as_f64()?, e["total"].as_f64()?)))
+                    .collect(),
+            )
+        })
+        .collect();
+    let chart = LineChart::new(
+        format!("electrical energy per leg{note}"),
+        "simulated time (s)",
+        "µJ",
+        series,
+    );
+    crate::plot::write(&chart, dir, "power-per-leg")
+}
