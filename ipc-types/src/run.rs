@@ -1,7 +1,13 @@
-//! Run-level parameters every process of a run is started with.
+//! Run-level parameters every process of a run is started with, and how a role binary
+//! (`piezogait-plant`, `piezogait-controller`, `piezogait-monitor`) starts: [`role_main`] loads
+//! its host file ([`load_host`]) and reports a failure as one `role: error` line.
 
+use std::fmt::Display;
+use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Duration;
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::transport::WaitMode;
@@ -12,8 +18,8 @@ pub struct RunParams {
     pub run_id: String,
     /// Root seed; every random stream derives from it by name.
     pub seed: u64,
-    /// `"spin"` or `"blocking"`.
-    pub wait: String,
+    /// How the plant and the controllers wait for each other.
+    pub wait: WaitMode,
     /// Liveness timeout (wall clock) for any wait on a peer, s.
     pub timeout_s: f64,
     pub legs: usize,
@@ -29,10 +35,6 @@ pub struct RunParams {
 }
 
 impl RunParams {
-    pub fn wait_mode(&self) -> WaitMode {
-        WaitMode::parse(&self.wait).unwrap_or(WaitMode::Blocking)
-    }
-
     pub fn timeout(&self) -> Duration {
         Duration::from_secs_f64(self.timeout_s)
     }
@@ -50,5 +52,121 @@ impl RunParams {
     /// Groups legs `legs_per_process` at a time: leg `l` goes to process `l / legs_per_process`.
     pub fn hosts(legs: usize, legs_per_process: usize) -> Vec<usize> {
         (0..legs).map(|l| l / legs_per_process.max(1)).collect()
+    }
+}
+
+/// Why a role binary could not load its host file.
+#[derive(Debug, thiserror::Error)]
+pub enum HostError {
+    #[error("missing {flag} (usage: --host HOST.json --out DIR)")]
+    MissingFlag { flag: &'static str },
+    #[error("reading {path:?}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path:?}: {source}")]
+    Parse {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+}
+
+/// The arguments `--host HOST.json --out DIR` of a role binary (as the launcher passes them,
+/// `args[0]` being the program): the host file parsed as `T`, and the output directory.
+pub fn load_host<T: DeserializeOwned>(args: &[String]) -> Result<(T, PathBuf), HostError> {
+    let arg = |flag: &'static str| {
+        args.windows(2)
+            .find(|w| w[0] == flag)
+            .map(|w| PathBuf::from(&w[1]))
+            .ok_or(HostError::MissingFlag { flag })
+    };
+    let (path, out) = (arg("--host")?, arg("--out")?);
+    let text = std::fs::read_to_string(&path).map_err(|source| HostError::Read {
+        path: path.clone(),
+        source,
+    })?;
+    let host = serde_json::from_str(&text).map_err(|source| HostError::Parse { path, source })?;
+    Ok((host, out))
+}
+
+/// The `main` of a role binary: logs to stderr through `tracing` (`RUST_LOG`, default `warn`),
+/// loads the host file ([`load_host`] of the process arguments) and runs `serve` with it and the
+/// output directory. A failure is printed as the one line `role: error` (with `{:#}`, so an
+/// `anyhow` error shows its causes) and exits non-zero: this line is the binaries' final
+/// error print, the only direct print of the role crates.
+pub fn role_main<T, E>(role: &str, serve: impl FnOnce(T, PathBuf) -> Result<(), E>) -> ExitCode
+where
+    T: DeserializeOwned,
+    E: Display,
+{
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_ansi(false)
+        .without_time()
+        .with_env_filter(filter)
+        .try_init();
+    let args: Vec<String> = std::env::args().collect();
+    let result = match load_host::<T>(&args) {
+        Ok((host, out)) => serve(host, out).map_err(|e| format!("{e:#}")),
+        Err(e) => Err(e.to_string()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{role}: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(a: &[&str]) -> Vec<String> {
+        a.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn host_loading_names_what_is_wrong() {
+        let e = load_host::<RunParams>(&args(&["bin", "--out", "/tmp"])).unwrap_err();
+        assert!(e.to_string().contains("missing --host"), "{e}");
+        let e = load_host::<RunParams>(&args(&[
+            "bin",
+            "--host",
+            "/no/such/host.json",
+            "--out",
+            "x",
+        ]))
+        .unwrap_err();
+        assert!(e.to_string().contains("/no/such/host.json"), "{e}");
+        let dir = std::env::temp_dir().join(format!("ipc-types-host-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("host.json");
+        let run = RunParams {
+            run_id: "r".into(),
+            seed: 3,
+            wait: WaitMode::Spin,
+            timeout_s: 1.0,
+            legs: 1,
+            joints_per_leg: 1,
+            leg_host: vec![0],
+            jitter_us: 0,
+            realtime: None,
+        };
+        let text = serde_json::to_string(&run).unwrap();
+        assert!(text.contains(r#""wait":"spin""#), "{text}");
+        std::fs::write(&path, text).unwrap();
+        let p = path.to_str().unwrap();
+        let (back, out) =
+            load_host::<RunParams>(&args(&["bin", "--host", p, "--out", "o"])).unwrap();
+        assert_eq!((back, out), (run, PathBuf::from("o")));
+        std::fs::write(&path, r#"{"wait": "sometimes"}"#).unwrap();
+        let e = load_host::<RunParams>(&args(&["bin", "--host", p, "--out", "o"])).unwrap_err();
+        assert!(e.to_string().contains("sometimes"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -41,7 +41,7 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     let names = RunServices::new(&run.run_id).map_err(anyhow::Error::msg)?;
     let procs = run.controller_procs();
     let lockstep = build_lockstep(&h.plant.plant, run)?;
-    let (timeout, wait, pid) = (run.timeout(), run.wait_mode(), std::process::id());
+    let (timeout, wait, pid) = (run.timeout(), run.wait, std::process::id());
 
     let (plant_bell, plant_door) = channel::doorbell();
     let (mon_bell, mon_door) = channel::doorbell();

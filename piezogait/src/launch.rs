@@ -140,7 +140,7 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
     let run = RunParams {
         run_id: run_id.to_owned(),
         seed: s.run.seed,
-        wait: s.run.wait.clone(),
+        wait: s.run.wait,
         timeout_s: s.run.timeout_s + paced_wait_s,
         legs,
         joints_per_leg: s.plant.joints_per_leg(),

@@ -6,6 +6,7 @@ use std::path::Path;
 use controller_proc::host::{NominalWire, parse_controller};
 use controllers::api::SamplePlan;
 use controllers::config::{ControllerConfig, ControllerKind};
+use ipc_types::transport::WaitMode;
 use monitor::config::PowerConfig;
 use plant_proc::config::PlantConfig;
 use serde::Deserialize;
@@ -18,7 +19,7 @@ pub struct RunSection {
     pub seed: u64,
     /// `"blocking"` (sleep on iceoryx2 events; default) or `"spin"` (lowest latency, one busy
     /// core per process). Both give identical results.
-    pub wait: String,
+    pub wait: WaitMode,
     /// A peer silent for longer than this (wall clock, s) fails the run. Default 10 s.
     pub timeout_s: f64,
     /// Legs hosted by one controller process (default 1: one process per leg).
@@ -29,7 +30,7 @@ impl Default for RunSection {
     fn default() -> Self {
         RunSection {
             seed: 1,
-            wait: "blocking".into(),
+            wait: WaitMode::Blocking,
             timeout_s: 10.0,
             legs_per_process: 1,
         }
@@ -318,12 +319,6 @@ fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<SampleP
 }
 
 fn validate_run(r: &RunSection) -> Result<(), String> {
-    if ipc_types::transport::WaitMode::parse(&r.wait).is_none() {
-        return Err(format!(
-            "run.wait: is {:?}; allowed: \"spin\" or \"blocking\"",
-            r.wait
-        ));
-    }
     if !(r.timeout_s.is_finite() && (0.1..=3600.0).contains(&r.timeout_s)) {
         return Err(format!(
             "run.timeout_s: is {}; allowed: a finite number in [0.1, 3600] s",
@@ -433,7 +428,7 @@ mod tests {
     fn sets_override_and_are_validated() {
         let s = load(OK, &["plant.iterations=7", "run.wait=spin"]).unwrap();
         assert_eq!(s.plant.iterations, 7);
-        assert_eq!(s.run.wait, "spin");
+        assert_eq!(s.run.wait, WaitMode::Spin);
         let e = load(OK, &["plant.step_period_s=-1"])
             .unwrap_err()
             .to_string();
@@ -442,7 +437,10 @@ mod tests {
             "{e}"
         );
         let e = load(OK, &["run.wait=fast"]).unwrap_err().to_string();
-        assert!(e.contains("run.wait"), "{e}");
+        assert!(
+            e.contains("run.wait") && e.contains("`spin`") && e.contains("`blocking`"),
+            "{e}"
+        );
         assert!(load(OK, &["plant.iterations"]).is_err());
     }
 

@@ -2,7 +2,19 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::fields::{FieldError, check_range, field_error};
 use models::joint::{self, Deviations, JointPreset, LinearModel, UncertaintySpec};
+
+/// `plant.model`: what the plant simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlantModel {
+    /// Independent piezo joints, one per leg.
+    #[default]
+    Joint,
+    /// A rapier3d body with `legs` legs of two piezo joints each (0 = lift, 1 = swing).
+    Robot,
+}
 
 /// Which plant family member each joint runs against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -61,10 +73,10 @@ pub struct CustomModel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantConfig {
-    /// `"joint"`: independent piezo joints, one per leg; `"robot"`: a rapier3d body with
-    /// `legs` legs of two piezo joints each (0 = lift, 1 = swing), see `[plant.robot]`.
-    #[serde(default = "default_model")]
-    pub model: String,
+    /// `"joint"` (default): independent piezo joints, one per leg; `"robot"`: a rapier3d body
+    /// with `legs` legs of two piezo joints each (0 = lift, 1 = swing), see `[plant.robot]`.
+    #[serde(default)]
+    pub model: PlantModel,
     /// `[plant.robot]`: geometry, masses, contact and terrain (model = "robot").
     #[serde(default)]
     pub robot: Option<crate::robot::RobotParams>,
@@ -144,9 +156,6 @@ pub struct ExplicitDeviations {
     pub hysteresis: f64,
 }
 
-fn default_model() -> String {
-    "joint".into()
-}
 fn default_gait() -> crate::robot::GaitKind {
     crate::robot::GaitKind::Tripod
 }
@@ -160,41 +169,26 @@ fn default_period() -> f64 {
     0.2
 }
 
-/// A scenario error naming the field and what is allowed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{field}: {problem}")]
-pub struct FieldError {
-    pub field: String,
-    pub problem: String,
-}
-
-pub fn field_error(field: &str, problem: impl Into<String>) -> FieldError {
-    FieldError {
-        field: field.to_owned(),
-        problem: problem.into(),
-    }
-}
-
-/// Errors unless `v` is finite and in `[lo, hi]`.
-pub fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), FieldError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(field_error(
-            field,
-            format!("is {v}; allowed: a finite number in [{lo}, {hi}] {unit}"),
-        ))
-    }
-}
-
 impl PlantConfig {
+    /// Checks every field; the error names the first bad one and what is allowed.
     pub fn validate(&self) -> Result<(), FieldError> {
-        if self.model != "joint" && self.model != "robot" {
-            return Err(field_error(
-                "plant.model",
-                format!("is {:?}; allowed: \"joint\" or \"robot\"", self.model),
-            ));
-        }
+        // In this order, so a scenario with several errors is told about the same one first.
+        self.validate_shape()?;
+        check_range(
+            "plant.noise_sigma",
+            self.noise_sigma,
+            0.0,
+            1e3,
+            "output units",
+        )?;
+        self.validate_robot_legs()?;
+        self.validate_disturbances()?;
+        self.validate_sensing()?;
+        self.validate_uncertainty()
+    }
+
+    /// Legs, robot parameters, preset, iterations and their period.
+    fn validate_shape(&self) -> Result<(), FieldError> {
         if self.is_robot() {
             if !self.legs.is_multiple_of(2) || self.legs < 2 || self.legs > 24 {
                 return Err(field_error(
@@ -222,14 +216,11 @@ impl PlantConfig {
                 format!("is {}; allowed: 1..=1000000", self.iterations),
             ));
         }
-        check_range("plant.step_period_s", self.step_period_s, 1e-6, 3600.0, "s")?;
-        check_range(
-            "plant.noise_sigma",
-            self.noise_sigma,
-            0.0,
-            1e3,
-            "output units",
-        )?;
+        check_range("plant.step_period_s", self.step_period_s, 1e-6, 3600.0, "s")
+    }
+
+    /// `plant.robot.legs` must not contradict `plant.legs`.
+    fn validate_robot_legs(&self) -> Result<(), FieldError> {
         if let Some(r) = &self.robot {
             let default = crate::robot::RobotParams::default().legs;
             if r.legs != self.legs && r.legs != default {
@@ -242,6 +233,11 @@ impl PlantConfig {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// `[[plant.disturbances]]`: each valid, robot runs only, in time order.
+    fn validate_disturbances(&self) -> Result<(), FieldError> {
         for (i, d) in self.disturbances.iter().enumerate() {
             d.validate(i, self.legs)?;
             if !self.is_robot() {
@@ -257,6 +253,11 @@ impl PlantConfig {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The ground-truth probe and the sensing circuit.
+    fn validate_sensing(&self) -> Result<(), FieldError> {
         if let Some(p) = self.truth_probe_s {
             check_range(
                 "plant.truth_probe_s",
@@ -267,12 +268,10 @@ impl PlantConfig {
             )?;
         }
         match (self.noise_model, &self.sensor_circuit) {
-            (NoiseModel::Circuit, None) => {
-                return Err(field_error(
-                    "plant.sensor_circuit",
-                    "is missing; noise_model = \"circuit\" needs vn_op_v_per_rthz and sensitivity_v_per_unit",
-                ));
-            }
+            (NoiseModel::Circuit, None) => Err(field_error(
+                "plant.sensor_circuit",
+                "is missing; noise_model = \"circuit\" needs vn_op_v_per_rthz and sensitivity_v_per_unit",
+            )),
             (_, Some(c)) => {
                 check_range(
                     "plant.sensor_circuit.vn_op_v_per_rthz",
@@ -287,10 +286,14 @@ impl PlantConfig {
                     1e-9,
                     1e9,
                     "V per output unit",
-                )?;
+                )
             }
-            _ => {}
+            _ => Ok(()),
         }
+    }
+
+    /// The plant-family member: corner, parametric sizes, explicit deviations.
+    fn validate_uncertainty(&self) -> Result<(), FieldError> {
         if self.corner >= joint::CORNER_COUNT {
             return Err(field_error(
                 "plant.corner",
@@ -301,27 +304,14 @@ impl PlantConfig {
                 ),
             ));
         }
-        check_range(
-            "plant.parametric.stiffness",
-            self.parametric.stiffness,
-            0.0,
-            0.5,
-            "(relative)",
-        )?;
-        check_range(
-            "plant.parametric.gain",
-            self.parametric.gain,
-            0.0,
-            0.5,
-            "(relative)",
-        )?;
-        check_range(
-            "plant.parametric.damping",
-            self.parametric.damping,
-            0.0,
-            0.9,
-            "(relative)",
-        )?;
+        let q = &self.parametric;
+        for (field, v, hi) in [
+            ("plant.parametric.stiffness", q.stiffness, 0.5),
+            ("plant.parametric.gain", q.gain, 0.5),
+            ("plant.parametric.damping", q.damping, 0.9),
+        ] {
+            check_range(field, v, 0.0, hi, "(relative)")?;
+        }
         if self.uncertainty == UncertaintyKind::Explicit && self.deviations.is_none() {
             return Err(field_error(
                 "plant.deviations",
@@ -346,7 +336,7 @@ impl PlantConfig {
     }
 
     pub fn is_robot(&self) -> bool {
-        self.model == "robot"
+        self.model == PlantModel::Robot
     }
 
     /// Scheduled disturbances that fall after the run's end (the last leg starts up to a

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{FieldError, check_range, field_error};
+use crate::fields::{FieldError, check_range, field_error};
 
 /// `[[plant.disturbances]]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

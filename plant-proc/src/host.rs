@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::bank::JointBank;
 use crate::barrier::{Lockstep, PlantReport, Timeline};
-use crate::config::{FieldError, NoiseModel, PlantConfig, field_error};
+use crate::config::{NoiseModel, PlantConfig};
+use crate::fields::{FieldError, field_error};
 use crate::truth::Truth;
 use models::joint::TruePlant;
 use models::noise::NoiseScale;
@@ -96,7 +97,7 @@ pub fn build_lockstep(
         disturbances: plant.disturbances.clone(),
     };
     Ok(
-        Lockstep::new(bank, noise, timeline, run.wait_mode(), run.timeout())
+        Lockstep::new(bank, noise, timeline, run.wait, run.timeout())
             .with_noise_scale(scale)
             .with_pacing(run.realtime),
     )

@@ -7,6 +7,7 @@ pub mod barrier;
 pub mod config;
 pub mod disturbance;
 pub mod drive;
+pub mod fields;
 pub mod host;
 pub mod pacer;
 pub mod probe;

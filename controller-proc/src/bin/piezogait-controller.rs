@@ -83,7 +83,7 @@ fn run() -> Result<()> {
         monitor_bell,
     };
     let jitter = (run.jitter_us > 0).then(|| Jitter::new(Duration::from_micros(run.jitter_us)));
-    let outcomes = serve(legs, &mut ports, run.wait_mode(), timeout, jitter)?;
+    let outcomes = serve(legs, &mut ports, run.wait, timeout, jitter)?;
     iox::await_monitor(monitor_done.as_mut(), timeout)?;
     write_outcomes(&out, p, &outcomes).context("writing the controller's results")?;
     drop((keep, status.factory, f1, f2, f3, f4));

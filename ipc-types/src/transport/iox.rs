@@ -330,11 +330,9 @@ pub fn out_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySe
     name: &str,
     shape: StreamShape,
 ) -> Result<Opened<S, M, super::OutStream<M>>, TransportError> {
-    let factory = open_stream::<S, M>(node, name, shape)?;
-    let raw = IoxSender::new(&factory, name)?;
-    Ok(Opened {
-        factory,
-        stream: super::OutStream::new(name, Box::new(raw)),
+    opened(node, name, shape, |f| {
+        let raw = IoxSender::new(f, name)?;
+        Ok(super::OutStream::new(name, Box::new(raw)))
     })
 }
 
@@ -344,12 +342,22 @@ pub fn in_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySen
     name: &str,
     shape: StreamShape,
 ) -> Result<Opened<S, M, super::InStream<M>>, TransportError> {
-    let factory = open_stream::<S, M>(node, name, shape)?;
-    let raw = IoxReceiver::new(&factory, name)?;
-    Ok(Opened {
-        factory,
-        stream: super::InStream::new(name, Box::new(raw)),
+    opened(node, name, shape, |f| {
+        let raw = IoxReceiver::new(f, name)?;
+        Ok(super::InStream::new(name, Box::new(raw)))
     })
+}
+
+/// Opens `name` and the port `port` makes on it.
+fn opened<S: Service, M: Debug + ZeroCopySend + 'static, T>(
+    node: &Node<S>,
+    name: &str,
+    shape: StreamShape,
+    port: impl FnOnce(&PubSubFactory<S, M, ()>) -> Result<T, TransportError>,
+) -> Result<Opened<S, M, T>, TransportError> {
+    let factory = open_stream::<S, M>(node, name, shape)?;
+    let stream = port(&factory)?;
+    Ok(Opened { factory, stream })
 }
 
 /// A bell ringing the event service `name`.

@@ -12,13 +12,17 @@ pub mod iox;
 
 use std::time::{Duration, Instant};
 
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::PROTOCOL_VERSION;
 use crate::messages::Message;
 
-/// How a process waits for its peers: both give bit-identical results.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How a process waits for its peers: both give bit-identical results. In scenarios and
+/// `summary.json` the lowercase strings `"spin"` and `"blocking"`; any other is refused when
+/// deserialised, naming both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum WaitMode {
     /// Poll in a tight loop: lowest latency, one busy core per waiting process.
     Spin,
@@ -27,13 +31,6 @@ pub enum WaitMode {
 }
 
 impl WaitMode {
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "spin" => Some(Self::Spin),
-            "blocking" => Some(Self::Blocking),
-            _ => None,
-        }
-    }
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Spin => "spin",
@@ -220,19 +217,56 @@ pub fn recv_wait<M: Message>(
     mode: WaitMode,
     timeout: Duration,
 ) -> Result<M, TransportError> {
-    let start = Instant::now();
+    let patience = Patience::new(mode, timeout);
     loop {
         if let Some(m) = stream.try_recv()? {
             return Ok(m);
         }
-        let waited = start.elapsed();
-        if waited >= timeout {
+        if let Some(waited) = patience.expired() {
             return Err(TransportError::Timeout {
                 what: format!("a message on {}", stream.name()),
                 waited,
             });
         }
-        idle(bell, mode, timeout - waited, stream.name())?;
+        patience.idle(bell, stream.name())?;
+    }
+}
+
+/// The liveness side of a wait loop: when the last progress was, and how long a peer may stay
+/// silent after it (wall clock: it never changes what is computed).
+#[derive(Debug, Clone, Copy)]
+pub struct Patience {
+    mode: WaitMode,
+    timeout: Duration,
+    since: Instant,
+}
+
+impl Patience {
+    /// Silence counted from now.
+    pub fn new(mode: WaitMode, timeout: Duration) -> Self {
+        Patience {
+            mode,
+            timeout,
+            since: Instant::now(),
+        }
+    }
+
+    /// Something arrived: the silence starts again.
+    pub fn progressed(&mut self) {
+        self.since = Instant::now();
+    }
+
+    /// How long it has been silent, once that is longer than the timeout.
+    pub fn expired(&self) -> Option<Duration> {
+        let waited = self.since.elapsed();
+        (waited > self.timeout).then_some(waited)
+    }
+
+    /// One idle step: a spin hint, or a sleep on `bell` (named `wake` in errors) for at most
+    /// the time left.
+    pub fn idle(&self, bell: &mut dyn Doorbell, wake: &str) -> Result<(), TransportError> {
+        let left = self.timeout.saturating_sub(self.since.elapsed());
+        idle(bell, self.mode, left, wake)
     }
 }
 
@@ -257,6 +291,14 @@ pub fn idle(
                 detail,
             }),
     }
+}
+
+/// Rings `bell`; an error names the bell as `what`.
+pub fn ring(bell: &mut dyn Bell, what: &str) -> Result<(), TransportError> {
+    bell.ring().map_err(|detail| TransportError::Io {
+        stream: what.to_owned(),
+        detail,
+    })
 }
 
 /// Waits until `bell` rings once, or fails after `timeout`. Used at the end of a run: a
