@@ -10,7 +10,7 @@ use clap::{Args, Subcommand};
 use iceoryx2::prelude::ipc;
 use ipc_types::services::RunServices;
 use ipc_types::transport::iox::{self, StreamShape};
-use plant_proc::disturbance::Disturbance;
+use plant_proc::disturbance::{Disturbance, ScheduledDisturbance, csv};
 
 #[derive(Debug, Args)]
 #[command(
@@ -75,45 +75,30 @@ enum What {
 
 pub fn inject(a: &InjectArgs) -> Result<()> {
     let d = match a.what {
-        What::Friction { value } => Disturbance {
-            value: Some(value),
-            ..Disturbance::of_kind("friction", 0.0)
-        },
-        What::Payload { kg } => Disturbance {
-            value: Some(kg),
-            ..Disturbance::of_kind("payload", 0.0)
-        },
-        What::Push { x, y, z } => Disturbance {
-            impulse_n_s: Some([x, y, z]),
-            ..Disturbance::of_kind("push", 0.0)
+        What::Friction { value } => Disturbance::Friction { value },
+        What::Payload { kg } => Disturbance::Payload { value: kg },
+        What::Push { x, y, z } => Disturbance::Push {
+            impulse_n_s: [x, y, z],
         },
         What::Joint {
             leg,
             joint,
             stiffness,
             gain,
-        } => Disturbance {
-            leg: Some(leg),
-            joint: Some(joint),
-            stiffness: Some(stiffness),
-            gain: Some(gain),
-            ..Disturbance::of_kind("joint", 0.0)
+        } => Disturbance::Joint {
+            leg,
+            joint,
+            stiffness,
+            gain,
         },
-        What::Patch { x0, z0, x1, z1, mu } => Disturbance {
-            value: Some(mu),
-            rect_m: Some([x0, z0, x1, z1]),
-            ..Disturbance::of_kind("terrain-patch", 0.0)
+        What::Patch { x0, z0, x1, z1, mu } => Disturbance::TerrainPatch {
+            value: mu,
+            rect_m: [x0, z0, x1, z1],
         },
     };
-    // Disturbance checks name scenario keys; here the argument is what the user typed.
-    d.validate(0, ipc_types::MAX_LEGS).map_err(|e| {
-        let msg = e.to_string();
-        anyhow::anyhow!(
-            "inject {} {}",
-            d.kind,
-            msg.replace("plant.disturbances[0].", "")
-        )
-    })?;
+    // Errors name the argument as the user typed it (no scenario key).
+    d.validate("", ipc_types::MAX_LEGS)
+        .map_err(|e| anyhow::anyhow!("inject {} {e}", d.kind()))?;
     iox::quiet_logs();
     let names = RunServices::new(&a.run).map_err(anyhow::Error::msg)?;
     let name = names.inject();
@@ -143,7 +128,7 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
             .wait(Duration::from_millis(20))
             .map_err(anyhow::Error::msg)?
         {
-            println!("injected {} into run {}", d.kind, a.run);
+            println!("injected {} into run {}", d.kind(), a.run);
             return Ok(());
         }
         if reject.wait(Duration::ZERO).map_err(anyhow::Error::msg)? {
@@ -151,7 +136,7 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
                 "run {} refused the {} injection: not valid for that run (e.g. a leg or joint \
                  it does not have: see its plant.stderr); nothing was applied",
                 a.run,
-                d.kind
+                d.kind()
             );
         }
         if start.elapsed() > Duration::from_secs(10) {
@@ -176,29 +161,19 @@ pub struct ReplayArgs {
 /// rendezvous it was applied at; reports whether the trajectory hash matches.
 pub fn replay(a: &ReplayArgs) -> Result<()> {
     let scenario = a.run_dir.join("scenario.toml");
-    let mut sets = Vec::new();
     let log = a.run_dir.join("events.csv");
     let mut events = Vec::new();
     if let Ok(text) = std::fs::read_to_string(&log) {
         for line in text.lines().skip(1) {
-            let f: Vec<&str> = line.split(',').collect();
-            // 10 columns before terrain patches, 14 (with the patch rectangle) since.
-            if f.len() != 10 && f.len() != 14 {
-                bail!("{log:?}: malformed line {line:?}");
-            }
-            let t_ns: u64 = f[0].parse()?;
-            let rect = if f[1] == "terrain-patch" && f.len() == 14 {
-                format!(", rect_m = [{}, {}, {}, {}]", f[10], f[11], f[12], f[13])
-            } else {
-                String::new()
-            };
-            events.push(format!(
-                "{{t_s = {:e}, kind = \"{}\", value = {}, impulse_n_s = [{}, {}, {}], leg = {}, joint = {}, stiffness = {}, gain = {}{rect}}}",
-                t_ns as f64 * 1e-9, f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9]
-            ));
+            let (t_ns, what) = csv::parse_row(line).map_err(|e| anyhow::anyhow!("{log:?}: {e}"))?;
+            events.push(ScheduledDisturbance {
+                t_s: t_ns as f64 * 1e-9,
+                what,
+            });
         }
     }
-    sets.push(format!("plant.disturbances=[{}]", events.join(", ")));
+    let schedule = toml::Value::try_from(&events).context("writing the replayed schedule")?;
+    let sets = [format!("plant.disturbances={schedule}")];
     let s = crate::scenario::Scenario::load(&scenario, &sets)?;
     let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("replay"));
     let r = crate::launch::run(&s, &crate::launch::RunOptions::into_dir(out.clone()))?;

@@ -43,7 +43,7 @@ pub trait PlantBody {
     fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
         Err(format!(
             "this plant has no body to apply a {:?} disturbance to",
-            d.kind
+            d.kind()
         ))
     }
 }

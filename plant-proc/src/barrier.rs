@@ -73,7 +73,7 @@ pub struct Timeline {
     /// controller sees; it lets reports judge a run whose sensing is off.
     pub truth_probe_ns: Option<u64>,
     /// Disturbances, each applied at the first rendezvous at or after its time.
-    pub disturbances: Vec<crate::disturbance::Disturbance>,
+    pub disturbances: Vec<crate::disturbance::ScheduledDisturbance>,
 }
 
 /// What the plant reports at the end.
@@ -145,7 +145,7 @@ pub enum LockstepError {
     #[error("disturbance {index} ({kind}) at t = {t_ns} ns: {detail}")]
     Disturbance {
         index: usize,
-        kind: String,
+        kind: &'static str,
         t_ns: u64,
         detail: String,
     },
@@ -288,22 +288,22 @@ impl<B: PlantBody> Lockstep<B> {
     /// Applies every scheduled disturbance due by rendezvous `t` (in schedule order), logs it
     /// with `t` and hashes it.
     fn apply_disturbances(&mut self, t: u64) -> Result<(), LockstepError> {
-        while let Some(d) = self.timeline.disturbances.get(self.next_disturbance) {
-            if (d.t_s * 1e9).round() as u64 > t {
+        while let Some(&s) = self.timeline.disturbances.get(self.next_disturbance) {
+            if (s.t_s * 1e9).round() as u64 > t {
                 break;
             }
-            let index = self.next_disturbance;
+            let (index, d) = (self.next_disturbance, s.what);
             self.body
-                .disturb(d)
+                .disturb(&d)
                 .map_err(|detail| LockstepError::Disturbance {
                     index,
-                    kind: d.kind.clone(),
+                    kind: d.kind(),
                     t_ns: t,
                     detail,
                 })?;
             self.hasher.u64(t);
             self.hasher.f64s(&d.hash_words());
-            self.truth.disturbance(t, d.clone());
+            self.truth.disturbance(t, d);
             self.next_disturbance += 1;
         }
         Ok(())
@@ -322,7 +322,7 @@ impl<B: PlantBody> Lockstep<B> {
             let _ = rx.connect();
         }
         while let Ok(Some(m)) = rx.try_recv() {
-            let applied = match self.check_injection(&m, t) {
+            let applied = match self.check_injection(&m) {
                 Ok(d) => match self.body.disturb(&d) {
                     Ok(()) => {
                         self.hasher.u64(t);
@@ -352,17 +352,10 @@ impl<B: PlantBody> Lockstep<B> {
     }
 
     /// An injection as a disturbance valid for this run, or why not.
-    fn check_injection(&self, m: &ipc_types::Inject, t: u64) -> Result<Disturbance, String> {
-        if m.header.protocol != ipc_types::PROTOCOL_VERSION {
-            return Err(format!(
-                "protocol version {} (this plant speaks {})",
-                m.header.protocol,
-                ipc_types::PROTOCOL_VERSION
-            ));
-        }
-        let d = Disturbance::from_inject(m, t as f64 * 1e-9)
-            .ok_or_else(|| format!("unknown injection kind {}", m.kind))?;
-        d.validate(0, self.body.legs()).map_err(|e| e.to_string())?;
+    fn check_injection(&self, m: &ipc_types::Inject) -> Result<Disturbance, String> {
+        let d = Disturbance::from_inject(m).map_err(|e| e.to_string())?;
+        d.validate("", self.body.legs())
+            .map_err(|e| format!("{}: {e}", d.kind()))?;
         Ok(d)
     }
 

@@ -123,7 +123,7 @@ pub struct PlantConfig {
     pub truth_probe_s: Option<f64>,
     /// `[[plant.disturbances]]`, in time order (robot runs).
     #[serde(default)]
-    pub disturbances: Vec<crate::disturbance::Disturbance>,
+    pub disturbances: Vec<crate::disturbance::ScheduledDisturbance>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -351,7 +351,8 @@ impl PlantConfig {
             .map(|(i, d)| {
                 format!(
                     "plant.disturbances[{i}] ({}) at t_s = {} s is after the run's end ({end_s} s) and will not be applied",
-                    d.kind, d.t_s
+                    d.what.kind(),
+                    d.t_s
                 )
             })
             .collect()

@@ -253,7 +253,7 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
             .truth
             .disturbances
             .iter()
-            .map(|(t, d)| (*t as f64 * 1e-9, d.kind.clone()))
+            .map(|(t, d)| (*t as f64 * 1e-9, d.kind().to_owned()))
             .collect(),
     }
 }
@@ -301,30 +301,9 @@ pub fn write_truth(dir: &Path, t: &Truth) -> std::io::Result<()> {
     if !t.disturbances.is_empty() {
         // The event log: what was applied at which rendezvous (replayable as a schedule).
         let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("events.csv"))?);
-        writeln!(
-            f,
-            "t_ns,kind,value,impulse_x,impulse_y,impulse_z,leg,joint,stiffness,gain,x0_m,z0_m,x1_m,z1_m"
-        )?;
+        writeln!(f, "{}", crate::disturbance::csv::HEADER)?;
         for (t, d) in &t.disturbances {
-            let p = d.impulse_n_s.unwrap_or([0.0; 3]);
-            let r = d.rect_m.unwrap_or([0.0; 4]);
-            writeln!(
-                f,
-                "{t},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                d.kind,
-                d.value.unwrap_or(0.0),
-                p[0],
-                p[1],
-                p[2],
-                d.leg.unwrap_or(0),
-                d.joint.unwrap_or(0),
-                d.stiffness.unwrap_or(1.0),
-                d.gain.unwrap_or(1.0),
-                r[0],
-                r[1],
-                r[2],
-                r[3]
-            )?;
+            crate::disturbance::csv::write_row(&mut f, *t, d)?;
         }
         f.flush()?;
     }

@@ -6,6 +6,7 @@ use std::collections::VecDeque;
 
 use ipc_types::{Header, POWER_EVENTS_PER_MSG, PowerBatch, PowerEvent, PowerEventKind};
 
+use crate::disturbance::Disturbance;
 use crate::drive::DriveEvent;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,7 +51,7 @@ pub struct Truth {
     /// Robot body pose at each rendezvous: (time ns, position m, quaternion, velocity m/s).
     pub body: Vec<(u64, [f64; 10])>,
     /// Disturbances as applied: (rendezvous time ns, what).
-    pub disturbances: Vec<(u64, crate::disturbance::Disturbance)>,
+    pub disturbances: Vec<(u64, Disturbance)>,
 }
 
 /// Collects truth and cuts it into [`PowerBatch`]es.
@@ -145,7 +146,7 @@ impl PowerTruth {
         );
     }
 
-    pub fn disturbance(&mut self, t_ns: u64, d: crate::disturbance::Disturbance) {
+    pub fn disturbance(&mut self, t_ns: u64, d: Disturbance) {
         self.truth.disturbances.push((t_ns, d));
     }
 

@@ -89,10 +89,7 @@ fn a_friction_disturbance_sets_the_effective_friction() {
     let p = slope(20.0, 0.8);
     assert!(slide_mm(&p, |_| {}).abs() < HOLDS_MM);
     let slid = slide_mm(&p, |b| {
-        let d = Disturbance {
-            value: Some(0.3),
-            ..Disturbance::of_kind("friction", 0.1)
-        };
+        let d = Disturbance::Friction { value: 0.3 };
         b.disturb(&d).unwrap();
     });
     println!("friction 0.8 → 0.3 on 20°: moved {slid:.3} mm in 0.2 s");
@@ -128,10 +125,9 @@ fn patch_friction_applies_where_the_feet_are() {
     let held = slide_mm(&with(0.2, vec![under(0.8)]), |_| {});
     // Appearing mid-run, as the disturbance does.
     let appeared = slide_mm(&with(0.8, vec![]), |b| {
-        let d = Disturbance {
-            value: Some(0.2),
-            rect_m: Some([-0.02, -0.02, 0.02, 0.02]),
-            ..Disturbance::of_kind("terrain-patch", 0.1)
+        let d = Disturbance::TerrainPatch {
+            value: 0.2,
+            rect_m: [-0.02, -0.02, 0.02, 0.02],
         };
         b.disturb(&d).unwrap();
     });

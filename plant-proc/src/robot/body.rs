@@ -534,28 +534,27 @@ impl PlantBody for RobotBody {
     }
 
     fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
-        match d.kind.as_str() {
-            "friction" => self.set_friction(d.value.unwrap_or(self.params.friction)),
-            "terrain-patch" => {
-                let [x0_m, z0_m, x1_m, z1_m] = d.rect_m.ok_or("terrain-patch without rect_m")?;
-                let friction = d.value.ok_or("terrain-patch without value")?;
-                self.add_friction_patch(FrictionPatch {
-                    x0_m,
-                    z0_m,
-                    x1_m,
-                    z1_m,
-                    friction,
-                });
-            }
-            "payload" => self.set_payload_kg(d.value.unwrap_or(0.0)),
-            "push" => self.apply_push(d.impulse_n_s.unwrap_or([0.0; 3])),
-            "joint" => self.set_joint_scales(
-                d.leg.unwrap_or(0),
-                d.joint.unwrap_or(0),
-                d.stiffness.unwrap_or(1.0),
-                d.gain.unwrap_or(1.0),
-            ),
-            k => return Err(format!("unknown disturbance kind {k:?}")),
+        use crate::disturbance::Disturbance;
+        match *d {
+            Disturbance::Friction { value } => self.set_friction(value),
+            Disturbance::TerrainPatch {
+                value,
+                rect_m: [x0_m, z0_m, x1_m, z1_m],
+            } => self.add_friction_patch(FrictionPatch {
+                x0_m,
+                z0_m,
+                x1_m,
+                z1_m,
+                friction: value,
+            }),
+            Disturbance::Payload { value } => self.set_payload_kg(value),
+            Disturbance::Push { impulse_n_s } => self.apply_push(impulse_n_s),
+            Disturbance::Joint {
+                leg,
+                joint,
+                stiffness,
+                gain,
+            } => self.set_joint_scales(leg, joint, stiffness, gain),
         }
         Ok(())
     }

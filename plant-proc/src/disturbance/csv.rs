@@ -1,0 +1,169 @@
+//! The one codec between a disturbance as applied and a row of `events.csv`: the plant writes
+//! the rows ([`write_row`]), `piezogait replay` reads them back ([`parse_row`]).
+//!
+//! Every row has every kind's columns; those a kind does not have hold their neutral values
+//! (value 0, impulse 0, leg and joint 0, stiffness and gain 1, rectangle 0). Logs written
+//! before terrain patches existed have 10 columns (no rectangle); they still parse.
+
+use std::io::Write;
+
+use super::{Disturbance, Flat};
+
+/// The header line of `events.csv`.
+pub const HEADER: &str =
+    "t_ns,kind,value,impulse_x,impulse_y,impulse_z,leg,joint,stiffness,gain,x0_m,z0_m,x1_m,z1_m";
+
+/// Writes the row (and its newline) of `d`, applied at the rendezvous `t_ns`.
+pub fn write_row(w: &mut impl Write, t_ns: u64, d: &Disturbance) -> std::io::Result<()> {
+    let f = d.flat();
+    let (p, r) = (f.impulse_n_s, f.rect_m);
+    writeln!(
+        w,
+        "{t_ns},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        d.kind(),
+        f.value,
+        p[0],
+        p[1],
+        p[2],
+        f.leg,
+        f.joint,
+        f.stiffness,
+        f.gain,
+        r[0],
+        r[1],
+        r[2],
+        r[3]
+    )
+}
+
+/// Why a line is not an `events.csv` row.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("malformed line {line:?}: {problem}")]
+pub struct CsvError {
+    pub line: String,
+    pub problem: String,
+}
+
+/// The rendezvous time (ns) and the disturbance of one row (without its newline).
+pub fn parse_row(line: &str) -> Result<(u64, Disturbance), CsvError> {
+    let bad = |problem: String| CsvError {
+        line: line.to_owned(),
+        problem,
+    };
+    let c: Vec<&str> = line.split(',').collect();
+    if c.len() != 10 && c.len() != 14 {
+        return Err(bad(format!(
+            "{} columns; allowed: 14 ({HEADER}), or 10 (before terrain patches)",
+            c.len()
+        )));
+    }
+    let f64_at = |i: usize| {
+        c[i].parse::<f64>()
+            .map_err(|e| bad(format!("column {i} ({:?}): {e}", c[i])))
+    };
+    let usize_at = |i: usize| {
+        c[i].parse::<usize>()
+            .map_err(|e| bad(format!("column {i} ({:?}): {e}", c[i])))
+    };
+    let t_ns = c[0]
+        .parse::<u64>()
+        .map_err(|e| bad(format!("t_ns {:?}: {e}", c[0])))?;
+    let rect_m = if c.len() == 14 {
+        [f64_at(10)?, f64_at(11)?, f64_at(12)?, f64_at(13)?]
+    } else if c[1] == "terrain-patch" {
+        return Err(bad(
+            "a terrain-patch row needs the columns x0_m..z1_m".into()
+        ));
+    } else {
+        Flat::NEUTRAL.rect_m
+    };
+    let flat = Flat {
+        value: f64_at(2)?,
+        impulse_n_s: [f64_at(3)?, f64_at(4)?, f64_at(5)?],
+        leg: usize_at(6)?,
+        joint: usize_at(7)?,
+        stiffness: f64_at(8)?,
+        gain: f64_at(9)?,
+        rect_m,
+    };
+    let d = Disturbance::from_flat(c[1], &flat).ok_or_else(|| {
+        bad(format!(
+            "kind {:?}; allowed: {}",
+            c[1],
+            Disturbance::KINDS.join(", ")
+        ))
+    })?;
+    Ok((t_ns, d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(t_ns: u64, d: &Disturbance) -> String {
+        let mut v = Vec::new();
+        write_row(&mut v, t_ns, d).unwrap();
+        String::from_utf8(v).unwrap()
+    }
+
+    /// The rows the plant has always written (byte for byte) and what replay reads from them.
+    #[test]
+    fn rows_are_the_recorded_ones_and_read_back() {
+        let cases = [
+            (
+                Disturbance::Friction { value: 0.3 },
+                "1000000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0\n",
+            ),
+            (
+                Disturbance::Payload { value: 2e-5 },
+                "1000000000,payload,0.00002,0,0,0,0,0,1,1,0,0,0,0\n",
+            ),
+            (
+                Disturbance::Push {
+                    impulse_n_s: [0.0, -1e-7, 2e-7],
+                },
+                "1000000000,push,0,0,-0.0000001,0.0000002,0,0,1,1,0,0,0,0\n",
+            ),
+            (
+                Disturbance::Joint {
+                    leg: 2,
+                    joint: 1,
+                    stiffness: 0.9,
+                    gain: 0.95,
+                },
+                "1000000000,joint,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n",
+            ),
+            (
+                Disturbance::TerrainPatch {
+                    value: 0.9,
+                    rect_m: [-0.01, -0.02, 0.05, 0.02],
+                },
+                "1000000000,terrain-patch,0.9,0,0,0,0,0,1,1,-0.01,-0.02,0.05,0.02\n",
+            ),
+        ];
+        for (d, text) in cases {
+            assert_eq!(row(1_000_000_000, &d), text);
+            assert_eq!(parse_row(text.trim_end()), Ok((1_000_000_000, d)));
+        }
+        assert_eq!(HEADER.split(',').count(), 14);
+    }
+
+    #[test]
+    fn old_and_bad_rows() {
+        let old = "20000000,friction,0.3,0,0,0,0,0,1,1";
+        assert_eq!(
+            parse_row(old),
+            Ok((20_000_000, Disturbance::Friction { value: 0.3 }))
+        );
+        let e = parse_row("20000000,terrain-patch,0.3,0,0,0,0,0,1,1").unwrap_err();
+        assert!(e.problem.contains("x0_m"), "{e}");
+        let e = parse_row("20000000,gust,0.3,0,0,0,0,0,1,1").unwrap_err();
+        assert!(
+            e.problem.contains("gust") && e.problem.contains("terrain-patch"),
+            "{e}"
+        );
+        let e = parse_row("20000000,joint,0,0,0,0,x,1,1,1").unwrap_err();
+        assert!(e.problem.contains("column 6"), "{e}");
+        assert!(parse_row("1,2,3").is_err());
+    }
+}
