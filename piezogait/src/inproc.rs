@@ -21,8 +21,7 @@ use ipc_types::{Command, ControllerStatus, EndOfRun, Observation, PowerBatch};
 use monitor::host::write_outcome;
 use monitor::ledger::Ledger;
 use monitor::shell::MonitorPorts;
-use plant_proc::barrier::PlantPorts;
-use plant_proc::host::{build_lockstep, summarize, write_truth};
+use plant_proc::ports::PlantPorts;
 
 use crate::launch::Hosts;
 use crate::summary::ProcessInfo;
@@ -40,7 +39,6 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     let run = &h.run;
     let names = RunServices::new(&run.run_id).map_err(anyhow::Error::msg)?;
     let procs = run.controller_procs();
-    let lockstep = build_lockstep(&h.plant.plant, run)?;
     let (timeout, wait, pid) = (run.timeout(), run.wait, std::process::id());
 
     let (plant_bell, plant_door) = channel::doorbell();
@@ -138,7 +136,7 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
             legs: (0..run.legs).collect(),
             pid,
         });
-        let (legs, leg_host, names_p) = (run.legs, run.leg_host.clone(), names.clone());
+        let (leg_host, names_p) = (run.leg_host.clone(), names.clone());
         handles.push((
             "plant".to_owned(),
             scope.spawn(move || -> Result<()> {
@@ -161,13 +159,8 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
                     monitor_bell: bell(&mon_bell),
                     // Runtime injection needs the iceoryx2 service of a multi-process run.
                     inject: None,
-                    inject_ack: None,
-                    inject_reject: None,
                 };
-                let report = lockstep.run(&mut ports)?;
-                write_truth(dir, &report.truth)?;
-                let summary = serde_json::to_vec_pretty(&summarize(&report, legs))?;
-                std::fs::write(dir.join("plant.json"), summary)?;
+                plant_proc::serve(&h.plant, &mut ports, dir)?;
                 Ok(())
             }),
         ));

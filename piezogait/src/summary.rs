@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use controller_proc::host::LegResult;
 use ipc_types::run::RunParams;
 use monitor::host::MonitorSummary;
-use plant_proc::host::PlantSummary;
+use plant_proc::summary::PlantSummary;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 

@@ -48,46 +48,6 @@ pub trait PlantBody {
     }
 }
 
-impl PlantBody for Box<dyn PlantBody + Send> {
-    fn legs(&self) -> usize {
-        (**self).legs()
-    }
-    fn joints_per_leg(&self) -> usize {
-        (**self).joints_per_leg()
-    }
-    fn u_max_v(&self, leg: usize, joint: usize) -> f64 {
-        (**self).u_max_v(leg, joint)
-    }
-    fn advance(
-        &mut self,
-        from_ns: u64,
-        to_ns: u64,
-        drives: &mut [JointDrive],
-        horizon_ns: &[u64],
-        events: &mut dyn FnMut(usize, DriveEvent),
-    ) {
-        (**self).advance(from_ns, to_ns, drives, horizon_ns, events)
-    }
-    fn output(&self, leg: usize, joint: usize) -> f64 {
-        (**self).output(leg, joint)
-    }
-    fn reset_leg(&mut self, leg: usize) {
-        (**self).reset_leg(leg)
-    }
-    fn body_state(&self) -> Option<[f64; 10]> {
-        (**self).body_state()
-    }
-    fn mass_kg(&self) -> Option<f64> {
-        (**self).mass_kg()
-    }
-    fn physics_steps(&self) -> Option<u64> {
-        (**self).physics_steps()
-    }
-    fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
-        (**self).disturb(d)
-    }
-}
-
 /// Independent joints.
 pub struct JointBank {
     legs: usize,

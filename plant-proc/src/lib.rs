@@ -1,6 +1,28 @@
-//! The plant process's pure logic: the piezo joint models (`joint`), sensing, and the lockstep
-//! engine that advances every leg between rendezvous (`barrier`, `engine`). The binary in
-//! `src/bin/` only wires iceoryx2 to it.
+//! The plant role: the physics of a run (independent piezo joints or the rapier robot body),
+//! sensing, and the lockstep barrier that advances every leg between rendezvous. [`serve`] is
+//! the whole role over already-built ports; the binary in `src/bin/` only creates the iceoryx2
+//! ports for it, and `piezogait --in-process` the crossbeam ones.
+//!
+//! - [`config`]: `[plant]` of a scenario ([`config::PlantConfig`]) and its validation.
+//! - [`fields`]: scenario field errors and range checks.
+//! - [`disturbance`]: [`disturbance::Disturbance`] and its schedule, with the one codec each for
+//!   the wire `Inject` message and the `events.csv` row.
+//! - [`host`]: what the plant process is started with ([`host::PlantHost`]) and how the plant
+//!   of a run is built from it.
+//! - [`bank`]: the [`bank::PlantBody`] trait the lockstep advances, and the joint bank (one
+//!   true plant (3.2) per leg and joint slot).
+//! - [`robot`]: the rapier3d robot body (`plant.model = "robot"`).
+//! - [`drive`]: the input actually applied to one joint, cut exactly at switching instants.
+//! - [`barrier`]: the lockstep contract and its loop ([`barrier::Lockstep`]).
+//! - [`timeline`]: when iterations, samples and probes fall, per leg.
+//! - [`ports`]: the plant's ends of every stream ([`ports::PlantPorts`]).
+//! - [`inject`]: runtime injection (`piezogait inject`) at a rendezvous.
+//! - [`pacer`]: paced mode (`--realtime`).
+//! - [`truth`]: what the plant applied and sampled, batched for the monitor and kept whole.
+//! - [`report`]: what the lockstep reports at the end ([`report::PlantReport`]).
+//! - [`summary`]: the plant's part of `summary.json` (`plant.json`).
+//! - [`output`]: the plant's CSVs.
+//! - [`probe`]: a one-shot noise-free probe of a preset's response (`piezogait probe`).
 
 pub mod bank;
 pub mod barrier;
@@ -9,7 +31,58 @@ pub mod disturbance;
 pub mod drive;
 pub mod fields;
 pub mod host;
+pub mod inject;
+pub mod output;
 pub mod pacer;
+pub mod ports;
 pub mod probe;
+pub mod report;
 pub mod robot;
+pub mod summary;
+pub mod timeline;
 pub mod truth;
+
+use std::path::{Path, PathBuf};
+
+use barrier::LockstepError;
+use fields::FieldError;
+use host::PlantHost;
+use ports::PlantPorts;
+use summary::PlantSummary;
+
+/// Why [`serve`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Config(#[from] FieldError),
+    #[error(transparent)]
+    Lockstep(#[from] LockstepError),
+    #[error("writing the plant's results into {dir:?}: {source}")]
+    Write {
+        dir: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// The plant role over already-built `ports` (transport-agnostic): builds the plant of `host`,
+/// runs the lockstep to the end of the run, and writes the plant's CSVs and `plant.json` into
+/// `out_dir`.
+pub fn serve(
+    host: &PlantHost,
+    ports: &mut PlantPorts,
+    out_dir: &Path,
+) -> Result<PlantSummary, ServeError> {
+    let lockstep = host::build_lockstep(&host.plant, &host.run)?;
+    let report = lockstep.run(ports)?;
+    let summary = summary::summarize(&report, host.run.legs);
+    let write = || -> std::io::Result<()> {
+        output::write_truth(out_dir, &report.truth)?;
+        let json = serde_json::to_vec_pretty(&summary).map_err(std::io::Error::other)?;
+        std::fs::write(out_dir.join("plant.json"), json)
+    };
+    write().map_err(|source| ServeError::Write {
+        dir: out_dir.to_owned(),
+        source,
+    })?;
+    Ok(summary)
+}

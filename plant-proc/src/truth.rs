@@ -4,7 +4,9 @@
 
 use std::collections::VecDeque;
 
-use ipc_types::{Header, POWER_EVENTS_PER_MSG, PowerBatch, PowerEvent, PowerEventKind};
+use ipc_types::{
+    Header, MAX_JOINTS_PER_LEG, POWER_EVENTS_PER_MSG, PowerBatch, PowerEvent, PowerEventKind,
+};
 
 use crate::disturbance::Disturbance;
 use crate::drive::DriveEvent;
@@ -38,6 +40,23 @@ pub struct SampleRecord {
     pub measured: f64,
 }
 
+/// A ground-truth probe: every joint's noise-free output at `t_ns` of `iteration`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProbeRecord {
+    pub leg: u32,
+    pub iteration: u64,
+    pub t_ns: u64,
+    joints: u32,
+    y: [f64; MAX_JOINTS_PER_LEG],
+}
+
+impl ProbeRecord {
+    /// The output of each joint of the leg.
+    pub fn outputs(&self) -> &[f64] {
+        &self.y[..self.joints as usize]
+    }
+}
+
 /// Everything applied or sampled, in simulation-time order per leg.
 #[derive(Debug, Clone, Default)]
 pub struct Truth {
@@ -46,8 +65,8 @@ pub struct Truth {
     pub samples: Vec<SampleRecord>,
     /// (leg, iteration, end time ns).
     pub iteration_ends: Vec<(u32, u64, u64)>,
-    /// Ground-truth probes: (leg, iteration, time ns, noise-free output per joint).
-    pub probes: Vec<(u32, u64, u64, Vec<f64>)>,
+    /// Ground-truth probes.
+    pub probes: Vec<ProbeRecord>,
     /// Robot body pose at each rendezvous: (time ns, position m, quaternion, velocity m/s).
     pub body: Vec<(u64, [f64; 10])>,
     /// Disturbances as applied: (rendezvous time ns, what).
@@ -154,8 +173,17 @@ impl PowerTruth {
         self.truth.body.push((t_ns, state));
     }
 
-    pub fn probe(&mut self, leg: usize, iteration: u64, t_ns: u64, y: Vec<f64>) {
-        self.truth.probes.push((leg as u32, iteration, t_ns, y));
+    /// Records the outputs `y` (one per joint, at most [`MAX_JOINTS_PER_LEG`]) of a probe.
+    pub fn probe(&mut self, leg: usize, iteration: u64, t_ns: u64, y: &[f64]) {
+        let mut r = ProbeRecord {
+            leg: leg as u32,
+            iteration,
+            t_ns,
+            joints: y.len() as u32,
+            y: [f64::NAN; MAX_JOINTS_PER_LEG],
+        };
+        r.y[..y.len()].copy_from_slice(y);
+        self.truth.probes.push(r);
     }
 
     pub fn iteration_end(&mut self, leg: usize, iteration: u64, t_ns: u64) {

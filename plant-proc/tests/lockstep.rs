@@ -10,7 +10,10 @@ use ipc_types::{Command, JointProgram, Observation, ObservationKind};
 use models::joint::{TruePlant, preset};
 use models::noise::{NoiseScale, NoiseSpec, SensorNoise};
 use plant_proc::bank::JointBank;
-use plant_proc::barrier::{Lockstep, LockstepError, PlantPorts, PlantReport, Timeline};
+use plant_proc::barrier::{Lockstep, LockstepError};
+use plant_proc::ports::PlantPorts;
+use plant_proc::report::PlantReport;
+use plant_proc::timeline::Timeline;
 
 /// What the scripted controller answers at each observation.
 type Script = fn(&Observation) -> Command;
@@ -32,7 +35,7 @@ fn run(
         disturbances: Vec::new(),
     };
     let ls = Lockstep::new(
-        bank,
+        Box::new(bank),
         vec![SensorNoise::new(7, 0, 0, noise)],
         timeline,
         WaitMode::Blocking,
@@ -79,8 +82,6 @@ fn run(
         end: OutStream::new("end", Box::new(etx)),
         monitor_bell: bell(&mbell),
         inject: None,
-        inject_ack: None,
-        inject_reject: None,
     };
     let r = ls.run(&mut ports);
     drop(ports);
@@ -126,7 +127,10 @@ fn samples_are_taken_exactly_at_the_requested_instants_from_rest() {
     assert_eq!(r.rendezvous, 7);
     // The ground-truth probe at the same instant sees the same noise-free output.
     assert_eq!(r.truth.probes.len(), 3);
-    assert_eq!(r.truth.probes[2].3[0].to_bits(), s[2].truth.to_bits());
+    assert_eq!(
+        r.truth.probes[2].outputs()[0].to_bits(),
+        s[2].truth.to_bits()
+    );
 }
 
 #[test]

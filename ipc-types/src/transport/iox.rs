@@ -92,6 +92,9 @@ pub fn open_stream<S: Service, M: Debug + ZeroCopySend + 'static>(
         .map_err(|e| io(name, e))
 }
 
+/// A lossless publish-subscribe service of messages `M` (what [`open_stream`] returns).
+pub type StreamFactory<S, M> = PubSubFactory<S, M, ()>;
+
 pub struct IoxSender<S: Service, M: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<S, M, ()>,
 }

@@ -1,0 +1,164 @@
+//! The plant's part of `summary.json` (`plant.json`): [`PlantSummary`], made from the
+//! lockstep's [`PlantReport`] by [`summarize`].
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::report::PlantReport;
+use crate::truth::Truth;
+
+/// The plant's part of `summary.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PlantSummary {
+    pub sim_time_s: f64,
+    /// Iteration period (s).
+    #[serde(default)]
+    pub step_period_s: f64,
+    /// Wall time of the plant's rendezvous loop (s), and physics steps taken (robot).
+    #[serde(default)]
+    pub loop_wall_s: f64,
+    #[serde(default)]
+    pub physics_steps: Option<u64>,
+    /// Paced mode (`--realtime`): overruns and lag; None when not paced.
+    #[serde(default)]
+    pub realtime: Option<crate::pacer::PacingReport>,
+    pub rendezvous_count: u64,
+    pub trajectory_hash: String,
+    pub messages: BTreeMap<String, u64>,
+    pub ipc_round_trip_us: RoundTrip,
+    pub edges: usize,
+    pub samples: usize,
+    /// Per leg: iterations completed and final noise-free outputs sampled.
+    pub legs: Vec<PlantLeg>,
+    /// Disturbances as applied: (rendezvous time s, kind).
+    #[serde(default)]
+    pub disturbances: Vec<(f64, String)>,
+    /// Robot runs: the body's motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<BodyMotion>,
+}
+
+/// How the robot body moved (from its pose at every rendezvous).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct BodyMotion {
+    pub mass_kg: f64,
+    pub start_m: [f64; 3],
+    pub end_m: [f64; 3],
+    /// Horizontal (x–z) displacement, m.
+    pub distance_m: f64,
+    /// Displacement along the body's initial long axis (x), m: forward is positive.
+    pub forward_m: f64,
+    /// Change of heading (yaw about the vertical y axis), degrees.
+    pub heading_drift_deg: f64,
+    /// Height change of the body centre, m.
+    pub height_change_m: f64,
+}
+
+/// An angle difference in (−180, 180] degrees.
+fn wrap_deg(d: f64) -> f64 {
+    let w = d.rem_euclid(360.0);
+    if w > 180.0 { w - 360.0 } else { w }
+}
+
+fn yaw_deg(q: &[f64]) -> f64 {
+    // Rotation about y of the quaternion [x, y, z, w].
+    let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
+    (2.0 * (w * y + x * z))
+        .atan2(1.0 - 2.0 * (y * y + x * x))
+        .to_degrees()
+}
+
+fn body_motion(t: &Truth, mass_kg: Option<f64>) -> Option<BodyMotion> {
+    let (first, last) = (t.body.first()?, t.body.last()?);
+    let (a, b) = (&first.1, &last.1);
+    let (dx, dz) = (b[0] - a[0], b[2] - a[2]);
+    Some(BodyMotion {
+        mass_kg: mass_kg.unwrap_or(f64::NAN),
+        start_m: [a[0], a[1], a[2]],
+        end_m: [b[0], b[1], b[2]],
+        distance_m: dx.hypot(dz),
+        forward_m: dx,
+        heading_drift_deg: wrap_deg(yaw_deg(&b[3..7]) - yaw_deg(&a[3..7])),
+        height_change_m: b[1] - a[1],
+    })
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct RoundTrip {
+    pub p50: f64,
+    pub p99: f64,
+    pub p999: f64,
+    pub max: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PlantLeg {
+    pub leg: usize,
+    pub iterations: u64,
+    pub edges: usize,
+    pub samples: usize,
+    /// Ground-truth probe of the last iteration (joint outputs), if the scenario asked.
+    pub truth_final: Option<Vec<f64>>,
+    /// Start of the leg's first iteration (s); iteration k starts `(k − 1)·step_period_s`
+    /// later.
+    #[serde(default)]
+    pub first_start_s: f64,
+}
+
+pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
+    let h = &r.round_trip_ns;
+    let us = |q: f64| h.value_at_quantile(q) as f64 / 1e3;
+    let per_leg = (0..legs)
+        .map(|l| PlantLeg {
+            leg: l,
+            iterations: r
+                .truth
+                .iteration_ends
+                .iter()
+                .filter(|e| e.0 as usize == l)
+                .count() as u64,
+            edges: r.truth.edges.iter().filter(|e| e.leg as usize == l).count(),
+            samples: r
+                .truth
+                .samples
+                .iter()
+                .filter(|e| e.leg as usize == l)
+                .count(),
+            truth_final: r
+                .truth
+                .probes
+                .iter()
+                .rev()
+                .find(|p| p.leg as usize == l)
+                .map(|p| p.outputs().to_vec()),
+            first_start_s: r.leg_offset_ns.get(l).copied().unwrap_or(0) as f64 * 1e-9,
+        })
+        .collect();
+    PlantSummary {
+        sim_time_s: r.sim_time_ns as f64 * 1e-9,
+        step_period_s: r.period_ns as f64 * 1e-9,
+        loop_wall_s: r.loop_wall_ns as f64 * 1e-9,
+        physics_steps: r.physics_steps,
+        realtime: r.pacing,
+        rendezvous_count: r.rendezvous,
+        trajectory_hash: ipc_types::hash::hex(r.trajectory_hash.0, r.trajectory_hash.1),
+        messages: r.messages.clone(),
+        ipc_round_trip_us: RoundTrip {
+            p50: us(0.5),
+            p99: us(0.99),
+            p999: us(0.999),
+            max: h.max() as f64 / 1e3,
+        },
+        edges: r.truth.edges.len(),
+        samples: r.truth.samples.len(),
+        legs: per_leg,
+        body: body_motion(&r.truth, r.mass_kg),
+        disturbances: r
+            .truth
+            .disturbances
+            .iter()
+            .map(|(t, d)| (*t as f64 * 1e-9, d.kind().to_owned()))
+            .collect(),
+    }
+}
