@@ -53,23 +53,33 @@ pub fn parse_controller(text: &str) -> Result<ControllerConfig, String> {
     Ok(cfg)
 }
 
+/// Why a joint controller could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("leg {leg} joint {joint}: {detail}")]
+pub struct BuildError {
+    pub leg: usize,
+    pub joint: usize,
+    pub detail: String,
+}
+
 /// The joint controllers of `leg`. Each joint's random stream (SAA perturbations) is the
 /// named stream "controller" of that (leg, joint).
 pub fn build_leg(
     host: &ControllerHost,
     leg: usize,
-) -> anyhow::Result<Vec<Box<dyn JointController>>> {
+) -> Result<Vec<Box<dyn JointController>>, BuildError> {
     let model = host.nominal.to_model();
     (0..host.run.joints_per_leg)
-        .map(|j| {
+        .map(|joint| {
+            let error = |detail: String| BuildError { leg, joint, detail };
             let text = host
                 .joint_controller_toml
-                .get(j)
+                .get(joint)
                 .unwrap_or(&host.controller_toml);
-            let cfg = parse_controller(text).map_err(anyhow::Error::msg)?;
-            let seed = models::seed::controller_seed(host.run.seed, leg as u32, j as u32);
+            let cfg = parse_controller(text).map_err(error)?;
+            let seed = models::seed::controller_seed(host.run.seed, leg as u32, joint as u32);
             cfg.build(Some(&model), seed)
-                .map_err(|e| anyhow::anyhow!("leg {leg} joint {j}: {e}"))
+                .map_err(|e| error(e.to_string()))
         })
         .collect()
 }

@@ -1,12 +1,14 @@
 //! The controller side of the lockstep: answers each observation of the hosted legs with one
-//! command for exactly that instant, by calling the legs' [`JointController`]s. Transport
-//! agnostic: the same code runs in a controller process (iceoryx2) and in a thread
+//! command for exactly that instant, by calling the legs' [`JointController`]s ([`run`]).
+//! Transport agnostic: the same code runs in a controller process (iceoryx2) and in a thread
 //! (`--in-process`, crossbeam).
 
 use std::time::{Duration, Instant};
 
 use hdrhistogram::Histogram;
-use ipc_types::transport::{Bell, Doorbell, InStream, OutStream, TransportError, WaitMode, idle};
+use ipc_types::transport::{
+    Bell, Doorbell, InStream, OutStream, Patience, TransportError, WaitMode, ring,
+};
 use ipc_types::{
     Command, ControllerStatus, Header, JointProgram, MAX_JOINTS_PER_LEG, Observation,
     ObservationKind,
@@ -14,16 +16,17 @@ use ipc_types::{
 
 use controllers::api::{IterationReport, JointController, Program, SamplePlan};
 
-/// One hosted leg: its joint controllers and its two streams.
-pub struct HostedLeg {
+/// The two streams of one hosted leg.
+pub struct LegPorts {
     pub leg: usize,
-    pub joints: Vec<Box<dyn JointController>>,
     pub observations: InStream<Observation>,
     pub commands: OutStream<Command>,
 }
 
-/// The rest of a controller host's ports.
+/// A controller host's ends of every stream.
 pub struct HostPorts {
+    /// The hosted legs, in leg order.
+    pub legs: Vec<LegPorts>,
     pub doorbell: Box<dyn Doorbell>,
     pub plant_bell: Box<dyn Bell>,
     pub status: OutStream<ControllerStatus>,
@@ -87,7 +90,7 @@ pub struct LegOutcome {
 }
 
 #[derive(Debug, thiserror::Error)]
-pub enum ServeError {
+pub enum ShellError {
     #[error(transparent)]
     Transport(#[from] TransportError),
     #[error("leg {leg} joint {joint}: {detail}")]
@@ -100,7 +103,10 @@ pub enum ServeError {
     Protocol { leg: usize, detail: String },
 }
 
+/// A hosted leg's controllers and what the shell keeps of its run.
 struct LegState {
+    leg: usize,
+    joints: Vec<Box<dyn JointController>>,
     measurements: Vec<Vec<f64>>,
     schedules: Vec<Vec<f64>>,
     records: Vec<IterationRecord>,
@@ -112,193 +118,216 @@ struct LegState {
     done: bool,
 }
 
-/// Serves the hosted legs until the plant shuts every one of them down.
-pub fn serve(
-    mut legs: Vec<HostedLeg>,
+/// Where a leg's iteration reports go: the monitor's status stream and its bell.
+struct Reports<'a> {
+    status: &'a mut OutStream<ControllerStatus>,
+    monitor_bell: &'a mut Box<dyn Bell>,
+}
+
+/// Answers the plant for the hosted legs (`joints[i]` are the controllers of `ports.legs[i]`)
+/// until it shuts every one of them down.
+pub fn run(
+    joints: Vec<Vec<Box<dyn JointController>>>,
     ports: &mut HostPorts,
     wait: WaitMode,
     timeout: Duration,
     mut jitter: Option<Jitter>,
-) -> Result<Vec<LegOutcome>, ServeError> {
-    let mut states: Vec<LegState> = legs
+) -> Result<Vec<LegOutcome>, ShellError> {
+    assert_eq!(
+        joints.len(),
+        ports.legs.len(),
+        "one controller set per hosted leg"
+    );
+    let mut states: Vec<LegState> = ports
+        .legs
         .iter()
-        .map(|l| LegState {
-            measurements: vec![Vec::new(); l.joints.len()],
-            schedules: vec![Vec::new(); l.joints.len()],
-            records: Vec::new(),
-            compute: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("bounds"),
-            samples: 0,
-            sampled: vec![false; l.joints.len()],
-            done: false,
-        })
+        .zip(joints)
+        .map(|(l, joints)| LegState::new(l.leg, joints))
         .collect();
-    let mut last_message = Instant::now();
+    let HostPorts {
+        legs,
+        doorbell,
+        plant_bell,
+        status,
+        monitor_bell,
+    } = ports;
+    let mut reports = Reports {
+        status,
+        monitor_bell,
+    };
+    let mut patience = Patience::new(wait, timeout);
     while states.iter().any(|s| !s.done) {
         let mut progressed = false;
-        for (leg, st) in legs.iter_mut().zip(states.iter_mut()) {
+        for (lp, st) in legs.iter_mut().zip(states.iter_mut()) {
             if st.done {
                 continue;
             }
-            let Some(obs) = leg.observations.try_recv()? else {
+            let Some(obs) = lp.observations.try_recv()? else {
                 continue;
             };
             progressed = true;
-            let cmd = answer(leg, st, &obs, ports)?;
+            let cmd = st.answer(&obs, &mut reports)?;
             if let Some(j) = jitter.as_mut() {
                 j.pause();
             }
-            leg.commands.send(cmd)?;
+            lp.commands.send(cmd)?;
             // A spinning plant polls; only a sleeping one needs the syscall of a ring.
             if wait == WaitMode::Blocking {
-                ports
-                    .plant_bell
-                    .ring()
-                    .map_err(|detail| TransportError::Io {
-                        stream: "plant wake".into(),
-                        detail,
-                    })?;
+                ring(plant_bell.as_mut(), "plant wake")?;
             }
         }
         if progressed {
-            last_message = Instant::now();
+            patience.progressed();
             continue;
         }
-        let waited = last_message.elapsed();
-        if waited > timeout {
+        if let Some(waited) = patience.expired() {
             return Err(TransportError::Timeout {
                 what: "the plant's next observation".into(),
                 waited,
             }
             .into());
         }
-        idle(
-            ports.doorbell.as_mut(),
-            wait,
-            timeout - waited,
-            "controller wake",
-        )?;
+        patience.idle(doorbell.as_mut(), "controller wake")?;
     }
-    let sent = ports.status.sent();
     let mut fin = status_msg(0, 0, &IterationReport::default(), 0);
     fin.is_final = 1;
-    fin.sent = sent;
-    ports.status.send(fin)?;
-    let _ = ports.monitor_bell.ring();
-    Ok(legs
-        .into_iter()
-        .zip(states)
-        .map(|(l, s)| LegOutcome {
-            leg: l.leg,
-            controllers: l.joints.iter().map(|c| c.kind()).collect(),
-            gains: l.joints.first().and_then(|c| c.gains()),
-            samples_last_iteration: s.samples,
-            iterations: s.records,
-            compute_ns: s.compute,
-        })
-        .collect())
+    fin.sent = reports.status.sent();
+    reports.status.send(fin)?;
+    let _ = reports.monitor_bell.ring();
+    Ok(states.into_iter().map(LegState::outcome).collect())
 }
 
-fn answer(
-    leg: &mut HostedLeg,
-    st: &mut LegState,
-    obs: &Observation,
-    ports: &mut HostPorts,
-) -> Result<Command, ServeError> {
-    let t = obs.header.t_ns;
-    if obs.leg as usize != leg.leg {
-        return Err(ServeError::Protocol {
-            leg: leg.leg,
-            detail: format!("observation names leg {}", obs.leg),
-        });
+impl LegState {
+    fn new(leg: usize, joints: Vec<Box<dyn JointController>>) -> Self {
+        let n = joints.len();
+        LegState {
+            leg,
+            joints,
+            measurements: vec![Vec::new(); n],
+            schedules: vec![Vec::new(); n],
+            records: Vec::new(),
+            compute: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("bounds"),
+            samples: 0,
+            sampled: vec![false; n],
+            done: false,
+        }
     }
-    let mut cmd = Command::keep(obs.leg, leg.joints.len() as u32, t, obs.header.seq);
-    let kind = ObservationKind::from_u32(obs.kind).ok_or_else(|| ServeError::Protocol {
-        leg: leg.leg,
-        detail: format!("unknown observation kind {}", obs.kind),
-    })?;
-    let mut started = Instant::now();
-    match kind {
-        ObservationKind::IterationStart => {
-            if obs.iteration > 1 {
-                close_iteration(leg, st, ports, t)?;
-                // Statuses are transport work, not controller compute.
-                started = Instant::now();
+
+    fn outcome(self) -> LegOutcome {
+        LegOutcome {
+            leg: self.leg,
+            controllers: self.joints.iter().map(|c| c.kind()).collect(),
+            gains: self.joints.first().and_then(|c| c.gains()),
+            samples_last_iteration: self.samples,
+            iterations: self.records,
+            compute_ns: self.compute,
+        }
+    }
+
+    fn controller_error(&self, joint: usize, detail: String) -> ShellError {
+        ShellError::Controller {
+            leg: self.leg,
+            joint,
+            detail,
+        }
+    }
+
+    /// The command answering `obs`.
+    fn answer(&mut self, obs: &Observation, reports: &mut Reports) -> Result<Command, ShellError> {
+        let t = obs.header.t_ns;
+        if obs.leg as usize != self.leg {
+            return Err(ShellError::Protocol {
+                leg: self.leg,
+                detail: format!("observation names leg {}", obs.leg),
+            });
+        }
+        let mut cmd = Command::keep(obs.leg, self.joints.len() as u32, t, obs.header.seq);
+        let kind = ObservationKind::from_u32(obs.kind).ok_or_else(|| ShellError::Protocol {
+            leg: self.leg,
+            detail: format!("unknown observation kind {}", obs.kind),
+        })?;
+        let mut started = Instant::now();
+        match kind {
+            ObservationKind::IterationStart => {
+                if obs.iteration > 1 {
+                    self.close_iteration(reports, t)?;
+                    // Statuses are transport work, not controller compute.
+                    started = Instant::now();
+                }
+                self.begin_iteration(obs.iteration, &mut cmd)?;
             }
-            let mut plan: Option<SamplePlan> = None;
-            for (j, c) in leg.joints.iter_mut().enumerate() {
-                let p = c.begin_iteration(obs.iteration);
-                st.schedules[j] = c.schedule_s();
-                cmd.joints[j] = to_wire(&p.program).map_err(|detail| ServeError::Controller {
-                    leg: leg.leg,
-                    joint: j,
-                    detail,
-                })?;
-                st.sampled[j] = p.samples.count > 0;
-                let q = plan.unwrap_or(p.samples);
-                plan = Some(q.shared_with(p.samples).ok_or_else(|| ServeError::Controller {
-                    leg: leg.leg,
-                    joint: j,
-                    detail: format!(
+            ObservationKind::Sample | ObservationKind::Tick => {
+                for (j, c) in self.joints.iter_mut().enumerate() {
+                    if !self.sampled[j] {
+                        continue;
+                    }
+                    let y = obs.y[j.min(MAX_JOINTS_PER_LEG - 1)];
+                    if kind == ObservationKind::Sample {
+                        self.measurements[j].push(y);
+                    }
+                    let p = c.on_sample(obs.sample_index, obs.offset_ns, y);
+                    cmd.joints[j] = to_wire(&p).map_err(|detail| ShellError::Controller {
+                        leg: self.leg,
+                        joint: j,
+                        detail,
+                    })?;
+                }
+            }
+            ObservationKind::Shutdown => {
+                self.close_iteration(reports, t)?;
+                self.done = true;
+            }
+        }
+        self.compute
+            .saturating_record(started.elapsed().as_nanos().max(1) as u64);
+        Ok(cmd)
+    }
+
+    /// Every joint's program for iteration `iteration`, and the leg's shared sample plan.
+    fn begin_iteration(&mut self, iteration: u64, cmd: &mut Command) -> Result<(), ShellError> {
+        let mut plan: Option<SamplePlan> = None;
+        for j in 0..self.joints.len() {
+            let p = self.joints[j].begin_iteration(iteration);
+            self.schedules[j] = self.joints[j].schedule_s();
+            cmd.joints[j] = to_wire(&p.program).map_err(|d| self.controller_error(j, d))?;
+            self.sampled[j] = p.samples.count > 0;
+            let q = plan.unwrap_or(p.samples);
+            plan = Some(q.shared_with(p.samples).ok_or_else(|| {
+                self.controller_error(
+                    j,
+                    format!(
                         "sample plan {:?} differs from the other joints' {q:?}: the joints of \
                          one leg share one sensing schedule (a joint may ask for none)",
                         p.samples
                     ),
-                })?);
-            }
-            let plan = plan.unwrap_or(SamplePlan::NONE);
-            cmd.sample_first_ns = plan.first_ns;
-            cmd.sample_period_ns = plan.period_ns;
-            cmd.sample_count = plan.count;
-            cmd.sample_measure = u32::from(plan.measure);
-            st.samples = plan.count;
+                )
+            })?);
         }
-        ObservationKind::Sample | ObservationKind::Tick => {
-            for (j, c) in leg.joints.iter_mut().enumerate() {
-                if !st.sampled[j] {
-                    continue;
-                }
-                let y = obs.y[j.min(MAX_JOINTS_PER_LEG - 1)];
-                if kind == ObservationKind::Sample {
-                    st.measurements[j].push(y);
-                }
-                let p = c.on_sample(obs.sample_index, obs.offset_ns, y);
-                cmd.joints[j] = to_wire(&p).map_err(|detail| ServeError::Controller {
-                    leg: leg.leg,
-                    joint: j,
-                    detail,
-                })?;
-            }
-        }
-        ObservationKind::Shutdown => {
-            close_iteration(leg, st, ports, t)?;
-            st.done = true;
-        }
+        let plan = plan.unwrap_or(SamplePlan::NONE);
+        cmd.sample_first_ns = plan.first_ns;
+        cmd.sample_period_ns = plan.period_ns;
+        cmd.sample_count = plan.count;
+        cmd.sample_measure = u32::from(plan.measure);
+        self.samples = plan.count;
+        Ok(())
     }
-    st.compute
-        .saturating_record(started.elapsed().as_nanos().max(1) as u64);
-    Ok(cmd)
-}
 
-fn close_iteration(
-    leg: &mut HostedLeg,
-    st: &mut LegState,
-    ports: &mut HostPorts,
-    t: u64,
-) -> Result<(), ServeError> {
-    for (j, c) in leg.joints.iter().enumerate() {
-        let r = c.report();
-        ports.status.send(status_msg(leg.leg, j, &r, t))?;
-        st.records.push(IterationRecord {
-            leg: leg.leg,
-            joint: j,
-            controller: c.kind(),
-            report: r,
-            schedule_s: std::mem::take(&mut st.schedules[j]),
-            measurements: std::mem::take(&mut st.measurements[j]),
-        });
+    fn close_iteration(&mut self, reports: &mut Reports, t: u64) -> Result<(), ShellError> {
+        for (j, c) in self.joints.iter().enumerate() {
+            let r = c.report();
+            reports.status.send(status_msg(self.leg, j, &r, t))?;
+            self.records.push(IterationRecord {
+                leg: self.leg,
+                joint: j,
+                controller: c.kind(),
+                report: r,
+                schedule_s: std::mem::take(&mut self.schedules[j]),
+                measurements: std::mem::take(&mut self.measurements[j]),
+            });
+        }
+        let _ = reports.monitor_bell.ring();
+        Ok(())
     }
-    let _ = ports.monitor_bell.ring();
-    Ok(())
 }
 
 fn status_msg(leg: usize, joint: usize, r: &IterationReport, t: u64) -> ControllerStatus {

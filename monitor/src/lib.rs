@@ -1,8 +1,64 @@
-//! The power monitor's logic: the energy ledger (`ledger`) over the Chapter 2 power models of
-//! the `models` crate, and what the monitor process is configured with and reports. The binary
-//! in `src/bin/` only wires iceoryx2 to it.
+//! The monitor role: the energy ledger over the Chapter 2 power models of the `models` crate,
+//! fed by the plant's power truth, and the proof that every message arrived. [`serve`] is the
+//! whole role over already-built ports; the binary in `src/bin/` only creates the iceoryx2
+//! ports for it, and `piezogait --in-process` the crossbeam ones.
+//!
+//! - [`config`]: the `[monitor]` section of a scenario ([`config::PowerConfig`]) and its
+//!   validation.
+//! - [`ledger`]: the energy ledger per leg, joint and component, and the `power` report.
+//! - [`shell`]: drains the power and status streams into the ledger and counts what arrived
+//!   ([`shell::run`]).
+//! - [`host`]: what the monitor process is started with ([`host::MonitorHost`]) and what it
+//!   writes (`monitor.json`, `power.csv`).
+//! - [`live`]: the live view (`live.json`) the launcher draws.
 
 pub mod config;
 pub mod host;
 pub mod ledger;
+pub mod live;
 pub mod shell;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use host::{MonitorHost, MonitorSummary};
+use ipc_types::transport::WaitMode;
+use ledger::Ledger;
+use shell::{MonitorError, MonitorPorts};
+
+/// Why [`serve`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Monitor(#[from] MonitorError),
+    #[error("writing the monitor's results into {dir:?}: {source}")]
+    Write {
+        dir: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// The monitor role over already-built `ports` (transport-agnostic): charges the run's power
+/// truth to a [`Ledger`] with the live view in `out_dir/live.json`, rings `ports.done` once
+/// everything is read, and writes `monitor.json` and `power.csv` into `out_dir`.
+///
+/// The monitor always sleeps between batches (it is off the lockstep's critical path), with a
+/// timeout longer than the plant's, so a hung controller is reported by the plant (which
+/// knows the leg) rather than by the monitor.
+pub fn serve(
+    host: &MonitorHost,
+    ports: &mut MonitorPorts,
+    out_dir: &Path,
+) -> Result<MonitorSummary, ServeError> {
+    let run = &host.run;
+    let ledger = Ledger::new(host.power, run.legs, run.joints_per_leg);
+    let timeout = run.timeout() * 2 + Duration::from_secs(1);
+    let mut live = live::LiveFile::new(out_dir);
+    let mut view = |l: &Ledger, t: f64| live.update(l, t);
+    let outcome = shell::run(ledger, ports, WaitMode::Blocking, timeout, Some(&mut view))?;
+    host::write_outcome(out_dir, &outcome).map_err(|source| ServeError::Write {
+        dir: out_dir.to_owned(),
+        source,
+    })?;
+    Ok(host::summarize(&outcome))
+}

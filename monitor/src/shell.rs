@@ -1,11 +1,11 @@
-//! The monitor side of the run: drains the plant's power-truth stream and the controllers'
-//! status streams into the [`Ledger`], and proves at the end that it received every message
-//! the peers say they sent. Transport agnostic, like the other shells.
+//! The monitor side of the run ([`run`]): drains the plant's power-truth stream and the
+//! controllers' status streams into the [`Ledger`], and proves at the end that it received
+//! every message the peers say they sent. Transport agnostic, like the other shells.
 
 use std::collections::BTreeMap;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use ipc_types::transport::{Doorbell, InStream, TransportError, WaitMode, idle};
+use ipc_types::transport::{Bell, Doorbell, InStream, Patience, TransportError, WaitMode, ring};
 use ipc_types::{ControllerStatus, EndOfRun, PowerBatch, PowerEventKind};
 
 use crate::ledger::{Ledger, PowerReport, PowerRow};
@@ -16,6 +16,9 @@ pub struct MonitorPorts {
     /// One per controller process.
     pub statuses: Vec<InStream<ControllerStatus>>,
     pub doorbell: Box<dyn Doorbell>,
+    /// Rung once every message is read: the publishers may go (an iceoryx2 publisher's
+    /// unread samples go away with it).
+    pub done: Box<dyn Bell>,
 }
 
 /// Optional live view: called after every batch with the ledger and the latest sim time.
@@ -41,99 +44,115 @@ pub enum MonitorError {
     Count { stream: String, detail: String },
 }
 
-/// Runs until the plant's end-of-run and every controller's final status have arrived.
-pub fn monitor(
-    mut ledger: Ledger,
+/// What the monitor has taken in so far.
+struct Intake {
+    ledger: Ledger,
+    end: Option<EndOfRun>,
+    /// Per controller process: the count its final status announced.
+    finals: Vec<Option<u64>>,
+    statuses: Vec<ControllerStatus>,
+    rows: Vec<PowerRow>,
+    events: u64,
+    now_s: f64,
+}
+
+/// Runs until the plant's end-of-run and every controller's final status have arrived, then
+/// rings `ports.done`.
+pub fn run(
+    ledger: Ledger,
     ports: &mut MonitorPorts,
     wait: WaitMode,
     timeout: Duration,
-    live: Option<LiveView>,
+    mut live: Option<LiveView>,
 ) -> Result<MonitorOutcome, MonitorError> {
-    let mut live = live;
-    let mut end: Option<EndOfRun> = None;
-    let mut finals: Vec<Option<u64>> = vec![None; ports.statuses.len()];
-    let mut statuses = Vec::new();
-    let mut rows = Vec::new();
-    let mut events = 0u64;
-    let mut last = Instant::now();
-    let mut now_s = 0.0;
+    let mut intake = Intake {
+        ledger,
+        end: None,
+        finals: vec![None; ports.statuses.len()],
+        statuses: Vec::new(),
+        rows: Vec::new(),
+        events: 0,
+        now_s: 0.0,
+    };
+    let mut patience = Patience::new(wait, timeout);
     loop {
         let mut progressed = false;
         while let Some(b) = ports.power.try_recv()? {
             progressed = true;
-            for e in b.events() {
-                events += 1;
-                let (l, j, t) = (e.leg as usize, e.joint as usize, e.time_s);
-                now_s = t;
-                match PowerEventKind::from_u32(e.kind) {
-                    Some(PowerEventKind::Edge) => ledger.on_edge(l, j, t, e.value != 0.0),
-                    Some(PowerEventKind::Analog) => ledger.on_analog(l, j, t, e.value),
-                    Some(PowerEventKind::Sample) => ledger.on_sample(l, j, t, e.value),
-                    Some(PowerEventKind::IterationEnd) => {
-                        ledger.on_iteration_end(l, e.value as u64, t);
-                        rows.extend(ledger.snapshot(t));
-                    }
-                    None => {
-                        return Err(MonitorError::Count {
-                            stream: ports.power.name().to_owned(),
-                            detail: format!("unknown power event kind {}", e.kind),
-                        });
-                    }
-                }
-            }
+            intake.power(&b, ports.power.name())?;
             if let Some(v) = live.as_mut() {
-                v(&ledger, now_s);
+                v(&intake.ledger, intake.now_s);
             }
         }
         for (i, s) in ports.statuses.iter_mut().enumerate() {
             while let Some(st) = s.try_recv()? {
                 progressed = true;
                 if st.is_final != 0 {
-                    finals[i] = Some(st.sent);
+                    intake.finals[i] = Some(st.sent);
                 } else {
-                    statuses.push(st);
+                    intake.statuses.push(st);
                 }
             }
         }
-        if end.is_none() {
-            end = ports.end.try_recv()?;
-            progressed |= end.is_some();
+        if intake.end.is_none() {
+            intake.end = ports.end.try_recv()?;
+            progressed |= intake.end.is_some();
         }
-        if let Some(e) = end
-            && finals.iter().all(Option::is_some)
+        if let Some(e) = intake.end
+            && intake.finals.iter().all(Option::is_some)
             && ports.power.received() >= e.power_batches
         {
-            return finish(ledger, ports, e, &finals, events, statuses, rows);
+            let outcome = finish(intake, ports, e)?;
+            ring(ports.done.as_mut(), "monitor done")?;
+            return Ok(outcome);
         }
         if progressed {
-            last = Instant::now();
+            patience.progressed();
             continue;
         }
-        let waited = last.elapsed();
-        if waited > timeout {
+        if let Some(waited) = patience.expired() {
             return Err(TransportError::Timeout {
                 what: "the plant's power stream or end of run".into(),
                 waited,
             }
             .into());
         }
-        idle(
-            ports.doorbell.as_mut(),
-            wait,
-            timeout - waited,
-            "monitor wake",
-        )?;
+        patience.idle(ports.doorbell.as_mut(), "monitor wake")?;
+    }
+}
+
+impl Intake {
+    /// Charges every event of one power batch from `stream`.
+    fn power(&mut self, b: &PowerBatch, stream: &str) -> Result<(), MonitorError> {
+        for e in b.events() {
+            self.events += 1;
+            let (l, j, t) = (e.leg as usize, e.joint as usize, e.time_s);
+            self.now_s = t;
+            let ledger = &mut self.ledger;
+            match PowerEventKind::from_u32(e.kind) {
+                Some(PowerEventKind::Edge) => ledger.on_edge(l, j, t, e.value != 0.0),
+                Some(PowerEventKind::Analog) => ledger.on_analog(l, j, t, e.value),
+                Some(PowerEventKind::Sample) => ledger.on_sample(l, j, t, e.value),
+                Some(PowerEventKind::IterationEnd) => {
+                    ledger.on_iteration_end(l, e.value as u64, t);
+                    self.rows.extend(ledger.snapshot(t));
+                }
+                None => {
+                    return Err(MonitorError::Count {
+                        stream: stream.to_owned(),
+                        detail: format!("unknown power event kind {}", e.kind),
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 }
 
 fn finish(
-    ledger: Ledger,
+    intake: Intake,
     ports: &MonitorPorts,
     end: EndOfRun,
-    finals: &[Option<u64>],
-    events: u64,
-    statuses: Vec<ControllerStatus>,
-    rows: Vec<PowerRow>,
 ) -> Result<MonitorOutcome, MonitorError> {
     let mut received = BTreeMap::new();
     let mut lost = 0u64;
@@ -147,27 +166,27 @@ fn finish(
         end.power_batches,
     );
     tally(ports.end.name(), ports.end.received(), 1);
-    for (s, f) in ports.statuses.iter().zip(finals) {
+    for (s, f) in ports.statuses.iter().zip(&intake.finals) {
         // The final status itself is not counted in `sent`.
         let sent = f.unwrap_or(0) + 1;
         tally(s.name(), s.received(), sent);
     }
-    if events != end.power_events {
+    if intake.events != end.power_events {
         return Err(MonitorError::Count {
             stream: ports.power.name().to_owned(),
             detail: format!(
-                "received {events} power events but the plant sent {}",
-                end.power_events
+                "received {} power events but the plant sent {}",
+                intake.events, end.power_events
             ),
         });
     }
-    let report = ledger.finish(end.header.t_ns as f64 * 1e-9);
+    let report = intake.ledger.finish(end.header.t_ns as f64 * 1e-9);
     Ok(MonitorOutcome {
         report,
         received,
         lost_messages: lost,
         end,
-        statuses,
-        rows,
+        statuses: intake.statuses,
+        rows: intake.rows,
     })
 }
