@@ -7,8 +7,9 @@
 //!
 //! - [`linear`]: [`LinearModel`] (3.1) and its [`Mode`]s.
 //! - [`presets`]: `macro-testbed` (3.31)/(3.33) and `mems-leg` (3.58)/Table 3.2.
-//! - [`uncertainty`]: bounds, [`Deviations`], [`UncertaintySpec`], corners and draws.
-//! - [`nonlinear`]: the family of true plants and the proof that it respects the bounds.
+//! - [`uncertainty`]: bounds, [`Deviations`], [`UncertaintySpec`] and draws.
+//! - [`nonlinear`]: the family of true plants, the proof that it respects the bounds, and what
+//!   a preset's bounds allow ([`limits`], [`corners`]).
 //! - [`plant`]: [`TruePlant`] and [`JointState`]; `advance` integrates one constant-input span.
 //! - `exact` (private) and [`adaptive`]: the closed-form linear path and the Dormand–Prince solver.
 //! - [`schedule`]: [`simulate_on_off`] and schedule validation.
@@ -25,13 +26,12 @@ pub mod uncertainty;
 
 pub use error::ModelError;
 pub use linear::{LinearModel, Mode};
-pub use nonlinear::NonlinearTerms;
+pub use nonlinear::{NonlinearTerms, corners, limits};
 pub use plant::{JointState, TruePlant};
 pub use presets::{JointPreset, PRESET_NAMES, preset};
 pub use schedule::{ScheduleError, simulate_on_off, validate_schedule};
 pub use uncertainty::{
-    CORNER_COUNT, DeviationLimits, Deviations, UncertaintyBounds, UncertaintySpec, corners,
-    draw_deviations, limits,
+    CORNER_COUNT, DeviationLimits, Deviations, UncertaintyBounds, UncertaintySpec, draw_deviations,
 };
 
 #[cfg(test)]

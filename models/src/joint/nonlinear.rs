@@ -61,8 +61,8 @@
 
 use nalgebra::DMatrix;
 
-use super::uncertainty::{DeviationLimits, Deviations};
-use super::{LinearModel, ModelError, UncertaintyBounds};
+use super::uncertainty::{CORNER_COUNT, DeviationLimits, Deviations, UncertaintyBounds};
+use super::{JointPreset, LinearModel, ModelError};
 
 /// What a model and its bounds allow: the budgets of the proof in the module doc.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,6 +167,27 @@ impl Family {
             v_ref: self.omega_n() * x_ref,
         }
     }
+}
+
+/// The deviation limits implied by `preset`'s bounds; errors for a model without a family.
+pub fn limits(preset: &JointPreset) -> Result<DeviationLimits, ModelError> {
+    Ok(Family::of(&preset.model, &preset.bounds)?.limits())
+}
+
+/// The 8 corners of the box ±stiffness × ±gain × ±damping at the preset's limits, smooth terms
+/// zero. Corner `i` takes stiffness sign from bit 0 of `i`, gain from bit 1 and damping from
+/// bit 2 (bit set: +, clear: −); corner 0 is (−, −, −), corner 7 is (+, +, +).
+pub fn corners(preset: &JointPreset) -> Result<Vec<Deviations>, ModelError> {
+    let l = limits(preset)?;
+    let sign = |i: usize, bit: usize| if i >> bit & 1 == 1 { 1.0 } else { -1.0 };
+    Ok((0..CORNER_COUNT)
+        .map(|i| Deviations {
+            stiffness: sign(i, 0) * l.stiffness,
+            gain: sign(i, 1) * l.gain,
+            damping: sign(i, 2) * l.damping,
+            ..Deviations::ZERO
+        })
+        .collect())
 }
 
 /// The coefficients of one drawn member of the family (module doc), in SI units of the state.

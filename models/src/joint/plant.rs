@@ -85,7 +85,7 @@ impl TruePlant {
             UncertaintySpec::None => unreachable!("handled above"),
             UncertaintySpec::Draw => uncertainty::draw_deviations(&limits, rng),
             UncertaintySpec::Corner(index) => {
-                let corners = uncertainty::corners(preset)?;
+                let corners = super::nonlinear::corners(preset)?;
                 *corners.get(index).ok_or(ModelError::CornerIndex {
                     index,
                     count: corners.len(),

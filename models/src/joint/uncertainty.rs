@@ -1,10 +1,12 @@
-//! Uncertainty bounds (3.3)/(3.4) and the scenario's choice of plant within them.
+//! Uncertainty bounds (3.3)/(3.4) and the scenario's choice of plant within them: the bound
+//! matrices, a member's [`Deviations`], their [`DeviationLimits`], the [`UncertaintySpec`] and
+//! seeded draws. What a preset's bounds allow (its limits and corners) is the family's to say:
+//! [`super::nonlinear`].
 
 use nalgebra::DMatrix;
 use rand::Rng;
 
-use super::nonlinear::Family;
-use super::{JointPreset, ModelError};
+use super::ModelError;
 
 /// The non-negative M×M bound matrices of (3.3) (Lipschitz, primed) and (3.4) (magnitude):
 /// `|f_xb(x)| ≤ C_xb |x|`, `|f_u(x)| ≤ C_u |x|`,
@@ -136,35 +138,14 @@ pub enum UncertaintySpec {
     None,
     /// A draw from the family, uniform within the bounds (see [`draw_deviations`]).
     Draw,
-    /// Corner `i` of [`corners`].
+    /// Corner `i` of [`super::nonlinear::corners`].
     Corner(usize),
     /// Given deviations; rejected if outside the preset's bounds.
     Explicit(Deviations),
 }
 
-/// Number of corners returned by [`corners`].
+/// Number of corners returned by [`super::nonlinear::corners`].
 pub const CORNER_COUNT: usize = 8;
-
-/// The deviation limits implied by `preset`'s bounds; errors for a model without a family.
-pub fn limits(preset: &JointPreset) -> Result<DeviationLimits, ModelError> {
-    Ok(Family::of(&preset.model, &preset.bounds)?.limits())
-}
-
-/// The 8 corners of the box ±stiffness × ±gain × ±damping at the preset's limits, smooth terms
-/// zero. Corner `i` takes stiffness sign from bit 0 of `i`, gain from bit 1 and damping from
-/// bit 2 (bit set: +, clear: −); corner 0 is (−, −, −), corner 7 is (+, +, +).
-pub fn corners(preset: &JointPreset) -> Result<Vec<Deviations>, ModelError> {
-    let l = limits(preset)?;
-    let sign = |i: usize, bit: usize| if i >> bit & 1 == 1 { 1.0 } else { -1.0 };
-    Ok((0..CORNER_COUNT)
-        .map(|i| Deviations {
-            stiffness: sign(i, 0) * l.stiffness,
-            gain: sign(i, 1) * l.gain,
-            damping: sign(i, 2) * l.damping,
-            ..Deviations::ZERO
-        })
-        .collect())
-}
 
 /// Draws deviations uniformly in the box allowed by `limits`, consuming exactly five `u64`s from
 /// `rng` in the fixed order stiffness, damping, gain, hardening, hysteresis. The conversion

@@ -32,7 +32,8 @@ use crate::drive::{DriveEvent, JointDrive};
 use models::joint::JointPreset;
 
 use super::coupling::{JointCoupling, LaggedInput, MotorCommand};
-use super::params::{RobotError, RobotParams};
+use super::error::RobotError;
+use super::params::RobotParams;
 use super::terrain::{FrictionPatch, Ground};
 use super::{JOINTS_PER_LEG, LIFT, SWING};
 

@@ -18,7 +18,7 @@ use std::collections::VecDeque;
 
 use models::joint::JointPreset;
 
-use super::params::RobotError;
+use super::error::RobotError;
 
 /// Motor settings for one physics step.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,6 +2,7 @@
 //! the piezo joint model (3.58), stepped in the plant's lockstep through [`PlantBody`].
 //!
 //! - [`params`]: [`RobotParams`], the immutable geometry, masses and solver settings.
+//! - [`error`]: [`RobotError`] and the range check behind every `plant.robot.*` error.
 //! - [`coupling`]: how one piezo joint becomes a rapier joint motor ([`JointCoupling`]) and the
 //!   lagged input averaging that honours switching instants inside a physics step.
 //! - [`terrain`]: the ground (flat, a slope or a seeded rough heightfield; friction patches and
@@ -16,14 +17,16 @@
 
 pub mod body;
 pub mod coupling;
+pub mod error;
 pub mod gait;
 pub mod params;
 pub mod terrain;
 
 pub use body::{BodyPose, RobotBody};
 pub use coupling::{JointCoupling, LaggedInput};
+pub use error::RobotError;
 pub use gait::{GaitKind, phase_offsets};
-pub use params::{RobotError, RobotParams};
+pub use params::RobotParams;
 pub use terrain::{TerrainKind, TerrainParams};
 
 /// Joint slot of the lift joint (about the leg's horizontal axis).

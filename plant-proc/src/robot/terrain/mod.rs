@@ -14,7 +14,7 @@ pub mod rough;
 
 use serde::Deserialize;
 
-use super::params::{RobotError, check};
+use super::error::{RobotError, check};
 
 pub use ground::{FrictionMap, Ground};
 pub use rough::RoughField;
