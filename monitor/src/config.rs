@@ -73,14 +73,14 @@ impl Default for PowerConfig {
 #[error("{field} = {value} is invalid: must be finite and in {range}")]
 pub struct ConfigError {
     /// Dotted field name, e.g. `monitor.analog.iq_a`.
-    pub field: &'static str,
+    pub field: String,
     /// The rejected value.
     pub value: f64,
     /// Allowed range with unit, e.g. `(0, 1000] V`.
     pub range: &'static str,
 }
 
-/// `Ok` if `v` is finite and `lo (<|≤) v ≤ hi`.
+/// `Ok` if `v` is finite and `lo (<|≤) v ≤ hi`; the error names `monitor.<field>`.
 fn check(
     field: &'static str,
     v: f64,
@@ -94,7 +94,7 @@ fn check(
         Ok(())
     } else {
         Err(ConfigError {
-            field,
+            field: format!("monitor.{field}"),
             value: v,
             range,
         })
@@ -104,78 +104,23 @@ fn check(
 impl PowerConfig {
     /// Rejects NaN, infinities, negatives and implausible magnitudes; the error names the field.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check(
-            "monitor.actuator_capacitance_f",
-            self.actuator_capacitance_f,
-            0.0,
-            true,
-            1e-3,
-            "(0, 1e-3] F",
-        )?;
-        check(
-            "monitor.drive_voltage_v",
-            self.drive_voltage_v,
-            0.0,
-            true,
-            1e3,
-            "(0, 1000] V",
-        )?;
-        check(
-            "monitor.e_switch_j",
-            self.e_switch_j,
-            0.0,
-            false,
-            1.0,
-            "[0, 1] J",
-        )?;
-        check(
-            "monitor.sensing_iq_a",
-            self.sensing_iq_a,
-            0.0,
-            false,
-            1.0,
-            "[0, 1] A",
-        )?;
-        check(
-            "monitor.analog.supply_v",
-            self.analog.supply_v,
-            0.0,
-            false,
-            1e3,
-            "[0, 1000] V",
-        )?;
-        check(
-            "monitor.analog.iq_a",
-            self.analog.iq_a,
-            0.0,
-            false,
-            1.0,
-            "[0, 1] A",
-        )?;
-        check(
-            "monitor.analog_motion_period_s",
-            self.analog_motion_period_s,
-            0.0,
-            true,
-            1e6,
-            "(0, 1e6] s",
-        )?;
-        check(
-            "monitor.budget_w",
-            self.budget_w,
-            0.0,
-            true,
-            1e3,
-            "(0, 1000] W",
-        )?;
-        check(
-            "monitor.battery_j",
-            self.battery_j,
-            0.0,
-            true,
-            1e9,
-            "(0, 1e9] J",
-        )?;
+        // (field under `monitor.`, value, lower bound, whether it is excluded, upper bound, the
+        // range as told)
+        #[rustfmt::skip]
+        let fields: [(&'static str, f64, f64, bool, f64, &'static str); 9] = [
+            ("actuator_capacitance_f", self.actuator_capacitance_f, 0.0, true, 1e-3, "(0, 1e-3] F"),
+            ("drive_voltage_v", self.drive_voltage_v, 0.0, true, 1e3, "(0, 1000] V"),
+            ("e_switch_j", self.e_switch_j, 0.0, false, 1.0, "[0, 1] J"),
+            ("sensing_iq_a", self.sensing_iq_a, 0.0, false, 1.0, "[0, 1] A"),
+            ("analog.supply_v", self.analog.supply_v, 0.0, false, 1e3, "[0, 1000] V"),
+            ("analog.iq_a", self.analog.iq_a, 0.0, false, 1.0, "[0, 1] A"),
+            ("analog_motion_period_s", self.analog_motion_period_s, 0.0, true, 1e6, "(0, 1e6] s"),
+            ("budget_w", self.budget_w, 0.0, true, 1e3, "(0, 1000] W"),
+            ("battery_j", self.battery_j, 0.0, true, 1e9, "(0, 1e9] J"),
+        ];
+        for (field, v, lo, lo_open, hi, range) in fields {
+            check(field, v, lo, lo_open, hi, range)?;
+        }
         Ok(())
     }
 
