@@ -18,6 +18,7 @@
 //!   stance stroke (a linear ramp lasting a whole number of periods leaves no residual).
 
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use ipc_types::JointProgram;
@@ -162,7 +163,6 @@ struct Outcome {
     /// Ideal no-slip speed from the measured swing excursion (mm/s).
     ideal_mm_s: f64,
     wall_s: f64,
-    sim_s: f64,
     us_per_step: f64,
 }
 
@@ -181,7 +181,23 @@ fn tilt(q: [f64; 4]) -> f64 {
     up_x.abs().max(up_z.abs()).asin().to_degrees()
 }
 
-fn run(s: &Schedule, gait_ns: u64) -> Outcome {
+/// What one walk recorded: the pose at each period boundary of the gait, the body height
+/// after every window, the extremes of heading, tilt and joint angles, and the cost.
+struct Trace {
+    p0: plant_proc::robot::BodyPose,
+    /// Ends with the pose at the end of the walk.
+    per_period: Vec<(u64, plant_proc::robot::BodyPose)>,
+    heights: Vec<f64>,
+    max_abs_heading: f64,
+    max_tilt: f64,
+    /// Lift max, lift min, swing max, swing min (rad), from the second period on.
+    extremes: (f64, f64, f64, f64),
+    wall_s: f64,
+    steps: u64,
+}
+
+/// Settles the robot, then walks `s` for `gait_ns`.
+fn walk(s: &Schedule, gait_ns: u64) -> Trace {
     s.check();
     let params = RobotParams::default();
     let mut body = RobotBody::new(&params, &preset("mems-leg").unwrap(), 7).unwrap();
@@ -261,10 +277,23 @@ fn run(s: &Schedule, gait_ns: u64) -> Outcome {
         }
     }
     per_period.push((t, body.body_pose()));
-    let wall = start.elapsed().as_secs_f64();
-    let steps = body.steps() - steps0;
+    Trace {
+        p0: p0.unwrap(),
+        per_period,
+        heights,
+        max_abs_heading,
+        max_tilt,
+        extremes: (lmax, lmin, smax, smin),
+        wall_s: start.elapsed().as_secs_f64(),
+        steps: body.steps() - steps0,
+    }
+}
 
-    let p0 = p0.unwrap();
+fn run(s: &Schedule, gait_ns: u64) -> Outcome {
+    let params = RobotParams::default();
+    let tr = walk(s, gait_ns);
+    let (per_period, heights, p0) = (&tr.per_period, &tr.heights, tr.p0);
+    let (lmax, lmin, smax, smin) = tr.extremes;
     let y0 = yaw(p0.quaternion);
     let (fx, fz) = (y0.cos(), -y0.sin()); // initial forward axis in world x/z
     let along = |p: &plant_proc::robot::BodyPose| {
@@ -272,7 +301,7 @@ fn run(s: &Schedule, gait_ns: u64) -> Outcome {
         let dz = p.position[2] - p0.position[2];
         (dx * fx + dz * fz, -dx * fz + dz * fx)
     };
-    let pend = body.body_pose();
+    let pend = per_period.last().expect("the end pose").1;
     let (fwd, lat) = along(&pend);
     let gait_s = gait_ns as f64 * 1e-9;
     // Per-period speeds (skip the first period: only group A steps).
@@ -303,20 +332,19 @@ fn run(s: &Schedule, gait_ns: u64) -> Outcome {
             f64::NAN
         },
         heading_deg: (yaw(pend.quaternion) - y0).to_degrees(),
-        max_abs_heading_deg: max_abs_heading.to_degrees(),
+        max_abs_heading_deg: tr.max_abs_heading.to_degrees(),
         lateral_mm: lat * 1e3,
         height_mean_mm: hmean * 1e3,
         height_min_mm: heights.iter().cloned().fold(f64::MAX, f64::min) * 1e3,
         height_max_mm: heights.iter().cloned().fold(f64::MIN, f64::max) * 1e3,
-        tilt_deg: max_tilt,
+        tilt_deg: tr.max_tilt,
         lift_max_rad: lmax,
         lift_min_rad: lmin,
         swing_max_rad: smax,
         swing_min_rad: smin,
         ideal_mm_s: 2.0 * stride / s.period_s * 1e3,
-        wall_s: wall,
-        sim_s: (end_ns - SETTLE_NS) as f64 * 1e-9,
-        us_per_step: wall * 1e6 / steps as f64,
+        wall_s: tr.wall_s,
+        us_per_step: tr.wall_s * 1e6 / tr.steps as f64,
     }
 }
 
@@ -430,18 +458,13 @@ fn main() {
     for s in &cases {
         println!("{:<28} {}", s.name, s.describe());
     }
-    let next = Mutex::new(0usize);
+    let next = AtomicUsize::new(0);
     let results = Mutex::new(vec![None; cases.len()]);
     std::thread::scope(|sc| {
         for _ in 0..2 {
             sc.spawn(|| {
                 loop {
-                    let i = {
-                        let mut n = next.lock().unwrap();
-                        let i = *n;
-                        *n += 1;
-                        i
-                    };
+                    let i = next.fetch_add(1, Ordering::Relaxed);
                     if i >= cases.len() {
                         break;
                     }
@@ -481,6 +504,5 @@ fn main() {
             o.swing_max_rad,
             o.us_per_step,
         );
-        let _ = o.sim_s;
     }
 }

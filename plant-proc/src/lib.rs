@@ -3,7 +3,8 @@
 //! the whole role over already-built ports; the binary in `src/bin/` only creates the iceoryx2
 //! ports for it, and `piezogait --in-process` the crossbeam ones.
 //!
-//! - [`config`]: `[plant]` of a scenario ([`config::PlantConfig`]) and its validation.
+//! - [`config`]: `[plant]` of a scenario ([`config::PlantConfig`]) and its validation;
+//!   [`config::joint`]: which joint model each leg runs against.
 //! - [`fields`]: scenario field errors and range checks.
 //! - [`disturbance`]: [`disturbance::Disturbance`] and its schedule, with the one codec each for
 //!   the wire `Inject` message and the `events.csv` row.
@@ -13,7 +14,8 @@
 //!   true plant (3.2) per leg and joint slot).
 //! - [`robot`]: the rapier3d robot body (`plant.model = "robot"`).
 //! - [`drive`]: the input actually applied to one joint, cut exactly at switching instants.
-//! - [`barrier`]: the lockstep contract and its loop ([`barrier::Lockstep`]).
+//! - [`barrier`]: the lockstep contract and its loop ([`barrier::Lockstep`]); `barrier/leg.rs`:
+//!   what a rendezvous does to one leg (its observation, the application of its answer).
 //! - [`timeline`]: when iterations, samples and probes fall, per leg.
 //! - [`ports`]: the plant's ends of every stream ([`ports::PlantPorts`]).
 //! - [`inject`]: runtime injection (`piezogait inject`) at a rendezvous.

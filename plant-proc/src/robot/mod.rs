@@ -8,7 +8,7 @@
 //! - [`terrain`]: the ground (flat, a slope or a seeded rough heightfield; friction patches and
 //!   step obstacles).
 //! - [`gait`]: per-leg phase offsets (tripod, wave, ripple).
-//! - [`body`]: [`RobotBody`], world building and stepping.
+//! - [`body`]: [`RobotBody`], stepping and reading the world (`body/build.rs`: building it).
 //!
 //! Frame: SI units, y up (gravity −y), the body's long axis is x (forward +x), legs stick out
 //! along ±z. Leg `i` is pair `i / 2` counted from the front, on the right (+z) for even `i`.

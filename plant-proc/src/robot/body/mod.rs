@@ -20,22 +20,25 @@
 //! gap of |h − h′|/2, a sub-µs blur of the input; the lift joint still follows the joint model
 //! to ~5e-5 rad over uneven windows.
 //!
+//! Building the world (body, legs, their universal joints and mass properties) is [`build`]'s;
+//! this module steps it and reads it.
+//!
 //! Joint angles are read as rapier's motors see them: 2·asin of the axis component of the
 //! relative rotation of the joint frames (exact for a rotation about one axis; the two axes
 //! interact only to second order in the angles).
 
-use rapier3d_f64::math::{Pose, Rotation, Vector};
+mod build;
+
+use rapier3d_f64::math::Vector;
 use rapier3d_f64::prelude::*;
 
 use crate::bank::PlantBody;
 use crate::drive::{DriveEvent, JointDrive};
-use models::joint::JointPreset;
 
 use super::coupling::{JointCoupling, LaggedInput, MotorCommand};
-use super::error::RobotError;
 use super::params::RobotParams;
 use super::terrain::{FrictionPatch, Ground};
-use super::{JOINTS_PER_LEG, LIFT, SWING};
+use super::{JOINTS_PER_LEG, LIFT};
 
 /// Body pose for trajectories.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,148 +79,7 @@ fn v3(v: Vector) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-/// Inertia about `axis` (unit, world) through `pivot` of a body at `pivot` whose mass
-/// properties are `(com offset, mass, principal inertia, principal frame)`.
-fn inertia_about(axis: Vector, com: Vector, mass: f64, principal: Vector, frame: Rotation) -> f64 {
-    let a = frame.inverse() * axis;
-    let own = principal.x * a.x * a.x + principal.y * a.y * a.y + principal.z * a.z * a.z;
-    own + mass * (com.length_squared() - com.dot(axis).powi(2))
-}
-
 impl RobotBody {
-    /// Builds the world at rest, the highest foot `spawn_clearance_m` above the ground under
-    /// it. `seed` draws rough terrain (flat and sloped ground do not use it).
-    pub fn new(params: &RobotParams, preset: &JointPreset, seed: u64) -> Result<Self, RobotError> {
-        params.validate()?;
-        let p = params.clone();
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, -p.gravity_m_s2, 0.0);
-        {
-            let ip = &mut world.integration_parameters;
-            ip.dt = p.dt_ns as f64 * 1e-9;
-            ip.length_unit = 1e-3;
-            ip.num_solver_iterations = p.solver_substeps;
-            ip.num_internal_pgs_iterations = p.pgs_iterations;
-            ip.contact_softness.natural_frequency = p.contact_frequency_hz;
-            ip.static_contact_softness.natural_frequency = 2.0 * p.contact_frequency_hz;
-        }
-        // Everything is built in the ground's frame, then tilted with it.
-        let tilt = Rotation::from_rotation_z(p.terrain.tilt_rad());
-        let place = |x: Vector| Pose::from_parts(tilt * x, tilt);
-
-        let ground_groups = InteractionGroups::new(GROUND, ROBOT, InteractionTestMode::And);
-        let ground = Ground::build(
-            &mut world.colliders,
-            &p.terrain,
-            p.friction,
-            ground_groups,
-            seed,
-        );
-        let robot_groups = InteractionGroups::new(ROBOT, GROUND, InteractionTestMode::And);
-
-        let alpha = p.leg_down_deg.to_radians();
-        let (bl, bw, bh) = (p.body_length_m, p.body_width_m, p.body_height_m);
-        let centre_y = p.leg_length_m * alpha.sin()
-            + p.foot_radius_m
-            + p.spawn_clearance_m
-            + spawn_lift(&p, &ground);
-        let mb = carried_mass_kg(&p);
-        let body_inertia = Vector::new(
-            mb * (bh * bh + bw * bw) / 12.0,
-            mb * (bl * bl + bw * bw) / 12.0,
-            mb * (bl * bl + bh * bh) / 12.0,
-        );
-        let centre = Vector::new(0.0, centre_y, 0.0);
-        let (body, _) = world.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(place(centre))
-                .can_sleep(false)
-                .additional_mass_properties(MassProperties::new(
-                    Vector::ZERO,
-                    mb + p.payload_kg,
-                    body_inertia,
-                )),
-            // Friction 0: the ground's coefficient rules every contact (see `terrain::ground`).
-            ColliderBuilder::cuboid(bl / 2.0, bh / 2.0, bw / 2.0)
-                .density(0.0)
-                .friction(0.0)
-                .collision_groups(robot_groups),
-        );
-
-        let range = p.joint_range_deg.to_radians();
-        let (ml, l, w) = (p.leg_mass_kg(), p.leg_length_m, p.leg_width_m);
-        let leg_principal = Vector::new(
-            ml * (w * w + l * l) / 12.0,
-            ml * (w * w + l * l) / 12.0,
-            ml * w * w / 6.0,
-        );
-        let mut legs = Vec::with_capacity(p.legs);
-        for i in 0..p.legs {
-            let (k, side) = (i / 2, if i % 2 == 0 { 1.0 } else { -1.0 });
-            let x = bl / 2.0 - bl * (k as f64 + 0.5) / p.pairs() as f64;
-            let anchor = Vector::new(x, 0.0, side * (bw / 2.0 + p.hip_size_m / 2.0));
-            let pivot = centre + anchor;
-            // Leg direction: outward and down.
-            let d = Vector::new(0.0, -alpha.sin(), side * alpha.cos());
-            let leg_frame = Rotation::from_rotation_arc(Vector::Z, d);
-            let leg_com = d * (l / 2.0);
-            let (lift_axis, swing_axis) = (Vector::X * -side, Vector::Y * side);
-            // The link's origin is the foot centre, so the foot collider (density 0) sits at
-            // the origin and contributes exactly zero mass properties: rapier then keeps ours
-            // as given. Adding a zero-mass collider off the origin sends them through an
-            // eigen-decomposition that, for this rod (two equal principal moments), put the
-            // small moment on the wrong axis (measured: 1.2e-14 instead of 2e-13 kg·m² about
-            // the lift axis, a 30 % faster lift).
-            let (link, foot) = world.insert(
-                RigidBodyBuilder::dynamic()
-                    .pose(place(pivot + d * l))
-                    .can_sleep(false)
-                    .additional_mass_properties(MassProperties::with_principal_inertia_frame(
-                        leg_com - d * l,
-                        ml,
-                        leg_principal,
-                        leg_frame,
-                    )),
-                ColliderBuilder::ball(p.foot_radius_m)
-                    .density(0.0)
-                    .friction(0.0)
-                    .collision_groups(robot_groups),
-            );
-            // Indexed by joint slot: the axis each slot's motor turns about.
-            let mut axes = [lift_axis; JOINTS_PER_LEG];
-            axes[SWING] = swing_axis;
-            let inertia = |axis| inertia_about(axis, leg_com, ml, leg_principal, leg_frame);
-            let couplings = [
-                JointCoupling::from_preset(preset, inertia(axes[0]))?,
-                JointCoupling::from_preset(preset, inertia(axes[1]))?,
-            ];
-            let joint = universal_joint(
-                [anchor, -d * l],
-                joint_frame(lift_axis, swing_axis),
-                &couplings,
-                world_h(&p),
-                range,
-            );
-            let joint = world.impulse_joints.insert(body, link, joint, true);
-            legs.push(Leg {
-                joint,
-                couplings,
-                inputs: [LaggedInput::new(), LaggedInput::new()],
-                foot,
-            });
-        }
-        Ok(RobotBody {
-            params: p,
-            u_max_v: preset.u_max_v,
-            world,
-            body,
-            ground,
-            legs,
-            time_ns: 0,
-            steps: 0,
-        })
-    }
-
     pub fn params(&self) -> &RobotParams {
         &self.params
     }
@@ -307,15 +169,7 @@ impl RobotBody {
 
     /// Replaces the payload (kg), a point mass at the body's centre.
     pub fn set_payload_kg(&mut self, payload_kg: f64) {
-        let p = &self.params;
-        let mb = carried_mass_kg(p);
-        let (bl, bw, bh) = (p.body_length_m, p.body_width_m, p.body_height_m);
-        let inertia = Vector::new(
-            mb * (bh * bh + bw * bw) / 12.0,
-            mb * (bl * bl + bw * bw) / 12.0,
-            mb * (bl * bl + bh * bh) / 12.0,
-        );
-        let props = MassProperties::new(Vector::ZERO, mb + payload_kg, inertia);
+        let props = build::body_mass(&self.params, payload_kg);
         self.world.bodies[self.body].set_additional_mass_properties(props, true);
     }
 
@@ -407,61 +261,6 @@ fn set_motor(world: &mut PhysicsWorld, h: ImpulseJointHandle, joint: usize, m: M
     let j = j.expect("joint handles are never removed");
     j.data
         .set_motor(motor_axis(joint), m.target_rad, 0.0, m.stiffness, m.damping);
-}
-
-/// The joint frame's rotation (in the body's and, at rest, the link's frame): x along the
-/// lift axis, y along the swing axis (they are orthogonal).
-fn joint_frame(lift_axis: Vector, swing_axis: Vector) -> Rotation {
-    let m =
-        rapier3d_f64::math::Matrix::from_cols(lift_axis, swing_axis, lift_axis.cross(swing_axis));
-    Rotation::from_mat3(&m)
-}
-
-/// Translations and the twist locked; lift and swing free, each a ForceBased motor at rest
-/// with end stops at ±`range`. `anchors` = [on the body, on the link].
-fn universal_joint(
-    anchors: [Vector; 2],
-    frame: Rotation,
-    couplings: &[JointCoupling; JOINTS_PER_LEG],
-    h: f64,
-    range: f64,
-) -> GenericJoint {
-    let mut b = GenericJointBuilder::new(JointAxesMask::LIN_AXES | JointAxesMask::ANG_Z)
-        .local_frame1(Pose::from_parts(anchors[0], frame))
-        .local_frame2(Pose::from_parts(anchors[1], frame))
-        .contacts_enabled(false);
-    for (j, c) in couplings.iter().enumerate() {
-        let m = c.motor(h, 0.0);
-        b = b
-            .motor_model(motor_axis(j), MotorModel::ForceBased)
-            .motor_position(motor_axis(j), m.target_rad, m.stiffness, m.damping)
-            .limits(motor_axis(j), [-range, range]);
-    }
-    b.build()
-}
-
-/// The body box and the hip blocks rigid with it (kg); the box's inertia is computed with
-/// this mass (the hips sit at its sides, a few % of it).
-fn carried_mass_kg(p: &RobotParams) -> f64 {
-    p.body_mass_kg() + p.legs as f64 * p.hip_mass_kg()
-}
-
-/// How far to raise the spawn pose so no foot starts inside the ground: the highest ground
-/// under any foot's rest position (0 on plain ground).
-fn spawn_lift(p: &RobotParams, ground: &Ground) -> f64 {
-    let alpha = p.leg_down_deg.to_radians();
-    let reach = p.body_width_m / 2.0 + p.hip_size_m / 2.0 + p.leg_length_m * alpha.cos();
-    let r = p.foot_radius_m;
-    let mut lift: f64 = 0.0;
-    for k in 0..p.pairs() {
-        let x = p.body_length_m / 2.0 - p.body_length_m * (k as f64 + 0.5) / p.pairs() as f64;
-        for z in [reach, -reach] {
-            for (dx, dz) in [(0.0, 0.0), (r, 0.0), (-r, 0.0), (0.0, r), (0.0, -r)] {
-                lift = lift.max(ground.height_at(x + dx, z + dz));
-            }
-        }
-    }
-    lift
 }
 
 /// The nominal substep (s).

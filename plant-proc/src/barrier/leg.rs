@@ -1,0 +1,157 @@
+//! What a rendezvous does to one leg: its observation (the samples it measures and their
+//! noise) and the application of its answer (the joints' programs, the next iteration's
+//! clock), each entering the trajectory hash in a fixed order.
+
+use ipc_types::hash::TrajectoryHasher;
+use ipc_types::{Command, Header, MAX_JOINTS_PER_LEG, Observation, ObservationKind};
+
+use super::{Lockstep, LockstepError};
+use crate::bank::PlantBody;
+use crate::drive::DriveEvent;
+
+impl<B: PlantBody + ?Sized> Lockstep<B> {
+    /// The observation of `leg` at `t`, of `kind`: closes its iteration (iteration start,
+    /// shutdown) or measures it (sample).
+    pub(super) fn observe(&mut self, leg: usize, kind: ObservationKind, t: u64) -> Observation {
+        let jpl = self.body.joints_per_leg();
+        let c = self.clocks[leg];
+        let mut y = [f64::NAN; MAX_JOINTS_PER_LEG];
+        let (mut iteration, mut offset, mut index) = (c.iteration, t - c.iter_start_ns, 0);
+        match kind {
+            ObservationKind::IterationStart | ObservationKind::Shutdown => {
+                if c.iteration > 0 {
+                    self.truth.iteration_end(leg, c.iteration, t);
+                }
+                if kind == ObservationKind::IterationStart {
+                    iteration += 1;
+                    offset = 0;
+                    if self.timeline.reset_each_iteration {
+                        self.body.reset_leg(leg);
+                    }
+                }
+            }
+            ObservationKind::Tick => {
+                index = c.next_sample;
+                self.clocks[leg].next_sample += 1;
+            }
+            ObservationKind::Sample => {
+                index = c.next_sample;
+                let period_ns = c.sample_period_ns();
+                let scale = self.noise_scale.factor(period_ns as f64 * 1e-9);
+                for (j, yj) in y.iter_mut().enumerate().take(jpl) {
+                    let truth = self.body.output(leg, j);
+                    let measured = truth + scale * self.noise[leg * jpl + j].sample();
+                    *yj = measured;
+                    self.truth.sample(leg, j, t, period_ns, truth, measured);
+                }
+                self.clocks[leg].next_sample += 1;
+            }
+        }
+        let obs = Observation {
+            header: Header::at(t),
+            leg: leg as u32,
+            kind: kind as u32,
+            iteration,
+            offset_ns: offset,
+            sample_index: index,
+            n_joints: jpl as u32,
+            y,
+        };
+        let h = &mut self.hasher;
+        h.u64(t);
+        h.u32(leg as u32);
+        h.u32(kind as u32);
+        h.u64(iteration);
+        h.u32(index);
+        h.f64s(&y[..jpl]);
+        obs
+    }
+
+    /// Applies `leg`'s answer `cmd` to the rendezvous `t` of `kind`.
+    pub(super) fn apply(
+        &mut self,
+        leg: usize,
+        kind: ObservationKind,
+        t: u64,
+        cmd: &Command,
+    ) -> Result<(), LockstepError> {
+        let jpl = self.body.joints_per_leg();
+        let h = &mut self.hasher;
+        for (j, p) in cmd.joints.iter().enumerate().take(jpl) {
+            h.u32(p.action);
+            h.u32(p.initial_on);
+            h.f64s(p.toggles());
+            h.f64(p.volts);
+            let event = self.drives[leg * jpl + j].apply(t, p).map_err(|detail| {
+                LockstepError::Protocol {
+                    leg,
+                    detail: format!("joint {j}: {detail}"),
+                }
+            })?;
+            if let Some(e) = event {
+                hash_drive_event(h, leg * jpl + j, &e);
+                self.truth.drive(leg, j, e);
+            }
+        }
+        match kind {
+            ObservationKind::IterationStart => {
+                let h = &mut self.hasher;
+                h.u64(cmd.sample_first_ns);
+                h.u64(cmd.sample_period_ns);
+                h.u32(cmd.sample_count);
+                h.u32(cmd.sample_measure);
+                self.clocks[leg] = self.clocks[leg]
+                    .started(t, cmd, self.timeline.period_ns)
+                    .map_err(|detail| LockstepError::Protocol { leg, detail })?;
+            }
+            ObservationKind::Shutdown => self.clocks[leg].done = true,
+            ObservationKind::Sample | ObservationKind::Tick => {}
+        }
+        Ok(())
+    }
+}
+
+/// Every input edge and analog update the plant applied enters the trajectory hash.
+pub(super) fn hash_drive_event(h: &mut TrajectoryHasher, joint_index: usize, e: &DriveEvent) {
+    h.u32(joint_index as u32);
+    match *e {
+        DriveEvent::Edge { time_s, on } => {
+            h.u32(1);
+            h.f64(time_s);
+            h.u32(u32::from(on));
+        }
+        DriveEvent::Analog { time_s, volts } => {
+            h.u32(2);
+            h.f64(time_s);
+            h.f64(volts);
+        }
+    }
+}
+
+pub(super) fn check_answer(
+    leg: usize,
+    t: u64,
+    seq: u64,
+    cmd: &Command,
+) -> Result<(), LockstepError> {
+    let bad = |detail: String| Err(LockstepError::Protocol { leg, detail });
+    if cmd.leg as usize != leg {
+        return bad(format!(
+            "answer names leg {} on leg {leg}'s stream",
+            cmd.leg
+        ));
+    }
+    if cmd.header.t_ns != t {
+        return bad(format!(
+            "answer is for t = {} ns but the rendezvous is at t = {t} ns",
+            cmd.header.t_ns
+        ));
+    }
+    if cmd.answers_seq != seq {
+        return bad(format!(
+            "answer is for observation {} but observation {seq} is pending",
+            cmd.answers_seq
+        ));
+    }
+    Ok(())
+}
