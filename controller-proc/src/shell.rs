@@ -176,18 +176,8 @@ pub fn run(
                 ring(plant_bell.as_mut(), "plant wake")?;
             }
         }
-        if progressed {
-            patience.progressed();
-            continue;
-        }
-        if let Some(waited) = patience.expired() {
-            return Err(TransportError::Timeout {
-                what: "the plant's next observation".into(),
-                waited,
-            }
-            .into());
-        }
-        patience.idle(doorbell.as_mut(), "controller wake")?;
+        let what = "the plant's next observation";
+        patience.after_pass(progressed, doorbell.as_mut(), what, "controller wake")?;
     }
     let mut fin = status_msg(0, 0, &IterationReport::default(), 0);
     fin.is_final = 1;

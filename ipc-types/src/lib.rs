@@ -3,6 +3,16 @@
 //! transport adapters that carry the messages over iceoryx2 shared memory (multi-process) or
 //! crossbeam channels (`--in-process`), behind one small interface so the same lockstep logic
 //! runs over both.
+//!
+//! - [`messages`]: the `#[repr(C)]` messages (observation, command, power batch, status, end
+//!   of run, injection) and their header.
+//! - [`capacity`]: the fixed capacities of the messages and the check that names them.
+//! - [`services`]: the service names of one run.
+//! - [`hash`]: the trajectory hash.
+//! - [`run`]: what every process of a run is started with ([`run::RunParams`]) and the shared
+//!   start of the role binaries ([`run::role_main`], [`run::load_host`]).
+//! - [`transport`]: streams, bells and doorbells, and wait loops; `transport::iox` (iceoryx2)
+//!   and `transport::channel` (crossbeam) implement them.
 
 pub mod capacity;
 pub mod hash;

@@ -106,18 +106,8 @@ pub fn run(
             ring(ports.done.as_mut(), "monitor done")?;
             return Ok(outcome);
         }
-        if progressed {
-            patience.progressed();
-            continue;
-        }
-        if let Some(waited) = patience.expired() {
-            return Err(TransportError::Timeout {
-                what: "the plant's power stream or end of run".into(),
-                waited,
-            }
-            .into());
-        }
-        patience.idle(ports.doorbell.as_mut(), "monitor wake")?;
+        let what = "the plant's power stream or end of run";
+        patience.after_pass(progressed, ports.doorbell.as_mut(), what, "monitor wake")?;
     }
 }
 

@@ -108,34 +108,33 @@ impl PowerTruth {
         });
     }
 
+    /// Records an edge or analog update the drive of (`leg`, `joint`) made, and queues it for
+    /// the monitor.
     pub fn drive(&mut self, leg: usize, joint: usize, e: DriveEvent) {
         let (l, j) = (leg as u32, joint as u32);
-        match e {
+        let (kind, time_s, value) = match e {
             DriveEvent::Edge { time_s, on } => {
-                self.truth.edges.push(EdgeRecord {
+                let r = EdgeRecord {
                     time_s,
                     leg: l,
                     joint: j,
                     on,
-                });
-                self.push(
-                    PowerEventKind::Edge,
-                    leg,
-                    joint,
-                    time_s,
-                    f64::from(u8::from(on)),
-                );
+                };
+                self.truth.edges.push(r);
+                (PowerEventKind::Edge, time_s, f64::from(u8::from(on)))
             }
             DriveEvent::Analog { time_s, volts } => {
-                self.truth.analog.push(AnalogRecord {
+                let r = AnalogRecord {
                     time_s,
                     leg: l,
                     joint: j,
                     volts,
-                });
-                self.push(PowerEventKind::Analog, leg, joint, time_s, volts);
+                };
+                self.truth.analog.push(r);
+                (PowerEventKind::Analog, time_s, volts)
             }
-        }
+        };
+        self.push(kind, leg, joint, time_s, value);
     }
 
     pub fn sample(

@@ -6,21 +6,17 @@
 //! threads of their own), and the body is a physics-free one, so what is measured is the
 //! barrier, the drives, the truth and the channel transport.
 
+mod common;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::thread;
 use std::time::Duration;
 
-use ipc_types::transport::channel::{self, ChannelBell};
-use ipc_types::transport::{Bell, Doorbell, InStream, OutStream, WaitMode, recv_wait};
-use ipc_types::{Command, JointProgram, Observation, ObservationKind, PowerBatch};
+use ipc_types::transport::WaitMode;
 use models::noise::{NoiseSpec, SensorNoise};
 use plant_proc::bank::PlantBody;
 use plant_proc::barrier::Lockstep;
 use plant_proc::drive::{DriveEvent, JointDrive};
-use plant_proc::ports::PlantPorts;
 use plant_proc::timeline::Timeline;
 
 struct Counting;
@@ -99,20 +95,9 @@ impl PlantBody for Follower {
 
 const LEGS: usize = 2;
 
-/// Every iteration: four switches and one measured sample at 2 ms, on both legs.
-fn answer(o: &Observation) -> Command {
-    let mut c = Command::keep(o.leg, 1, o.header.t_ns, o.header.seq);
-    if o.kind == ObservationKind::IterationStart as u32 {
-        c.joints[0] = JointProgram::on_off(false, &[0.5e-3, 0.89e-3, 1.27e-3, 2e-3]).unwrap();
-        c.sample_first_ns = 2_000_000;
-        c.sample_count = 1;
-        c.sample_measure = 1;
-    }
-    c
-}
-
-/// Runs `iterations` iterations; returns (rendezvous, allocations on the plant's thread
-/// during `Lockstep::run`).
+/// Runs `iterations` iterations of [`common::saa_like`] (four switches and one measured
+/// sample at 2 ms, on both legs) with a truth probe at 3 ms; returns (rendezvous,
+/// allocations on the plant's thread during `Lockstep::run`).
 fn allocations(iterations: u64) -> (u64, u64) {
     let timeline = Timeline {
         iterations,
@@ -131,77 +116,14 @@ fn allocations(iterations: u64) -> (u64, u64) {
     });
     let timeout = Duration::from_secs(10);
     let ls = Lockstep::new(body, noise, timeline, WaitMode::Blocking, timeout);
-    let (pbell, pdoor) = channel::doorbell();
-    let (cbell, mut cdoor) = channel::doorbell();
-    let (mbell, _mdoor) = channel::doorbell();
-    let (ptx, prx) = channel::pair::<PowerBatch>(512);
-    let (etx, _erx) = channel::pair(4);
-    let (mut obs_tx, mut cmd_rx, mut legs) = (Vec::new(), Vec::new(), Vec::new());
-    for l in 0..LEGS {
-        let (otx, orx) = channel::pair::<Observation>(16);
-        let (ctx, crx) = channel::pair::<Command>(16);
-        obs_tx.push(OutStream::new(format!("leg/{l}/obs"), Box::new(otx)));
-        cmd_rx.push(InStream::new(format!("leg/{l}/cmd"), Box::new(crx)));
-        legs.push((orx, ctx));
-    }
-    // Streams are not Send (iceoryx2 ports are not): the thread wraps its channel ends.
-    let controller = thread::spawn(move || {
-        let mut legs: Vec<_> = legs
-            .into_iter()
-            .map(|(o, c)| {
-                (
-                    InStream::new("obs", Box::new(o)),
-                    OutStream::new("cmd", Box::new(c)),
-                )
-            })
-            .collect();
-        let mut pb: Box<dyn Bell> = Box::new(pbell);
-        let mut open = LEGS;
-        while open > 0 {
-            for (obs, cmd) in &mut legs {
-                let door = &mut cdoor as &mut dyn Doorbell;
-                let Ok(o) = recv_wait(obs, door, WaitMode::Blocking, Duration::from_secs(10))
-                else {
-                    return;
-                };
-                cmd.send(answer(&o)).unwrap();
-                pb.ring().unwrap();
-                if o.kind == ObservationKind::Shutdown as u32 {
-                    open -= 1;
-                }
-            }
-        }
-    });
-    let stop = Arc::new(AtomicBool::new(false));
-    let draining = stop.clone();
-    let drain = thread::spawn(move || {
-        let mut power = InStream::new("power", Box::new(prx));
-        while !draining.load(Ordering::Relaxed) {
-            while power.try_recv().unwrap().is_some() {}
-            thread::yield_now();
-        }
-    });
-    let bell = |b: &ChannelBell| -> Box<dyn Bell> { Box::new(b.clone()) };
-    let mut ports = PlantPorts {
-        observations: obs_tx,
-        commands: cmd_rx,
-        controller_bells: vec![bell(&cbell)],
-        leg_host: vec![0; LEGS],
-        doorbell: Box::new(pdoor),
-        power: OutStream::new("power", Box::new(ptx)),
-        end: OutStream::new("end", Box::new(etx)),
-        monitor_bell: bell(&mbell),
-        inject: None,
-    };
+    let mut rig = common::rig(LEGS, common::saa_like);
     ALLOCATIONS.with(|n| n.set(0));
     COUNTING.with(|on| on.set(true));
-    let report = ls.run(&mut ports);
+    let report = ls.run(&mut rig.ports);
     COUNTING.with(|on| on.set(false));
     let counted = ALLOCATIONS.with(Cell::get);
+    rig.close();
     let report = report.unwrap();
-    controller.join().unwrap();
-    stop.store(true, Ordering::Relaxed);
-    drain.join().unwrap();
     assert_eq!(report.truth.samples.len() as u64, LEGS as u64 * iterations);
     (report.rendezvous, counted)
 }

@@ -1,22 +1,19 @@
 //! The barrier's contract, exercised over the in-process transport with a scripted
 //! controller thread.
 
-use std::thread;
+mod common;
+
 use std::time::Duration;
 
-use ipc_types::transport::channel::{self, ChannelBell};
-use ipc_types::transport::{Doorbell, InStream, OutStream, WaitMode, recv_wait};
-use ipc_types::{Command, JointProgram, Observation, ObservationKind};
+use common::{Script, saa_like};
+use ipc_types::transport::WaitMode;
+use ipc_types::{Command, Observation};
 use models::joint::{TruePlant, preset};
 use models::noise::{NoiseScale, NoiseSpec, SensorNoise};
 use plant_proc::bank::JointBank;
 use plant_proc::barrier::{Lockstep, LockstepError};
-use plant_proc::ports::PlantPorts;
 use plant_proc::report::PlantReport;
 use plant_proc::timeline::Timeline;
-
-/// What the scripted controller answers at each observation.
-type Script = fn(&Observation) -> Command;
 
 fn run(
     iterations: u64,
@@ -42,63 +39,10 @@ fn run(
         Duration::from_secs(5),
     )
     .with_noise_scale(scale);
-    let (otx, orx) = channel::pair::<Observation>(16);
-    let (ctx, crx) = channel::pair::<Command>(16);
-    let (pbell, pdoor) = channel::doorbell();
-    let (cbell, mut cdoor) = channel::doorbell();
-    let (mbell, _mdoor) = channel::doorbell();
-    let (ptx, prx) = channel::pair(1 << 16);
-    let (etx, _erx) = channel::pair(4);
-    let ctl = thread::spawn(move || {
-        let mut obs = InStream::new("obs", Box::new(orx));
-        let mut cmd = OutStream::new("cmd", Box::new(ctx));
-        let mut pb: Box<dyn ipc_types::transport::Bell> = Box::new(pbell);
-        loop {
-            let Ok(o) = recv_wait(
-                &mut obs,
-                &mut cdoor as &mut dyn Doorbell,
-                WaitMode::Blocking,
-                Duration::from_secs(5),
-            ) else {
-                return;
-            };
-            if cmd.send(script(&o)).is_err() {
-                return;
-            }
-            let _ = pb.ring();
-            if o.kind == ObservationKind::Shutdown as u32 {
-                return;
-            }
-        }
-    });
-    let bell = |b: &ChannelBell| -> Box<dyn ipc_types::transport::Bell> { Box::new(b.clone()) };
-    let mut ports = PlantPorts {
-        observations: vec![OutStream::new("obs", Box::new(otx))],
-        commands: vec![InStream::new("cmd", Box::new(crx))],
-        controller_bells: vec![bell(&cbell)],
-        leg_host: vec![0],
-        doorbell: Box::new(pdoor),
-        power: OutStream::new("power", Box::new(ptx)),
-        end: OutStream::new("end", Box::new(etx)),
-        monitor_bell: bell(&mbell),
-        inject: None,
-    };
-    let r = ls.run(&mut ports);
-    drop(ports);
-    drop(prx);
-    let _ = ctl.join();
+    let mut rig = common::rig(1, script);
+    let r = ls.run(&mut rig.ports);
+    rig.close();
     r
-}
-
-/// On-off at the SAA optimum of §3.4.3, one sample at 2 ms.
-fn saa_like(o: &Observation) -> Command {
-    let mut c = Command::keep(o.leg, 1, o.header.t_ns, o.header.seq);
-    if o.kind == ObservationKind::IterationStart as u32 {
-        c.joints[0] = JointProgram::on_off(false, &[0.5e-3, 0.89e-3, 1.27e-3, 2e-3]).unwrap();
-        c.sample_first_ns = 2_000_000;
-        c.sample_count = 1;
-    }
-    c
 }
 
 #[test]

@@ -3,6 +3,10 @@
 //! logic only sees [`OutStream`], [`InStream`], [`Bell`] and [`Doorbell`], so the multi-process
 //! run and the `--in-process` run execute the same code.
 //!
+//! Wait loops poll their streams and, between passes, spin or sleep ([`WaitMode`]) with a
+//! liveness timeout ([`Patience`]); [`recv_wait`], [`await_ring`] and [`ring`] are the common
+//! cases.
+//!
 //! Streams are lossless and ordered: a full buffer makes the sender wait, never overwrite;
 //! every message carries a sequence number that the receiving [`InStream`] checks, so a gap,
 //! a duplicate or a peer of another protocol version is a hard error naming the stream.
@@ -260,6 +264,29 @@ impl Patience {
     pub fn expired(&self) -> Option<Duration> {
         let waited = self.since.elapsed();
         (waited > self.timeout).then_some(waited)
+    }
+
+    /// The end of one pass of a wait loop that drains several streams: after `progressed` the
+    /// silence starts again; else one idle step on `bell` (named `wake` in errors), or, once
+    /// silent past the timeout, [`TransportError::Timeout`] naming `what` it waited for.
+    pub fn after_pass(
+        &mut self,
+        progressed: bool,
+        bell: &mut dyn Doorbell,
+        what: &str,
+        wake: &str,
+    ) -> Result<(), TransportError> {
+        if progressed {
+            self.progressed();
+            return Ok(());
+        }
+        if let Some(waited) = self.expired() {
+            return Err(TransportError::Timeout {
+                what: what.to_owned(),
+                waited,
+            });
+        }
+        self.idle(bell, wake)
     }
 
     /// One idle step: a spin hint, or a sleep on `bell` (named `wake` in errors) for at most
