@@ -13,8 +13,9 @@
 //!   instant (see [`crate::drive`]).
 //! * At a rendezvous `t` the plant first integrates every joint up to `t` (taking any truth
 //!   probe on the way), applies the disturbances due (scheduled, then injected:
-//!   [`crate::inject`]), then publishes, in leg order, one [`Observation`] for each leg due at
-//!   `t`, and **does not advance until every such leg has answered for exactly that instant**:
+//!   [`crate::inject`]), then publishes, in leg order, one
+//!   [`Observation`](ipc_types::Observation) for each leg due at `t`, and **does not advance
+//!   until every such leg has answered for exactly that instant**:
 //!   the [`Command`]'s `t_ns` must equal `t` and its `answers_seq` the observation's sequence
 //!   number, or the run fails naming the leg.
 //! * Answers are applied in leg order, whatever order they arrived in. Together with seeded
@@ -32,9 +33,11 @@
 //! answers received live in scratch buffers the [`Lockstep`] owns, sized at construction
 //! (`tests/allocations.rs` counts). What does allocate, outside this claim: the truth records
 //! ([`crate::truth`]: every edge, sample, probe and body pose is kept for the run's CSVs) grow
-//! their `Vec`s, amortised (a doubling now and then, O(log n) allocations over a run); the
-//! body's physics may allocate per step ([`JointBank`](crate::bank::JointBank) integrates with
-//! nalgebra's heap-backed `DVector`s); a runtime injection reconnects now and then.
+//! their `Vec`s, amortised (a doubling now and then, O(log n) allocations over a run, a
+//! separate issue); the body's physics may allocate per step: [`JointBank`](crate::bank::JointBank)
+//! integrates with the joint models' heap-backed nalgebra vectors (measured: about one
+//! allocation per joint and rendezvous for `mems-leg`), which the allocation test therefore
+//! replaces by a physics-free body; a runtime injection reconnects now and then.
 
 mod leg;
 
