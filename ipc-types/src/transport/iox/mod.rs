@@ -8,13 +8,17 @@
 //! earlier would be lost).
 //!
 //! The adapters are generic over the iceoryx2 service type: `ipc::Service` between processes,
-//! `local::Service` for tests of the same code in one process.
+//! `local::Service` for tests of the same code in one process. A process's wake-up point,
+//! [`IoxDoorbell`] (a listener on a WaitSet), is in `doorbell.rs`: the transports' only
+//! `unsafe`.
+
+mod doorbell;
+
+pub use doorbell::IoxDoorbell;
 
 use std::fmt::Debug;
-use std::mem::ManuallyDrop;
 use std::time::{Duration, Instant};
 
-use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -91,6 +95,9 @@ pub fn open_stream<S: Service, M: Debug + ZeroCopySend + 'static>(
         .open_or_create()
         .map_err(|e| io(name, e))
 }
+
+/// A lossless publish-subscribe service of messages `M` (what [`open_stream`] returns).
+pub type StreamFactory<S, M> = PubSubFactory<S, M, ()>;
 
 pub struct IoxSender<S: Service, M: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<S, M, ()>,
@@ -241,83 +248,6 @@ impl<S: Service> Bell for IoxBell<S> {
     }
 }
 
-/// A process's wake-up point: its event listener attached to a WaitSet for the life of the
-/// doorbell.
-///
-/// The WaitSet's guard borrows both the WaitSet and the listener, so the three must live
-/// together: they are boxed (their addresses never move) and torn down in order in `Drop`.
-/// A WaitSet built per wait instead costs a reactor set-up on every rendezvous (measured:
-/// blocking round trip 40 µs instead of 24 µs).
-pub struct IoxDoorbell {
-    guard: ManuallyDrop<WaitSetGuard<'static, 'static, ipc::Service>>,
-    waitset: *mut WaitSet<ipc::Service>,
-    listener: *mut Listener<ipc::Service>,
-}
-
-impl IoxDoorbell {
-    pub fn new(factory: &EventFactory<ipc::Service>, name: &str) -> Result<Self, TransportError> {
-        let listener = factory
-            .listener_builder()
-            .create()
-            .map_err(|e| io(name, e))?;
-        let waitset = WaitSetBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| io(name, e))?;
-        let listener = Box::into_raw(Box::new(listener));
-        let waitset = Box::into_raw(Box::new(waitset));
-        // SAFETY: both boxes stay allocated, unmoved, until `drop`, which drops the guard
-        // first; nothing else borrows them.
-        let attached = unsafe { (*waitset).attach_notification(&*listener) };
-        match attached {
-            Ok(guard) => Ok(IoxDoorbell {
-                guard: ManuallyDrop::new(guard),
-                waitset,
-                listener,
-            }),
-            Err(e) => {
-                // SAFETY: no guard exists; the boxes are reclaimed exactly once.
-                unsafe {
-                    drop(Box::from_raw(waitset));
-                    drop(Box::from_raw(listener));
-                }
-                Err(io(name, e))
-            }
-        }
-    }
-}
-
-impl Drop for IoxDoorbell {
-    fn drop(&mut self) {
-        // SAFETY: the guard (which borrows both boxes) goes first, then the boxes, once.
-        unsafe {
-            ManuallyDrop::drop(&mut self.guard);
-            drop(Box::from_raw(self.waitset));
-            drop(Box::from_raw(self.listener));
-        }
-    }
-}
-
-impl Doorbell for IoxDoorbell {
-    fn wait(&mut self, timeout: Duration) -> Result<bool, String> {
-        // SAFETY: the boxes live as long as `self` (see `new` and `drop`).
-        let (waitset, listener) = unsafe { (&*self.waitset, &*self.listener) };
-        // Sleeps in the kernel until a notifier rings. The listener is drained inside the
-        // callback, or the WaitSet would report the same ring again at once.
-        let mut rung = false;
-        waitset
-            .wait_and_process_once_with_timeout(
-                |_| {
-                    rung |= listener.try_wait(|_| {}).is_ok_and(|n| n > 0);
-                    CallbackProgression::Continue
-                },
-                timeout,
-            )
-            .map_err(|e| format!("wait failed: {e:?}"))?;
-        Ok(rung)
-    }
-}
-
 /// An open stream whose service must outlive its port.
 pub struct Opened<S: Service, M: Debug + ZeroCopySend + 'static, T> {
     pub factory: PubSubFactory<S, M, ()>,
@@ -330,11 +260,9 @@ pub fn out_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySe
     name: &str,
     shape: StreamShape,
 ) -> Result<Opened<S, M, super::OutStream<M>>, TransportError> {
-    let factory = open_stream::<S, M>(node, name, shape)?;
-    let raw = IoxSender::new(&factory, name)?;
-    Ok(Opened {
-        factory,
-        stream: super::OutStream::new(name, Box::new(raw)),
+    opened(node, name, shape, |f| {
+        let raw = IoxSender::new(f, name)?;
+        Ok(super::OutStream::new(name, Box::new(raw)))
     })
 }
 
@@ -344,12 +272,22 @@ pub fn in_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySen
     name: &str,
     shape: StreamShape,
 ) -> Result<Opened<S, M, super::InStream<M>>, TransportError> {
-    let factory = open_stream::<S, M>(node, name, shape)?;
-    let raw = IoxReceiver::new(&factory, name)?;
-    Ok(Opened {
-        factory,
-        stream: super::InStream::new(name, Box::new(raw)),
+    opened(node, name, shape, |f| {
+        let raw = IoxReceiver::new(f, name)?;
+        Ok(super::InStream::new(name, Box::new(raw)))
     })
+}
+
+/// Opens `name` and the port `port` makes on it.
+fn opened<S: Service, M: Debug + ZeroCopySend + 'static, T>(
+    node: &Node<S>,
+    name: &str,
+    shape: StreamShape,
+    port: impl FnOnce(&PubSubFactory<S, M, ()>) -> Result<T, TransportError>,
+) -> Result<Opened<S, M, T>, TransportError> {
+    let factory = open_stream::<S, M>(node, name, shape)?;
+    let stream = port(&factory)?;
+    Ok(Opened { factory, stream })
 }
 
 /// A bell ringing the event service `name`.

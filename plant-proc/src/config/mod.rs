@@ -1,70 +1,35 @@
-//! The `[plant]` section of a scenario, and what the plant process is handed at start.
+//! The `[plant]` section of a scenario ([`PlantConfig`]) and its validation, in one place;
+//! which joint model each leg runs against (presets, custom models, the plant family's
+//! members) is [`joint`]'s.
 
 use serde::{Deserialize, Serialize};
 
-use models::joint::{self, Deviations, JointPreset, LinearModel, UncertaintySpec};
+pub mod joint;
 
-/// Which plant family member each joint runs against.
+pub use joint::{CustomModel, ExplicitDeviations, Parametric, UncertaintyKind};
+
+use crate::fields::{FieldError, check_range, field_error};
+use models::joint as joint_model;
+
+/// `plant.model`: what the plant simulates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
-pub enum UncertaintyKind {
-    /// The nominal model (3.1).
+pub enum PlantModel {
+    /// Independent piezo joints, one per leg.
     #[default]
-    None,
-    /// A seeded draw from the bounded family (3.2)–(3.4), independent per joint.
-    Draw,
-    /// Corner `(corner + leg) mod 8` of ±stiffness × ±gain × ±damping.
-    Corners,
-    /// The deviations in `[plant.deviations]`.
-    Explicit,
-    /// Corner `(corner + leg) mod 8` of ±`parametric.stiffness` × ±`parametric.gain` ×
-    /// ±`parametric.damping` applied to the nominal (linear) model's a1, b and a2 — defaults
-    /// ±5 %, ±5 %, ±20 %, the robustness corners of §3.3.4. A constant gain change is outside
-    /// the bounded family (3.4) (it needs f_u(0) ≠ 0), so these are stress cases, not members.
-    ParametricCorners,
-}
-
-/// `[plant.parametric]`: relative sizes of the parametric corners.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Parametric {
-    pub stiffness: f64,
-    pub gain: f64,
-    pub damping: f64,
-}
-
-impl Default for Parametric {
-    fn default() -> Self {
-        Parametric {
-            stiffness: 0.05,
-            gain: 0.05,
-            damping: 0.2,
-        }
-    }
-}
-
-/// A custom nominal model, instead of a preset.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CustomModel {
-    /// State matrix A, row by row (s⁻¹ units of the states).
-    pub a: Vec<Vec<f64>>,
-    /// Input matrix B per unit of normalised input.
-    pub b: Vec<f64>,
-    /// Output row C.
-    pub c: Vec<f64>,
-    /// The 'on' voltage (V).
-    pub u_max_v: f64,
+    Joint,
+    /// A rapier3d body with `legs` legs of two piezo joints each (0 = lift, 1 = swing).
+    Robot,
 }
 
 /// `[plant]`: the physics of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantConfig {
-    /// `"joint"`: independent piezo joints, one per leg; `"robot"`: a rapier3d body with
-    /// `legs` legs of two piezo joints each (0 = lift, 1 = swing), see `[plant.robot]`.
-    #[serde(default = "default_model")]
-    pub model: String,
+    /// `"joint"` (default): independent piezo joints, one per leg; `"robot"`: a rapier3d body
+    /// with `legs` legs of two piezo joints each (0 = lift, 1 = swing), see `[plant.robot]`.
+    #[serde(default)]
+    pub model: PlantModel,
     /// `[plant.robot]`: geometry, masses, contact and terrain (model = "robot").
     #[serde(default)]
     pub robot: Option<crate::robot::RobotParams>,
@@ -111,7 +76,7 @@ pub struct PlantConfig {
     pub truth_probe_s: Option<f64>,
     /// `[[plant.disturbances]]`, in time order (robot runs).
     #[serde(default)]
-    pub disturbances: Vec<crate::disturbance::Disturbance>,
+    pub disturbances: Vec<crate::disturbance::ScheduledDisturbance>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -133,20 +98,6 @@ pub struct SensorCircuit {
     pub sensitivity_v_per_unit: f64,
 }
 
-/// `[plant.deviations]` for `uncertainty = "explicit"` (see [`Deviations`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct ExplicitDeviations {
-    pub stiffness: f64,
-    pub damping: f64,
-    pub gain: f64,
-    pub hardening: f64,
-    pub hysteresis: f64,
-}
-
-fn default_model() -> String {
-    "joint".into()
-}
 fn default_gait() -> crate::robot::GaitKind {
     crate::robot::GaitKind::Tripod
 }
@@ -160,41 +111,26 @@ fn default_period() -> f64 {
     0.2
 }
 
-/// A scenario error naming the field and what is allowed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{field}: {problem}")]
-pub struct FieldError {
-    pub field: String,
-    pub problem: String,
-}
-
-pub fn field_error(field: &str, problem: impl Into<String>) -> FieldError {
-    FieldError {
-        field: field.to_owned(),
-        problem: problem.into(),
-    }
-}
-
-/// Errors unless `v` is finite and in `[lo, hi]`.
-pub fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), FieldError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(field_error(
-            field,
-            format!("is {v}; allowed: a finite number in [{lo}, {hi}] {unit}"),
-        ))
-    }
-}
-
 impl PlantConfig {
+    /// Checks every field; the error names the first bad one and what is allowed.
     pub fn validate(&self) -> Result<(), FieldError> {
-        if self.model != "joint" && self.model != "robot" {
-            return Err(field_error(
-                "plant.model",
-                format!("is {:?}; allowed: \"joint\" or \"robot\"", self.model),
-            ));
-        }
+        // In this order, so a scenario with several errors is told about the same one first.
+        self.validate_shape()?;
+        check_range(
+            "plant.noise_sigma",
+            self.noise_sigma,
+            0.0,
+            1e3,
+            "output units",
+        )?;
+        self.validate_robot_legs()?;
+        self.validate_disturbances()?;
+        self.validate_sensing()?;
+        self.validate_uncertainty()
+    }
+
+    /// Legs, robot parameters, preset, iterations and their period.
+    fn validate_shape(&self) -> Result<(), FieldError> {
         if self.is_robot() {
             if !self.legs.is_multiple_of(2) || self.legs < 2 || self.legs > 24 {
                 return Err(field_error(
@@ -222,14 +158,11 @@ impl PlantConfig {
                 format!("is {}; allowed: 1..=1000000", self.iterations),
             ));
         }
-        check_range("plant.step_period_s", self.step_period_s, 1e-6, 3600.0, "s")?;
-        check_range(
-            "plant.noise_sigma",
-            self.noise_sigma,
-            0.0,
-            1e3,
-            "output units",
-        )?;
+        check_range("plant.step_period_s", self.step_period_s, 1e-6, 3600.0, "s")
+    }
+
+    /// `plant.robot.legs` must not contradict `plant.legs`.
+    fn validate_robot_legs(&self) -> Result<(), FieldError> {
         if let Some(r) = &self.robot {
             let default = crate::robot::RobotParams::default().legs;
             if r.legs != self.legs && r.legs != default {
@@ -242,6 +175,11 @@ impl PlantConfig {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// `[[plant.disturbances]]`: each valid, robot runs only, in time order.
+    fn validate_disturbances(&self) -> Result<(), FieldError> {
         for (i, d) in self.disturbances.iter().enumerate() {
             d.validate(i, self.legs)?;
             if !self.is_robot() {
@@ -257,6 +195,11 @@ impl PlantConfig {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The ground-truth probe and the sensing circuit.
+    fn validate_sensing(&self) -> Result<(), FieldError> {
         if let Some(p) = self.truth_probe_s {
             check_range(
                 "plant.truth_probe_s",
@@ -267,12 +210,10 @@ impl PlantConfig {
             )?;
         }
         match (self.noise_model, &self.sensor_circuit) {
-            (NoiseModel::Circuit, None) => {
-                return Err(field_error(
-                    "plant.sensor_circuit",
-                    "is missing; noise_model = \"circuit\" needs vn_op_v_per_rthz and sensitivity_v_per_unit",
-                ));
-            }
+            (NoiseModel::Circuit, None) => Err(field_error(
+                "plant.sensor_circuit",
+                "is missing; noise_model = \"circuit\" needs vn_op_v_per_rthz and sensitivity_v_per_unit",
+            )),
             (_, Some(c)) => {
                 check_range(
                     "plant.sensor_circuit.vn_op_v_per_rthz",
@@ -287,41 +228,32 @@ impl PlantConfig {
                     1e-9,
                     1e9,
                     "V per output unit",
-                )?;
+                )
             }
-            _ => {}
+            _ => Ok(()),
         }
-        if self.corner >= joint::CORNER_COUNT {
+    }
+
+    /// The plant-family member: corner, parametric sizes, explicit deviations.
+    fn validate_uncertainty(&self) -> Result<(), FieldError> {
+        if self.corner >= joint_model::CORNER_COUNT {
             return Err(field_error(
                 "plant.corner",
                 format!(
                     "is {}; allowed: 0..={}",
                     self.corner,
-                    joint::CORNER_COUNT - 1
+                    joint_model::CORNER_COUNT - 1
                 ),
             ));
         }
-        check_range(
-            "plant.parametric.stiffness",
-            self.parametric.stiffness,
-            0.0,
-            0.5,
-            "(relative)",
-        )?;
-        check_range(
-            "plant.parametric.gain",
-            self.parametric.gain,
-            0.0,
-            0.5,
-            "(relative)",
-        )?;
-        check_range(
-            "plant.parametric.damping",
-            self.parametric.damping,
-            0.0,
-            0.9,
-            "(relative)",
-        )?;
+        let q = &self.parametric;
+        for (field, v, hi) in [
+            ("plant.parametric.stiffness", q.stiffness, 0.5),
+            ("plant.parametric.gain", q.gain, 0.5),
+            ("plant.parametric.damping", q.damping, 0.9),
+        ] {
+            check_range(field, v, 0.0, hi, "(relative)")?;
+        }
         if self.uncertainty == UncertaintyKind::Explicit && self.deviations.is_none() {
             return Err(field_error(
                 "plant.deviations",
@@ -330,9 +262,9 @@ impl PlantConfig {
         }
         if let Some(d) = &self.deviations {
             let p = self.preset()?;
-            let limits =
-                joint::limits(&p).map_err(|e| field_error("plant.deviations", e.to_string()))?;
-            to_deviations(d)
+            let limits = joint_model::limits(&p)
+                .map_err(|e| field_error("plant.deviations", e.to_string()))?;
+            joint::to_deviations(d)
                 .check(&limits)
                 .map_err(|e| field_error("plant.deviations", e.to_string()))?;
         }
@@ -346,7 +278,7 @@ impl PlantConfig {
     }
 
     pub fn is_robot(&self) -> bool {
-        self.model == "robot"
+        self.model == PlantModel::Robot
     }
 
     /// Scheduled disturbances that fall after the run's end (the last leg starts up to a
@@ -361,7 +293,8 @@ impl PlantConfig {
             .map(|(i, d)| {
                 format!(
                     "plant.disturbances[{i}] ({}) at t_s = {} s is after the run's end ({end_s} s) and will not be applied",
-                    d.kind, d.t_s
+                    d.what.kind(),
+                    d.t_s
                 )
             })
             .collect()
@@ -379,109 +312,6 @@ impl PlantConfig {
             ..self.robot.clone().unwrap_or_default()
         }
     }
-
-    /// The joint preset (or the custom model wrapped as one, without bounds).
-    pub fn preset(&self) -> Result<JointPreset, FieldError> {
-        if self.preset == "custom" {
-            let c = self.custom.as_ref().ok_or_else(|| {
-                field_error(
-                    "plant.custom",
-                    "is missing; preset = \"custom\" needs [plant.custom]",
-                )
-            })?;
-            return custom_preset(c);
-        }
-        joint::preset(&self.preset).ok_or_else(|| {
-            field_error(
-                "plant.preset",
-                format!(
-                    "is {:?}; allowed: {} or \"custom\"",
-                    self.preset,
-                    joint::PRESET_NAMES
-                        .iter()
-                        .map(|n| format!("{n:?}"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            )
-        })
-    }
-
-    /// The plant-family member of `leg`.
-    pub fn spec_for(&self, leg: usize) -> UncertaintySpec {
-        match self.uncertainty {
-            UncertaintyKind::None => UncertaintySpec::None,
-            UncertaintyKind::Draw => UncertaintySpec::Draw,
-            UncertaintyKind::Corners => {
-                UncertaintySpec::Corner((self.corner + leg) % joint::CORNER_COUNT)
-            }
-            UncertaintyKind::Explicit => {
-                UncertaintySpec::Explicit(to_deviations(&self.deviations.unwrap_or_default()))
-            }
-            // Built separately (see `parametric_corner`); the spec is unused.
-            UncertaintyKind::ParametricCorners => UncertaintySpec::None,
-        }
-    }
-}
-
-impl PlantConfig {
-    /// The nominal model of `leg` scaled to its parametric corner: a1·(1 ± stiffness),
-    /// b·(1 ± gain), a2·(1 ± damping); corner bits 0, 1, 2 choose the signs (set: +).
-    pub fn parametric_corner(&self, leg: usize) -> Result<LinearModel, FieldError> {
-        let p = self.preset()?;
-        let m = &p.model;
-        if m.order() != 2 || m.a[(0, 0)] != 0.0 || m.a[(0, 1)] != 1.0 {
-            return Err(field_error(
-                "plant.uncertainty",
-                "parametric-corners needs a second-order companion-form model",
-            ));
-        }
-        let i = (self.corner + leg) % joint::CORNER_COUNT;
-        let sign = |bit: usize| if i >> bit & 1 == 1 { 1.0 } else { -1.0 };
-        let q = &self.parametric;
-        let mut a = m.a.clone();
-        a[(1, 0)] *= 1.0 + sign(0) * q.stiffness;
-        a[(1, 1)] *= 1.0 + sign(2) * q.damping;
-        let b = &m.b * (1.0 + sign(1) * q.gain);
-        LinearModel::new(a, b, m.c.clone())
-            .map_err(|e| field_error("plant.parametric", e.to_string()))
-    }
-}
-
-fn to_deviations(d: &ExplicitDeviations) -> Deviations {
-    Deviations {
-        stiffness: d.stiffness,
-        damping: d.damping,
-        gain: d.gain,
-        hardening: d.hardening,
-        hysteresis: d.hysteresis,
-    }
-}
-
-fn custom_preset(c: &CustomModel) -> Result<JointPreset, FieldError> {
-    use nalgebra::{DMatrix, DVector, RowDVector};
-    let m = c.b.len();
-    if m == 0 || c.a.len() != m || c.a.iter().any(|r| r.len() != m) || c.c.len() != m {
-        return Err(field_error(
-            "plant.custom",
-            format!("needs a square a (M×M), b of length M and c of length M; got b of length {m}"),
-        ));
-    }
-    check_range("plant.custom.u_max_v", c.u_max_v, 1e-3, 1e4, "V")?;
-    let a = DMatrix::from_row_iterator(m, m, c.a.iter().flatten().copied());
-    let model = LinearModel::new(
-        a,
-        DVector::from_vec(c.b.clone()),
-        RowDVector::from_vec(c.c.clone()),
-    )
-    .map_err(|e| field_error("plant.custom", e.to_string()))?;
-    Ok(JointPreset {
-        name: "custom",
-        bounds: joint::UncertaintyBounds::zero(m),
-        model,
-        u_max_v: c.u_max_v,
-        output_unit: "1",
-    })
 }
 
 #[cfg(test)]

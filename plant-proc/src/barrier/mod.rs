@@ -1,0 +1,401 @@
+//! The lockstep barrier: the one place where simulation time advances.
+//!
+//! # Contract
+//!
+//! * **The plant owns simulation time**, in integer nanoseconds since the run started.
+//!   Controllers never read a clock.
+//! * A **rendezvous** is a simulation instant at which some leg's controller must see a
+//!   measurement or must supply its next command: the start of a leg step iteration
+//!   ([`ObservationKind::IterationStart`]), a sample instant the controller asked for
+//!   ([`ObservationKind::Sample`]), or the end of the run ([`ObservationKind::Shutdown`]).
+//!   When each leg's next one falls is the [`Timeline`]'s business.
+//! * Between rendezvous the plant integrates on its own, exactly through every switching
+//!   instant (see [`crate::drive`]).
+//! * At a rendezvous `t` the plant first integrates every joint up to `t` (taking any truth
+//!   probe on the way), applies the disturbances due (scheduled, then injected:
+//!   [`crate::inject`]), then publishes, in leg order, one
+//!   [`Observation`](ipc_types::Observation) for each leg due at `t`, and **does not advance
+//!   until every such leg has answered for exactly that instant**:
+//!   the [`Command`]'s `t_ns` must equal `t` and its `answers_seq` the observation's sequence
+//!   number, or the run fails naming the leg.
+//! * Answers are applied in leg order, whatever order they arrived in. Together with seeded
+//!   per-leg noise streams this makes every result independent of process scheduling: the
+//!   trajectory hash covers every rendezvous, observation and applied command, in order.
+//! * Waiting uses the wall clock for liveness only (a peer silent past the timeout is an
+//!   error); it never changes what is computed.
+//!
+//! The loop is here; what a rendezvous does to one leg (its observation, the application of
+//! its answer, the hashing of both) is in `leg.rs`.
+//!
+//! # Allocation
+//!
+//! The rendezvous loop allocates nothing itself: the legs due, the pending answers and the
+//! answers received live in scratch buffers the [`Lockstep`] owns, sized at construction
+//! (`tests/allocations.rs` counts). What does allocate, outside this claim: the truth records
+//! ([`crate::truth`]: every edge, sample, probe and body pose is kept for the run's CSVs) grow
+//! their `Vec`s, amortised (a doubling now and then, O(log n) allocations over a run, a
+//! separate issue); the body's physics may allocate per step: [`JointBank`](crate::bank::JointBank)
+//! integrates with the joint models' heap-backed nalgebra vectors (measured: about one
+//! allocation per joint and rendezvous for `mems-leg`), which the allocation test therefore
+//! replaces by a physics-free body; a runtime injection reconnects now and then.
+
+mod leg;
+
+use std::time::{Duration, Instant};
+
+use hdrhistogram::Histogram;
+use ipc_types::hash::TrajectoryHasher;
+use ipc_types::transport::{Patience, TransportError, WaitMode, ring};
+use ipc_types::{Command, EndOfRun, Header, MAX_JOINTS_PER_LEG, ObservationKind};
+
+use crate::bank::PlantBody;
+use crate::disturbance::Disturbance;
+use crate::drive::JointDrive;
+use crate::ports::PlantPorts;
+use crate::report::PlantReport;
+use crate::timeline::{LegClock, Timeline};
+use crate::truth::PowerTruth;
+use models::noise::{NoiseScale, SensorNoise};
+
+/// An observation published at the current rendezvous and not yet answered.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    leg: usize,
+    kind: ObservationKind,
+    seq: u64,
+    sent_at: Instant,
+}
+
+/// The plant side of the lockstep, over any physics (`B` may be `dyn PlantBody + Send`).
+pub struct Lockstep<B: PlantBody + ?Sized> {
+    body: Box<B>,
+    drives: Vec<JointDrive>,
+    noise: Vec<SensorNoise>,
+    noise_scale: NoiseScale,
+    timeline: Timeline,
+    wait: WaitMode,
+    timeout: Duration,
+    clocks: Vec<LegClock>,
+    hasher: TrajectoryHasher,
+    truth: PowerTruth,
+    now_ns: u64,
+    rendezvous: u64,
+    next_disturbance: usize,
+    /// Paced mode: rendezvous held to the wall clock (results unchanged).
+    pacer: Option<crate::pacer::Pacer>,
+    /// Scratch, one slot per leg, reused at every rendezvous (see the module doc).
+    horizons: Vec<u64>,
+    pending: Vec<Pending>,
+    answers: Vec<Option<Command>>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LockstepError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error("leg {leg}: {detail}")]
+    Protocol { leg: usize, detail: String },
+    #[error("disturbance {index} ({kind}) at t = {t_ns} ns: {detail}")]
+    Disturbance {
+        index: usize,
+        kind: &'static str,
+        t_ns: u64,
+        detail: String,
+    },
+    #[error(
+        "no answer from legs {legs:?} to the rendezvous at t = {t_ns} ns within {timeout:?} \
+         (their controller process hung or died)"
+    )]
+    NoAnswer {
+        legs: Vec<usize>,
+        t_ns: u64,
+        timeout: Duration,
+    },
+}
+
+impl<B: PlantBody + ?Sized> Lockstep<B> {
+    pub fn new(
+        body: Box<B>,
+        noise: Vec<SensorNoise>,
+        timeline: Timeline,
+        wait: WaitMode,
+        timeout: Duration,
+    ) -> Self {
+        let (legs, jpl) = (body.legs(), body.joints_per_leg());
+        assert_eq!(noise.len(), legs * jpl);
+        assert_eq!(timeline.leg_offset_ns.len(), legs);
+        let drives = (0..legs * jpl)
+            .map(|i| JointDrive::new(body.u_max_v(i / jpl, i % jpl)))
+            .collect();
+        Lockstep {
+            truth: PowerTruth::new(),
+            body,
+            drives,
+            noise,
+            noise_scale: NoiseScale::Fixed,
+            timeline,
+            wait,
+            timeout,
+            clocks: vec![LegClock::START; legs],
+            hasher: TrajectoryHasher::default(),
+            now_ns: 0,
+            rendezvous: 0,
+            next_disturbance: 0,
+            pacer: None,
+            horizons: vec![0; legs],
+            pending: Vec::with_capacity(legs),
+            answers: vec![None; legs],
+        }
+    }
+
+    /// Paces rendezvous to the wall clock at `factor` simulated seconds per second.
+    pub fn with_pacing(mut self, factor: Option<f64>) -> Self {
+        self.pacer = factor.map(crate::pacer::Pacer::new);
+        self
+    }
+
+    /// Measurement noise from the sensing circuit model instead of a fixed σ.
+    pub fn with_noise_scale(mut self, scale: NoiseScale) -> Self {
+        self.noise_scale = scale;
+        self
+    }
+
+    pub fn body(&self) -> &B {
+        &self.body
+    }
+
+    /// The next rendezvous of `leg` and its kind.
+    fn next_of(&self, leg: usize) -> Option<(u64, ObservationKind)> {
+        self.timeline.next_rendezvous(leg, &self.clocks[leg])
+    }
+
+    /// The earliest pending truth probe of any leg, if it falls at or before `t`.
+    fn next_probe(&self, t: u64) -> Option<u64> {
+        self.clocks
+            .iter()
+            .filter_map(|c| self.timeline.probe_due(c))
+            .filter(|&tp| tp <= t)
+            .min()
+    }
+
+    /// Takes every probe due at or before the next rendezvous `t`.
+    fn take_probes(&mut self, t: u64) {
+        while let Some(tp) = self.next_probe(t) {
+            self.advance_to(tp);
+            for leg in 0..self.clocks.len() {
+                if self.timeline.probe_due(&self.clocks[leg]) == Some(tp) {
+                    let mut y = [f64::NAN; MAX_JOINTS_PER_LEG];
+                    let n = self.body.joints_per_leg();
+                    for (j, yj) in y.iter_mut().enumerate().take(n) {
+                        *yj = self.body.output(leg, j);
+                    }
+                    self.truth
+                        .probe(leg, self.clocks[leg].iteration, tp, &y[..n]);
+                    self.clocks[leg].probed = true;
+                }
+            }
+        }
+    }
+
+    /// Applies `d` at rendezvous `t`: to the body, into the hash and the log. Scheduled and
+    /// injected disturbances alike.
+    fn disturb(&mut self, t: u64, d: Disturbance) -> Result<(), String> {
+        self.body.disturb(&d)?;
+        self.hasher.u64(t);
+        self.hasher.f64s(&d.hash_words());
+        self.truth.disturbance(t, d);
+        Ok(())
+    }
+
+    /// Applies every scheduled disturbance due by rendezvous `t`, in schedule order.
+    fn apply_disturbances(&mut self, t: u64) -> Result<(), LockstepError> {
+        while let Some(&s) = self.timeline.disturbances.get(self.next_disturbance) {
+            if (s.t_s * 1e9).round() as u64 > t {
+                break;
+            }
+            let index = self.next_disturbance;
+            self.disturb(t, s.what)
+                .map_err(|detail| LockstepError::Disturbance {
+                    index,
+                    kind: s.what.kind(),
+                    t_ns: t,
+                    detail,
+                })?;
+            self.next_disturbance += 1;
+        }
+        Ok(())
+    }
+
+    /// Applies what `piezogait inject` sent since the last rendezvous, at this one.
+    fn apply_injections(&mut self, ports: &mut PlantPorts, t: u64) {
+        if let Some(inject) = ports.inject.as_mut() {
+            let (legs, reconnect) = (self.body.legs(), self.rendezvous.is_multiple_of(16));
+            inject.take(legs, reconnect, |d| self.disturb(t, d));
+        }
+    }
+
+    /// Runs the whole scenario.
+    pub fn run(mut self, ports: &mut PlantPorts) -> Result<PlantReport, LockstepError> {
+        let legs = self.clocks.len();
+        let mut rtt = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3)
+            .expect("valid histogram bounds");
+        let loop_started = Instant::now();
+        while let Some(t) = (0..legs).filter_map(|l| self.next_of(l)).map(|n| n.0).min() {
+            self.take_probes(t);
+            self.advance_to(t);
+            self.apply_disturbances(t)?;
+            self.apply_injections(ports, t);
+            if let Some(s) = self.body.body_state() {
+                // The body's pose enters the hash: rapier must be bit-identical too.
+                self.hasher.f64s(&s);
+                self.truth.body(t, s);
+            }
+            if let Some(p) = &mut self.pacer {
+                p.pace(t);
+            }
+            self.rendezvous += 1;
+            self.publish(ports, t)?;
+            self.flush_power(ports, false)?;
+            // Spinning peers poll; only sleepers need a wake-up (a syscall per ring).
+            if self.wait == WaitMode::Blocking {
+                for p in &self.pending {
+                    let bell = ports.controller_bells[ports.leg_host[p.leg]].as_mut();
+                    ring(bell, "controller wake")?;
+                }
+            }
+            self.collect(ports, t, &mut rtt)?;
+            for i in 0..self.pending.len() {
+                let p = self.pending[i];
+                let cmd = self.answers[i]
+                    .take()
+                    .expect("collect waits for every answer");
+                self.apply(p.leg, p.kind, t, &cmd)?;
+            }
+        }
+        self.finish(ports, rtt, loop_started.elapsed())
+    }
+
+    /// Publishes, in leg order, the observation of every leg due at `t`.
+    fn publish(&mut self, ports: &mut PlantPorts, t: u64) -> Result<(), LockstepError> {
+        self.pending.clear();
+        for leg in 0..self.clocks.len() {
+            let Some((_, kind)) = self.next_of(leg).filter(|n| n.0 == t) else {
+                continue;
+            };
+            let obs = self.observe(leg, kind, t);
+            let seq = ports.observations[leg].send(obs)?;
+            self.pending.push(Pending {
+                leg,
+                kind,
+                seq,
+                sent_at: Instant::now(),
+            });
+        }
+        Ok(())
+    }
+
+    fn advance_to(&mut self, t: u64) {
+        let from = self.now_ns;
+        if t > from {
+            for (h, c) in self.horizons.iter_mut().zip(&self.clocks) {
+                *h = self.timeline.horizon(c);
+            }
+            let (truth, hasher) = (&mut self.truth, &mut self.hasher);
+            let jpl = self.body.joints_per_leg();
+            self.body
+                .advance(from, t, &mut self.drives, &self.horizons, &mut |i, e| {
+                    leg::hash_drive_event(hasher, i, &e);
+                    truth.drive(i / jpl, i % jpl, e)
+                });
+            self.now_ns = t;
+        }
+    }
+
+    /// Waits until every pending leg answered for `t`; the answers land in `self.answers`, in
+    /// the order of `self.pending` (leg order).
+    fn collect(
+        &mut self,
+        ports: &mut PlantPorts,
+        t: u64,
+        rtt: &mut Histogram<u64>,
+    ) -> Result<(), LockstepError> {
+        let n = self.pending.len();
+        self.answers[..n].fill(None);
+        let mut left = n;
+        let patience = Patience::new(self.wait, self.timeout);
+        while left > 0 {
+            for (slot, p) in self.answers.iter_mut().zip(&self.pending) {
+                if slot.is_some() {
+                    continue;
+                }
+                if let Some(cmd) = ports.commands[p.leg].try_recv()? {
+                    rtt.saturating_record(p.sent_at.elapsed().as_nanos() as u64);
+                    leg::check_answer(p.leg, t, p.seq, &cmd)?;
+                    *slot = Some(cmd);
+                    left -= 1;
+                }
+            }
+            if left == 0 {
+                break;
+            }
+            if patience.expired().is_some() {
+                let silent = self.answers.iter().zip(&self.pending);
+                return Err(LockstepError::NoAnswer {
+                    legs: silent
+                        .filter(|(a, _)| a.is_none())
+                        .map(|(_, p)| p.leg)
+                        .collect(),
+                    t_ns: t,
+                    timeout: self.timeout,
+                });
+            }
+            patience.idle(ports.doorbell.as_mut(), "plant wake")?;
+        }
+        Ok(())
+    }
+
+    fn flush_power(&mut self, ports: &mut PlantPorts, all: bool) -> Result<(), LockstepError> {
+        let mut sent = false;
+        while let Some(batch) = self.truth.take_batch(self.now_ns, all) {
+            ports.power.send(batch)?;
+            sent = true;
+        }
+        if sent {
+            ring(ports.monitor_bell.as_mut(), "monitor wake")?;
+        }
+        Ok(())
+    }
+
+    fn finish(
+        mut self,
+        ports: &mut PlantPorts,
+        rtt: Histogram<u64>,
+        loop_wall: Duration,
+    ) -> Result<PlantReport, LockstepError> {
+        self.flush_power(ports, true)?;
+        let (lo, hi) = self.hasher.digest();
+        ports.end.send(EndOfRun {
+            header: Header::at(self.now_ns),
+            power_batches: ports.power.sent(),
+            power_events: self.truth.events_sent(),
+            rendezvous: self.rendezvous,
+            hash_lo: lo,
+            hash_hi: hi,
+        })?;
+        ring(ports.monitor_bell.as_mut(), "monitor wake")?;
+        Ok(PlantReport {
+            sim_time_ns: self.now_ns,
+            rendezvous: self.rendezvous,
+            trajectory_hash: (lo, hi),
+            messages: ports.message_counts(),
+            round_trip_ns: rtt,
+            mass_kg: self.body.mass_kg(),
+            period_ns: self.timeline.period_ns,
+            loop_wall_ns: loop_wall.as_nanos() as u64,
+            physics_steps: self.body.physics_steps(),
+            pacing: self.pacer.as_ref().map(|p| p.report()),
+            leg_offset_ns: self.timeline.leg_offset_ns.clone(),
+            truth: self.truth.into_truth(),
+        })
+    }
+}

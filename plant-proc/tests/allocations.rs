@@ -1,0 +1,145 @@
+//! The rendezvous loop allocates nothing per rendezvous (`barrier.rs`, "Allocation"): with a
+//! counting global allocator, a run ten times longer costs only the amortised growth of the
+//! truth's record `Vec`s more, never an allocation per rendezvous.
+//!
+//! Only the plant's thread is counted (the scripted controller and the power drain run in
+//! threads of their own), and the body is a physics-free one, so what is measured is the
+//! barrier, the drives, the truth and the channel transport.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::time::Duration;
+
+use ipc_types::transport::WaitMode;
+use models::noise::{NoiseSpec, SensorNoise};
+use plant_proc::bank::PlantBody;
+use plant_proc::barrier::Lockstep;
+use plant_proc::drive::{DriveEvent, JointDrive};
+use plant_proc::timeline::Timeline;
+
+struct Counting;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        }
+    });
+}
+
+// SAFETY: every call is forwarded to the system allocator unchanged; counting touches only
+// const-initialised thread-locals without destructors (no allocation, no reentry).
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Joints whose output is their input (y = u): physics that cannot allocate.
+struct Follower {
+    legs: usize,
+    y: Vec<f64>,
+}
+
+impl PlantBody for Follower {
+    fn legs(&self) -> usize {
+        self.legs
+    }
+    fn joints_per_leg(&self) -> usize {
+        1
+    }
+    fn u_max_v(&self, _leg: usize, _joint: usize) -> f64 {
+        10.0
+    }
+    fn advance(
+        &mut self,
+        from_ns: u64,
+        to_ns: u64,
+        drives: &mut [JointDrive],
+        _horizon_ns: &[u64],
+        events: &mut dyn FnMut(usize, DriveEvent),
+    ) {
+        for (i, (d, y)) in drives.iter_mut().zip(&mut self.y).enumerate() {
+            d.run(from_ns, to_ns, |u, _| *y = u, |e| events(i, e));
+        }
+    }
+    fn output(&self, leg: usize, _joint: usize) -> f64 {
+        self.y[leg]
+    }
+    fn reset_leg(&mut self, leg: usize) {
+        self.y[leg] = 0.0;
+    }
+}
+
+const LEGS: usize = 2;
+
+/// Runs `iterations` iterations of [`common::saa_like`] (four switches and one measured
+/// sample at 2 ms, on both legs) with a truth probe at 3 ms; returns (rendezvous,
+/// allocations on the plant's thread during `Lockstep::run`).
+fn allocations(iterations: u64) -> (u64, u64) {
+    let timeline = Timeline {
+        iterations,
+        period_ns: 5_000_000,
+        leg_offset_ns: vec![0; LEGS],
+        reset_each_iteration: true,
+        truth_probe_ns: Some(3_000_000),
+        disturbances: Vec::new(),
+    };
+    let noise = (0..LEGS as u32)
+        .map(|l| SensorNoise::new(7, l, 0, NoiseSpec::Sigma(0.01)))
+        .collect();
+    let body = Box::new(Follower {
+        legs: LEGS,
+        y: vec![0.0; LEGS],
+    });
+    let timeout = Duration::from_secs(10);
+    let ls = Lockstep::new(body, noise, timeline, WaitMode::Blocking, timeout);
+    let mut rig = common::rig(LEGS, common::saa_like);
+    ALLOCATIONS.with(|n| n.set(0));
+    COUNTING.with(|on| on.set(true));
+    let report = ls.run(&mut rig.ports);
+    COUNTING.with(|on| on.set(false));
+    let counted = ALLOCATIONS.with(Cell::get);
+    rig.close();
+    let report = report.unwrap();
+    assert_eq!(report.truth.samples.len() as u64, LEGS as u64 * iterations);
+    (report.rendezvous, counted)
+}
+
+#[test]
+fn allocations_do_not_grow_with_the_rendezvous() {
+    let (few_r, few) = allocations(100);
+    let (many_r, many) = allocations(1000);
+    assert!(many_r >= 10 * few_r - 10, "{few_r} → {many_r} rendezvous");
+    // Amortised record growth: each record Vec of the truth (edges, samples, iteration ends,
+    // probes) reallocates about log2(10) ≈ 3.3 more times over ten times the records; give
+    // each 5. One allocation per rendezvous would add about 1800.
+    let bound = 4 * 5;
+    println!("{few_r} rendezvous: {few} allocations; {many_r}: {many}");
+    assert!(
+        many <= few + bound,
+        "{few_r} rendezvous: {few} allocations; {many_r}: {many} (more than {bound} extra)"
+    );
+}
