@@ -66,6 +66,56 @@ impl ControllerConfig {
         }
     }
 
+    /// The latest instant each switching key of the selected kind puts into an iteration:
+    /// `(dotted key, instant in s)`.
+    pub fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        let last = |v: &[f64]| {
+            v.iter()
+                .copied()
+                .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.max(t))))
+        };
+        let mut out = Vec::new();
+        match self.kind {
+            ControllerKind::Ha => {
+                out.push(("controller.ha.step_duration_s", self.ha.step_duration_s))
+            }
+            ControllerKind::Saa => {
+                out.push(("controller.saa.t_f_s", self.saa.t_f_s));
+                if let Some(t) = last(&self.saa.release_s) {
+                    out.push(("controller.saa.release_s", t));
+                }
+            }
+            ControllerKind::Lqg | ControllerKind::Pwm => {
+                out.push(("controller.lqg.window_s", self.lqg.window_s));
+            }
+            ControllerKind::OpenLoop => {
+                if let Some(t) = last(&self.open_loop.toggles_s) {
+                    out.push(("controller.open_loop.toggles_s", t));
+                }
+            }
+        }
+        out
+    }
+
+    /// Every switching instant of the selected kind falls inside an iteration of
+    /// `step_period_s` (the plant would clip a later one, silently changing the motion).
+    pub fn validate_within(&self, step_period_s: f64) -> Result<(), ConfigError> {
+        match self
+            .latest_instants()
+            .into_iter()
+            .find(|&(_, t)| t >= step_period_s)
+        {
+            Some((field, t)) => Err(ConfigError::OutOfRange {
+                field: field.to_owned(),
+                value: format!("{t:?} s"),
+                allowed: format!(
+                    "instants before the end of the plant's iteration (plant.step_period_s = {step_period_s:?} s)"
+                ),
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Builds the selected controller. `model` (the joint preset's nominal model) is needed by
     /// LQG and PWM only; `seed` seeds the SAA perturbation stream (ChaCha8).
     pub fn build(

@@ -1,5 +1,7 @@
 //! Validation helpers every parameter struct uses: one error type naming the dotted field and
-//! the allowed range, and the range checks behind it. NaN is rejected everywhere.
+//! the allowed range, and the range checks behind it. NaN is rejected everywhere. Numbers are
+//! shown as Rust's `{:?}` shows them (shortest round trip, exponent form when very large or
+//! small), so 1e300 is "1e300", not three hundred digits.
 
 /// A configuration value outside its allowed range, or a configuration that cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -50,7 +52,7 @@ impl Fields<'_> {
         if v.is_finite() && v >= lo && v <= hi {
             Ok(())
         } else {
-            Err(self.out(field, v, format!("[{lo}, {hi}]")))
+            Err(self.out(field, num(v), format!("[{}, {}]", num(lo), num(hi))))
         }
     }
 
@@ -59,7 +61,7 @@ impl Fields<'_> {
         if v.is_finite() && v > lo && v <= hi {
             Ok(())
         } else {
-            Err(self.out(field, v, format!("({lo}, {hi}]")))
+            Err(self.out(field, num(v), format!("({}, {}]", num(lo), num(hi))))
         }
     }
 
@@ -68,7 +70,7 @@ impl Fields<'_> {
         if v.is_finite() {
             Ok(())
         } else {
-            Err(self.out(field, v, "a finite number".into()))
+            Err(self.out(field, num(v), "a finite number".into()))
         }
     }
 
@@ -96,11 +98,20 @@ impl Fields<'_> {
         } else {
             Err(self.out(
                 field,
-                format!("[{}, {}]", v[0], v[1]),
-                format!("[lo, hi] with {lo_min} <= lo <= hi <= {hi_max}"),
+                format!("[{}, {}]", num(v[0]), num(v[1])),
+                format!(
+                    "[lo, hi] with {} <= lo <= hi <= {}",
+                    num(lo_min),
+                    num(hi_max)
+                ),
             ))
         }
     }
+}
+
+/// A number as errors show it (see the module doc).
+pub fn num(v: f64) -> String {
+    format!("{v:?}")
 }
 
 /// Seconds to whole nanoseconds (rounded), for sample instants.

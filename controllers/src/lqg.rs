@@ -198,12 +198,23 @@ impl LqgParams {
             1000,
             1_000_000_000,
         )?;
-        f.open_closed(
-            "window_s",
-            self.window_s,
-            ns_to_s(self.sample_period_ns),
-            10.0,
-        )
+        f.open_closed("window_s", self.window_s, 0.0, 10.0)?;
+        let ts = ns_to_s(self.sample_period_ns);
+        if self.window_s <= ts {
+            // The window holds at least one period; which of the two to change is the user's
+            // call, so the error names both.
+            return Err(ConfigError::invalid(
+                f.name("sample_period_ns"),
+                format!(
+                    "is {} ns ({} s), not shorter than controller.lqg.window_s = {} s; allowed: \
+                     a sample period shorter than the window",
+                    self.sample_period_ns,
+                    crate::fields::num(ts),
+                    crate::fields::num(self.window_s)
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Samples per iteration: at 0, Ts, … ≤ window.

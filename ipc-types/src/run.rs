@@ -32,6 +32,10 @@ pub struct RunParams {
     /// Paced mode: simulated seconds per wall second (None = as fast as possible).
     #[serde(default)]
     pub realtime: Option<f64>,
+    /// Whether the plant opens the injection service (`run.allow_inject`): without it no
+    /// other process can send this run a disturbance.
+    #[serde(default)]
+    pub allow_inject: bool,
 }
 
 impl RunParams {
@@ -156,6 +160,7 @@ mod tests {
             leg_host: vec![0],
             jitter_us: 0,
             realtime: None,
+            allow_inject: false,
         };
         let text = serde_json::to_string(&run).unwrap();
         assert!(text.contains(r#""wait":"spin""#), "{text}");

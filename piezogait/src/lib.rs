@@ -64,9 +64,11 @@
 
 pub mod analyze;
 pub mod bench;
+pub mod input;
 pub mod plot;
 pub mod pool;
 pub mod probe;
 pub mod progress;
 pub mod run;
+pub mod say;
 pub mod staging;

@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 use piezogait::analyze::{self, compare, sweep};
 use piezogait::bench;
 use piezogait::probe;
-use piezogait::run::{command, inject};
+use piezogait::run::{command, inject, replay};
 
 #[derive(Parser)]
 #[command(
@@ -49,7 +49,7 @@ fails."
     /// Send a disturbance to a running robot run (applied at its next rendezvous, logged).
     Inject(inject::InjectArgs),
     /// Re-run a finished run from its scenario and event log; checks the trajectory hash.
-    Replay(inject::ReplayArgs),
+    Replay(replay::ReplayArgs),
     /// Monte Carlo: N seeded co-simulations of one scenario, summarised in sweep.json.
     Sweep(sweep::SweepArgs),
     /// Print the noise-free output of a joint preset under an on-off schedule, as JSON.
@@ -72,7 +72,8 @@ fn main() -> ExitCode {
     match dispatch(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Not eprintln!: a closed or full stderr must not turn an error into a panic.
+            piezogait::say::tell(&format!("error: {e:#}\n"));
             ExitCode::FAILURE
         }
     }
@@ -85,7 +86,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         Cmd::Probe(a) => probe::command(&a),
         Cmd::Sweep(a) => sweep::command(&a),
         Cmd::Inject(a) => inject::inject(&a),
-        Cmd::Replay(a) => inject::replay(&a),
+        Cmd::Replay(a) => replay::replay(&a),
         Cmd::Compare(a) => compare::command(&a),
         Cmd::Analyze(a) => analyze::command(&a),
         Cmd::Bench(b) => bench::command(&b),

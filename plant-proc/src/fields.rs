@@ -16,14 +16,15 @@ pub fn field_error(field: &str, problem: impl Into<String>) -> FieldError {
     }
 }
 
-/// Errors unless `v` is finite and in `[lo, hi]`.
+/// Errors unless `v` is finite and in `[lo, hi]`. Numbers show as `{:?}` shows them (1e300,
+/// not three hundred digits).
 pub fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), FieldError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
         Err(field_error(
             field,
-            format!("is {v}; allowed: a finite number in [{lo}, {hi}] {unit}"),
+            format!("is {v:?}; allowed: a finite number in [{lo:?}, {hi:?}] {unit}"),
         ))
     }
 }

@@ -107,17 +107,6 @@ pub fn on_grid(t: f64, step: f64) -> bool {
     (r - r.round()).abs() <= 1e-6
 }
 
-/// Prints to stdout, ignoring write errors: a closed pipe (`| head`) must not lose the results
-/// being written to --out.
-pub fn say(text: &str) {
-    use std::io::Write as _;
-    let _ = std::io::stdout().lock().write_all(text.as_bytes());
-}
-
-/// A line through [`say`]: a closed stdout (`| head`) is not an error worth a panic.
-macro_rules! sayln {
-    ($($t:tt)*) => {
-        $crate::analyze::args::say(&format!("{}\n", format_args!($($t)*)))
-    };
-}
-pub(crate) use sayln;
+/// Prints to stdout, ignoring write errors (see [`crate::say`]).
+pub use crate::say::say;
+pub(crate) use crate::say::sayln;

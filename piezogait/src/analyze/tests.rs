@@ -356,7 +356,13 @@ fn results_replace_only_their_own_files() {
     names.sort();
     assert_eq!(
         names,
-        ["bounds.json", "bounds.png", "bounds.svg", "notes.txt"]
+        [
+            crate::staging::manifest::NAME,
+            "bounds.json",
+            "bounds.png",
+            "bounds.svg",
+            "notes.txt"
+        ]
     );
     std::fs::remove_dir_all(out).unwrap();
 }

@@ -5,8 +5,10 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use crate::run::hosts::RunOptions;
-use crate::run::launch::{RunResult, run};
+use crate::say::{sayln, tellln};
+
+use crate::run::hosts::{OutDir, RunOptions};
+use crate::run::launch::{RunResult, run, safe_component};
 use crate::run::scenario::Scenario;
 use crate::run::shipped;
 
@@ -15,8 +17,11 @@ use crate::run::shipped;
 pub struct RunArgs {
     /// A scenario file, or the name of a shipped scenario (see `piezogait scenarios`).
     pub scenario: String,
-    /// Output directory (default: out/<scenario name>).
-    #[arg(long)]
+    /// Output directory: the results go directly into DIR (created if missing; an existing
+    /// DIR may hold an earlier run, which this run replaces, but never a result file that
+    /// piezogait did not write). Default: a new directory out/<scenario>/<run-id>/ per run,
+    /// with out/<scenario>/latest pointing at the newest.
+    #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Override a scenario key, e.g. --set plant.iterations=50 (TOML value syntax).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -27,7 +32,8 @@ pub struct RunArgs {
     pub in_process: bool,
     /// Debug: every controller sleeps a random 0..=N µs before answering (results must
     /// not change).
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = 0,
+          value_parser = clap::value_parser!(u64).range(0..=MAX_JITTER_US))]
     pub debug_jitter_us: u64,
     /// Pace simulation time to the wall clock: FACTOR simulated seconds per second
     /// (1 = real time, 0.1 = ten times slower; bare --realtime means 1). Lets you watch
@@ -40,6 +46,10 @@ pub struct RunArgs {
     #[arg(long, short)]
     pub quiet: bool,
 }
+
+/// The largest `--debug-jitter-us`: 10 ms, a hundred times the jitter the determinism tests
+/// use and far below the smallest `run.timeout_s` (0.1 s), which a longer sleep would trip.
+pub const MAX_JITTER_US: u64 = 10_000;
 
 /// `piezogait validate`.
 #[derive(Debug, Args)]
@@ -63,20 +73,24 @@ fn parse_realtime(s: &str) -> Result<f64, String> {
     }
 }
 
-fn warn_late_disturbances(s: &Scenario) {
-    for w in s.plant.late_disturbances() {
-        eprintln!("warning: {w}");
+/// Prints what the scenario sets but the run will not use (see [`Scenario::warnings`]).
+fn warn(s: &Scenario) {
+    for w in s.warnings() {
+        tellln!("warning: {w}");
     }
 }
 
 /// `piezogait run`: one co-simulation, its result printed.
 pub fn run_command(a: &RunArgs) -> Result<()> {
     let s = shipped::load(&a.scenario, &a.sets)?;
-    warn_late_disturbances(&s);
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
+    warn(&s);
+    let out = match &a.out {
+        Some(dir) => OutDir::Exactly(dir.clone()),
+        None => OutDir::NewRunIn {
+            parent: PathBuf::from("out").join(safe_component(&s.name)),
+            latest: true,
+        },
+    };
     let opts = RunOptions {
         out,
         in_process: a.in_process,
@@ -91,8 +105,8 @@ pub fn run_command(a: &RunArgs) -> Result<()> {
 /// `piezogait validate`: checks a scenario and says what it would run.
 pub fn validate(a: &ValidateArgs) -> Result<()> {
     let s = shipped::load(&a.scenario, &a.sets)?;
-    warn_late_disturbances(&s);
-    println!(
+    warn(&s);
+    sayln!(
         "{}: ok ({} controller on {}, {} leg(s), {} iterations)",
         s.name,
         s.controller_kind(),
@@ -107,7 +121,7 @@ pub fn validate(a: &ValidateArgs) -> Result<()> {
 pub fn scenarios() -> Result<()> {
     for (name, text) in shipped::ALL {
         let s = Scenario::from_str(text, name, name, &[])?;
-        println!("{name:<22} {}", s.description);
+        sayln!("{name:<22} {}", s.description);
     }
     Ok(())
 }
@@ -115,11 +129,11 @@ pub fn scenarios() -> Result<()> {
 fn print_result(r: &RunResult, quiet: bool) {
     let path = r.dir.join("summary.json");
     if quiet {
-        println!("{}", path.display());
+        sayln!("{}", path.display());
         return;
     }
     let s = &r.summary;
-    println!(
+    sayln!(
         "{} [{}, {}] sim {:.3} s in {:.3} s wall ({:.1}x real time)",
         s["scenario"].as_str().unwrap_or(""),
         s["mode"].as_str().unwrap_or(""),
@@ -130,7 +144,7 @@ fn print_result(r: &RunResult, quiet: bool) {
     );
     if let Some(legs) = s["legs"].as_array() {
         for l in legs {
-            println!(
+            sayln!(
                 "  leg {} {:<9} iterations {:>4}  final error {:>10.3e}  converged after {}",
                 l["leg"],
                 l["controller"].as_str().unwrap_or(""),
@@ -143,14 +157,14 @@ fn print_result(r: &RunResult, quiet: bool) {
         }
     }
     let p = &s["power"]["components_uw"];
-    println!(
+    sayln!(
         "  power (µW): sensing {:.1}  driving {:.1}  actuator {:.2}  total {:.1}",
         p["sensing"].as_f64().unwrap_or(0.0),
         p["driving"].as_f64().unwrap_or(0.0),
         p["actuator"].as_f64().unwrap_or(0.0),
         p["total"].as_f64().unwrap_or(0.0)
     );
-    println!(
+    sayln!(
         "  lockstep round trip p50 {:.1} µs, p99 {:.1} µs; {} rendezvous; lost messages {}; hash {}",
         s["ipc_round_trip_us"]["p50"].as_f64().unwrap_or(0.0),
         s["ipc_round_trip_us"]["p99"].as_f64().unwrap_or(0.0),
@@ -158,5 +172,5 @@ fn print_result(r: &RunResult, quiet: bool) {
         s["lost_messages"],
         r.trajectory_hash()
     );
-    println!("  results: {}", path.display());
+    sayln!("  results: {}", path.display());
 }

@@ -12,11 +12,23 @@ use plant_proc::host::PlantHost;
 
 use crate::run::scenario::Scenario;
 
+/// Where a run's results go.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum OutDir {
+    /// Directly into this directory (`--out DIR`): created if missing; if it exists, it may
+    /// hold an earlier run (whose files this run replaces) but no file of a run's kind that
+    /// piezogait did not write.
+    Exactly(PathBuf),
+    /// A new directory `parent/<run-id>/` (the default: `out/<scenario>/<run-id>/`), with
+    /// `parent/latest` pointing at it when `latest` is set.
+    NewRunIn { parent: PathBuf, latest: bool },
+}
+
 /// Options of one run beyond the scenario.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
-    /// The output directory (`summary.json` and the rest go there).
-    pub out: PathBuf,
+    /// Where `summary.json` and the rest go.
+    pub out: OutDir,
     /// Threads joined by channels instead of processes over iceoryx2 (`--in-process`).
     pub in_process: bool,
     /// Debug: controllers sleep a random 0..=N µs before answering.
@@ -26,10 +38,10 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
-    /// A plain multi-process run into `out`.
+    /// A plain multi-process run with its results directly in `out`.
     pub fn into_dir(out: PathBuf) -> Self {
         RunOptions {
-            out,
+            out: OutDir::Exactly(out),
             in_process: false,
             jitter_us: 0,
             realtime: None,
@@ -65,6 +77,8 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
         leg_host: RunParams::hosts(legs, s.run.legs_per_process),
         jitter_us: opts.jitter_us,
         realtime: opts.realtime,
+        // Threads have no injection service; a process run opens one only if allowed.
+        allow_inject: s.run.allow_inject && !opts.in_process,
     };
     let nominal = s.nominal();
     let controllers = (0..run.controller_procs())

@@ -1,8 +1,8 @@
 //! `piezogait inject --run RUN_ID <disturbance>`: sends a disturbance to a running robot
-//! co-simulation; the plant applies it at its next rendezvous and logs it, and `piezogait
-//! replay RUN_DIR` re-runs the run from that log bit for bit.
+//! co-simulation whose scenario allows it (`run.allow_inject`); the plant applies it at its
+//! next rendezvous and logs it, and `piezogait replay RUN_DIR` ([`crate::run::replay`])
+//! re-runs the run from that log bit for bit.
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
@@ -10,7 +10,9 @@ use clap::{Args, Subcommand};
 use iceoryx2::prelude::ipc;
 use ipc_types::services::RunServices;
 use ipc_types::transport::iox::{self, StreamShape};
-use plant_proc::disturbance::{Disturbance, ScheduledDisturbance, csv};
+use plant_proc::disturbance::Disturbance;
+
+use crate::say::sayln;
 
 /// The flags of `piezogait inject`.
 #[derive(Debug, Args)]
@@ -106,12 +108,13 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
     let name = names.inject();
     // A run that has just started may not have opened its services yet: wait a little.
     let start = std::time::Instant::now();
-    while !iox::services_of_run::<ipc::Service>(&a.run).contains(&name) {
+    loop {
+        let services = iox::services_of_run::<ipc::Service>(&a.run);
+        if services.contains(&name) {
+            break;
+        }
         if start.elapsed() > Duration::from_secs(5) {
-            bail!(
-                "no running multi-process run {:?} (its inject service {name} did not appear within 5 s)",
-                a.run
-            );
+            return Err(absent(&a.run, &name, !services.is_empty()));
         }
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -130,7 +133,7 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
             .wait(Duration::from_millis(20))
             .map_err(anyhow::Error::msg)?
         {
-            println!("injected {} into run {}", d.kind(), a.run);
+            sayln!("injected {} into run {}", d.kind(), a.run);
             return Ok(());
         }
         if reject.wait(Duration::ZERO).map_err(anyhow::Error::msg)? {
@@ -150,52 +153,55 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
     }
 }
 
-/// The flags of `piezogait replay`.
-#[derive(Debug, Args)]
-pub struct ReplayArgs {
-    /// A finished run's output directory (its scenario.toml and events.csv are replayed).
-    run_dir: PathBuf,
-    /// Where to write the replay (default RUN_DIR/replay).
-    #[arg(long)]
-    out: Option<PathBuf>,
+/// Why run `run` has no injection service `name` to open: it runs without allowing
+/// injection, belongs to another user, or is not running.
+fn absent(run: &str, name: &str, has_services: bool) -> anyhow::Error {
+    if has_services {
+        return anyhow::anyhow!(
+            "run {run:?} is running but does not allow injection: its scenario has \
+             run.allow_inject = false (set run.allow_inject = true in the scenario, or run it \
+             with --set run.allow_inject=true, to allow `piezogait inject`)"
+        );
+    }
+    if let Some((pid, uid)) = plant_of(run)
+        && uid != euid()
+    {
+        return anyhow::anyhow!(
+            "run {run:?} exists (its plant is pid {pid}, of uid {uid}) but is not accessible \
+             to this user (uid {}): inject as the user who started it",
+            euid()
+        );
+    }
+    anyhow::anyhow!(
+        "no running multi-process run {run:?} (its inject service {name} did not appear within \
+         5 s; the run id is printed when a run starts and is in its summary.json)"
+    )
 }
 
-/// Re-runs a run with every logged disturbance (scheduled or injected) scheduled at the
-/// rendezvous it was applied at; reports whether the trajectory hash matches.
-pub fn replay(a: &ReplayArgs) -> Result<()> {
-    let scenario = a.run_dir.join("scenario.toml");
-    let log = a.run_dir.join("events.csv");
-    let mut events = Vec::new();
-    if let Ok(text) = std::fs::read_to_string(&log) {
-        for line in text.lines().skip(1) {
-            let (t_ns, what) = csv::parse_row(line).map_err(|e| anyhow::anyhow!("{log:?}: {e}"))?;
-            events.push(ScheduledDisturbance {
-                t_s: t_ns as f64 * 1e-9,
-                what,
-            });
+/// The pid and owner uid of run `run`'s plant process, found by its command line (every
+/// role is started with `--host <dir>/.partial-<run id>/<role>.host.json`), which `/proc`
+/// shows to every user even when the run's shared memory is not accessible.
+fn plant_of(run: &str) -> Option<(u32, u32)> {
+    let needle = format!(".partial-{run}/plant.host.json");
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
+        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+        let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
+        if !String::from_utf8_lossy(&cmd).contains(&needle) {
+            return None;
         }
-    }
-    let schedule = toml::Value::try_from(&events).context("writing the replayed schedule")?;
-    let sets = [format!("plant.disturbances={schedule}")];
-    let s = crate::run::scenario::Scenario::load(&scenario, &sets)?;
-    let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("replay"));
-    let r = crate::run::launch::run(&s, &crate::run::hosts::RunOptions::into_dir(out.clone()))?;
-    let original: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(a.run_dir.join("summary.json"))?)?;
-    let (h0, h1) = (&original["trajectory_hash"], &r.summary["trajectory_hash"]);
-    println!(
-        "replayed {} events: hash {} ({})",
-        events.len(),
-        h1.as_str().unwrap_or(""),
-        if h0 == h1 {
-            "identical to the original"
-        } else {
-            "DIFFERS from the original"
-        }
-    );
-    if h0 != h1 {
-        bail!("replay hash {h1} differs from the original {h0}");
-    }
-    println!("results: {}", out.join("summary.json").display());
-    Ok(())
+        let status = std::fs::read_to_string(e.path().join("status")).ok()?;
+        let uid = status
+            .lines()
+            .find_map(|l| l.strip_prefix("Uid:"))?
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()?;
+        Some((pid, uid))
+    })
+}
+
+fn euid() -> u32 {
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    unsafe { libc::geteuid() }
 }

@@ -2,15 +2,16 @@
 //! controller processes and the monitor (or their threads with `--in-process`), and merges
 //! their results into `summary.json`.
 //!
-//! Nothing is half-written: children write into `DIR/.partial-<run-id>/`, which is moved into
-//! place only when every process succeeded, and removed otherwise ([`Staging::inside`]).
+//! Nothing is half-written: children write into a staging directory (`.partial-<run-id>/`)
+//! whose files reach the output directory only when every process succeeded and the result
+//! was accepted, and which is removed otherwise ([`Staging`]).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
-use crate::run::hosts::{RunOptions, hosts};
+use crate::run::hosts::{OutDir, RunOptions, hosts};
 use crate::run::scenario::Scenario;
 use crate::run::{inproc, iterations, procs, reconverge, robot_plots, summary};
 use crate::staging::Staging;
@@ -35,7 +36,7 @@ impl RunResult {
 pub fn new_run_id(scenario: &str) -> String {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let name: String = scenario
+    let name: String = safe_component(scenario)
         .chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
         .take(24)
@@ -48,15 +49,44 @@ pub fn new_run_id(scenario: &str) -> String {
     format!("{name}-{t:x}-{}-{n}", std::process::id())
 }
 
-/// Files of an earlier run in the output directory, replaced by this run's.
-fn earlier_run_file(n: &str) -> bool {
+/// The kinds of file a run writes: in a `--out` directory, a file of one of these kinds that
+/// piezogait did not write refuses the run (it would be replaced).
+fn run_file(n: &str) -> bool {
     n == "summary.json"
         || n == "plant.json"
         || n == "monitor.json"
         || n == "scenario.toml"
         || n.ends_with(".csv")
         || n.ends_with(".stderr")
+        || n.ends_with(".png")
+        || n.ends_with(".svg")
         || (n.starts_with("controller-") && n.ends_with(".json"))
+}
+
+/// A scenario name as one safe path component (`out/<this>/<run-id>/`): ASCII letters,
+/// digits, `-`, `_` and inner dots; anything else becomes `-`, leading dots and dashes go
+/// (so never `.`, `..` or a hidden name), at most 64 characters, `unnamed` if nothing is left.
+pub fn safe_component(name: &str) -> String {
+    let mapped: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    let s: String = mapped
+        .trim_start_matches(['.', '-'])
+        .chars()
+        .take(64)
+        .collect();
+    if s.is_empty() {
+        "unnamed".to_owned()
+    } else {
+        s
+    }
 }
 
 /// The processes' host files and the monitor's live view: scratch, not results.
@@ -75,11 +105,25 @@ fn scratch_file(n: &str) -> bool {
 /// # Ok::<(), anyhow::Error>(())
 /// ```
 pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunResult> {
+    run_accepted(s, opts, |_| Ok(()))
+}
+
+/// [`run`], committing the results only if `accept` accepts the summary (replay: only a run
+/// with the original's trajectory hash); otherwise nothing is left and `accept`'s error is
+/// returned.
+pub fn run_accepted(
+    s: &Scenario,
+    opts: &RunOptions,
+    accept: impl FnOnce(&serde_json::Value) -> Result<()>,
+) -> Result<RunResult> {
     let run_id = new_run_id(&s.name);
-    let staging = Staging::inside(&opts.out, &run_id)?
-        .replacing(earlier_run_file)
-        .skipping(scratch_file);
+    let staging = match &opts.out {
+        OutDir::Exactly(dir) => Staging::inside(dir, &run_id, run_file)?,
+        OutDir::NewRunIn { parent, latest } => Staging::new_run(parent, &run_id, *latest)?,
+    }
+    .skipping(scratch_file);
     let summary = run_staged(s, opts, &run_id, staging.dir())?;
+    accept(&summary)?;
     let dir = staging.commit()?;
     Ok(RunResult { dir, summary })
 }
@@ -91,7 +135,7 @@ fn run_staged(
     dir: &Path,
 ) -> Result<serde_json::Value> {
     let h = hosts(s, run_id, opts);
-    std::fs::write(dir.join("scenario.toml"), &s.resolved_toml)?;
+    write(&dir.join("scenario.toml"), s.resolved_toml.as_bytes())?;
     let started = Instant::now();
     let processes = if opts.in_process {
         inproc::run(&h, dir)?
@@ -107,13 +151,18 @@ fn run_staged(
         Default::default()
     };
     let summary = summary::merge(s, &h.run, dir, processes, opts.in_process, wall, &records)?;
-    std::fs::write(
-        dir.join("summary.json"),
-        serde_json::to_vec_pretty(&summary)?,
+    write(
+        &dir.join("summary.json"),
+        &serde_json::to_vec_pretty(&summary)?,
     )?;
     iterations::merge_csv(dir, h.run.controller_procs())?;
     if h.plant.plant.is_robot() {
         robot_plots::write(dir, &summary, &records)?;
     }
     Ok(summary)
+}
+
+/// Writes a file, the error naming its path (a full disk says which file it could not write).
+fn write(p: &Path, bytes: &[u8]) -> Result<()> {
+    std::fs::write(p, bytes).with_context(|| format!("writing {}", p.display()))
 }

@@ -10,9 +10,11 @@
 //! * [`summary`]: `summary.json` merged from what every process wrote; [`reconverge`]: the
 //!   robot's convergence and re-convergence after disturbances; [`iterations`]: the merged
 //!   `iterations.csv`; [`robot_plots`]: a robot run's plots.
-//! * [`inject`]: disturbances into a running robot run, and replaying a finished run.
+//! * [`inject`]: disturbances into a running robot run; [`replay`]: re-running a finished run
+//!   from its event log.
 //! * [`command`]: the `run`, `validate` and `scenarios` subcommands.
 
+pub mod checks;
 pub mod command;
 pub mod hosts;
 pub mod inject;
@@ -20,8 +22,10 @@ pub mod inproc;
 pub mod iterations;
 pub mod launch;
 pub mod live;
+pub mod overrides;
 pub mod procs;
 pub mod reconverge;
+pub mod replay;
 pub mod robot_plots;
 pub mod scenario;
 pub mod shipped;

@@ -210,7 +210,7 @@ fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
 /// Runs the hosts as processes over iceoryx2 (the host files and the processes' output go
 /// into `dir`), supervised until every one has finished; returns who ran.
 pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
-    if h.plant.plant.is_robot() {
+    if h.run.allow_inject {
         use std::io::Write;
         let _ = writeln!(
             std::io::stderr(),

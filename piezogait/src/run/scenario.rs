@@ -4,18 +4,23 @@
 use std::path::Path;
 
 use controller_proc::host::{NominalWire, parse_controller};
-use controllers::api::SamplePlan;
 use controllers::config::{ControllerConfig, ControllerKind};
 use ipc_types::transport::WaitMode;
 use monitor::config::PowerConfig;
 use plant_proc::config::PlantConfig;
 use serde::Deserialize;
 
+use crate::input::{InputError, MAX_SCENARIO_BYTES, read_text};
+use crate::run::checks::{dry_run, same_sensing_schedule, unused_tables, validate_run};
+use crate::run::overrides::apply_set;
+
 /// `[run]`: how the processes run (never what they compute, except `seed`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunSection {
-    /// Root seed of every random stream (plant draws, noise, SPSA perturbations).
+    /// Root seed of every random stream (plant draws, noise, SPSA perturbations),
+    /// 0..=[`MAX_SEED`].
+    #[serde(deserialize_with = "seed_from_toml")]
     pub seed: u64,
     /// `"blocking"` (sleep on iceoryx2 events; default) or `"spin"` (lowest latency, one busy
     /// core per process). Both give identical results.
@@ -24,6 +29,48 @@ pub struct RunSection {
     pub timeout_s: f64,
     /// Legs hosted by one controller process (default 1: one process per leg).
     pub legs_per_process: usize,
+    /// Whether `piezogait inject` may send disturbances into this run while it runs (multi-
+    /// process runs only). Default `false`: the plant then opens no injection service, so no
+    /// other process can change the run.
+    pub allow_inject: bool,
+}
+
+/// The largest `run.seed`: TOML integers are 64-bit signed, so a scenario cannot spell a
+/// larger one (and `--set` takes values in TOML syntax).
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+fn seed_from_toml<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    use serde::de::{Error, Visitor};
+    struct Seed;
+    impl Visitor<'_> for Seed {
+        type Value = u64;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            write!(f, "an integer in 0..={MAX_SEED}")
+        }
+        fn visit_i64<E: Error>(self, v: i64) -> Result<u64, E> {
+            u64::try_from(v).map_err(|_| E::custom(format!("is {v}; allowed: 0..={MAX_SEED}")))
+        }
+        fn visit_u64<E: Error>(self, v: u64) -> Result<u64, E> {
+            if v <= MAX_SEED {
+                Ok(v)
+            } else {
+                Err(E::custom(format!("is {v}; allowed: 0..={MAX_SEED}")))
+            }
+        }
+        fn visit_str<E: Error>(self, v: &str) -> Result<u64, E> {
+            let shown: String = v.chars().take(40).collect();
+            if !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit()) {
+                Err(E::custom(format!(
+                    "is {shown}; allowed: 0..={MAX_SEED} (TOML integers are 64-bit signed)"
+                )))
+            } else {
+                Err(E::custom(format!(
+                    "is the string {shown:?}; allowed: an integer in 0..={MAX_SEED}"
+                )))
+            }
+        }
+    }
+    d.deserialize_any(Seed)
 }
 
 impl Default for RunSection {
@@ -33,6 +80,7 @@ impl Default for RunSection {
             wait: WaitMode::Blocking,
             timeout_s: 10.0,
             legs_per_process: 1,
+            allow_inject: false,
         }
     }
 }
@@ -70,15 +118,15 @@ pub struct Scenario {
     pub monitor: PowerConfig,
     /// The resolved scenario (overrides applied) as TOML, written next to the results.
     pub resolved_toml: String,
+    /// What the scenario sets but the run will not use, or will use late (see
+    /// [`Scenario::warnings`]).
+    pub warnings: Vec<String>,
 }
 
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    #[error("cannot read scenario {path}: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
+    #[error("cannot read scenario {0}")]
+    Read(InputError),
     #[error("scenario {path}: {message}")]
     Parse { path: String, message: String },
     #[error("--set {arg}: {message}")]
@@ -92,10 +140,7 @@ impl Scenario {
     /// and validates everything.
     pub fn load(path: &Path, sets: &[String]) -> Result<Scenario, ScenarioError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-            path: p.clone(),
-            source,
-        })?;
+        let text = read_text(path, MAX_SCENARIO_BYTES).map_err(ScenarioError::Read)?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -111,9 +156,26 @@ impl Scenario {
         default_name: &str,
         sets: &[String],
     ) -> Result<Scenario, ScenarioError> {
-        let mut table: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            path: path.to_owned(),
-            message: e.to_string(),
+        if text.trim().is_empty() {
+            return Err(ScenarioError::Parse {
+                path: path.to_owned(),
+                message: "the file is empty; allowed: a TOML scenario with at least [plant] and \
+                          [controller] tables (`piezogait scenarios` lists shipped examples)"
+                    .into(),
+            });
+        }
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| {
+            let mut message = e.to_string();
+            if message.contains("too large") {
+                message.push_str(
+                    "(TOML integers are 64-bit signed: at most 9223372036854775807; run.seed \
+                     allows 0..=9223372036854775807)",
+                );
+            }
+            ScenarioError::Parse {
+                path: path.to_owned(),
+                message,
+            }
         })?;
         for s in sets {
             apply_set(&mut table, s)?;
@@ -124,40 +186,34 @@ impl Scenario {
             message,
         };
         let file: ScenarioFile = serde_path_to_error::deserialize(toml::Value::Table(table))
-            .map_err(|e| {
-                let key = e.path().to_string();
-                invalid(format!("{key}: {}", e.into_inner()))
-            })?;
+            .map_err(|e| invalid(keyed("", e)))?;
         file.plant.validate().map_err(|e| invalid(e.to_string()))?;
         file.monitor
             .validate()
             .map_err(|e| invalid(e.to_string()))?;
         validate_run(&file.run).map_err(invalid)?;
         let controller_toml = toml::to_string(&file.controller).unwrap_or_default();
-        let controller: ControllerConfig = serde_path_to_error::deserialize(toml::Value::Table(
-            file.controller.clone(),
-        ))
-        .map_err(|e| {
-            let key = e.path().to_string();
-            invalid(format!("controller.{key}: {}", e.into_inner()))
-        })?;
+        let controller: ControllerConfig =
+            serde_path_to_error::deserialize(toml::Value::Table(file.controller.clone()))
+                .map_err(|e| invalid(keyed("controller", e)))?;
         controller.validate().map_err(|e| invalid(e.to_string()))?;
         // The processes parse the same text; make sure they will agree.
         parse_controller(&controller_toml).map_err(invalid)?;
         let default_plan = dry_run(&file.plant, &controller).map_err(invalid)?;
+        let mut warnings: Vec<String> = file.plant.late_disturbances();
+        warnings.extend(unused_tables("controller", &file.controller, &controller));
         let mut plans = Vec::new();
         let mut joint_controller_toml = Vec::new();
         for (j, t) in file.joint_controller.iter().enumerate() {
             let c: ControllerConfig =
-                serde_path_to_error::deserialize(toml::Value::Table(t.clone())).map_err(|e| {
-                    let key = e.path().to_string();
-                    invalid(format!("joint_controller[{j}].{key}: {}", e.into_inner()))
-                })?;
+                serde_path_to_error::deserialize(toml::Value::Table(t.clone()))
+                    .map_err(|e| invalid(keyed(&format!("joint_controller[{j}]"), e)))?;
             c.validate()
                 .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
             let plan = dry_run(&file.plant, &c)
                 .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
             plans.push(plan);
+            warnings.extend(unused_tables(&format!("joint_controller[{j}]"), t, &c));
             joint_controller_toml.push(toml::to_string(t).unwrap_or_default());
         }
         if joint_controller_toml.len() > file.plant.joints_per_leg() {
@@ -179,7 +235,15 @@ impl Scenario {
             joint_controller_toml,
             monitor: file.monitor,
             resolved_toml,
+            warnings,
         })
+    }
+
+    /// What the scenario sets but the run will not use (a `[controller.<kind>]` table of
+    /// another kind than `controller.kind`), or uses late (disturbances after the run's end):
+    /// the commands print these as warnings.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The same scenario with `run.seed = seed`, re-validated from its resolved text (so
@@ -242,156 +306,25 @@ impl Scenario {
     }
 }
 
-/// Builds the controller and plans its first iteration, so a schedule that cannot fit the
-/// plant's iteration or a message is refused before anything starts.
-/// The joints of a leg are sampled together (one observation per leg and instant), so the
-/// joints' first-iteration plans must be shareable, by the same rule the controller shell
-/// applies every iteration ([`SamplePlan::shared_with`]).
-fn same_sensing_schedule(
-    plans: &[SamplePlan],
-    default_plan: SamplePlan,
-    joints: usize,
-) -> Result<(), String> {
-    let plan = |j: usize| plans.get(j).copied().unwrap_or(default_plan);
-    let mut leg = plan(0);
-    for j in 1..joints {
-        leg = leg.shared_with(plan(j)).ok_or_else(|| {
-            format!(
-                "joint_controller[{j}]: samples at {} but the leg's other joints at {}; allowed: \
-                 the joints of a leg share one sensing schedule (same sample instants, e.g. the \
-                 same t_f_s, or none)",
-                describe_plan(plan(j)),
-                describe_plan(leg)
-            )
-        })?;
-    }
-    Ok(())
-}
-
-fn describe_plan(p: SamplePlan) -> String {
-    if p.count == 0 {
-        return "no instants".into();
-    }
-    let times: Vec<String> = (0..p.count.min(4))
-        .map(|i| format!("{} s", p.offset_ns(i) as f64 * 1e-9))
-        .collect();
-    let more = if p.count > 4 { ", …" } else { "" };
-    format!("[{}{more}] ({} samples)", times.join(", "), p.count)
-}
-
-/// Builds the controller and checks its first iteration against the plant; returns its
-/// sample plan.
-fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<SamplePlan, String> {
-    use controllers::api::Program;
-    let p = plant.preset().map_err(|e| e.to_string())?;
-    let m = &p.model;
-    let model = controllers::lqg::NominalModel {
-        a: m.a.clone(),
-        b: m.b.clone(),
-        c: m.c.clone(),
-        u_max_v: p.u_max_v,
+/// `key: message` for a deserialisation error at `path` under `prefix` (`controller`,
+/// `joint_controller[1]`, or nothing for the file's top level), never with an empty or
+/// doubled dot.
+fn keyed<E: std::fmt::Display>(prefix: &str, e: serde_path_to_error::Error<E>) -> String {
+    let p = e.path().to_string();
+    let key = match (prefix.is_empty(), p == ".") {
+        (true, true) => String::new(),
+        (true, false) => p,
+        (false, true) => prefix.to_owned(),
+        (false, false) => format!("{prefix}.{p}"),
     };
-    let mut c = controller
-        .build(Some(&model), 0)
-        .map_err(|e| e.to_string())?;
-    let plan = c.begin_iteration(1);
-    let period_ns = (plant.step_period_s * 1e9).round() as u64;
-    let s = plan.samples;
-    if s.count > 0 {
-        let last = s.offset_ns(s.count - 1);
-        if last >= period_ns {
-            return Err(format!(
-                "controller: its last sample at {} s falls outside the plant's iteration \
-                 (plant.step_period_s = {} s); allowed: sample instants < step_period_s",
-                last as f64 * 1e-9,
-                plant.step_period_s
-            ));
-        }
+    let msg = e.into_inner().to_string();
+    // toml's own messages end with an "in `key`" line that repeats the path.
+    let msg = msg.split("\nin `").next().unwrap_or_default().trim_end();
+    if key.is_empty() {
+        msg.to_owned()
+    } else {
+        format!("{key}: {msg}")
     }
-    if let Program::OnOff { toggles_s, .. } = &plan.program
-        && toggles_s.len() > ipc_types::MAX_TOGGLES
-    {
-        return Err(format!(
-            "controller: one iteration's program needs {} switching instants; allowed: at most \
-             {} (MAX_TOGGLES) — lower the drive frequency or the step duration",
-            toggles_s.len(),
-            ipc_types::MAX_TOGGLES
-        ));
-    }
-    Ok(s)
-}
-
-fn validate_run(r: &RunSection) -> Result<(), String> {
-    if !(r.timeout_s.is_finite() && (0.1..=3600.0).contains(&r.timeout_s)) {
-        return Err(format!(
-            "run.timeout_s: is {}; allowed: a finite number in [0.1, 3600] s",
-            r.timeout_s
-        ));
-    }
-    if r.legs_per_process == 0 || r.legs_per_process > ipc_types::MAX_LEGS {
-        return Err(format!(
-            "run.legs_per_process: is {}; allowed: 1..={}",
-            r.legs_per_process,
-            ipc_types::MAX_LEGS
-        ));
-    }
-    Ok(())
-}
-
-/// Applies one `a.b.c=value` override to the table, creating tables on the way.
-fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
-    let err = |message: String| ScenarioError::Set {
-        arg: arg.to_owned(),
-        message,
-    };
-    let (key, raw) = arg
-        .split_once('=')
-        .ok_or_else(|| err("expected key=value, e.g. plant.iterations=20".into()))?;
-    let keys: Vec<&str> = key.trim().split('.').collect();
-    if keys.iter().any(|k| k.is_empty()) {
-        return Err(err(format!("{key:?} is not a dotted key")));
-    }
-    let value = parse_value(raw.trim());
-    let (last, parents) = keys.split_last().expect("non-empty");
-    let mut t = table;
-    let mut i = 0;
-    while i < parents.len() {
-        let k = parents[i];
-        let entry = t
-            .entry(k.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        // `name.N.` picks entry N of an array of tables (`[[joint_controller]]`).
-        let index = parents.get(i + 1).and_then(|n| n.parse::<usize>().ok());
-        let entry = match (entry, index) {
-            (toml::Value::Array(a), Some(n)) => {
-                i += 1;
-                let len = a.len();
-                a.get_mut(n)
-                    .ok_or_else(|| err(format!("{k} has {len} entries; allowed index: 0..{len}")))?
-            }
-            (toml::Value::Array(a), None) => {
-                let len = a.len();
-                return Err(err(format!(
-                    "{k} is an array of {len} tables: give an index, e.g. {k}.0.<key>"
-                )));
-            }
-            (e, _) => e,
-        };
-        t = entry
-            .as_table_mut()
-            .ok_or_else(|| err(format!("{k} is not a table")))?;
-        i += 1;
-    }
-    t.insert(last.to_string(), value);
-    Ok(())
-}
-
-/// A TOML value (`20`, `0.5`, `true`, `[1, 2]`, `"x"`), or else the raw text as a string.
-fn parse_value(raw: &str) -> toml::Value {
-    toml::from_str::<toml::Table>(&format!("v = {raw}"))
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| toml::Value::String(raw.to_owned()))
 }
 
 #[cfg(test)]

@@ -47,7 +47,7 @@ struct Opened {
     power: StreamFactory<Ipc, PowerBatch>,
     end: StreamFactory<Ipc, EndOfRun>,
     plant_wake: EventFactory<Ipc>,
-    _inject: StreamFactory<Ipc, Inject>,
+    _inject: Option<StreamFactory<Ipc, Inject>>,
     _events: Vec<EventFactory<Ipc>>,
 }
 
@@ -73,14 +73,26 @@ impl Opened {
             events.push(f);
             controller_bells.push(b);
         }
-        let inject = iox::open_stream::<_, Inject>(node, &names.inject(), StreamShape::INJECT)?;
-        let receiver = Box::new(iox::IoxReceiver::new(&inject, &names.inject())?);
-        let (ack_f, ack) = iox::bell(node, &names.inject_ack())?;
-        let (reject_f, reject) = iox::bell(node, &names.inject_reject())?;
+        // `run.allow_inject`: without it there is no injection service to open.
+        let (inject, inject_ports) = if run.allow_inject {
+            let inject = iox::open_stream::<_, Inject>(node, &names.inject(), StreamShape::INJECT)?;
+            let receiver = Box::new(iox::IoxReceiver::new(&inject, &names.inject())?);
+            let (ack_f, ack) = iox::bell(node, &names.inject_ack())?;
+            let (reject_f, reject) = iox::bell(node, &names.inject_reject())?;
+            events.extend([ack_f, reject_f]);
+            let ports = InjectPorts {
+                receiver,
+                ack,
+                reject,
+            };
+            (Some(inject), Some(ports))
+        } else {
+            (None, None)
+        };
         let (plant_wake, doorbell) = iox::doorbell(node, &names.plant_wake())?;
         let (monitor_f, monitor_bell) = iox::bell(node, &names.monitor_wake())?;
         let (done_f, monitor_done) = iox::doorbell(node, &names.monitor_done())?;
-        events.extend([ack_f, reject_f, monitor_f, done_f]);
+        events.extend([monitor_f, done_f]);
         let ports = PlantPorts {
             observations,
             commands,
@@ -90,11 +102,7 @@ impl Opened {
             power: power.stream,
             end: end.stream,
             monitor_bell,
-            inject: Some(InjectPorts {
-                receiver,
-                ack,
-                reject,
-            }),
+            inject: inject_ports,
         };
         Ok(Opened {
             ports,

@@ -1,0 +1,213 @@
+//! `piezogait replay RUN_DIR`: re-runs a finished run from its `scenario.toml` with every
+//! disturbance its `events.csv` logged (scheduled or injected) scheduled at the rendezvous it
+//! was applied at, and passes only if the trajectory hash is the original's.
+//!
+//! Everything is read and checked before anything runs or is written: the original's hash
+//! (from its `summary.json`), the event log (a regular text file whose rows agree in number
+//! with the disturbances `plant.json` says were applied), the scenario. The replay goes into
+//! a new run directory beside the original (never into it), and is committed only if its
+//! hash matches: a failed replay leaves nothing.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use plant_proc::disturbance::{ScheduledDisturbance, csv};
+
+use crate::input::{self, MAX_RUN_FILE_BYTES, read_text};
+use crate::run::hosts::{OutDir, RunOptions};
+use crate::run::launch::{RunResult, run_accepted};
+use crate::run::scenario::Scenario;
+use crate::say::sayln;
+
+/// The flags of `piezogait replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// A finished run's output directory (its scenario.toml and events.csv are replayed).
+    pub run_dir: PathBuf,
+    /// Where to write the replay: directly into DIR (which must not be the original run
+    /// directory or inside it). Default: a new run directory beside the original.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// What a replay read from the original run, before running anything.
+#[derive(Debug, Clone)]
+pub struct Original {
+    /// The original run directory, resolved.
+    pub dir: PathBuf,
+    /// Its trajectory hash (32 hex digits).
+    pub hash: String,
+    /// The disturbances its `events.csv` logged, as a schedule.
+    pub events: Vec<ScheduledDisturbance>,
+    /// Its scenario with that schedule, injection off.
+    pub scenario: Scenario,
+}
+
+/// `piezogait replay`: the replay, its verdict printed.
+pub fn replay(a: &ReplayArgs) -> Result<()> {
+    let original = read_original(&a.run_dir)?;
+    let r = replay_run(&original, a.out.as_deref())?;
+    sayln!(
+        "replayed {} events: hash {} (identical to the original)",
+        original.events.len(),
+        r.trajectory_hash()
+    );
+    sayln!("results: {}", r.dir.join("summary.json").display());
+    Ok(())
+}
+
+/// Runs the replay of `original` into `out` (default: a new run directory beside it);
+/// fails, leaving nothing, unless the trajectory hash is the original's.
+pub fn replay_run(original: &Original, out: Option<&Path>) -> Result<RunResult> {
+    let out = match out {
+        Some(o) => {
+            let resolved = resolve(o);
+            if resolved.starts_with(&original.dir) {
+                bail!(
+                    "--out {}: is the original run directory {} or inside it; allowed: a \
+                     directory outside it (a replay never writes over the run it checks)",
+                    o.display(),
+                    original.dir.display()
+                );
+            }
+            OutDir::Exactly(o.to_owned())
+        }
+        None => OutDir::NewRunIn {
+            parent: original.dir.parent().unwrap_or(Path::new(".")).to_owned(),
+            latest: false,
+        },
+    };
+    let want = original.hash.clone();
+    run_accepted(
+        &original.scenario,
+        &RunOptions {
+            out,
+            ..RunOptions::into_dir(PathBuf::new())
+        },
+        |s| {
+            let got = s["trajectory_hash"].as_str().unwrap_or("");
+            if got == want {
+                Ok(())
+            } else {
+                bail!(
+                    "replay hash {got} differs from the original {want} ({}); nothing was written",
+                    original.dir.join("summary.json").display()
+                )
+            }
+        },
+    )
+}
+
+/// Reads and checks everything the replay of run directory `dir` needs.
+pub fn read_original(dir: &Path) -> Result<Original> {
+    let meta = std::fs::metadata(dir)
+        .with_context(|| format!("replay {}: not a run directory", dir.display()))?;
+    if !meta.is_dir() {
+        bail!("replay {}: not a run directory (a file)", dir.display());
+    }
+    let dir = std::fs::canonicalize(dir).with_context(|| format!("resolving {}", dir.display()))?;
+    let hash = original_hash(&dir)?;
+    let events = read_events(&dir)?;
+    let schedule = toml::Value::try_from(&events).context("writing the replayed schedule")?;
+    let sets = [
+        format!("plant.disturbances={schedule}"),
+        // A replay reproduces the log; nothing may be injected into it.
+        "run.allow_inject=false".to_owned(),
+    ];
+    let scenario = Scenario::load(&dir.join("scenario.toml"), &sets)?;
+    Ok(Original {
+        dir,
+        hash,
+        events,
+        scenario,
+    })
+}
+
+/// A JSON file of the run, parsed; errors name the path.
+fn read_json(p: &Path) -> Result<serde_json::Value> {
+    let text = read_text(p, MAX_RUN_FILE_BYTES)?;
+    serde_json::from_str(&text).map_err(|e| anyhow!("{}: not valid JSON ({e})", p.display()))
+}
+
+fn original_hash(dir: &Path) -> Result<String> {
+    let p = dir.join("summary.json");
+    let s = read_json(&p)?;
+    let h = s["trajectory_hash"].as_str().unwrap_or("");
+    if h.len() != 32 || !h.bytes().all(|b| b.is_ascii_hexdigit()) {
+        bail!(
+            "{}: has no trajectory_hash (32 hex digits); not the summary of a finished run",
+            p.display()
+        );
+    }
+    Ok(h.to_owned())
+}
+
+/// The event log as a schedule: no log means no event only if `plant.json` says none was
+/// applied, and a log must hold exactly as many rows as were applied.
+fn read_events(dir: &Path) -> Result<Vec<ScheduledDisturbance>> {
+    let log = dir.join("events.csv");
+    let plant = dir.join("plant.json");
+    let applied = read_json(&plant)?["disturbances"].as_array().map(Vec::len);
+    let mut events = Vec::new();
+    if input::exists(&log) {
+        let text = read_text(&log, MAX_RUN_FILE_BYTES)?;
+        let mut lines = text.lines();
+        let header = lines.next().unwrap_or("");
+        let old_header = csv::HEADER
+            .split(',')
+            .take(10)
+            .collect::<Vec<_>>()
+            .join(",");
+        if header != csv::HEADER && header != old_header {
+            bail!(
+                "{} line 1: {header:?} is not the events.csv header ({})",
+                log.display(),
+                csv::HEADER
+            );
+        }
+        for (i, line) in lines.enumerate() {
+            let (t_ns, what) = csv::parse_row(line)
+                .map_err(|e| anyhow!("{} line {}: {e}", log.display(), i + 2))?;
+            events.push(ScheduledDisturbance {
+                t_s: t_ns as f64 * 1e-9,
+                what,
+            });
+        }
+    }
+    if let Some(n) = applied
+        && n != events.len()
+    {
+        let found = if input::exists(&log) {
+            format!("has {} rows", events.len())
+        } else {
+            "is missing".to_owned()
+        };
+        bail!(
+            "{} {found}, but the run applied {n} disturbances ({}): the log is not this run's",
+            log.display(),
+            plant.display()
+        );
+    }
+    Ok(events)
+}
+
+/// `p` made absolute with its existing part resolved (symlinks, `..`), so two spellings of
+/// one directory compare equal.
+fn resolve(p: &Path) -> PathBuf {
+    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_owned());
+    let mut existing = abs.as_path();
+    let mut rest = Vec::new();
+    while std::fs::canonicalize(existing).is_err() {
+        match (existing.parent(), existing.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_owned());
+                existing = parent;
+            }
+            _ => return abs,
+        }
+    }
+    let mut out = std::fs::canonicalize(existing).unwrap_or_else(|_| existing.to_owned());
+    out.extend(rest.iter().rev());
+    out
+}
