@@ -85,7 +85,7 @@ pub fn command(a: &ProbeArgs) -> Result<()> {
         a.seed,
     )?;
     let samples: Vec<_> = out.iter().map(|(t, y)| json!({"t": t, "y": y})).collect();
-    println!(
+    crate::say::sayln!(
         "{}",
         serde_json::to_string_pretty(&json!({ "samples": samples }))?
     );

@@ -96,9 +96,18 @@ pub fn gain(s: &str) -> Result<f64, String> {
 /// Fails with "FLAG VALUE: allowed ALLOWED" unless `ok`.
 pub fn require(ok: bool, flag: &str, value: impl std::fmt::Display, allowed: &str) -> Result<()> {
     if !ok {
-        bail!("{flag} {value}: allowed {allowed}");
+        bail!("{flag} {}: allowed {allowed}", shown(&value.to_string()));
     }
     Ok(())
+}
+
+/// A number as typed back to the user: `f64`'s Display spells 1e300 with 300 digits and
+/// 1e-12 with twelve zeros; such a number is shown in its shortest form instead (`{:?}`).
+fn shown(text: &str) -> String {
+    match text.parse::<f64>() {
+        Ok(v) if format!("{v:?}").len() + 4 < text.len() => format!("{v:?}"),
+        _ => text.to_owned(),
+    }
 }
 
 /// Whether `t` is a whole multiple of `step` (within rounding).

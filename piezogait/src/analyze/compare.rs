@@ -23,7 +23,10 @@ use serde::Serialize;
 use crate::plot::{Area, Figure, pe};
 use crate::run::hosts::RunOptions;
 use crate::run::launch::run;
+use crate::run::overrides::refuse_owned;
 use crate::run::shipped;
+use crate::say::{say, sayln};
+use crate::staging::Staging;
 
 /// Which table.
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -144,6 +147,14 @@ fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Resu
 
 /// Runs the three co-simulations of `a.case` (no file written).
 pub fn compare(a: &CompareArgs) -> Result<CompareReport> {
+    refuse_owned(
+        "compare",
+        &a.sets,
+        &[(
+            "plant.iterations",
+            "20 motions for macro-testbed, 100 for mems-leg: the tables' horizons",
+        )],
+    )?;
     let (name, scenarios, iterations, table) = match a.case {
         Case::MacroTestbed => (
             "macro-testbed",
@@ -176,33 +187,40 @@ impl CompareReport {
         markdown(self.name, self.table, self.iterations, &self.rows)
     }
 
-    /// Writes `compare-<name>.{md,csv,json,svg,png}` into `out`; returns the path stem.
+    /// Writes `compare-<name>.{md,csv,json,svg,png}` into `out` (through a staging
+    /// directory: all or nothing); returns the path stem.
     pub fn write(&self, out: &Path) -> Result<PathBuf> {
-        std::fs::create_dir_all(out)?;
+        let staging = Staging::beside(out)?;
+        let stem = self.write_staged(&staging)?;
+        Ok(staging.commit()?.join(stem))
+    }
+
+    fn write_staged(&self, staging: &Staging) -> Result<String> {
         let stem = format!("compare-{}", self.name);
-        let path = out.join(&stem);
-        std::fs::write(path.with_extension("md"), self.markdown())?;
-        std::fs::write(path.with_extension("csv"), csv(&self.rows))?;
-        std::fs::write(
-            path.with_extension("json"),
-            serde_json::to_vec_pretty(&self.rows)?,
+        staging.write(&format!("{stem}.md"), self.markdown().as_bytes())?;
+        staging.write(&format!("{stem}.csv"), csv(&self.rows).as_bytes())?;
+        staging.write(
+            &format!("{stem}.json"),
+            &serde_json::to_vec_pretty(&self.rows)?,
         )?;
         let bars = Bars {
             name: self.name,
             rows: &self.rows,
         };
-        crate::plot::write(&bars, out, &stem)?;
-        Ok(path)
+        crate::plot::write(&bars, staging.dir(), &stem)?;
+        Ok(stem)
     }
 }
 
 /// `piezogait compare`: the table printed, and written into `--out`.
 pub fn command(a: &CompareArgs) -> Result<()> {
+    // Staged before the runs, so an unwritable --out fails now, not after them.
+    let staging = Staging::beside(&a.out)?;
     let report = compare(a)?;
-    std::fs::create_dir_all(&a.out)?;
-    print!("{}", report.markdown());
-    let stem = report.write(&a.out)?;
-    println!("wrote {}.{{md,csv,json,svg,png}}", stem.display());
+    say(&report.markdown());
+    let stem = report.write_staged(&staging)?;
+    let dir = staging.commit()?;
+    sayln!("wrote {}.{{md,csv,json,svg,png}}", dir.join(stem).display());
     Ok(())
 }
 

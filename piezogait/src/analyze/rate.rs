@@ -129,6 +129,18 @@ pub fn analyze(a: &RateArgs) -> Result<RateReport> {
         Planned::Ha => ("ha-macro", "ha"),
         Planned::Saa => ("saa-mems", "saa"),
     };
+    crate::run::overrides::refuse_owned(
+        "analyze rate",
+        &a.sets,
+        &[
+            ("plant.uncertainty", "\"none\": the nominal plant"),
+            ("plant.iterations", "--iterations"),
+            (
+                &format!("controller.{kind}.sensing_off.hold_iterations"),
+                "0: sensing always on",
+            ),
+        ],
+    )?;
     let mut sets = a.sets.clone();
     sets.extend([
         "plant.uncertainty=\"none\"".to_owned(),
@@ -268,11 +280,12 @@ impl RateReport {
 
 /// `piezogait analyze rate`: the comparison written into `--out` and summarised.
 pub fn command(a: &RateArgs) -> Result<()> {
-    let r = analyze(a)?;
     let out = a.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(format!("analyze-rate-{}", a.controller.name()))
     });
+    // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&out)?;
+    let r = analyze(a)?;
     r.write(&staging)?;
     staging.commit()?;
     let report = r.json();

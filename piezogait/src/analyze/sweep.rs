@@ -24,8 +24,12 @@ use clap::Args;
 use serde::Serialize;
 
 use crate::run::hosts::RunOptions;
-use crate::run::launch::run;
+use crate::run::launch::{run, safe_component};
+use crate::run::overrides::refuse_owned;
+use crate::run::scenario::MAX_SEED;
 use crate::run::shipped;
+use crate::say::sayln;
+use crate::staging::Staging;
 
 /// The flags of `piezogait sweep`.
 #[derive(Debug, Args)]
@@ -172,9 +176,7 @@ fn first_within(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Option<u64> {
 
 /// Runs the sweep (no file written): every seed's result and the aggregate.
 pub fn sweep(a: &SweepArgs) -> Result<SweepReport> {
-    if a.seeds == 0 || a.seeds > 100_000 {
-        bail!("--seeds {}: allowed 1..=100000", a.seeds);
-    }
+    check(a)?;
     let base = shipped::load(&a.scenario, &a.sets)?;
     let tol = a.tolerance.or(base.tolerance()).unwrap_or(0.01);
     if !(tol.is_finite() && tol > 0.0) {
@@ -221,15 +223,40 @@ pub fn sweep(a: &SweepArgs) -> Result<SweepReport> {
     })
 }
 
+/// The flags' ranges, checked before anything runs.
+fn check(a: &SweepArgs) -> Result<()> {
+    if a.seeds == 0 || a.seeds > 100_000 {
+        bail!("--seeds {}: allowed 1..=100000", a.seeds);
+    }
+    // The last seed must be a valid run.seed too.
+    if a.first_seed > MAX_SEED - (a.seeds - 1) {
+        bail!(
+            "--first-seed {}: allowed 0..={} with --seeds {} (run.seed is at most {MAX_SEED})",
+            a.first_seed,
+            MAX_SEED - (a.seeds - 1),
+            a.seeds
+        );
+    }
+    refuse_owned(
+        "sweep",
+        &a.sets,
+        &[("run.seed", "--first-seed + i for i < --seeds")],
+    )
+}
+
 impl SweepReport {
-    /// Writes `out/sweep.json`; returns its path.
+    /// Writes `out/sweep.json` (through a staging directory: all or nothing); returns its
+    /// path.
     pub fn write(&self, out: &Path) -> Result<PathBuf> {
-        std::fs::create_dir_all(out)?;
-        let path = out.join("sweep.json");
+        let staging = Staging::beside(out)?;
+        self.write_staged(&staging)?;
+        Ok(staging.commit()?.join("sweep.json"))
+    }
+
+    fn write_staged(&self, staging: &Staging) -> Result<()> {
         // Through a JSON value, so keys come out sorted as they always have.
         let doc = serde_json::to_value(self)?;
-        std::fs::write(&path, serde_json::to_vec_pretty(&doc)?)?;
-        Ok(path)
+        staging.write("sweep.json", &serde_json::to_vec_pretty(&doc)?)
     }
 
     /// The one-line summary the command prints.
@@ -252,14 +279,21 @@ impl SweepReport {
 
 /// `piezogait sweep`: the sweep, written to `sweep.json` and summarised on stdout.
 pub fn command(a: &SweepArgs) -> Result<()> {
+    check(a)?;
+    let out = match &a.out {
+        Some(o) => o.clone(),
+        None => {
+            let name = shipped::load(&a.scenario, &a.sets)?.name;
+            PathBuf::from("out").join(format!("sweep-{}", safe_component(&name)))
+        }
+    };
+    // Staged before the runs, so an unwritable --out fails now, not after them.
+    let staging = Staging::beside(&out)?;
     let report = sweep(a)?;
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", report.scenario)));
-    let path = report.write(&out)?;
-    println!("{}", report.headline());
-    println!("wrote {}", path.display());
+    report.write_staged(&staging)?;
+    let dir = staging.commit()?;
+    sayln!("{}", report.headline());
+    sayln!("wrote {}", dir.join("sweep.json").display());
     Ok(())
 }
 

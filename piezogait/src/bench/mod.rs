@@ -6,7 +6,9 @@ pub mod analyze;
 pub mod ipc;
 pub mod robot;
 
-use anyhow::Result;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 
 /// The `bench` subcommands.
@@ -34,6 +36,12 @@ pub enum BenchCmd {
 /// `piezogait bench SUB`.
 pub fn command(cmd: &BenchCmd) -> Result<()> {
     match cmd {
+        BenchCmd::Ipc(a) => writable("--out", &a.out)?,
+        BenchCmd::Robot(a) => writable("--out", &a.out)?,
+        BenchCmd::Analyze(a) => writable("--out", &a.out)?,
+        BenchCmd::Pong { .. } => {}
+    }
+    match cmd {
         BenchCmd::Ipc(a) => ipc::command(a),
         BenchCmd::Robot(a) => robot::command(a),
         BenchCmd::Analyze(a) => analyze::command(a),
@@ -43,4 +51,45 @@ pub fn command(cmd: &BenchCmd) -> Result<()> {
             count,
         } => ipc::pong(prefix, *spin, *count),
     }
+}
+
+/// Fails now, naming `flag` and the path, if the report file `out` could not be written
+/// later (a benchmark takes minutes): its directory must exist or be creatable, and take a
+/// file. Creates nothing that stays.
+pub fn writable(flag: &str, out: &Path) -> Result<()> {
+    if out.is_dir() {
+        bail!(
+            "{flag} {}: allowed a file path (this is a directory)",
+            out.display()
+        );
+    }
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    // The nearest directory that exists is where the first file or directory would go.
+    let mut existing = dir;
+    while !existing.exists() {
+        existing = match existing.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+    }
+    if !existing.is_dir() {
+        bail!(
+            "{flag} {}: {} is not a directory",
+            out.display(),
+            existing.display()
+        );
+    }
+    let probe = existing.join(format!(".piezogait-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").with_context(|| {
+        format!(
+            "{flag} {}: cannot write in {}",
+            out.display(),
+            existing.display()
+        )
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
 }

@@ -88,3 +88,18 @@ pub fn parse_value(raw: &str) -> toml::Value {
         .and_then(|mut t| t.remove("v"))
         .unwrap_or_else(|| toml::Value::String(raw.to_owned()))
 }
+
+/// Refuses a `--set` of a key the command sets itself (it would be overridden silently):
+/// `owned` pairs each such key with what sets it instead (a flag, or the command's fixed
+/// value), e.g. `("plant.iterations", "--iterations")`.
+pub fn refuse_owned(command: &str, sets: &[String], owned: &[(&str, &str)]) -> anyhow::Result<()> {
+    for s in sets {
+        let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
+        if let Some((k, by)) = owned.iter().find(|(k, _)| *k == key) {
+            anyhow::bail!(
+                "--set {k}: {command} sets {k} itself ({by}); allowed: any other scenario key"
+            );
+        }
+    }
+    Ok(())
+}

@@ -59,18 +59,15 @@ pub struct EnergyArgs {
     #[arg(long)]
     pub scenario: Option<String>,
     /// HA sample rates (Hz); each must leave ≥ 3 samples in the step duration t_N.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "70,80,100,120,150,200,300"
-    )]
+    /// Default (empty) 70,80,100,120,150,200,300. HA only.
+    #[arg(long, value_delimiter = ',')]
     pub rates_hz: Vec<f64>,
     /// HA: drive the duty square wave at the sample rate (f_d = 1/T_s) instead of the
     /// scenario's f_d.
     #[arg(long)]
     pub drive_at_sample_rate: bool,
-    /// SAA switching-instant counts Q (1..=12).
-    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
+    /// SAA switching-instant counts Q (1..=12). Default (empty) 1,2,3,4,5,6. SAA only.
+    #[arg(long, value_delimiter = ',')]
     pub switches: Vec<usize>,
     /// Seeded runs per setting (plant draw and noise change with the seed).
     #[arg(long, default_value_t = 4)]
@@ -90,14 +87,15 @@ pub struct EnergyArgs {
 }
 
 impl EnergyArgs {
-    /// Planning for `controller` with the command line's defaults.
+    /// Planning for `controller` with the command line's defaults (both grids empty: the
+    /// controller's default grid, [`DEFAULT_RATES_HZ`] or [`DEFAULT_SWITCHES`]).
     pub fn new(controller: Planned) -> Self {
         Self {
             controller,
             scenario: None,
-            rates_hz: vec![70.0, 80.0, 100.0, 120.0, 150.0, 200.0, 300.0],
+            rates_hz: Vec::new(),
             drive_at_sample_rate: false,
-            switches: vec![1, 2, 3, 4, 5, 6],
+            switches: Vec::new(),
             seeds: 4,
             iterations: 100,
             processes: false,
@@ -106,6 +104,14 @@ impl EnergyArgs {
         }
     }
 }
+
+/// The HA grid when `--rates-hz` is not given.
+pub const DEFAULT_RATES_HZ: [f64; 7] = [70.0, 80.0, 100.0, 120.0, 150.0, 200.0, 300.0];
+/// The SAA grid when `--switches` is not given.
+pub const DEFAULT_SWITCHES: [usize; 6] = [1, 2, 3, 4, 5, 6];
+
+/// The most co-simulated iterations one planning runs (settings × seeds × iterations).
+pub const MAX_RUN_ITERATIONS: u64 = 20_000_000;
 
 /// The planning result: every setting, measured and predicted (`energy.json`).
 #[derive(Debug, Clone)]
@@ -133,8 +139,22 @@ pub fn analyze(a: &EnergyArgs) -> Result<EnergyReport> {
     check_kind(&base, a.controller)?;
     let horizon = format!("plant.iterations={}", a.iterations);
     let grid: Vec<GridPoint> = match a.controller {
-        Planned::Ha => grid::ha_points(&name, &horizon, &a.rates_hz, a.drive_at_sample_rate)?,
-        Planned::Saa => grid::saa_points(&name, &base, &horizon, &a.switches)?,
+        Planned::Ha => {
+            let rates = if a.rates_hz.is_empty() {
+                &DEFAULT_RATES_HZ[..]
+            } else {
+                &a.rates_hz
+            };
+            grid::ha_points(&name, &horizon, rates, a.drive_at_sample_rate)?
+        }
+        Planned::Saa => {
+            let q = if a.switches.is_empty() {
+                &DEFAULT_SWITCHES[..]
+            } else {
+                &a.switches
+            };
+            grid::saa_points(&name, &base, &horizon, q)?
+        }
     };
     let tol = base.tolerance().unwrap_or(0.01);
     let bar = crate::progress::bar((grid.len() * a.seeds as usize) as u64, "co-simulations");
@@ -163,11 +183,13 @@ pub fn analyze(a: &EnergyArgs) -> Result<EnergyReport> {
 
 /// `piezogait analyze energy`: the plan printed and written into `--out`.
 pub fn command(a: &EnergyArgs) -> Result<()> {
-    let report = analyze(a)?.json();
+    validate(a)?;
     let out = a.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(format!("analyze-energy-{}", a.controller.name()))
     });
+    // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&out)?;
+    let report = analyze(a)?.json();
     output::write(&staging, &report)?;
     staging.commit()?;
     output::print_table(&report);
@@ -238,7 +260,30 @@ fn validate(a: &EnergyArgs) -> Result<()> {
     if a.iterations < 2 || a.iterations > 100_000 {
         bail!("--iterations {}: allowed 2..=100000", a.iterations);
     }
+    // Every run's energy per iteration is kept for the plots: bound runs × iterations
+    // (160 MB of them at the bound, hours of co-simulation before that).
+    let settings = match a.controller {
+        Planned::Ha => a.rates_hz.len().max(DEFAULT_RATES_HZ.len()),
+        Planned::Saa => a.switches.len().max(DEFAULT_SWITCHES.len()),
+    } as u64;
+    if settings * a.seeds * a.iterations > MAX_RUN_ITERATIONS {
+        bail!(
+            "--seeds {} × {settings} settings × --iterations {}: allowed at most \
+             {MAX_RUN_ITERATIONS} iterations in all",
+            a.seeds,
+            a.iterations
+        );
+    }
     match a.controller {
+        Planned::Ha if !a.switches.is_empty() => {
+            bail!("--switches: for --controller saa only; HA plans over --rates-hz")
+        }
+        Planned::Saa if !a.rates_hz.is_empty() => {
+            bail!("--rates-hz: for --controller ha only; SAA plans over --switches")
+        }
+        Planned::Saa if a.drive_at_sample_rate => {
+            bail!("--drive-at-sample-rate: for --controller ha only")
+        }
         Planned::Ha => {
             if let Some(r) = a
                 .rates_hz

@@ -131,6 +131,22 @@ pub fn plan(a: &HaRegionArgs) -> Result<(HaConfig, HaLaw)> {
     };
     let mut cfg = config(grid, a.threads as usize);
     cfg.steps_per_sample = a.steps_per_sample as usize;
+    // The work is points × bound nodes × shifts: at most ten times Figure 3.6's at the
+    // defaults (a few minutes on 2 cores), not the 64³ grid's half hour.
+    let shifts = a.shift_fractions.len().max(4);
+    let work = grid.iter().product::<usize>() * cfg.steps_per_sample * shifts;
+    let max_work = 10 * fig_3_6_grid().iter().product::<usize>() * 83 * 4;
+    require(
+        work <= max_work,
+        "--grid/--steps-per-sample/--shift-fractions",
+        format!(
+            "{}×{}×{} points × {} nodes × {shifts} shifts",
+            grid[0], grid[1], grid[2], cfg.steps_per_sample
+        ),
+        &format!(
+            "at most {max_work} point·node·shift units (ten times Figure 3.6's 17×17×14 at 83 nodes and 4 shifts)"
+        ),
+    )?;
     if !a.shift_max.is_empty() {
         require(
             a.shift_max.len() == 3 && a.shift_max.iter().all(|v| *v <= 1e-3),

@@ -110,11 +110,13 @@ pub fn plan(a: &SaaMinimaArgs) -> Result<SaaMinimaConfig> {
         a.t_f,
         "a multiple of --step, at most 20000 steps",
     )?;
+    // At least one --step: a finer spacing is no finer grid (and 1e-12 passed the
+    // multiple-of test by rounding to zero steps, then sized its axis at 2e9 values).
     require(
-        on_grid(a.tau_step, a.step) && 2.0 * a.tau_step < a.t_f,
+        a.tau_step >= a.step && on_grid(a.tau_step, a.step) && 2.0 * a.tau_step < a.t_f,
         "--tau-step",
         a.tau_step,
-        "a multiple of --step below t_f/2",
+        "a multiple of --step (at least one) below t_f/2",
     )?;
     let ax = axis(a.tau_step, a.t_f - a.tau_step, a.tau_step);
     let q = a.instants as usize;
