@@ -1,0 +1,101 @@
+//! `piezogait inject`: opt-in per run, refused plainly, and a run of another user.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use piezogait_tests::scratch;
+
+use crate::common::*;
+
+/// Pids of live processes whose command line contains `needle`.
+fn pids_with(needle: &str) -> Vec<u32> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let cmd = std::fs::read(e.path().join("cmdline")).unwrap_or_default();
+        if String::from_utf8_lossy(&cmd).contains(needle) {
+            out.push(pid);
+        }
+    }
+    out
+}
+
+/// Starts a paced hexapod run (about 10 s of wall time) into `out`; returns it and its run
+/// id, read from its plant's command line once the plant is up.
+fn paced_run(out: &Path, extra: &[&str]) -> (std::process::Child, String) {
+    let mut args = vec![
+        "run",
+        "hexapod-tripod-open-loop",
+        "--out",
+        out.to_str().unwrap(),
+        "--realtime",
+        "0.2",
+        "--set",
+        "plant.iterations=100",
+    ];
+    args.extend_from_slice(extra);
+    let child = Command::new(bin())
+        .args(&args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let needle = format!("{}/.partial-", out.display());
+    let start = Instant::now();
+    loop {
+        for pid in pids_with(&needle) {
+            let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            let cmd = String::from_utf8_lossy(&cmd).into_owned();
+            if cmd.contains("piezogait-plant") {
+                let id = cmd
+                    .split(".partial-")
+                    .nth(1)
+                    .unwrap()
+                    .split('/')
+                    .next()
+                    .unwrap();
+                // The plant opens its services once started; give it a moment.
+                std::thread::sleep(Duration::from_millis(500));
+                return (child, id.to_owned());
+            }
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the run never started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Issue 16 (15, 21): injection is opt-in per run and refused plainly without it; a run of
+/// another user is said to exist but not be accessible.
+#[test]
+fn injection_is_opt_in_and_refused_plainly() {
+    let _robot = robot_lock();
+    let d = scratch("inject");
+    let (mut run, id) = paced_run(&d.join("closed"), &["--set", "run.allow_inject=false"]);
+    let o = pz(&["inject", "--run", &id, "friction", "0.3"]);
+    assert!(run.wait().unwrap().success());
+    refused(&o, &[&id, "does not allow injection", "run.allow_inject"]);
+    assert!(
+        !d.join("closed/events.csv").exists(),
+        "a refused injection was applied"
+    );
+    // The shipped robot scenarios allow it.
+    let (mut run, id) = paced_run(&d.join("open"), &[]);
+    let o = Command::new("setpriv")
+        .args(["--reuid=65534", "--regid=65534", "--clear-groups"])
+        .arg(bin())
+        .args(["inject", "--run", &id, "friction", "0.3"])
+        .current_dir("/")
+        .output()
+        .unwrap();
+    let o2 = pz(&["inject", "--run", &id, "friction", "0.3"]);
+    assert!(run.wait().unwrap().success());
+    refused(&o, &[&id, "not accessible"]);
+    ok(&o2);
+    assert!(d.join("open/events.csv").exists());
+}
