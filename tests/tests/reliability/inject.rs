@@ -70,8 +70,7 @@ fn paced_run(out: &Path, extra: &[&str]) -> (std::process::Child, String) {
     }
 }
 
-/// Issue 16 (15, 21): injection is opt-in per run and refused plainly without it; a run of
-/// another user is said to exist but not be accessible.
+/// Issue 16 (15): injection is opt-in per run and refused plainly without it.
 #[test]
 fn injection_is_opt_in_and_refused_plainly() {
     let _robot = robot_lock();
@@ -85,17 +84,30 @@ fn injection_is_opt_in_and_refused_plainly() {
         "a refused injection was applied"
     );
     // The shipped robot scenarios allow it.
+    let scenario = std::fs::read_to_string(
+        piezogait_tests::root().join("scenarios/hexapod-tripod-open-loop.toml"),
+    )
+    .unwrap();
+    assert!(scenario.contains("allow_inject = true"));
+}
+
+/// Issue 16 (21): a run of another user is said to exist but not be accessible, not to
+/// be missing.
+#[test]
+fn inject_into_another_users_run_says_so() {
+    let _robot = robot_lock();
+    let d = scratch("inject-user");
     let (mut run, id) = paced_run(&d.join("open"), &[]);
-    let o = Command::new("setpriv")
+    let nobody = Command::new("setpriv")
         .args(["--reuid=65534", "--regid=65534", "--clear-groups"])
         .arg(bin())
         .args(["inject", "--run", &id, "friction", "0.3"])
         .current_dir("/")
         .output()
         .unwrap();
-    let o2 = pz(&["inject", "--run", &id, "friction", "0.3"]);
+    let owner = pz(&["inject", "--run", &id, "friction", "0.3"]);
     assert!(run.wait().unwrap().success());
-    refused(&o, &[&id, "not accessible"]);
-    ok(&o2);
+    refused(&nobody, &[&id, "not accessible"]);
+    ok(&owner);
     assert!(d.join("open/events.csv").exists());
 }
