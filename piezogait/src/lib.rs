@@ -17,7 +17,10 @@
 //! * [`bench`](mod@bench): the lockstep round trip, the robot co-simulation's cost, the HA region map's
 //!   wall time.
 //! * [`plot`]: the one plot writer (every figure to SVG and PNG) and the line chart.
-//! * [`staging`]: the one staging type every command writes its results through.
+//! * [`staging`]: the one staging type every command writes its results through (atomic
+//!   commits, the per-directory manifest of what piezogait wrote).
+//! * [`input`]: reading the files a command is given (regular files, bounded size);
+//!   [`say`](mod@say): printing that never panics.
 //! * [`pool`]: the one worker pool batches of runs use.
 //! * [`probe`]: a joint preset's noise-free output under a schedule; [`progress`]: progress
 //!   bars.

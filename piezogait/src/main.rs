@@ -37,7 +37,8 @@ struct Cli {
 enum Cmd {
     /// Run one co-simulation and write DIR/summary.json (plus CSVs).
     #[command(
-        after_help = "Writes into DIR: summary.json (the result), iterations.csv (per \
+        after_help = "Writes into a new directory out/<scenario>/<run-id>/ (out/<scenario>/latest \
+points at the newest), or into --out DIR: summary.json (the result), iterations.csv (per \
 iteration: switching instants, measurements, cost), edges.csv and samples.csv (what the plant \
 applied and measured), power.csv (energy per leg and component over time), scenario.toml \
 (the resolved scenario) and one .stderr log per process. Nothing is left behind if the run \

@@ -261,8 +261,11 @@ fn event_rows_never_panic_and_round_trip() {
     let strategy = prop_oneof![event_row(), "\\PC{0,120}"];
     runner()
         .run(&strategy, |line| {
-            if let Ok((t_ns, d)) = csv::parse_row(&line) {
-                let _ = d.validate("", ipc_types::MAX_LEGS);
+            // What parses and validates (finite values, so `==` is meaningful) is written
+            // back as a row that parses to the same disturbance.
+            if let Ok((t_ns, d)) = csv::parse_row(&line)
+                && d.validate("", ipc_types::MAX_LEGS).is_ok()
+            {
                 let mut out = Vec::new();
                 csv::write_row(&mut out, t_ns, &d).unwrap();
                 let again = String::from_utf8(out).unwrap();

@@ -17,7 +17,8 @@ use crate::say::sayln;
 /// The flags of `piezogait inject`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "The run id is printed when a run starts (and is in summary.json).\n\
+    after_help = "The run's scenario must allow it (run.allow_inject = true, as the shipped \
+hexapod scenarios do); its run id is printed when it starts (and is in summary.json).\n\
 Examples:\n  piezogait inject --run hexapod-tripod-flat-… friction 0.3\n  \
 piezogait inject --run … payload 2e-5\n  piezogait inject --run … push 0 0 1e-7\n  \
 piezogait inject --run … joint 2 1 0.9 0.95\n  \

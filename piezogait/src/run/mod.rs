@@ -1,9 +1,11 @@
 //! One co-simulation run, from a scenario to `summary.json`.
 //!
 //! * [`scenario`] and [`shipped`]: loading and validating a scenario (a file or a shipped name,
-//!   with `--set` overrides).
-//! * [`hosts`]: the run's options and the host configuration of each of its processes.
-//! * [`launch`]: one run end to end ([`run`]): staging, starting, merging.
+//!   with `--set` overrides, [`overrides`]); [`checks`]: what is checked beyond each table's
+//!   ranges (the dry run, shared sensing schedules, unused tables).
+//! * [`hosts`]: the run's options (where its results go: [`hosts::OutDir`]) and the host
+//!   configuration of each of its processes.
+//! * [`launch`]: one run end to end ([`run`]): staging, starting, merging, committing.
 //! * [`procs`]: the processes over iceoryx2 and their supervision; [`inproc`]: the same
 //!   components as threads (`--in-process`).
 //! * [`live`]: the progress and power view while a run goes.

@@ -138,6 +138,12 @@ impl Staging {
     /// The run's files are `produces` (by file name): if `out` already holds such a file that
     /// piezogait did not write, the run is refused before it starts.
     pub fn inside(out: &Path, run_id: &str, produces: fn(&str) -> bool) -> Result<Self> {
+        if out.exists() && !out.is_dir() {
+            bail!(
+                "--out {}: allowed a directory (this is a file)",
+                out.display()
+            );
+        }
         if out.exists() {
             let m = Manifest::read(out)?;
             let read = std::fs::read_dir(out)

@@ -25,6 +25,8 @@ fn pids_with(needle: &str) -> Vec<u32> {
 
 /// Starts a paced hexapod run (about 10 s of wall time) into `out`; returns it and its run
 /// id, read from its plant's command line once the plant is up.
+// The child is returned to the caller, which waits for it (or killed and waited for here).
+#[allow(clippy::zombie_processes)]
 fn paced_run(out: &Path, extra: &[&str]) -> (std::process::Child, String) {
     let mut args = vec![
         "run",
@@ -37,7 +39,7 @@ fn paced_run(out: &Path, extra: &[&str]) -> (std::process::Child, String) {
         "plant.iterations=100",
     ];
     args.extend_from_slice(extra);
-    let child = Command::new(bin())
+    let mut child = Command::new(bin())
         .args(&args)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -62,10 +64,11 @@ fn paced_run(out: &Path, extra: &[&str]) -> (std::process::Child, String) {
                 return (child, id.to_owned());
             }
         }
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "the run never started"
-        );
+        if start.elapsed() > Duration::from_secs(20) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the run never started");
+        }
         std::thread::sleep(Duration::from_millis(20));
     }
 }

@@ -313,7 +313,8 @@ fn replay_checks_everything_first_and_never_passes_falsely() {
         names(&d)
     );
     // A broken event log, and missing or invalid summaries, are refused before running.
-    let cases: [(&str, fn(&Path)); 7] = [
+    type Breaks = fn(&Path);
+    let cases: [(&str, Breaks); 7] = [
         ("events.csv", |r| {
             std::fs::remove_file(r.join("events.csv")).unwrap()
         }),
