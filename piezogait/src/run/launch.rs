@@ -166,3 +166,25 @@ fn run_staged(
 fn write(p: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(p, bytes).with_context(|| format!("writing {}", p.display()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scenario_names_become_one_safe_path_component() {
+        for (name, want) in [
+            ("saa-mems", "saa-mems"),
+            ("../../victim", "victim"),
+            ("/tmp/abs", "tmp-abs"),
+            ("", "unnamed"),
+            ("..", "unnamed"),
+            (".hidden", "hidden"),
+            ("a b/c", "a-b-c"),
+        ] {
+            assert_eq!(safe_component(name), want, "{name:?}");
+        }
+        assert_eq!(safe_component(&"x".repeat(100)).len(), 64);
+        assert!(new_run_id("../../victim").starts_with("victim-"));
+    }
+}

@@ -413,4 +413,69 @@ mod tests {
             .to_string();
         assert!(e.contains("give an index"), "{e}");
     }
+
+    #[test]
+    fn seeds_are_checked_against_one_range() {
+        assert_eq!(
+            load(OK, &["run.seed=9223372036854775807"])
+                .unwrap()
+                .run
+                .seed,
+            MAX_SEED
+        );
+        for bad in [
+            "run.seed=9223372036854775808",
+            "run.seed=-1",
+            "run.seed=\"x\"",
+        ] {
+            let e = load(OK, &[bad]).unwrap_err().to_string();
+            assert!(
+                e.contains("run.seed") && e.contains("0..=9223372036854775807"),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn keys_in_errors_have_no_empty_or_doubled_dots() {
+        let e = load(
+            "[plant]\npreset = \"mems-leg\"\niterations = 3\n[controller]\n",
+            &[],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("controller: missing field `kind`") && !e.contains(".."),
+            "{e}"
+        );
+        let e = load("[controller]\nkind = \"ha\"\n", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(!e.contains(".:"), "{e}");
+        let e = load(" \n", &[]).unwrap_err().to_string();
+        assert!(e.contains("empty"), "{e}");
+    }
+
+    #[test]
+    fn unused_controller_tables_are_warned_about() {
+        let with_saa = format!("{OK}\n[controller.saa]\nr = 0.2\n");
+        let s = load(&with_saa, &[]).unwrap();
+        assert_eq!(s.warnings().len(), 1, "{:?}", s.warnings());
+        assert!(
+            s.warnings()[0].contains("controller.saa") && s.warnings()[0].contains("open-loop")
+        );
+        assert!(load(OK, &[]).unwrap().warnings().is_empty());
+    }
+
+    #[test]
+    fn switching_instants_must_fall_inside_the_step_period() {
+        let e = load(OK, &["controller.open_loop.toggles_s=[0.0005, 9.0]"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("controller.open_loop.toggles_s") && e.contains("9.0") && e.contains("0.2"),
+            "{e}"
+        );
+        assert!(load(OK, &["controller.open_loop.toggles_s=[0.0005, 0.19]"]).is_ok());
+    }
 }
