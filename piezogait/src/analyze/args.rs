@@ -96,9 +96,18 @@ pub fn gain(s: &str) -> Result<f64, String> {
 /// Fails with "FLAG VALUE: allowed ALLOWED" unless `ok`.
 pub fn require(ok: bool, flag: &str, value: impl std::fmt::Display, allowed: &str) -> Result<()> {
     if !ok {
-        bail!("{flag} {value}: allowed {allowed}");
+        bail!("{flag} {}: allowed {allowed}", shown(&value.to_string()));
     }
     Ok(())
+}
+
+/// A number as typed back to the user: `f64`'s Display spells 1e300 with 300 digits and
+/// 1e-12 with twelve zeros; such a number is shown in its shortest form instead (`{:?}`).
+fn shown(text: &str) -> String {
+    match text.parse::<f64>() {
+        Ok(v) if format!("{v:?}").len() + 4 < text.len() => format!("{v:?}"),
+        _ => text.to_owned(),
+    }
 }
 
 /// Whether `t` is a whole multiple of `step` (within rounding).
@@ -107,17 +116,6 @@ pub fn on_grid(t: f64, step: f64) -> bool {
     (r - r.round()).abs() <= 1e-6
 }
 
-/// Prints to stdout, ignoring write errors: a closed pipe (`| head`) must not lose the results
-/// being written to --out.
-pub fn say(text: &str) {
-    use std::io::Write as _;
-    let _ = std::io::stdout().lock().write_all(text.as_bytes());
-}
-
-/// A line through [`say`]: a closed stdout (`| head`) is not an error worth a panic.
-macro_rules! sayln {
-    ($($t:tt)*) => {
-        $crate::analyze::args::say(&format!("{}\n", format_args!($($t)*)))
-    };
-}
-pub(crate) use sayln;
+/// Prints to stdout, ignoring write errors (see [`crate::say`]).
+pub use crate::say::say;
+pub(crate) use crate::say::sayln;
