@@ -18,12 +18,13 @@
 pub mod body;
 pub mod coupling;
 pub mod error;
+pub mod fidelity;
 pub mod gait;
 pub mod params;
 pub mod terrain;
 
 pub use body::{BodyPose, RobotBody};
-pub use coupling::{JointCoupling, LaggedInput};
+pub use coupling::{CouplingKind, JointCoupling, LaggedInput, LinkInertia};
 pub use error::RobotError;
 pub use gait::{GaitKind, phase_offsets};
 pub use params::RobotParams;

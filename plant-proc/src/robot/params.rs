@@ -4,6 +4,7 @@
 
 use serde::Deserialize;
 
+use super::coupling::CouplingKind;
 use super::error::{RobotError, check};
 use super::terrain::TerrainParams;
 
@@ -52,6 +53,9 @@ pub struct RobotParams {
     /// Contact natural frequency (Hz), ≥ 3 kHz keeps mm feet from sinking (the static contact
     /// gets twice this). Default 3000.
     pub contact_frequency_hz: f64,
+    /// How the joint models drive their motors: `"exact"` (default) or `"averaged"` (the
+    /// coupling before issue 12), see [`super::coupling`].
+    pub coupling: CouplingKind,
     /// Gap between feet and ground at the start (m). Default 0.
     pub spawn_clearance_m: f64,
     pub terrain: TerrainParams,
@@ -78,6 +82,7 @@ impl Default for RobotParams {
             solver_substeps: 4,
             pgs_iterations: 1,
             contact_frequency_hz: 3000.0,
+            coupling: CouplingKind::Exact,
             spawn_clearance_m: 0.0,
             terrain: TerrainParams::default(),
         }

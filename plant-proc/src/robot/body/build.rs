@@ -8,7 +8,7 @@ use rapier3d_f64::prelude::*;
 use models::joint::JointPreset;
 
 use super::{GROUND, Leg, ROBOT, RobotBody, motor_axis, world_h};
-use crate::robot::coupling::{JointCoupling, LaggedInput};
+use crate::robot::coupling::{CouplingState, JointCoupling, LinkInertia};
 use crate::robot::error::RobotError;
 use crate::robot::params::RobotParams;
 use crate::robot::terrain::Ground;
@@ -148,10 +148,14 @@ fn insert_leg(
     // Indexed by joint slot: the axis each slot's motor turns about.
     let mut axes = [lift_axis; JOINTS_PER_LEG];
     axes[SWING] = swing_axis;
-    let inertia = |axis| inertia_about(axis, leg_com, ml, leg_principal, leg_frame);
+    let inertias = |axis| LinkInertia {
+        pivot: inertia_about(axis, leg_com, ml, leg_principal, leg_frame),
+        row: inertia_com_along(axis, leg_principal, leg_frame),
+        own: inertia_about(axis, Vector::ZERO, ml, leg_principal, leg_frame),
+    };
     let couplings = [
-        JointCoupling::from_preset(preset, inertia(axes[0]))?,
-        JointCoupling::from_preset(preset, inertia(axes[1]))?,
+        JointCoupling::from_preset(preset, inertias(axes[0]))?,
+        JointCoupling::from_preset(preset, inertias(axes[1]))?,
     ];
     let joint = universal_joint(
         [anchor, -d * l],
@@ -164,7 +168,7 @@ fn insert_leg(
     Ok(Leg {
         joint,
         couplings,
-        inputs: [LaggedInput::new(), LaggedInput::new()],
+        states: [CouplingState::default(), CouplingState::default()],
         foot,
     })
 }
@@ -188,6 +192,13 @@ fn inertia_about(axis: Vector, com: Vector, mass: f64, principal: Vector, frame:
     let a = frame.inverse() * axis;
     let own = principal.x * a.x * a.x + principal.y * a.y * a.y + principal.z * a.z * a.z;
     own + mass * (com.length_squared() - com.dot(axis).powi(2))
+}
+
+/// 1 / (axisᵀ·I_c⁻¹·axis): the inertia a joint motor row sees, from the link's inverse
+/// inertia about its centre of mass (principal moments `principal` in `frame`).
+fn inertia_com_along(axis: Vector, principal: Vector, frame: Rotation) -> f64 {
+    let a = frame.inverse() * axis;
+    1.0 / (a.x * a.x / principal.x + a.y * a.y / principal.y + a.z * a.z / principal.z)
 }
 
 /// The joint frame's rotation (in the body's and, at rest, the link's frame): x along the

@@ -35,7 +35,7 @@ use rapier3d_f64::prelude::*;
 use crate::bank::PlantBody;
 use crate::drive::{DriveEvent, JointDrive};
 
-use super::coupling::{JointCoupling, LaggedInput, MotorCommand};
+use super::coupling::{CouplingKind, CouplingState, JointCoupling, MotorCommand, SolverPasses};
 use super::params::RobotParams;
 use super::terrain::{FrictionPatch, Ground};
 use super::{JOINTS_PER_LEG, LIFT};
@@ -56,7 +56,7 @@ struct Leg {
     joint: ImpulseJointHandle,
     /// Indexed by joint slot ([`LIFT`], [`SWING`]).
     couplings: [JointCoupling; JOINTS_PER_LEG],
-    inputs: [LaggedInput; JOINTS_PER_LEG],
+    states: [CouplingState; JOINTS_PER_LEG],
     foot: ColliderHandle,
 }
 
@@ -199,30 +199,47 @@ impl RobotBody {
 
     /// Sets a joint's stiffness and gain deviations (multipliers of a1 and b), from the next step.
     pub fn set_joint_scales(&mut self, leg: usize, joint: usize, stiffness: f64, gain: f64) {
-        let c = &mut self.legs[leg].couplings[joint];
-        c.stiffness_scale = stiffness;
-        c.gain_scale = gain;
+        self.legs[leg].couplings[joint].set_scales(stiffness, gain);
     }
 
     /// One physics step of `dt_ns` starting `t_s` after the window start.
     fn step(&mut self, t_s: f64, dt_ns: u64) {
         let dt = dt_ns as f64 * 1e-9;
-        let h = dt / self.params.solver_substeps as f64;
-        let (a, b) = (t_s - h / 2.0, t_s + dt - h / 2.0);
-        for leg in &self.legs {
+        let m = self.params.solver_substeps;
+        let h = dt / m as f64;
+        let passes = SolverPasses {
+            pgs: self.params.pgs_iterations,
+            stabilization: self
+                .world
+                .integration_parameters
+                .num_internal_stabilization_iterations,
+        };
+        for l in 0..self.legs.len() {
             for j in 0..JOINTS_PER_LEG {
-                let m = leg.couplings[j].motor(h, leg.inputs[j].average(a, b));
-                set_motor(&mut self.world, leg.joint, j, m);
+                let m = match self.params.coupling {
+                    CouplingKind::Averaged => {
+                        let (a, b) = (t_s - h / 2.0, t_s + dt - h / 2.0);
+                        let leg = &self.legs[l];
+                        leg.couplings[j].motor(h, leg.states[j].input.average(a, b))
+                    }
+                    CouplingKind::Exact => {
+                        let leg = &mut self.legs[l];
+                        let now = joint_state(&self.world, leg.joint, j);
+                        leg.states[j].exact_step(&leg.couplings[j], t_s, dt_ns, m, passes, now)
+                    }
+                };
+                set_motor(&mut self.world, self.legs[l].joint, j, m);
             }
         }
         self.world.integration_parameters.dt = dt;
         self.world.step_with_events(self.ground.friction_map(), &());
         self.steps += 1;
-        // No later averaging window starts before t + dt − h_max/2 (steps are ≤ dt).
+        // No later input window starts before t + dt − h_max/2 (steps are ≤ dt; the exact
+        // coupling's windows start at t + dt).
         let keep_from = t_s + dt - world_h(&self.params) / 2.0;
         for leg in &mut self.legs {
-            for input in &mut leg.inputs {
-                input.discard_before(keep_from);
+            for state in &mut leg.states {
+                state.input.discard_before(keep_from);
             }
         }
     }
@@ -230,17 +247,32 @@ impl RobotBody {
     /// As rapier's angular motor measures it: 2·asin of the axis component of the joint
     /// frames' relative rotation, with its sign chosen so that w ≥ 0.
     fn joint_angle(&self, leg: usize, joint: usize) -> f64 {
-        let j = self.world.impulse_joints.get(self.legs[leg].joint);
-        let j = j.expect("joint handles are never removed");
-        let f1 = *self.world.bodies[j.body1()].rotation() * j.data.local_frame1.rotation;
-        let f2 = *self.world.bodies[j.body2()].rotation() * j.data.local_frame2.rotation;
-        let mut q = f1.inverse() * f2;
-        if q.w < 0.0 {
-            q = -q;
-        }
-        let c = [q.x, q.y, q.z][axis_of(joint)];
-        2.0 * c.clamp(-1.0, 1.0).asin()
+        joint_state(&self.world, self.legs[leg].joint, joint).0
     }
+}
+
+/// A joint slot's (angle, rate) as rapier's motor row sees them: the angle 2·asin of the axis
+/// component of the joint frames' relative rotation (sign chosen so that w ≥ 0), the rate the
+/// relative angular velocity along the first frame's axis.
+fn joint_state(world: &PhysicsWorld, h: ImpulseJointHandle, joint: usize) -> (f64, f64) {
+    let j = world
+        .impulse_joints
+        .get(h)
+        .expect("joint handles are never removed");
+    let (b1, b2) = (&world.bodies[j.body1()], &world.bodies[j.body2()]);
+    let f1 = *b1.rotation() * j.data.local_frame1.rotation;
+    let f2 = *b2.rotation() * j.data.local_frame2.rotation;
+    let mut q = f1.inverse() * f2;
+    if q.w < 0.0 {
+        q = -q;
+    }
+    let a = axis_of(joint);
+    let c = [q.x, q.y, q.z][a];
+    let mut e = Vector::ZERO;
+    e[a] = 1.0;
+    let axis = f1 * e;
+    let rate = axis.dot(b2.angvel() - b1.angvel());
+    (2.0 * c.clamp(-1.0, 1.0).asin(), rate)
 }
 
 /// The joint frame axis a joint slot moves about: lift about the frame's x, swing about y.
@@ -295,7 +327,7 @@ impl PlantBody for RobotBody {
         let window_ns = to_ns - from_ns;
         let window_s = window_ns as f64 * 1e-9;
         for (i, drive) in drives.iter_mut().enumerate() {
-            let input = &mut self.legs[i / JOINTS_PER_LEG].inputs[i % JOINTS_PER_LEG];
+            let input = &mut self.legs[i / JOINTS_PER_LEG].states[i % JOINTS_PER_LEG].input;
             drive.run(from_ns, to_ns, |u, dt| input.push(u, dt), |e| events(i, e));
             input.close(window_s);
         }
@@ -310,8 +342,8 @@ impl PlantBody for RobotBody {
             }
         }
         for leg in &mut self.legs {
-            for input in &mut leg.inputs {
-                input.rebase(window_s);
+            for state in &mut leg.states {
+                state.input.rebase(window_s);
             }
         }
         self.time_ns = to_ns;
@@ -374,3 +406,6 @@ impl PlantBody for RobotBody {
         )
     }
 }
+
+#[cfg(test)]
+mod tests;
