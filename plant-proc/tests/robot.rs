@@ -3,12 +3,13 @@
 //! bench robot`).
 
 use ipc_types::JointProgram;
-use models::joint::{TruePlant, preset, simulate_on_off};
+use models::joint::preset;
 use plant_proc::bank::PlantBody;
 use plant_proc::drive::{DriveEvent, JointDrive};
-use plant_proc::robot::{BodyPose, GaitKind, LIFT, RobotBody, RobotParams, SWING, phase_offsets};
-
-const INSTANTS: [f64; 3] = [0.5e-3, 0.89e-3, 1.27e-3];
+use plant_proc::robot::fidelity::{self, FidelityCase};
+use plant_proc::robot::{
+    BodyPose, CouplingKind, GaitKind, LIFT, RobotBody, RobotParams, SWING, phase_offsets,
+};
 
 fn robot(params: &RobotParams) -> RobotBody {
     RobotBody::new(params, &preset("mems-leg").unwrap(), 7).unwrap()
@@ -37,83 +38,67 @@ fn run_windows(
     events
 }
 
-/// Uneven window ends up to `end_ns`, cycling through sizes that are not multiples of dt.
-fn uneven_ends(end_ns: u64) -> Vec<u64> {
-    let sizes = [37_013, 81_500, 123_457, 59_999, 7_001];
-    let mut ends = Vec::new();
-    let mut t = 0;
-    for k in 0.. {
-        t += sizes[k % sizes.len()];
-        if t >= end_ns {
-            ends.push(end_ns);
-            break;
-        }
-        ends.push(t);
-    }
-    ends
-}
-
-/// Gravity is off here: the reference model (3.58) has no load, and with gravity the leg sags
-/// by a real ~4.7e-3 rad. The body is pinned with the feet 1 mm above the ground.
+/// One joint driven alone (body pinned, gravity off: (3.58) has no load) through the 2 ms
+/// on-off sequence with instants inside physics steps, sampled at uneven window ends
+/// ([`fidelity::measure`]), at the default step, with the exact coupling.
 #[test]
 fn one_joint_follows_the_joint_model() {
-    // 0.89 ms and 1.27 ms fall mid-step at dt 20 µs.
-    for t in INSTANTS {
-        let steps = t / 20e-6;
-        assert!(t == 0.5e-3 || (steps - steps.round()).abs() > 0.1);
-    }
-    let params = RobotParams {
-        gravity_m_s2: 0.0,
-        spawn_clearance_m: 1e-3,
-        ..RobotParams::default()
-    };
-    let p = preset("mems-leg").unwrap();
-    for (joint, hold_other) in [(LIFT, false), (SWING, false), (SWING, true)] {
-        let mut body = robot(&params);
-        body.set_body_fixed(true);
-        if hold_other {
-            body.lock_joint(2, 1 - joint);
-        }
-        let mut d = drives(&body);
-        let driven = 2 * 2 + joint; // leg 2
-        let program = JointProgram::on_off(false, &INSTANTS).unwrap();
-        assert_eq!(d[driven].apply(0, &program).unwrap(), None);
-        let ends = uneven_ends(2_000_000);
-        let mut got = Vec::new();
-        let mut others = 0.0_f64;
-        let events = run_windows(&mut body, &mut d, &ends, |b| {
-            got.push(b.output(2, joint));
-            for i in (0..b.legs() * 2).filter(|&i| i != driven) {
-                others = others.max(b.output(i / 2, i % 2).abs());
-            }
-        });
-        assert_eq!(events.len(), 3);
-        assert!(events.iter().all(|(i, _)| *i == driven));
-        let times: Vec<f64> = ends.iter().map(|&t| t as f64 * 1e-9).collect();
-        let want = simulate_on_off(&TruePlant::nominal(&p), false, &INSTANTS, &times);
-        let err = got
+    let params = RobotParams::default();
+    // 0.89 ms and 1.27 ms fall mid-step at the default step.
+    let dt = params.dt_ns as f64 * 1e-9;
+    assert!(
+        fidelity::INSTANTS
             .iter()
-            .zip(&want)
-            .map(|(g, w)| (g - w).abs())
-            .fold(0.0, f64::max);
-        let peak = want.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
+            .any(|t| (t / dt - (t / dt).round()).abs() > 0.1)
+    );
+    let p = preset("mems-leg").unwrap();
+    for case in [
+        FidelityCase::Lift,
+        FidelityCase::SwingLiftHeld,
+        FidelityCase::SwingLiftFree,
+    ] {
+        let f = fidelity::measure(&params, &p, case).unwrap();
         println!(
-            "joint {joint} (other joint {}): max |θ − θ_ref| = {err:.3e} rad over {} samples \
-             (peak {peak:.3} rad), undriven joints within {others:.3e} rad",
-            if hold_other { "held" } else { "free" },
-            got.len()
+            "{case:?}: max |θ − θ_ref| = {:.3e} rad over {} samples (peak {:.3} rad), \
+             undriven joints within {:.3e} rad",
+            f.max_error_rad, f.samples, f.peak_rad, f.others_rad
         );
-        // Swinging the 45°-tilted leg about the vertical at ~500 rad/s flings it outward:
-        // the free lift joint rises by ~0.01 rad (a real centrifugal effect the one-axis
-        // model (3.58) lacks), which changes the swing inertia by ~2 %. With the lift held,
-        // the swing joint meets the same bound as the lift.
-        let bound = if joint == SWING && !hold_other {
+        assert!(f.peak_rad > 0.25 && f.samples > 20);
+        // Swinging the 45°-tilted leg about the vertical at ~500 rad/s flings it outward: the
+        // free lift joint rises by ~0.01 rad (a real centrifugal effect the one-axis model
+        // (3.58) lacks), which changes the swing inertia by ~2 %. With the lift held, the
+        // swing joint meets the same bound as the lift.
+        let bound = if case == FidelityCase::SwingLiftFree {
             1e-3
         } else {
-            1e-4
+            1e-5
         };
-        assert!(err < bound, "joint {joint}: max error {err:e} rad");
+        assert!(
+            f.max_error_rad < bound,
+            "{case:?}: max error {:e} rad",
+            f.max_error_rad
+        );
     }
+}
+
+/// The coupling before issue 12 stays selectable, and is what the exact one improves on:
+/// at the default step it errs by far more than 1e-5.
+#[test]
+fn averaged_coupling_is_selectable_and_coarser() {
+    let p = preset("mems-leg").unwrap();
+    let exact = RobotParams::default();
+    let averaged = RobotParams {
+        coupling: CouplingKind::Averaged,
+        ..RobotParams::default()
+    };
+    let err = |params: &RobotParams| {
+        fidelity::measure(params, &p, FidelityCase::Lift)
+            .unwrap()
+            .max_error_rad
+    };
+    let (e, a) = (err(&exact), err(&averaged));
+    println!("lift at the default step: exact {e:.2e} rad, averaged {a:.2e} rad");
+    assert!(a > 1e-4 && a > 50.0 * e, "exact {e:e}, averaged {a:e}");
 }
 
 fn height(b: &RobotBody) -> f64 {

@@ -9,6 +9,10 @@
 //! replays the co-simulation's applied switching edges (`edges.csv`) as motor targets held
 //! over each step, so rapier sees the same gait and the same contacts (a standing robot,
 //! all six feet down, costs more per step than a walking one).
+//!
+//! Each row also reports the joint fidelity at the step used
+//! ([`plant_proc::robot::fidelity`]: one joint driven alone, body pinned, 2 ms on-off
+//! sequence, max |θ − θ_(3.58)|) for the lift and for the swing with the lift held.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -16,6 +20,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use plant_proc::robot::RobotBody;
+use plant_proc::robot::fidelity::{self, FidelityCase};
 use serde::Serialize;
 
 use crate::run::hosts::RunOptions;
@@ -37,8 +42,9 @@ pub struct RobotArgs {
     /// Run the co-simulation as threads (`--in-process`) instead of processes.
     #[arg(long)]
     pub in_process: bool,
-    /// Scenario overrides, e.g. --set plant.robot.solver_substeps=2 (real time at 20 µs,
-    /// joint fidelity 2.9e-4 rad instead of 5e-5).
+    /// Scenario overrides, e.g. --set plant.robot.dt_ns=20000 --set
+    /// plant.robot.solver_substeps=4 (the settings before issue 12) or --set
+    /// plant.robot.coupling=averaged.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
     /// Where to write the JSON report.
@@ -59,6 +65,11 @@ struct Row {
     realtime_factor: f64,
     bare_realtime_factor: f64,
     us_per_leg_per_step: f64,
+    solver_substeps: usize,
+    coupling: plant_proc::robot::CouplingKind,
+    /// Joint fidelity at this step (rad): the lift, and the swing with the lift held.
+    fidelity_lift_rad: f64,
+    fidelity_swing_rad: f64,
 }
 
 /// `piezogait bench robot`: every leg count measured, printed and written to `--out`.
@@ -73,8 +84,14 @@ pub fn command(a: &RobotArgs) -> Result<()> {
     for &legs in &a.legs {
         let row = measure(a, legs)?;
         eprintln!(
-            "  {:>2} legs: co-simulation {:7.1} µs/step ({:.2}× real time), bare rapier {:7.1} µs/step, ratio {:.2}",
-            row.legs, row.cosim_us_per_step, row.realtime_factor, row.bare_us_per_step, row.ratio
+            "  {:>2} legs: co-simulation {:7.1} µs/step ({:.2}× real time), bare rapier {:7.1} µs/step, ratio {:.2}, joint fidelity {:.1e} / {:.1e} rad",
+            row.legs,
+            row.cosim_us_per_step,
+            row.realtime_factor,
+            row.bare_us_per_step,
+            row.ratio,
+            row.fidelity_lift_rad,
+            row.fidelity_swing_rad
         );
         rows.push(row);
     }
@@ -132,6 +149,7 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
     body.step_bare(steps, &mut |leg, joint, t| levels.level(leg, joint, t));
     let bare = started.elapsed().as_secs_f64() * 1e6 / steps as f64;
     let dt_us = params.dt_ns as f64 * 1e-3;
+    let fidelity = |case| fidelity::measure(&params, &preset, case).map(|f| f.max_error_rad);
     Ok(Row {
         legs,
         dt_us,
@@ -142,6 +160,10 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         realtime_factor: sim / wall,
         bare_realtime_factor: dt_us / bare,
         us_per_leg_per_step: cosim / legs as f64,
+        solver_substeps: params.solver_substeps,
+        coupling: params.coupling,
+        fidelity_lift_rad: fidelity(FidelityCase::Lift)?,
+        fidelity_swing_rad: fidelity(FidelityCase::SwingLiftHeld)?,
     })
 }
 
@@ -198,19 +220,22 @@ impl EdgeReplay {
 
 fn print_table(rows: &[Row]) {
     println!(
-        "| legs | dt (µs) | co-simulation µs/step | bare rapier µs/step | ratio | real-time factor | µs/leg/step |"
+        "| legs | dt (µs) / substeps | co-simulation µs/step | bare rapier µs/step | ratio | real-time factor | µs/leg/step | fidelity lift / swing (rad) |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for r in rows {
         println!(
-            "| {} | {:.0} | {:.1} | {:.1} | {:.2} | {:.2} | {:.1} |",
+            "| {} | {:.0} / {} | {:.1} | {:.1} | {:.2} | {:.2} | {:.1} | {:.1e} / {:.1e} |",
             r.legs,
             r.dt_us,
+            r.solver_substeps,
             r.cosim_us_per_step,
             r.bare_us_per_step,
             r.ratio,
             r.realtime_factor,
-            r.us_per_leg_per_step
+            r.us_per_leg_per_step,
+            r.fidelity_lift_rad,
+            r.fidelity_swing_rad
         );
     }
 }

@@ -42,13 +42,20 @@ pub struct RobotParams {
     pub friction: f64,
     /// Gravity (m/s², pointing −y). Default 9.81.
     pub gravity_m_s2: f64,
-    /// Physics step (ns). Default 20 µs.
+    /// Physics step (ns). Default 50 µs (chosen by measurement with the exact coupling, see
+    /// `plant-proc/examples/{step_probe,settings_probe}.rs` and the README: 20 µs / 4
+    /// substeps before issue 12).
     pub dt_ns: u64,
-    /// Solver substeps per step (rapier `num_solver_iterations`), 1..=16. Default 4.
+    /// Solver substeps per step (rapier `num_solver_iterations`), 1..=16. Default 3: at 50 µs,
+    /// 2 substeps let the open-loop tripod walk 6 % slower than at 20 µs / 4 and 1 substep
+    /// lets a standing robot's height drift 4 µm per 0.8 s; 3 keep both (and the joint
+    /// fidelity at ~2e-6 rad).
     pub solver_substeps: usize,
     /// PGS iterations inside each substep (rapier `num_internal_pgs_iterations`), 1..=16.
-    /// Default 1: both motors act on the leg link itself, which the coupling recipe
-    /// follows to ~5e-5 rad with one iteration (the earlier hip-link chain needed 4).
+    /// Default 1: both motors act on the leg link itself, and the exact coupling accounts for
+    /// the motor row's convergence per pass (`coupling::exact::motor_substep`); more
+    /// iterations cost ~40 % per step each and slowed the walk (contacts) in every setting
+    /// measured.
     pub pgs_iterations: usize,
     /// Contact natural frequency (Hz), ≥ 3 kHz keeps mm feet from sinking (the static contact
     /// gets twice this). Default 3000.
@@ -78,8 +85,8 @@ impl Default for RobotParams {
             joint_range_deg: 24.0,
             friction: 0.8,
             gravity_m_s2: 9.81,
-            dt_ns: 20_000,
-            solver_substeps: 4,
+            dt_ns: 50_000,
+            solver_substeps: 3,
             pgs_iterations: 1,
             contact_frequency_hz: 3000.0,
             coupling: CouplingKind::Exact,

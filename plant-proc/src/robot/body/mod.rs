@@ -107,7 +107,9 @@ impl RobotBody {
             for (l, leg) in self.legs.iter().enumerate() {
                 for j in 0..JOINTS_PER_LEG {
                     let m = leg.couplings[j].motor(h, input(l, j, t));
-                    set_motor(&mut self.world, leg.joint, j, m);
+                    let now = joint_state(&self.world, leg.joint, j);
+                    let near = stop_near(&self.params, now, dt);
+                    set_motor(&mut self.world, leg.joint, j, m, near);
                 }
             }
             self.world.step();
@@ -216,6 +218,7 @@ impl RobotBody {
         };
         for l in 0..self.legs.len() {
             for j in 0..JOINTS_PER_LEG {
+                let now = joint_state(&self.world, self.legs[l].joint, j);
                 let m = match self.params.coupling {
                     CouplingKind::Averaged => {
                         let (a, b) = (t_s - h / 2.0, t_s + dt - h / 2.0);
@@ -224,11 +227,11 @@ impl RobotBody {
                     }
                     CouplingKind::Exact => {
                         let leg = &mut self.legs[l];
-                        let now = joint_state(&self.world, leg.joint, j);
                         leg.states[j].exact_step(&leg.couplings[j], t_s, dt_ns, m, passes, now)
                     }
                 };
-                set_motor(&mut self.world, self.legs[l].joint, j, m);
+                let near = stop_near(&self.params, now, dt);
+                set_motor(&mut self.world, self.legs[l].joint, j, m, near);
             }
         }
         self.world.integration_parameters.dt = dt;
@@ -288,11 +291,33 @@ fn motor_axis(joint: usize) -> JointAxis {
     }
 }
 
-fn set_motor(world: &mut PhysicsWorld, h: ImpulseJointHandle, joint: usize, m: MotorCommand) {
+/// Whether a joint at (θ, ω) could reach its end stop within a step of `dt_s`: only then
+/// are the stop's rows in the joint. rapier builds and solves a limit row every substep but
+/// bounds its impulse to zero until the angle is past the limit (no speculative margin), so
+/// a stop the joint cannot reach this step changes nothing but the cost (2 of a leg
+/// joint's 8 rows). The margin covers the step's travel at the current rate twice over
+/// plus 0.02 rad of acceleration (a1·θ·dt²/2 ≤ 4e-3 rad at 50 µs). Checked bit for bit:
+/// the averaged coupling at 20 µs / 4 substeps gives the same trajectory hash with and
+/// without it.
+fn stop_near(p: &RobotParams, (theta, omega): (f64, f64), dt_s: f64) -> bool {
+    theta.abs() + 2.0 * omega.abs() * dt_s + 0.02 >= p.joint_range_deg.to_radians()
+}
+
+/// Sets a joint slot's motor and whether its end stop's rows are in (see
+/// [`stop_near`]; the limits' values stay stored in the joint).
+fn set_motor(
+    world: &mut PhysicsWorld,
+    h: ImpulseJointHandle,
+    joint: usize,
+    m: MotorCommand,
+    stop: bool,
+) {
     let j = world.impulse_joints.get_mut(h, false);
     let j = j.expect("joint handles are never removed");
+    let axis = motor_axis(joint);
     j.data
-        .set_motor(motor_axis(joint), m.target_rad, 0.0, m.stiffness, m.damping);
+        .set_motor(axis, m.target_rad, 0.0, m.stiffness, m.damping);
+    j.data.limit_axes.set(axis.into(), stop);
 }
 
 /// The nominal substep (s).

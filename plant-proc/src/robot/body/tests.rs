@@ -47,7 +47,7 @@ fn substep_map_matches_rapier() {
         let mut z = [0.0, 0.0];
         let mut worst: f64 = 0.0;
         for _ in 0..60 {
-            set_motor(&mut body.world, body.legs[2].joint, LIFT, cmd);
+            set_motor(&mut body.world, body.legs[2].joint, LIFT, cmd, false);
             body.world.integration_parameters.dt = dt_ns as f64 * 1e-9;
             body.world.step();
             for _ in 0..m {

@@ -160,14 +160,15 @@ impl JointCoupling {
         passes: SolverPasses,
         scratch: &mut JointState,
     ) -> StepPlan {
-        let mut phi = [[0.0; 2]; 2];
-        for col in 0..2 {
-            scratch.x[0] = if col == 0 { 1.0 } else { 0.0 };
-            scratch.x[1] = if col == 0 { 0.0 } else { 1.0 };
+        // Φ's columns: the free responses from the unit states.
+        let mut column = |x0: [f64; 2]| {
+            scratch.x[0] = x0[0];
+            scratch.x[1] = x0[1];
             self.plant.advance_exact(scratch, 0.0, h_s);
-            phi[0][col] = scratch.x[0];
-            phi[1][col] = scratch.x[1];
-        }
+            [scratch.x[0], scratch.x[1]]
+        };
+        let (c0, c1) = (column([1.0, 0.0]), column([0.0, 1.0]));
+        let phi = [[c0[0], c1[0]], [c0[1], c1[1]]];
         StepPlan::new(&phi, h_s, m, self.r_j, passes)
     }
 
