@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use plant_proc::robot::RobotBody;
+use plant_proc::robot::{RobotBody, params};
 use plant_proc::robot::fidelity::{self, FidelityCase};
 use serde::Serialize;
 
@@ -30,8 +30,8 @@ use crate::run::shipped;
 /// The flags of `piezogait bench robot`.
 #[derive(Debug, Args)]
 pub struct RobotArgs {
-    /// Leg counts to measure (even, 2..=24).
-    #[arg(long, value_delimiter = ',', default_value = "6,12,24")]
+    /// Leg counts to measure (even, 2..=48).
+    #[arg(long, value_delimiter = ',', default_value = "6,12,24,48")]
     pub legs: Vec<usize>,
     /// Simulated time per measurement (s).
     #[arg(long, default_value_t = 0.4)]
@@ -77,8 +77,11 @@ pub fn command(a: &RobotArgs) -> Result<()> {
     if !(a.sim_s.is_finite() && (0.01..=60.0).contains(&a.sim_s)) {
         bail!("--sim-s {}: allowed [0.01, 60] s", a.sim_s);
     }
-    if let Some(n) = a.legs.iter().find(|n| **n < 2 || **n > 24 || **n % 2 == 1) {
-        bail!("--legs {n}: allowed even numbers in 2..=24");
+    if let Some(n) = a.legs.iter().find(|n| !params::legs_allowed(**n)) {
+        bail!(
+            "--legs {n}: allowed even numbers in 2..={}",
+            params::MAX_ROBOT_LEGS
+        );
     }
     let mut rows = Vec::new();
     for &legs in &a.legs {

@@ -132,12 +132,13 @@ impl PlantConfig {
     /// Legs, robot parameters, preset, iterations and their period.
     fn validate_shape(&self) -> Result<(), FieldError> {
         if self.is_robot() {
-            if !self.legs.is_multiple_of(2) || self.legs < 2 || self.legs > 24 {
+            if !crate::robot::params::legs_allowed(self.legs) {
                 return Err(field_error(
                     "plant.legs",
                     format!(
-                        "is {}; allowed for a robot: an even number in 2..=24",
-                        self.legs
+                        "is {}; allowed for a robot: an even number in 2..={}",
+                        self.legs,
+                        crate::robot::params::MAX_ROBOT_LEGS
                     ),
                 ));
             }

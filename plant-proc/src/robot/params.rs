@@ -8,11 +8,15 @@ use super::coupling::CouplingKind;
 use super::error::{RobotError, check};
 use super::terrain::TerrainParams;
 
+/// The most legs a robot may have: the run's leg cap ([`ipc_types::MAX_LEGS`]); the cost is
+/// linear in legs (`piezogait bench robot`).
+pub const MAX_ROBOT_LEGS: usize = ipc_types::MAX_LEGS;
+
 /// Robot geometry and simulation settings.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotParams {
-    /// Legs, even, 2..=24. Default 6.
+    /// Legs, even, 2..=[`MAX_ROBOT_LEGS`]. Default 6.
     pub legs: usize,
     /// Body box length along x (m). Default 6 mm.
     pub body_length_m: f64,
@@ -42,14 +46,13 @@ pub struct RobotParams {
     pub friction: f64,
     /// Gravity (m/s², pointing −y). Default 9.81.
     pub gravity_m_s2: f64,
-    /// Physics step (ns). Default 50 µs (chosen by measurement with the exact coupling, see
-    /// `plant-proc/examples/{step_probe,settings_probe}.rs` and the README: 20 µs / 4
+    /// Physics step (ns). Default 40 µs (chosen by measurement with the exact coupling, see
+    /// `plant-proc/examples/{step_probe,settings_probe}.rs` and the README; 20 µs / 4
     /// substeps before issue 12).
     pub dt_ns: u64,
-    /// Solver substeps per step (rapier `num_solver_iterations`), 1..=16. Default 3: at 50 µs,
-    /// 2 substeps let the open-loop tripod walk 6 % slower than at 20 µs / 4 and 1 substep
-    /// lets a standing robot's height drift 4 µm per 0.8 s; 3 keep both (and the joint
-    /// fidelity at ~2e-6 rad).
+    /// Solver substeps per step (rapier `num_solver_iterations`), 1..=16. Default 2: at 40 µs
+    /// one substep lets a standing robot's height drift 2.8 µm per 0.8 s; 50 µs / 3 costs the
+    /// same but slows `hexapod-ha`'s walk by 17 % (its 5 kHz hold is 4 steps long).
     pub solver_substeps: usize,
     /// PGS iterations inside each substep (rapier `num_internal_pgs_iterations`), 1..=16.
     /// Default 1: both motors act on the leg link itself, and the exact coupling accounts for
@@ -85,8 +88,8 @@ impl Default for RobotParams {
             joint_range_deg: 24.0,
             friction: 0.8,
             gravity_m_s2: 9.81,
-            dt_ns: 50_000,
-            solver_substeps: 3,
+            dt_ns: 40_000,
+            solver_substeps: 2,
             pgs_iterations: 1,
             contact_frequency_hz: 3000.0,
             coupling: CouplingKind::Exact,
@@ -96,14 +99,19 @@ impl Default for RobotParams {
     }
 }
 
+/// Whether a robot may have `legs` legs: an even number in 2..=[`MAX_ROBOT_LEGS`].
+pub fn legs_allowed(legs: usize) -> bool {
+    (2..=MAX_ROBOT_LEGS).contains(&legs) && legs.is_multiple_of(2)
+}
+
 impl RobotParams {
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), RobotError> {
-        if self.legs < 2 || self.legs > 24 || !self.legs.is_multiple_of(2) {
+        if !legs_allowed(self.legs) {
             return Err(RobotError::OutOfRange {
                 field: "legs".into(),
                 value: self.legs as f64,
-                range: "an even number in [2, 24]".into(),
+                range: format!("an even number in [2, {MAX_ROBOT_LEGS}]"),
             });
         }
         check("body_length_m", self.body_length_m, 1e-4, 0.1)?;
