@@ -30,8 +30,8 @@ use crate::run::shipped;
 /// The flags of `piezogait bench robot`.
 #[derive(Debug, Args)]
 pub struct RobotArgs {
-    /// Leg counts to measure (even, 2..=48).
-    #[arg(long, value_delimiter = ',', default_value = "6,12,24,48")]
+    /// Leg counts to measure (even, 2..=32).
+    #[arg(long, value_delimiter = ',', default_value = "6,12,24,32")]
     pub legs: Vec<usize>,
     /// Simulated time per measurement (s).
     #[arg(long, default_value_t = 0.4)]
