@@ -1,7 +1,7 @@
 //! Explores physics-step settings for contacts and cost: standing 1 s with joints off (body
 //! height drift over [0.2, 1] s), a tripod stepping 0.5 s (forward speed) and the wall time
 //! per simulated second of both. `cargo run --release -p plant-proc --example settings_probe
-//! -- DT_US,.. SUBSTEPS,.. [PGS,..]`
+//! -- DT_US,.. SUBSTEPS,.. [PGS,..] [exact|averaged]`
 
 use std::time::Instant;
 
@@ -9,7 +9,7 @@ use ipc_types::JointProgram;
 use models::joint::preset;
 use plant_proc::bank::PlantBody;
 use plant_proc::drive::JointDrive;
-use plant_proc::robot::{GaitKind, RobotBody, RobotParams, SWING, phase_offsets};
+use plant_proc::robot::{CouplingKind, GaitKind, RobotBody, RobotParams, SWING, phase_offsets};
 
 fn list(arg: Option<String>, default: &str) -> Vec<u64> {
     arg.unwrap_or_else(|| default.into())
@@ -82,6 +82,10 @@ fn main() {
     let dts = list(args.next(), "20,50,100");
     let subs = list(args.next(), "1,2,4");
     let pgs = list(args.next(), "1");
+    let coupling = match args.next().as_deref() {
+        Some("averaged") => CouplingKind::Averaged,
+        _ => CouplingKind::Exact,
+    };
     println!(
         "| dt µs | substeps | pgs | stand drift µm | walk mm/s | µs per step | wall s per sim s |"
     );
@@ -93,6 +97,7 @@ fn main() {
                     dt_ns: dt * 1000,
                     solver_substeps: m as usize,
                     pgs_iterations: g as usize,
+                    coupling,
                     ..RobotParams::default()
                 };
                 let (drift, w1) = stand(&params);

@@ -312,9 +312,20 @@ fn set_motor(
     m: MotorCommand,
     stop: bool,
 ) {
+    let axis = motor_axis(joint);
+    // Any mutable access makes rapier re-assemble its joint solver (colouring, builders) on
+    // the next step: only touch the joint when something changed.
+    let current = world.impulse_joints.get(h).expect("joint handles are never removed");
+    let motor = &current.data.motors[axis as usize];
+    let same = motor.target_pos == m.target_rad
+        && motor.stiffness == m.stiffness
+        && motor.damping == m.damping
+        && current.data.limit_axes.contains(axis.into()) == stop;
+    if same {
+        return;
+    }
     let j = world.impulse_joints.get_mut(h, false);
     let j = j.expect("joint handles are never removed");
-    let axis = motor_axis(joint);
     j.data
         .set_motor(axis, m.target_rad, 0.0, m.stiffness, m.damping);
     j.data.limit_axes.set(axis.into(), stop);
