@@ -10,6 +10,10 @@
 //! over each step, so rapier sees the same gait and the same contacts (a standing robot,
 //! all six feet down, costs more per step than a walking one).
 //!
+//! A second bare figure touches every joint each step: any mutable access to a rapier joint
+//! makes rapier re-assemble its joint solver, which the exact coupling's per-step motor
+//! targets cause and held targets do not; it is the floor for the exact coupling.
+//!
 //! Each row also reports the joint fidelity at the step used
 //! ([`plant_proc::robot::fidelity`]: one joint driven alone, body pinned, 2 ms on-off
 //! sequence, max |θ − θ_(3.58)|) for the lift and for the swing with the lift held.
@@ -19,8 +23,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use plant_proc::robot::{RobotBody, params};
 use plant_proc::robot::fidelity::{self, FidelityCase};
+use plant_proc::robot::{RobotBody, params};
 use serde::Serialize;
 
 use crate::run::hosts::RunOptions;
@@ -58,6 +62,9 @@ struct Row {
     dt_us: f64,
     physics_steps: u64,
     bare_us_per_step: f64,
+    /// Bare rapier with every joint touched each step (what changing motor targets cost
+    /// rapier: a joint-solver re-assembly per step).
+    bare_touched_us_per_step: f64,
     cosim_us_per_step: f64,
     /// Co-simulation cost over bare rapier's.
     ratio: f64,
@@ -139,7 +146,7 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         .map(|r| read_edges(&r.dir.join("edges.csv")));
     let _ = std::fs::remove_dir_all(&out);
     let summary = r?.summary;
-    let mut levels = EdgeReplay::new(edges.transpose()?.unwrap_or_default());
+    let edges = edges.transpose()?.unwrap_or_default();
     let steps = summary["physics_steps"].as_u64().unwrap_or(0).max(1);
     let wall = summary["plant_loop_wall_s"].as_f64().unwrap_or(f64::NAN);
     let sim = summary["sim_time_s"].as_f64().unwrap_or(f64::NAN);
@@ -147,10 +154,17 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
 
     let params = s.plant.robot_params();
     let preset = s.plant.preset()?;
-    let mut body = RobotBody::new(&params, &preset, s.run.seed)?;
-    let started = Instant::now();
-    body.step_bare(steps, &mut |leg, joint, t| levels.level(leg, joint, t));
-    let bare = started.elapsed().as_secs_f64() * 1e6 / steps as f64;
+    let bare_us = |touch: bool| -> Result<f64> {
+        let mut levels = EdgeReplay::new(edges.clone());
+        let mut body = RobotBody::new(&params, &preset, s.run.seed)?;
+        let started = Instant::now();
+        body.step_bare(steps, touch, &mut |leg, joint, t| {
+            levels.level(leg, joint, t)
+        });
+        Ok(started.elapsed().as_secs_f64() * 1e6 / steps as f64)
+    };
+    let bare = bare_us(false)?;
+    let bare_touched = bare_us(true)?;
     let dt_us = params.dt_ns as f64 * 1e-3;
     let fidelity = |case| fidelity::measure(&params, &preset, case).map(|f| f.max_error_rad);
     Ok(Row {
@@ -158,6 +172,7 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         dt_us,
         physics_steps: steps,
         bare_us_per_step: bare,
+        bare_touched_us_per_step: bare_touched,
         cosim_us_per_step: cosim,
         ratio: cosim / bare,
         realtime_factor: sim / wall,
@@ -223,17 +238,18 @@ impl EdgeReplay {
 
 fn print_table(rows: &[Row]) {
     println!(
-        "| legs | dt (µs) / substeps | co-simulation µs/step | bare rapier µs/step | ratio | real-time factor | µs/leg/step | fidelity lift / swing (rad) |"
+        "| legs | dt (µs) / substeps | co-simulation µs/step | bare rapier µs/step (joints touched) | ratio | real-time factor | µs/leg/step | fidelity lift / swing (rad) |"
     );
     println!("|---|---|---|---|---|---|---|---|");
     for r in rows {
         println!(
-            "| {} | {:.0} / {} | {:.1} | {:.1} | {:.2} | {:.2} | {:.1} | {:.1e} / {:.1e} |",
+            "| {} | {:.0} / {} | {:.1} | {:.1} ({:.1}) | {:.2} | {:.2} | {:.1} | {:.1e} / {:.1e} |",
             r.legs,
             r.dt_us,
             r.solver_substeps,
             r.cosim_us_per_step,
             r.bare_us_per_step,
+            r.bare_touched_us_per_step,
             r.ratio,
             r.realtime_factor,
             r.us_per_leg_per_step,

@@ -3,8 +3,10 @@
 //!
 //! - [`params`]: [`RobotParams`], the immutable geometry, masses and solver settings.
 //! - [`error`]: [`RobotError`] and the range check behind every `plant.robot.*` error.
-//! - [`coupling`]: how one piezo joint becomes a rapier joint motor ([`JointCoupling`]) and the
-//!   lagged input averaging that honours switching instants inside a physics step.
+//! - [`coupling`]: how one piezo joint becomes a rapier joint motor ([`JointCoupling`]): the
+//!   exact coupling (derived from rapier's motor substep, exact at every step end) or the
+//!   averaged one before it ([`CouplingKind`]), both reading the applied input's pieces.
+//! - [`fidelity`]: one joint driven alone against (3.58), for the tests and `bench robot`.
 //! - [`terrain`]: the ground (flat, a slope or a seeded rough heightfield; friction patches and
 //!   step obstacles).
 //! - [`gait`]: per-leg phase offsets (tripod, wave, ripple).

@@ -15,10 +15,9 @@
 //! ns, the first `W mod n` one ns longer), so the state lands exactly on `to` and no step is
 //! shorter than dt/2 (a tiny remainder step would change the contact and motor dynamics). All
 //! drives are run over the whole window first: programs change only at rendezvous, so the
-//! input over the window is known before it is simulated. Where the step length changes
-//! (between windows of different sizes) consecutive lagged averaging windows overlap or leave a
-//! gap of |h − h′|/2, a sub-µs blur of the input; the lift joint still follows the joint model
-//! to ~5e-5 rad over uneven windows.
+//! input over the window is known before it is simulated. The exact coupling re-plans its motor
+//! for each new step length (and carries its rate offset across); the averaged one's lagged
+//! windows overlap or leave a gap of |h − h′|/2 where the step length changes.
 //!
 //! Building the world (body, legs, their universal joints and mass properties) is [`build`]'s;
 //! this module steps it and reads it.
@@ -97,8 +96,15 @@ impl RobotBody {
     /// `n` rapier steps of the configured dt, each joint's motor set at the step start from
     /// `input(leg, joint, t_s)` (the input level in [0, 1], held over the step: no input
     /// averaging, no drive, no events): the robot stepped by rapier alone, the baseline of
-    /// `piezogait bench robot`. Not part of any co-simulation.
-    pub fn step_bare(&mut self, n: u64, input: &mut dyn FnMut(usize, usize, f64) -> f64) {
+    /// `piezogait bench robot`. Not part of any co-simulation. With `touch` every joint is
+    /// accessed mutably every step, as the exact coupling's changing motor targets do: rapier
+    /// then re-assembles its joint solver each step, which held targets spare it.
+    pub fn step_bare(
+        &mut self,
+        n: u64,
+        touch: bool,
+        input: &mut dyn FnMut(usize, usize, f64) -> f64,
+    ) {
         let dt = self.params.dt_ns as f64 * 1e-9;
         let h = world_h(&self.params);
         self.world.integration_parameters.dt = dt;
@@ -110,6 +116,9 @@ impl RobotBody {
                     let now = joint_state(&self.world, leg.joint, j);
                     let near = stop_near(&self.params, now, dt);
                     set_motor(&mut self.world, leg.joint, j, m, near);
+                }
+                if touch {
+                    self.world.impulse_joints.get_mut(leg.joint, false);
                 }
             }
             self.world.step();
@@ -315,7 +324,10 @@ fn set_motor(
     let axis = motor_axis(joint);
     // Any mutable access makes rapier re-assemble its joint solver (colouring, builders) on
     // the next step: only touch the joint when something changed.
-    let current = world.impulse_joints.get(h).expect("joint handles are never removed");
+    let current = world
+        .impulse_joints
+        .get(h)
+        .expect("joint handles are never removed");
     let motor = &current.data.motors[axis as usize];
     let same = motor.target_pos == m.target_rad
         && motor.stiffness == m.stiffness
