@@ -9,13 +9,22 @@
 //! replays the co-simulation's applied switching edges (`edges.csv`) as motor targets held
 //! over each step, so rapier sees the same gait and the same contacts (a standing robot,
 //! all six feet down, costs more per step than a walking one).
+//!
+//! A second bare figure touches every joint each step: any mutable access to a rapier joint
+//! makes rapier re-assemble its joint solver, which the exact coupling's per-step motor
+//! targets cause and held targets do not; it is the floor for the exact coupling.
+//!
+//! Each row also reports the joint fidelity at the step used
+//! ([`plant_proc::robot::fidelity`]: one joint driven alone, body pinned, 2 ms on-off
+//! sequence, max |θ − θ_(3.58)|) for the lift and for the swing with the lift held.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use plant_proc::robot::RobotBody;
+use plant_proc::robot::fidelity::{self, FidelityCase};
+use plant_proc::robot::{RobotBody, params};
 use serde::Serialize;
 
 use crate::run::hosts::RunOptions;
@@ -25,8 +34,8 @@ use crate::run::shipped;
 /// The flags of `piezogait bench robot`.
 #[derive(Debug, Args)]
 pub struct RobotArgs {
-    /// Leg counts to measure (even, 2..=24).
-    #[arg(long, value_delimiter = ',', default_value = "6,12,24")]
+    /// Leg counts to measure (even, 2..=32).
+    #[arg(long, value_delimiter = ',', default_value = "6,12,24,32")]
     pub legs: Vec<usize>,
     /// Simulated time per measurement (s).
     #[arg(long, default_value_t = 0.4)]
@@ -37,8 +46,9 @@ pub struct RobotArgs {
     /// Run the co-simulation as threads (`--in-process`) instead of processes.
     #[arg(long)]
     pub in_process: bool,
-    /// Scenario overrides, e.g. --set plant.robot.solver_substeps=2 (real time at 20 µs,
-    /// joint fidelity 2.9e-4 rad instead of 5e-5).
+    /// Scenario overrides, e.g. --set plant.robot.dt_ns=20000 --set
+    /// plant.robot.solver_substeps=4 (the settings before issue 12) or --set
+    /// plant.robot.coupling=averaged.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
     /// Where to write the JSON report.
@@ -52,6 +62,9 @@ struct Row {
     dt_us: f64,
     physics_steps: u64,
     bare_us_per_step: f64,
+    /// Bare rapier with every joint touched each step (what changing motor targets cost
+    /// rapier: a joint-solver re-assembly per step).
+    bare_touched_us_per_step: f64,
     cosim_us_per_step: f64,
     /// Co-simulation cost over bare rapier's.
     ratio: f64,
@@ -59,6 +72,11 @@ struct Row {
     realtime_factor: f64,
     bare_realtime_factor: f64,
     us_per_leg_per_step: f64,
+    solver_substeps: usize,
+    coupling: plant_proc::robot::CouplingKind,
+    /// Joint fidelity at this step (rad): the lift, and the swing with the lift held.
+    fidelity_lift_rad: f64,
+    fidelity_swing_rad: f64,
 }
 
 /// `piezogait bench robot`: every leg count measured, printed and written to `--out`.
@@ -66,15 +84,24 @@ pub fn command(a: &RobotArgs) -> Result<()> {
     if !(a.sim_s.is_finite() && (0.01..=60.0).contains(&a.sim_s)) {
         bail!("--sim-s {}: allowed [0.01, 60] s", a.sim_s);
     }
-    if let Some(n) = a.legs.iter().find(|n| **n < 2 || **n > 24 || **n % 2 == 1) {
-        bail!("--legs {n}: allowed even numbers in 2..=24");
+    if let Some(n) = a.legs.iter().find(|n| !params::legs_allowed(**n)) {
+        bail!(
+            "--legs {n}: allowed even numbers in 2..={}",
+            params::MAX_ROBOT_LEGS
+        );
     }
     let mut rows = Vec::new();
     for &legs in &a.legs {
         let row = measure(a, legs)?;
         eprintln!(
-            "  {:>2} legs: co-simulation {:7.1} µs/step ({:.2}× real time), bare rapier {:7.1} µs/step, ratio {:.2}",
-            row.legs, row.cosim_us_per_step, row.realtime_factor, row.bare_us_per_step, row.ratio
+            "  {:>2} legs: co-simulation {:7.1} µs/step ({:.2}× real time), bare rapier {:7.1} µs/step, ratio {:.2}, joint fidelity {:.1e} / {:.1e} rad",
+            row.legs,
+            row.cosim_us_per_step,
+            row.realtime_factor,
+            row.bare_us_per_step,
+            row.ratio,
+            row.fidelity_lift_rad,
+            row.fidelity_swing_rad
         );
         rows.push(row);
     }
@@ -119,7 +146,7 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         .map(|r| read_edges(&r.dir.join("edges.csv")));
     let _ = std::fs::remove_dir_all(&out);
     let summary = r?.summary;
-    let mut levels = EdgeReplay::new(edges.transpose()?.unwrap_or_default());
+    let edges = edges.transpose()?.unwrap_or_default();
     let steps = summary["physics_steps"].as_u64().unwrap_or(0).max(1);
     let wall = summary["plant_loop_wall_s"].as_f64().unwrap_or(f64::NAN);
     let sim = summary["sim_time_s"].as_f64().unwrap_or(f64::NAN);
@@ -127,21 +154,34 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
 
     let params = s.plant.robot_params();
     let preset = s.plant.preset()?;
-    let mut body = RobotBody::new(&params, &preset, s.run.seed)?;
-    let started = Instant::now();
-    body.step_bare(steps, &mut |leg, joint, t| levels.level(leg, joint, t));
-    let bare = started.elapsed().as_secs_f64() * 1e6 / steps as f64;
+    let bare_us = |touch: bool| -> Result<f64> {
+        let mut levels = EdgeReplay::new(edges.clone());
+        let mut body = RobotBody::new(&params, &preset, s.run.seed)?;
+        let started = Instant::now();
+        body.step_bare(steps, touch, &mut |leg, joint, t| {
+            levels.level(leg, joint, t)
+        });
+        Ok(started.elapsed().as_secs_f64() * 1e6 / steps as f64)
+    };
+    let bare = bare_us(false)?;
+    let bare_touched = bare_us(true)?;
     let dt_us = params.dt_ns as f64 * 1e-3;
+    let fidelity = |case| fidelity::measure(&params, &preset, case).map(|f| f.max_error_rad);
     Ok(Row {
         legs,
         dt_us,
         physics_steps: steps,
         bare_us_per_step: bare,
+        bare_touched_us_per_step: bare_touched,
         cosim_us_per_step: cosim,
         ratio: cosim / bare,
         realtime_factor: sim / wall,
         bare_realtime_factor: dt_us / bare,
         us_per_leg_per_step: cosim / legs as f64,
+        solver_substeps: params.solver_substeps,
+        coupling: params.coupling,
+        fidelity_lift_rad: fidelity(FidelityCase::Lift)?,
+        fidelity_swing_rad: fidelity(FidelityCase::SwingLiftHeld)?,
     })
 }
 
@@ -198,19 +238,23 @@ impl EdgeReplay {
 
 fn print_table(rows: &[Row]) {
     println!(
-        "| legs | dt (µs) | co-simulation µs/step | bare rapier µs/step | ratio | real-time factor | µs/leg/step |"
+        "| legs | dt (µs) / substeps | co-simulation µs/step | bare rapier µs/step (joints touched) | ratio | real-time factor | µs/leg/step | fidelity lift / swing (rad) |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for r in rows {
         println!(
-            "| {} | {:.0} | {:.1} | {:.1} | {:.2} | {:.2} | {:.1} |",
+            "| {} | {:.0} / {} | {:.1} | {:.1} ({:.1}) | {:.2} | {:.2} | {:.1} | {:.1e} / {:.1e} |",
             r.legs,
             r.dt_us,
+            r.solver_substeps,
             r.cosim_us_per_step,
             r.bare_us_per_step,
+            r.bare_touched_us_per_step,
             r.ratio,
             r.realtime_factor,
-            r.us_per_leg_per_step
+            r.us_per_leg_per_step,
+            r.fidelity_lift_rad,
+            r.fidelity_swing_rad
         );
     }
 }

@@ -15,10 +15,9 @@
 //! ns, the first `W mod n` one ns longer), so the state lands exactly on `to` and no step is
 //! shorter than dt/2 (a tiny remainder step would change the contact and motor dynamics). All
 //! drives are run over the whole window first: programs change only at rendezvous, so the
-//! input over the window is known before it is simulated. Where the step length changes
-//! (between windows of different sizes) consecutive lagged averaging windows overlap or leave a
-//! gap of |h − h′|/2, a sub-µs blur of the input; the lift joint still follows the joint model
-//! to ~5e-5 rad over uneven windows.
+//! input over the window is known before it is simulated. The exact coupling re-plans its motor
+//! for each new step length (and carries its rate offset across); the averaged one's lagged
+//! windows overlap or leave a gap of |h − h′|/2 where the step length changes.
 //!
 //! Building the world (body, legs, their universal joints and mass properties) is [`build`]'s;
 //! this module steps it and reads it.
@@ -35,7 +34,7 @@ use rapier3d_f64::prelude::*;
 use crate::bank::PlantBody;
 use crate::drive::{DriveEvent, JointDrive};
 
-use super::coupling::{JointCoupling, LaggedInput, MotorCommand};
+use super::coupling::{CouplingKind, CouplingState, JointCoupling, MotorCommand, SolverPasses};
 use super::params::RobotParams;
 use super::terrain::{FrictionPatch, Ground};
 use super::{JOINTS_PER_LEG, LIFT};
@@ -56,7 +55,7 @@ struct Leg {
     joint: ImpulseJointHandle,
     /// Indexed by joint slot ([`LIFT`], [`SWING`]).
     couplings: [JointCoupling; JOINTS_PER_LEG],
-    inputs: [LaggedInput; JOINTS_PER_LEG],
+    states: [CouplingState; JOINTS_PER_LEG],
     foot: ColliderHandle,
 }
 
@@ -97,8 +96,15 @@ impl RobotBody {
     /// `n` rapier steps of the configured dt, each joint's motor set at the step start from
     /// `input(leg, joint, t_s)` (the input level in [0, 1], held over the step: no input
     /// averaging, no drive, no events): the robot stepped by rapier alone, the baseline of
-    /// `piezogait bench robot`. Not part of any co-simulation.
-    pub fn step_bare(&mut self, n: u64, input: &mut dyn FnMut(usize, usize, f64) -> f64) {
+    /// `piezogait bench robot`. Not part of any co-simulation. With `touch` every joint is
+    /// accessed mutably every step, as the exact coupling's changing motor targets do: rapier
+    /// then re-assembles its joint solver each step, which held targets spare it.
+    pub fn step_bare(
+        &mut self,
+        n: u64,
+        touch: bool,
+        input: &mut dyn FnMut(usize, usize, f64) -> f64,
+    ) {
         let dt = self.params.dt_ns as f64 * 1e-9;
         let h = world_h(&self.params);
         self.world.integration_parameters.dt = dt;
@@ -107,7 +113,12 @@ impl RobotBody {
             for (l, leg) in self.legs.iter().enumerate() {
                 for j in 0..JOINTS_PER_LEG {
                     let m = leg.couplings[j].motor(h, input(l, j, t));
-                    set_motor(&mut self.world, leg.joint, j, m);
+                    let now = joint_state(&self.world, leg.joint, j);
+                    let near = stop_near(&self.params, now, dt);
+                    set_motor(&mut self.world, leg.joint, j, m, near);
+                }
+                if touch {
+                    self.world.impulse_joints.get_mut(leg.joint, false);
                 }
             }
             self.world.step();
@@ -199,30 +210,48 @@ impl RobotBody {
 
     /// Sets a joint's stiffness and gain deviations (multipliers of a1 and b), from the next step.
     pub fn set_joint_scales(&mut self, leg: usize, joint: usize, stiffness: f64, gain: f64) {
-        let c = &mut self.legs[leg].couplings[joint];
-        c.stiffness_scale = stiffness;
-        c.gain_scale = gain;
+        self.legs[leg].couplings[joint].set_scales(stiffness, gain);
     }
 
     /// One physics step of `dt_ns` starting `t_s` after the window start.
     fn step(&mut self, t_s: f64, dt_ns: u64) {
         let dt = dt_ns as f64 * 1e-9;
-        let h = dt / self.params.solver_substeps as f64;
-        let (a, b) = (t_s - h / 2.0, t_s + dt - h / 2.0);
-        for leg in &self.legs {
+        let m = self.params.solver_substeps;
+        let h = dt / m as f64;
+        let passes = SolverPasses {
+            pgs: self.params.pgs_iterations,
+            stabilization: self
+                .world
+                .integration_parameters
+                .num_internal_stabilization_iterations,
+        };
+        for l in 0..self.legs.len() {
             for j in 0..JOINTS_PER_LEG {
-                let m = leg.couplings[j].motor(h, leg.inputs[j].average(a, b));
-                set_motor(&mut self.world, leg.joint, j, m);
+                let now = joint_state(&self.world, self.legs[l].joint, j);
+                let m = match self.params.coupling {
+                    CouplingKind::Averaged => {
+                        let (a, b) = (t_s - h / 2.0, t_s + dt - h / 2.0);
+                        let leg = &self.legs[l];
+                        leg.couplings[j].motor(h, leg.states[j].input.average(a, b))
+                    }
+                    CouplingKind::Exact => {
+                        let leg = &mut self.legs[l];
+                        leg.states[j].exact_step(&leg.couplings[j], t_s, dt_ns, m, passes, now)
+                    }
+                };
+                let near = stop_near(&self.params, now, dt);
+                set_motor(&mut self.world, self.legs[l].joint, j, m, near);
             }
         }
         self.world.integration_parameters.dt = dt;
         self.world.step_with_events(self.ground.friction_map(), &());
         self.steps += 1;
-        // No later averaging window starts before t + dt − h_max/2 (steps are ≤ dt).
+        // No later input window starts before t + dt − h_max/2 (steps are ≤ dt; the exact
+        // coupling's windows start at t + dt).
         let keep_from = t_s + dt - world_h(&self.params) / 2.0;
         for leg in &mut self.legs {
-            for input in &mut leg.inputs {
-                input.discard_before(keep_from);
+            for state in &mut leg.states {
+                state.input.discard_before(keep_from);
             }
         }
     }
@@ -230,17 +259,32 @@ impl RobotBody {
     /// As rapier's angular motor measures it: 2·asin of the axis component of the joint
     /// frames' relative rotation, with its sign chosen so that w ≥ 0.
     fn joint_angle(&self, leg: usize, joint: usize) -> f64 {
-        let j = self.world.impulse_joints.get(self.legs[leg].joint);
-        let j = j.expect("joint handles are never removed");
-        let f1 = *self.world.bodies[j.body1()].rotation() * j.data.local_frame1.rotation;
-        let f2 = *self.world.bodies[j.body2()].rotation() * j.data.local_frame2.rotation;
-        let mut q = f1.inverse() * f2;
-        if q.w < 0.0 {
-            q = -q;
-        }
-        let c = [q.x, q.y, q.z][axis_of(joint)];
-        2.0 * c.clamp(-1.0, 1.0).asin()
+        joint_state(&self.world, self.legs[leg].joint, joint).0
     }
+}
+
+/// A joint slot's (angle, rate) as rapier's motor row sees them: the angle 2·asin of the axis
+/// component of the joint frames' relative rotation (sign chosen so that w ≥ 0), the rate the
+/// relative angular velocity along the first frame's axis.
+fn joint_state(world: &PhysicsWorld, h: ImpulseJointHandle, joint: usize) -> (f64, f64) {
+    let j = world
+        .impulse_joints
+        .get(h)
+        .expect("joint handles are never removed");
+    let (b1, b2) = (&world.bodies[j.body1()], &world.bodies[j.body2()]);
+    let f1 = *b1.rotation() * j.data.local_frame1.rotation;
+    let f2 = *b2.rotation() * j.data.local_frame2.rotation;
+    let mut q = f1.inverse() * f2;
+    if q.w < 0.0 {
+        q = -q;
+    }
+    let a = axis_of(joint);
+    let c = [q.x, q.y, q.z][a];
+    let mut e = Vector::ZERO;
+    e[a] = 1.0;
+    let axis = f1 * e;
+    let rate = axis.dot(b2.angvel() - b1.angvel());
+    (2.0 * c.clamp(-1.0, 1.0).asin(), rate)
 }
 
 /// The joint frame axis a joint slot moves about: lift about the frame's x, swing about y.
@@ -256,11 +300,47 @@ fn motor_axis(joint: usize) -> JointAxis {
     }
 }
 
-fn set_motor(world: &mut PhysicsWorld, h: ImpulseJointHandle, joint: usize, m: MotorCommand) {
+/// Whether a joint at (θ, ω) could reach its end stop within a step of `dt_s`: only then
+/// are the stop's rows in the joint. rapier builds and solves a limit row every substep but
+/// bounds its impulse to zero until the angle is past the limit (no speculative margin), so
+/// a stop the joint cannot reach this step changes nothing but the cost (2 of a leg
+/// joint's 8 rows). The margin covers the step's travel at the current rate twice over
+/// plus 0.02 rad of acceleration (a1·θ·dt²/2 ≤ 4e-3 rad at 50 µs). Checked bit for bit:
+/// the averaged coupling at 20 µs / 4 substeps gives the same trajectory hash with and
+/// without it.
+fn stop_near(p: &RobotParams, (theta, omega): (f64, f64), dt_s: f64) -> bool {
+    theta.abs() + 2.0 * omega.abs() * dt_s + 0.02 >= p.joint_range_deg.to_radians()
+}
+
+/// Sets a joint slot's motor and whether its end stop's rows are in (see
+/// [`stop_near`]; the limits' values stay stored in the joint).
+fn set_motor(
+    world: &mut PhysicsWorld,
+    h: ImpulseJointHandle,
+    joint: usize,
+    m: MotorCommand,
+    stop: bool,
+) {
+    let axis = motor_axis(joint);
+    // Any mutable access makes rapier re-assemble its joint solver (colouring, builders) on
+    // the next step: only touch the joint when something changed.
+    let current = world
+        .impulse_joints
+        .get(h)
+        .expect("joint handles are never removed");
+    let motor = &current.data.motors[axis as usize];
+    let same = motor.target_pos == m.target_rad
+        && motor.stiffness == m.stiffness
+        && motor.damping == m.damping
+        && current.data.limit_axes.contains(axis.into()) == stop;
+    if same {
+        return;
+    }
     let j = world.impulse_joints.get_mut(h, false);
     let j = j.expect("joint handles are never removed");
     j.data
-        .set_motor(motor_axis(joint), m.target_rad, 0.0, m.stiffness, m.damping);
+        .set_motor(axis, m.target_rad, 0.0, m.stiffness, m.damping);
+    j.data.limit_axes.set(axis.into(), stop);
 }
 
 /// The nominal substep (s).
@@ -295,7 +375,7 @@ impl PlantBody for RobotBody {
         let window_ns = to_ns - from_ns;
         let window_s = window_ns as f64 * 1e-9;
         for (i, drive) in drives.iter_mut().enumerate() {
-            let input = &mut self.legs[i / JOINTS_PER_LEG].inputs[i % JOINTS_PER_LEG];
+            let input = &mut self.legs[i / JOINTS_PER_LEG].states[i % JOINTS_PER_LEG].input;
             drive.run(from_ns, to_ns, |u, dt| input.push(u, dt), |e| events(i, e));
             input.close(window_s);
         }
@@ -310,8 +390,8 @@ impl PlantBody for RobotBody {
             }
         }
         for leg in &mut self.legs {
-            for input in &mut leg.inputs {
-                input.rebase(window_s);
+            for state in &mut leg.states {
+                state.input.rebase(window_s);
             }
         }
         self.time_ns = to_ns;
@@ -374,3 +454,6 @@ impl PlantBody for RobotBody {
         )
     }
 }
+
+#[cfg(test)]
+mod tests;
