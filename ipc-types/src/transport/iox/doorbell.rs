@@ -1,7 +1,19 @@
-//! [`IoxDoorbell`]: where a process sleeps until a peer rings its iceoryx2 event service. The
-//! only `unsafe` of the transports: a WaitSet's guard borrows the WaitSet and the listener.
+//! [`IoxDoorbell`]: where a process sleeps until a peer rings its iceoryx2 event service.
+//!
+//! # Why the listener waits itself (issue 16, defect 2)
+//!
+//! iceoryx2-cal 0.10's event (`src/event/common.rs`) keeps a shared `notification_state`
+//! (IDLE → PENDING → NOTIFIED) so that a notifier sends a datagram only when the listener is
+//! not already notified: `Notifier::notify` sends nothing while the state is NOTIFIED. The
+//! listener's `drain_events` sets NOTIFIED → IDLE *before* it empties the socket, so a notify
+//! landing between the two leaves the state NOTIFIED with its datagram swallowed. From then on
+//! no notifier sends anything. A WaitSet sleeps in `epoll_wait` on the socket and only calls
+//! the listener when the socket is readable, which it never is again: every wait became a full
+//! timeout slice (50 ms per rendezvous, never recovering). The listener's own `timed_wait`
+//! starts by taking a NOTIFIED state back to IDLE before it sleeps, so a swallowed datagram
+//! costs at most one early return. Waiting on the listener directly also needs no WaitSet,
+//! no self-referential struct and no `unsafe` (and the WaitSet allocated a `Vec` per wait).
 
-use std::mem::ManuallyDrop;
 use std::time::Duration;
 
 use iceoryx2::port::listener::Listener;
@@ -10,17 +22,9 @@ use iceoryx2::prelude::*;
 use super::{EventFactory, io};
 use crate::transport::{Doorbell, TransportError};
 
-/// A process's wake-up point: its event listener attached to a WaitSet for the life of the
-/// doorbell.
-///
-/// The WaitSet's guard borrows both the WaitSet and the listener, so the three must live
-/// together: they are boxed (their addresses never move) and torn down in order in `Drop`.
-/// A WaitSet built per wait instead costs a reactor set-up on every rendezvous (measured:
-/// blocking round trip 40 µs instead of 24 µs).
+/// A process's wake-up point: its event listener.
 pub struct IoxDoorbell {
-    guard: ManuallyDrop<WaitSetGuard<'static, 'static, ipc::Service>>,
-    waitset: *mut WaitSet<ipc::Service>,
-    listener: *mut Listener<ipc::Service>,
+    listener: Listener<ipc::Service>,
 }
 
 impl IoxDoorbell {
@@ -29,60 +33,62 @@ impl IoxDoorbell {
             .listener_builder()
             .create()
             .map_err(|e| io(name, e))?;
-        let waitset = WaitSetBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| io(name, e))?;
-        let listener = Box::into_raw(Box::new(listener));
-        let waitset = Box::into_raw(Box::new(waitset));
-        // SAFETY: both boxes stay allocated, unmoved, until `drop`, which drops the guard
-        // first; nothing else borrows them.
-        let attached = unsafe { (*waitset).attach_notification(&*listener) };
-        match attached {
-            Ok(guard) => Ok(IoxDoorbell {
-                guard: ManuallyDrop::new(guard),
-                waitset,
-                listener,
-            }),
-            Err(e) => {
-                // SAFETY: no guard exists; the boxes are reclaimed exactly once.
-                unsafe {
-                    drop(Box::from_raw(waitset));
-                    drop(Box::from_raw(listener));
-                }
-                Err(io(name, e))
-            }
-        }
-    }
-}
-
-impl Drop for IoxDoorbell {
-    fn drop(&mut self) {
-        // SAFETY: the guard (which borrows both boxes) goes first, then the boxes, once.
-        unsafe {
-            ManuallyDrop::drop(&mut self.guard);
-            drop(Box::from_raw(self.waitset));
-            drop(Box::from_raw(self.listener));
-        }
+        Ok(IoxDoorbell { listener })
     }
 }
 
 impl Doorbell for IoxDoorbell {
     fn wait(&mut self, timeout: Duration) -> Result<bool, String> {
-        // SAFETY: the boxes live as long as `self` (see `new` and `drop`).
-        let (waitset, listener) = unsafe { (&*self.waitset, &*self.listener) };
-        // Sleeps in the kernel until a notifier rings. The listener is drained inside the
-        // callback, or the WaitSet would report the same ring again at once.
-        let mut rung = false;
-        waitset
-            .wait_and_process_once_with_timeout(
-                |_| {
-                    rung |= listener.try_wait(|_| {}).is_ok_and(|n| n > 0);
-                    CallbackProgression::Continue
-                },
-                timeout,
-            )
-            .map_err(|e| format!("wait failed: {e:?}"))?;
-        Ok(rung)
+        // Returns at once with what is pending (also after a swallowed datagram: see the
+        // module doc), else sleeps in the kernel until a notifier rings or `timeout` passes.
+        self.listener
+            .timed_wait(|_| {}, timeout)
+            .map(|n| n > 0)
+            .map_err(|e| format!("wait failed: {e:?}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::transport::Bell;
+    use crate::transport::iox::{IoxBell, create_node, open_event};
+
+    /// Reads the datagram waiting on the listener's socket behind iceoryx2's back, as the
+    /// listener's own `empty_buffer` does when a notify lands between its state reset and the
+    /// read (the race of the module doc): the state stays NOTIFIED, the socket is empty.
+    fn swallow_datagram(door: &IoxDoorbell) -> bool {
+        let mut buf = [0u8; 32];
+        // SAFETY: the descriptor belongs to the listener, which outlives this call; recv only
+        // writes into `buf`, within its length.
+        let n = unsafe {
+            let fd = door.listener.file_descriptor().native_handle();
+            libc::recv(fd, buf.as_mut_ptr().cast(), buf.len(), libc::MSG_DONTWAIT)
+        };
+        n > 0
+    }
+
+    /// Issue 16, defect 2, made deterministic: after a swallowed datagram every notifier skips
+    /// sending (the state is NOTIFIED), and the doorbell must still wake for the next ring.
+    /// A doorbell that sleeps on the socket (the WaitSet) timed out here for ever after.
+    #[test]
+    fn a_swallowed_datagram_does_not_make_later_rings_time_out() {
+        crate::transport::iox::quiet_logs();
+        let name = format!("piezogait/doorbell-unit-{}/wake", std::process::id());
+        let node = create_node::<ipc::Service>("doorbell-unit").unwrap();
+        let event = open_event(&node, &name).unwrap();
+        let mut door = IoxDoorbell::new(&event, &name).unwrap();
+        let mut bell = IoxBell::new(&event, &name).unwrap();
+        bell.ring().unwrap();
+        assert!(swallow_datagram(&door), "the ring sent a datagram");
+        let wait = Duration::from_millis(500);
+        for round in 0..3 {
+            bell.ring().unwrap();
+            // Count the waits until one reports the ring; each healthy wait returns at once.
+            let waits = (1..=3).find(|_| door.wait(wait).unwrap());
+            assert!(waits.is_some(), "round {round}: the ring was never seen");
+        }
+        // Healthy again: nothing pending, a wait times out without a ring.
+        assert!(!door.wait(Duration::from_millis(20)).unwrap());
     }
 }

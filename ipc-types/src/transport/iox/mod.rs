@@ -9,8 +9,8 @@
 //!
 //! The adapters are generic over the iceoryx2 service type: `ipc::Service` between processes,
 //! `local::Service` for tests of the same code in one process. A process's wake-up point,
-//! [`IoxDoorbell`] (a listener on a WaitSet), is in `doorbell.rs`: the transports' only
-//! `unsafe`.
+//! [`IoxDoorbell`], is an event listener waited on directly, not through a WaitSet (why:
+//! `doorbell.rs`).
 
 mod doorbell;
 
@@ -20,8 +20,9 @@ use std::fmt::Debug;
 use std::time::{Duration, Instant};
 
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
+use iceoryx2::port::{BackpressureAction, BackpressureInfo, SendError};
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
@@ -34,11 +35,19 @@ pub fn quiet_logs() {
 
 /// Buffer and port limits of one publish-subscribe service. Every process that opens the
 /// service passes the same values (on open they are minimum requirements).
+///
+/// Every stream of a run has exactly the one publisher and the one subscriber the run wires
+/// (issue 16, defect 15): iceoryx2 then refuses any other process's port on it, so a same-user
+/// process can neither inject messages nor subscribe and never read (which would stall the
+/// lossless publisher). A publisher whose subscriber stops reading waits at most `stall`, then
+/// fails naming the stream.
 #[derive(Debug, Clone, Copy)]
 pub struct StreamShape {
     pub buffer: usize,
     pub max_publishers: usize,
     pub max_subscribers: usize,
+    /// How long a send may wait on a full subscriber buffer before it fails (None: forever).
+    pub stall: Option<Duration>,
 }
 
 impl StreamShape {
@@ -46,20 +55,31 @@ impl StreamShape {
     pub const LOCKSTEP: StreamShape = StreamShape {
         buffer: 16,
         max_publishers: 1,
-        max_subscribers: 2,
+        max_subscribers: 1,
+        stall: None,
     };
     /// Runtime injections: any number of `piezogait inject` commands may publish.
     pub const INJECT: StreamShape = StreamShape {
         buffer: 64,
         max_publishers: 8,
         max_subscribers: 1,
+        stall: None,
     };
     /// Streams the plant fills faster than the monitor may drain them.
     pub const BULK: StreamShape = StreamShape {
         buffer: 512,
         max_publishers: 1,
-        max_subscribers: 2,
+        max_subscribers: 1,
+        stall: None,
     };
+
+    /// The same shape, its sends failing after `stall` on a full subscriber buffer.
+    pub const fn with_stall(self, stall: Duration) -> Self {
+        StreamShape {
+            stall: Some(stall),
+            ..self
+        }
+    }
 }
 
 fn io(stream: &str, e: impl Debug) -> TransportError {
@@ -101,16 +121,50 @@ pub type StreamFactory<S, M> = PubSubFactory<S, M, ()>;
 
 pub struct IoxSender<S: Service, M: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<S, M, ()>,
+    stall: Option<Duration>,
 }
 
 impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> IoxSender<S, M> {
+    /// A publisher that waits as long as it takes on a full subscriber buffer.
     pub fn new(factory: &PubSubFactory<S, M, ()>, name: &str) -> Result<Self, TransportError> {
-        let publisher = factory
+        Self::with_stall(factory, name, None)
+    }
+
+    /// A publisher that waits at most `stall` on a full subscriber buffer, then fails.
+    pub fn with_stall(
+        factory: &PubSubFactory<S, M, ()>,
+        name: &str,
+        stall: Option<Duration>,
+    ) -> Result<Self, TransportError> {
+        let builder = factory
             .publisher_builder()
-            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
-            .create()
-            .map_err(|e| io(name, e))?;
-        Ok(IoxSender { publisher })
+            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered);
+        let builder = match stall {
+            None => builder,
+            Some(limit) => builder.set_backpressure_handler(move |info: &BackpressureInfo| {
+                if info.elapsed_time < limit {
+                    BackpressureAction::Retry
+                } else {
+                    BackpressureAction::DiscardDataAndFail
+                }
+            }),
+        };
+        let publisher = builder.create().map_err(|e| match e {
+            PublisherCreateError::ExceedsMaxSupportedPublishers => refused(name, "publisher"),
+            e => io(name, e),
+        })?;
+        Ok(IoxSender { publisher, stall })
+    }
+}
+
+/// The error for a port iceoryx2 refused because the stream has all the ports its run wired.
+fn refused(stream: &str, port: &str) -> TransportError {
+    TransportError::Io {
+        stream: stream.to_owned(),
+        detail: format!(
+            "refused: the stream already has its one {port}, so another process opened a {port} \
+             on this run's stream (piezogait allows exactly the ports the run wires)"
+        ),
     }
 }
 
@@ -119,6 +173,11 @@ impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> RawSender<M> for IoxS
         match self.publisher.send_copy(*m) {
             Ok(0) => Err("no subscriber is connected: the message would be lost".to_owned()),
             Ok(_) => Ok(()),
+            Err(SendError::UnableToDeliver) => Err(format!(
+                "stalled: the subscriber read nothing for {:?} and its buffer is full (a \
+                 stopped or hung reader)",
+                self.stall.unwrap_or_default()
+            )),
             Err(e) => Err(format!("send failed: {e:?}")),
         }
     }
@@ -130,10 +189,10 @@ pub struct IoxReceiver<S: Service, M: Debug + ZeroCopySend + 'static> {
 
 impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> IoxReceiver<S, M> {
     pub fn new(factory: &PubSubFactory<S, M, ()>, name: &str) -> Result<Self, TransportError> {
-        let subscriber = factory
-            .subscriber_builder()
-            .create()
-            .map_err(|e| io(name, e))?;
+        let subscriber = factory.subscriber_builder().create().map_err(|e| match e {
+            SubscriberCreateError::ExceedsMaxSupportedSubscribers => refused(name, "subscriber"),
+            e => io(name, e),
+        })?;
         Ok(IoxReceiver { subscriber })
     }
 }
@@ -261,7 +320,7 @@ pub fn out_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySe
     shape: StreamShape,
 ) -> Result<Opened<S, M, super::OutStream<M>>, TransportError> {
     opened(node, name, shape, |f| {
-        let raw = IoxSender::new(f, name)?;
+        let raw = IoxSender::with_stall(f, name, shape.stall)?;
         Ok(super::OutStream::new(name, Box::new(raw)))
     })
 }
@@ -300,8 +359,7 @@ pub fn bell<S: Service + 'static>(
     Ok((f, Box::new(b)))
 }
 
-/// The doorbell of the event service `name` (between processes: the WaitSet needs the
-/// file-descriptor-based `ipc` listener).
+/// The doorbell of the event service `name`, between processes.
 pub fn doorbell(
     node: &Node<ipc::Service>,
     name: &str,
@@ -431,6 +489,43 @@ mod tests {
                 }
             }
         });
+    }
+
+    /// Issue 16, defect 15: a run's stream takes exactly its one subscriber; another process's
+    /// is refused (before, two were allowed and a second one that never read stalled the run).
+    #[test]
+    fn a_second_subscriber_is_refused_naming_the_stream() {
+        let node = create_node::<local::Service>("iox-test-refuse").unwrap();
+        let name = "piezogait/iox-unit-test/refuse/obs";
+        let f = open_stream::<_, Observation>(&node, name, StreamShape::LOCKSTEP).unwrap();
+        let _ours = IoxReceiver::new(&f, name).unwrap();
+        let e = IoxReceiver::new(&f, name)
+            .err()
+            .expect("a second subscriber is refused");
+        let e = e.to_string();
+        assert!(e.contains(name) && e.contains("refused"), "{e}");
+        let _tx = IoxSender::new(&f, name).unwrap();
+        let e = IoxSender::new(&f, name)
+            .err()
+            .expect("a second publisher is refused");
+        assert!(e.to_string().contains("refused"), "{e}");
+    }
+
+    /// A subscriber that never reads makes a bounded send fail after its stall limit, naming
+    /// the stall, instead of blocking the publisher forever.
+    #[test]
+    fn a_subscriber_that_never_reads_fails_a_bounded_send() {
+        let node = create_node::<local::Service>("iox-test-stall").unwrap();
+        let name = "piezogait/iox-unit-test/stall/obs";
+        let shape = StreamShape::LOCKSTEP.with_stall(Duration::from_millis(100));
+        let f = open_stream::<_, Observation>(&node, name, shape).unwrap();
+        let mut rx = IoxReceiver::new(&f, name).unwrap();
+        let mut tx = IoxSender::with_stall(&f, name, shape.stall).unwrap();
+        rx.connect().unwrap();
+        let sent = (0..100).take_while(|t| tx.send(&obs(*t)).is_ok()).count();
+        assert_eq!(sent, shape.buffer, "the buffer fills, then the send fails");
+        let e = tx.send(&obs(0)).unwrap_err();
+        assert!(e.contains("stalled"), "{e}");
     }
 
     #[test]
