@@ -2,13 +2,15 @@
 //! it writes.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use ipc_types::record::{CsvFile, WriteError};
 
 use ipc_types::run::RunParams;
 use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::{Deserialize, Serialize};
 
-use crate::shell::LegOutcome;
+use crate::shell::{IterationRecord, LegOutcome};
 use controllers::api::JointController;
 use controllers::config::ControllerConfig;
 use controllers::lqg::NominalModel;
@@ -113,28 +115,16 @@ pub struct ComputeNs {
 }
 
 pub fn leg_result(o: &LegOutcome) -> LegResult {
-    let joint0 = o.iterations.iter().filter(|r| r.joint == 0);
-    let last = joint0.clone().next_back();
+    let t = &o.tally;
     LegResult {
         leg: o.leg,
         controller: o.controllers.first().copied().unwrap_or("none").to_owned(),
-        iterations: joint0.clone().count() as u64,
-        final_error: joint0
-            .clone()
-            .rev()
-            .map(|r| r.report.error)
-            .find(|e| e.is_finite()),
-        iterations_to_converge: joint0
-            .clone()
-            .find(|r| r.report.converged)
-            .map(|r| r.report.iteration),
-        switches_per_iteration: last.map_or(0, |r| r.schedule_s.len()),
+        iterations: t.iterations,
+        final_error: t.final_error,
+        iterations_to_converge: t.iterations_to_converge,
+        switches_per_iteration: t.switches_last_iteration,
         samples_per_iteration: o.samples_last_iteration,
-        measurements_used: o
-            .iterations
-            .iter()
-            .map(|r| u64::from(r.report.measurements))
-            .sum(),
+        measurements_used: t.measurements,
         lqr_gain: o.gains.as_ref().map(|g| g.lqr.clone()),
         kalman_gain: o.gains.as_ref().map(|g| g.kalman.clone()),
         compute_ns: ComputeNs {
@@ -144,56 +134,103 @@ pub fn leg_result(o: &LegOutcome) -> LegResult {
     }
 }
 
-/// Writes `controller-<p>.json` and `iterations-<p>.csv`.
-pub fn write_outcomes(dir: &Path, p: usize, outcomes: &[LegOutcome]) -> std::io::Result<()> {
+/// Writes `controller-<p>.json`.
+pub fn write_results(dir: &Path, p: usize, outcomes: &[LegOutcome]) -> Result<(), WriteError> {
     let results: Vec<LegResult> = outcomes.iter().map(leg_result).collect();
-    let json = serde_json::to_vec_pretty(&results).map_err(std::io::Error::other)?;
-    std::fs::write(dir.join(format!("controller-{p}.json")), json)?;
-    let mut f = std::io::BufWriter::new(std::fs::File::create(
-        dir.join(format!("iterations-{p}.csv")),
-    )?);
-    write_iterations(&mut f, outcomes, p == 0)?;
-    f.flush()
+    let path = dir.join(format!("controller-{p}.json"));
+    let json = serde_json::to_vec_pretty(&results).map_err(std::io::Error::other);
+    json.and_then(|j| std::fs::write(&path, j))
+        .map_err(|source| WriteError { path, source })
 }
 
-/// `iterations.csv` rows: leg, joint, controller, iteration, cost, error, sensing_on,
-/// converged, measurements, switching instants (s, ';'-separated), measured values.
-pub fn write_iterations(
-    f: &mut impl Write,
-    outcomes: &[LegOutcome],
-    header: bool,
-) -> std::io::Result<()> {
-    if header {
-        writeln!(
-            f,
-            "leg,joint,controller,iteration,cost,error,sensing_on,converged,measurements,switching_instants_s,measured"
-        )?;
-    }
-    let join = |v: &[f64]| {
-        v.iter()
-            .map(|x| format!("{x:.9e}"))
-            .collect::<Vec<_>>()
-            .join(";")
-    };
-    for o in outcomes {
-        for r in &o.iterations {
-            let p = &r.report;
-            writeln!(
-                f,
-                "{},{},{},{},{:.9e},{:.9e},{},{},{},{},{}",
-                r.leg,
-                r.joint,
-                r.controller,
-                p.iteration,
-                p.cost,
-                p.error,
-                u8::from(p.sensing_on),
-                u8::from(p.converged),
-                p.measurements,
-                join(&r.schedule_s),
-                join(&r.measurements)
-            )?;
+/// The header of `iterations.csv`.
+pub const ITERATIONS_HEADER: &str = "leg,joint,controller,iteration,cost,error,sensing_on,converged,measurements,switching_instants_s,measured";
+
+/// `iterations-<p>.csv`, written row by row as iterations close: rows grouped by leg in leg
+/// order, each leg's in iteration order (a process hosting several legs writes one part file
+/// per leg and joins them at the end), the header only in process 0's file.
+pub struct IterationsCsv {
+    path: PathBuf,
+    /// Per hosted leg (in leg order): the leg and its part file (the final file itself for a
+    /// single leg).
+    parts: Vec<(usize, PathBuf, CsvFile)>,
+}
+
+impl IterationsCsv {
+    /// For controller process `p` of `dir` hosting `legs` (in leg order).
+    pub fn create(dir: &Path, p: usize, legs: &[usize]) -> Result<Self, WriteError> {
+        let path = dir.join(format!("iterations-{p}.csv"));
+        let mut parts = Vec::with_capacity(legs.len());
+        for (i, &leg) in legs.iter().enumerate() {
+            let part = if legs.len() == 1 {
+                path.clone()
+            } else {
+                dir.join(format!("iterations-{p}.leg-{leg}.part"))
+            };
+            let header = if p == 0 && i == 0 { ITERATIONS_HEADER } else { "" };
+            let f = CsvFile::create(part.clone(), header)?;
+            parts.push((leg, part, f));
         }
+        Ok(IterationsCsv { path, parts })
+    }
+
+    /// Writes one record's row.
+    pub fn row(&mut self, r: &IterationRecord) -> Result<(), WriteError> {
+        let Some((_, _, f)) = self.parts.iter_mut().find(|(leg, _, _)| *leg == r.leg) else {
+            return Ok(());
+        };
+        f.row(|w| write_iteration(w, r))
+    }
+
+    /// Flushes, and joins the part files into `iterations-<p>.csv`.
+    pub fn finish(mut self) -> Result<(), WriteError> {
+        for (_, _, f) in &mut self.parts {
+            f.finish()?;
+        }
+        if self.parts.len() <= 1 {
+            return Ok(());
+        }
+        let fail = |path: &Path| {
+            let path = path.to_owned();
+            move |source| WriteError { path, source }
+        };
+        let mut out = std::fs::File::create(&self.path).map_err(fail(&self.path))?;
+        for (_, part, _) in &self.parts {
+            let mut inp = std::fs::File::open(part).map_err(fail(part))?;
+            std::io::copy(&mut inp, &mut out).map_err(fail(&self.path))?;
+            std::fs::remove_file(part).map_err(fail(part))?;
+        }
+        out.flush().map_err(fail(&self.path))
+    }
+}
+
+/// One `iterations.csv` row: leg, joint, controller, iteration, cost, error, sensing_on,
+/// converged, measurements, switching instants (s, ';'-separated), measured values.
+pub fn write_iteration(f: &mut impl Write, r: &IterationRecord) -> std::io::Result<()> {
+    let p = &r.report;
+    write!(
+        f,
+        "{},{},{},{},{:.9e},{:.9e},{},{},{},",
+        r.leg,
+        r.joint,
+        r.controller,
+        p.iteration,
+        p.cost,
+        p.error,
+        u8::from(p.sensing_on),
+        u8::from(p.converged),
+        p.measurements,
+    )?;
+    join(f, &r.schedule_s)?;
+    write!(f, ",")?;
+    join(f, &r.measurements)?;
+    writeln!(f)
+}
+
+fn join(f: &mut impl Write, v: &[f64]) -> std::io::Result<()> {
+    for (i, x) in v.iter().enumerate() {
+        let sep = if i == 0 { "" } else { ";" };
+        write!(f, "{sep}{x:.9e}")?;
     }
     Ok(())
 }

@@ -11,10 +11,11 @@
 pub mod host;
 pub mod shell;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
-use host::{BuildError, ControllerHost, LegResult};
+use host::{BuildError, ControllerHost, IterationsCsv, LegResult};
+use ipc_types::record::WriteError;
 use shell::{HostPorts, Jitter, ShellError};
 
 /// Why [`serve`] failed.
@@ -24,16 +25,14 @@ pub enum ServeError {
     Build(#[from] BuildError),
     #[error(transparent)]
     Shell(#[from] ShellError),
-    #[error("writing the controller's results into {dir:?}: {source}")]
-    Write {
-        dir: PathBuf,
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Write(#[from] WriteError),
 }
 
 /// The controller role over already-built `ports` (transport-agnostic): builds the joint
-/// controllers of every hosted leg, answers the plant until it shuts every leg down, and
-/// writes `controller-<p>.json` and `iterations-<p>.csv` into `out_dir`.
+/// controllers of every hosted leg, answers the plant until it shuts every leg down, writing
+/// `iterations-<p>.csv` row by row as it goes, and `controller-<p>.json` at the end, into
+/// `out_dir`.
 pub fn serve(
     host: &ControllerHost,
     ports: &mut HostPorts,
@@ -46,12 +45,12 @@ pub fn serve(
         .collect::<Result<Vec<_>, _>>()?;
     let run = &host.run;
     let jitter = (run.jitter_us > 0).then(|| Jitter::new(Duration::from_micros(run.jitter_us)));
-    let outcomes = shell::run(joints, ports, run.wait, run.timeout(), jitter)?;
-    host::write_outcomes(out_dir, host.proc_index, &outcomes).map_err(|source| {
-        ServeError::Write {
-            dir: out_dir.to_owned(),
-            source,
-        }
-    })?;
+    let hosted: Vec<usize> = ports.legs.iter().map(|l| l.leg).collect();
+    let mut csv = IterationsCsv::create(out_dir, host.proc_index, &hosted)?;
+    let mut rows = |r: &shell::IterationRecord| csv.row(r);
+    let timeout = run.follower_timeout();
+    let outcomes = shell::run(joints, ports, run.wait, timeout, jitter, &mut rows)?;
+    csv.finish()?;
+    host::write_results(out_dir, host.proc_index, &outcomes)?;
     Ok(outcomes.iter().map(host::leg_result).collect())
 }

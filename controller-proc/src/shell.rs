@@ -15,6 +15,7 @@ use ipc_types::{
 };
 
 use controllers::api::{IterationReport, JointController, Program, SamplePlan};
+use ipc_types::record::WriteError;
 
 /// The two streams of one hosted leg.
 pub struct LegPorts {
@@ -78,11 +79,48 @@ pub struct IterationRecord {
     pub measurements: Vec<f64>,
 }
 
+/// Running aggregates of a leg's iteration records (joint 0, measurements of every joint):
+/// what `controller-<p>.json` needs, of constant size (the records go to `iterations.csv` as
+/// they happen: issue 16, defect 6).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LegTally {
+    /// Iterations joint 0 reported.
+    pub iterations: u64,
+    /// Joint 0's error of the last iteration that measured.
+    pub final_error: Option<f64>,
+    /// The first iteration joint 0 reported converged.
+    pub iterations_to_converge: Option<u64>,
+    /// Switching instants of joint 0's last iteration.
+    pub switches_last_iteration: usize,
+    /// Measurements of every joint.
+    pub measurements: u64,
+}
+
+impl LegTally {
+    fn add(&mut self, r: &IterationRecord) {
+        self.measurements += u64::from(r.report.measurements);
+        if r.joint != 0 {
+            return;
+        }
+        self.iterations += 1;
+        if r.report.error.is_finite() {
+            self.final_error = Some(r.report.error);
+        }
+        if r.report.converged && self.iterations_to_converge.is_none() {
+            self.iterations_to_converge = Some(r.report.iteration);
+        }
+        self.switches_last_iteration = r.schedule_s.len();
+    }
+}
+
+/// Where each iteration record goes as the iteration closes (e.g. `iterations-<p>.csv`).
+pub type IterationSink<'a> = &'a mut dyn FnMut(&IterationRecord) -> Result<(), WriteError>;
+
 /// What a host reports at the end, per hosted leg.
 pub struct LegOutcome {
     pub leg: usize,
     pub controllers: Vec<&'static str>,
-    pub iterations: Vec<IterationRecord>,
+    pub tally: LegTally,
     pub compute_ns: Histogram<u64>,
     /// Gains of joint 0's controller, if model-based.
     pub gains: Option<controllers::api::Gains>,
@@ -101,6 +139,8 @@ pub enum ShellError {
     },
     #[error("leg {leg}: {detail}")]
     Protocol { leg: usize, detail: String },
+    #[error(transparent)]
+    Record(#[from] WriteError),
 }
 
 /// A hosted leg's controllers and what the shell keeps of its run.
@@ -109,7 +149,7 @@ struct LegState {
     joints: Vec<Box<dyn JointController>>,
     measurements: Vec<Vec<f64>>,
     schedules: Vec<Vec<f64>>,
-    records: Vec<IterationRecord>,
+    tally: LegTally,
     compute: Histogram<u64>,
     samples: u32,
     /// Per joint: whether it asked for this iteration's samples (a joint whose sensing is
@@ -118,20 +158,23 @@ struct LegState {
     done: bool,
 }
 
-/// Where a leg's iteration reports go: the monitor's status stream and its bell.
-struct Reports<'a> {
+/// Where a leg's iteration reports go: the monitor's status stream and its bell, and the
+/// records' sink.
+struct Reports<'a, 'b> {
     status: &'a mut OutStream<ControllerStatus>,
     monitor_bell: &'a mut Box<dyn Bell>,
+    rows: IterationSink<'b>,
 }
 
 /// Answers the plant for the hosted legs (`joints[i]` are the controllers of `ports.legs[i]`)
-/// until it shuts every one of them down.
+/// until it shuts every one of them down, handing every iteration record to `rows`.
 pub fn run(
     joints: Vec<Vec<Box<dyn JointController>>>,
     ports: &mut HostPorts,
     wait: WaitMode,
     timeout: Duration,
     mut jitter: Option<Jitter>,
+    rows: IterationSink,
 ) -> Result<Vec<LegOutcome>, ShellError> {
     assert_eq!(
         joints.len(),
@@ -154,6 +197,7 @@ pub fn run(
     let mut reports = Reports {
         status,
         monitor_bell,
+        rows,
     };
     let mut patience = Patience::new(wait, timeout);
     while states.iter().any(|s| !s.done) {
@@ -195,7 +239,7 @@ impl LegState {
             joints,
             measurements: vec![Vec::new(); n],
             schedules: vec![Vec::new(); n],
-            records: Vec::new(),
+            tally: LegTally::default(),
             compute: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("bounds"),
             samples: 0,
             sampled: vec![false; n],
@@ -209,7 +253,7 @@ impl LegState {
             controllers: self.joints.iter().map(|c| c.kind()).collect(),
             gains: self.joints.first().and_then(|c| c.gains()),
             samples_last_iteration: self.samples,
-            iterations: self.records,
+            tally: self.tally,
             compute_ns: self.compute,
         }
     }
@@ -306,14 +350,16 @@ impl LegState {
         for (j, c) in self.joints.iter().enumerate() {
             let r = c.report();
             reports.status.send(status_msg(self.leg, j, &r, t))?;
-            self.records.push(IterationRecord {
+            let record = IterationRecord {
                 leg: self.leg,
                 joint: j,
                 controller: c.kind(),
                 report: r,
                 schedule_s: std::mem::take(&mut self.schedules[j]),
                 measurements: std::mem::take(&mut self.measurements[j]),
-            });
+            };
+            self.tally.add(&record);
+            (reports.rows)(&record)?;
         }
         let _ = reports.monitor_bell.ring();
         Ok(())

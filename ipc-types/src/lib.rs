@@ -9,6 +9,8 @@
 //! - [`capacity`]: the fixed capacities of the messages and the check that names them.
 //! - [`services`]: the service names of one run.
 //! - [`hash`]: the trajectory hash.
+//! - [`record`]: CSV files written row by row as a run goes, and the error naming a file
+//!   that could not be written.
 //! - [`run`]: what every process of a run is started with ([`run::RunParams`]) and the shared
 //!   start of the role binaries ([`run::role_main`], [`run::load_host`]).
 //! - [`transport`]: streams, bells and doorbells, and wait loops; `transport::iox` (iceoryx2)
@@ -17,6 +19,7 @@
 pub mod capacity;
 pub mod hash;
 pub mod messages;
+pub mod record;
 pub mod run;
 
 pub mod services;

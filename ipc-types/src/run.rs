@@ -39,8 +39,19 @@ pub struct RunParams {
 }
 
 impl RunParams {
+    /// How long the plant waits for a controller's answer (and any process for a peer while
+    /// starting up).
     pub fn timeout(&self) -> Duration {
         Duration::from_secs_f64(self.timeout_s)
+    }
+
+    /// How long the controllers and the monitor wait for the plant during the run: twice the
+    /// plant's [`timeout`](Self::timeout) and a second more, so that when a controller stops
+    /// answering, the plant, which knows which legs it is waiting for, fails first and names
+    /// them (issue 16, defect 5), rather than a healthy controller that merely stopped hearing
+    /// from the plant.
+    pub fn follower_timeout(&self) -> Duration {
+        self.timeout() * 2 + Duration::from_secs(1)
     }
 
     /// Number of controller processes.
@@ -94,11 +105,16 @@ pub fn load_host<T: DeserializeOwned>(args: &[String]) -> Result<(T, PathBuf), H
     Ok((host, out))
 }
 
-/// The `main` of a role binary: logs to stderr through `tracing` (`RUST_LOG`, default `warn`),
-/// loads the host file ([`load_host`] of the process arguments) and runs `serve` with it and the
-/// output directory. A failure is printed as the one line `role: error` (with `{:#}`, so an
-/// `anyhow` error shows its causes) and exits non-zero: this line is the binaries' final
-/// error print, the only direct print of the role crates.
+/// The environment variable the launcher sets on its children: its pid (see [`role_main`]).
+pub const LAUNCHER_PID_ENV: &str = "PIEZOGAIT_LAUNCHER_PID";
+
+/// The `main` of a role binary: ties the process's life to its launcher's ([`die_with_launcher`]),
+/// logs to stderr through `tracing` (`RUST_LOG`, default `warn`), loads the host file
+/// ([`load_host`] of the process arguments) and runs `serve` with it and the output directory.
+/// A failure is printed as the one line `role: error` (with `{:#}`, so an `anyhow` error shows
+/// its causes) and exits non-zero: this line is the binaries' final error print, the only direct
+/// print of the role crates. Neither it nor a log line ever panics when stderr cannot be
+/// written (a full disk under the `.stderr` file): the exit status stays 1.
 pub fn role_main<T, E>(role: &str, serve: impl FnOnce(T, PathBuf) -> Result<(), E>) -> ExitCode
 where
     T: DeserializeOwned,
@@ -110,19 +126,53 @@ where
         .with_writer(std::io::stderr)
         .with_ansi(false)
         .without_time()
+        // Its own report of a failed write is an `eprintln!`, which panics on a full disk.
+        .log_internal_errors(false)
         .with_env_filter(filter)
         .try_init();
-    let args: Vec<String> = std::env::args().collect();
-    let result = match load_host::<T>(&args) {
-        Ok((host, out)) => serve(host, out).map_err(|e| format!("{e:#}")),
-        Err(e) => Err(e.to_string()),
-    };
+    let result = die_with_launcher().and_then(|()| {
+        let args: Vec<String> = std::env::args().collect();
+        match load_host::<T>(&args) {
+            Ok((host, out)) => serve(host, out).map_err(|e| format!("{e:#}")),
+            Err(e) => Err(e.to_string()),
+        }
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{role}: {e}");
+            use std::io::Write;
+            // Best effort: if stderr cannot take it, the exit status still says "failed".
+            let _ = writeln!(std::io::stderr(), "{role}: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Makes the kernel kill this process when the launcher that started it dies, however it dies
+/// (SIGKILL included: issue 16, defect 4), so a run never leaves orphans; the next run's
+/// dead-node cleanup removes what they left in shared memory. The launcher passes its pid in
+/// [`LAUNCHER_PID_ENV`]; if it is already gone (it died before the request took effect), this
+/// fails. Started by anything else (no variable), the process only asks for the signal.
+pub fn die_with_launcher() -> Result<(), String> {
+    // SAFETY: prctl(PR_SET_PDEATHSIG) takes a signal number and touches no memory.
+    let r = unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL as libc::c_ulong) };
+    if r != 0 {
+        return Err(format!(
+            "asking to die with the launcher (prctl PR_SET_PDEATHSIG): {}",
+            std::io::Error::last_os_error()
+        ));
+    }
+    let Some(launcher) = std::env::var(LAUNCHER_PID_ENV).ok() else {
+        return Ok(());
+    };
+    // SAFETY: getppid has no preconditions.
+    let parent = unsafe { libc::getppid() };
+    if launcher.trim() == parent.to_string() {
+        Ok(())
+    } else {
+        Err(format!(
+            "the launcher (pid {launcher}) is gone (parent is now pid {parent}): not starting"
+        ))
     }
 }
 

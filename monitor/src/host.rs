@@ -7,7 +7,9 @@ use ipc_types::run::RunParams;
 use serde::{Deserialize, Serialize};
 
 use crate::config::PowerConfig;
+use crate::ledger::PowerRow;
 use crate::shell::MonitorOutcome;
+use ipc_types::record::{CsvFile, WriteError};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MonitorHost {
@@ -23,7 +25,7 @@ pub struct MonitorSummary {
     pub lost_messages: u64,
     /// The trajectory hash the plant announced at the end (hex).
     pub plant_trajectory_hash: String,
-    pub statuses: usize,
+    pub statuses: u64,
 }
 
 pub fn summarize(o: &MonitorOutcome) -> MonitorSummary {
@@ -32,26 +34,46 @@ pub fn summarize(o: &MonitorOutcome) -> MonitorSummary {
         received: o.received.clone(),
         lost_messages: o.lost_messages,
         plant_trajectory_hash: ipc_types::hash::hex(o.end.hash_lo, o.end.hash_hi),
-        statuses: o.statuses.len(),
+        statuses: o.statuses,
     }
 }
 
-/// Writes `monitor.json` and `power.csv`.
-pub fn write_outcome(dir: &Path, o: &MonitorOutcome) -> std::io::Result<()> {
-    let json = serde_json::to_vec_pretty(&summarize(o)).map_err(std::io::Error::other)?;
-    std::fs::write(dir.join("monitor.json"), json)?;
-    let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("power.csv"))?);
-    writeln!(f, "time_s,leg,component,energy_j,avg_power_w")?;
-    for r in &o.rows {
-        writeln!(
-            f,
-            "{:.9},{},{},{:.12e},{:.12e}",
-            r.time_s,
-            r.leg,
-            r.component.as_str(),
-            r.energy_j,
-            r.avg_power_w
-        )?;
+/// Writes `monitor.json`.
+pub fn write_summary(dir: &Path, o: &MonitorOutcome) -> Result<(), WriteError> {
+    let path = dir.join("monitor.json");
+    let json = serde_json::to_vec_pretty(&summarize(o)).map_err(std::io::Error::other);
+    json.and_then(|j| std::fs::write(&path, j))
+        .map_err(|source| WriteError { path, source })
+}
+
+/// `power.csv`, written as the rows are made: energy per leg and component at each iteration
+/// end.
+pub struct PowerCsv(CsvFile);
+
+impl PowerCsv {
+    pub fn create(dir: &Path) -> Result<Self, WriteError> {
+        let header = "time_s,leg,component,energy_j,avg_power_w";
+        CsvFile::create(dir.join("power.csv"), header).map(PowerCsv)
     }
-    f.flush()
+
+    pub fn rows(&mut self, rows: &[PowerRow]) -> Result<(), WriteError> {
+        self.0.row(|f| {
+            for r in rows {
+                writeln!(
+                    f,
+                    "{:.9},{},{},{:.12e},{:.12e}",
+                    r.time_s,
+                    r.leg,
+                    r.component.as_str(),
+                    r.energy_j,
+                    r.avg_power_w
+                )?;
+            }
+            Ok(())
+        })
+    }
+
+    pub fn finish(mut self) -> Result<(), WriteError> {
+        self.0.finish()
+    }
 }

@@ -18,8 +18,9 @@ pub mod ledger;
 pub mod live;
 pub mod shell;
 
-use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::path::Path;
+
+use ipc_types::record::WriteError;
 
 use host::{MonitorHost, MonitorSummary};
 use ipc_types::transport::WaitMode;
@@ -31,16 +32,13 @@ use shell::{MonitorError, MonitorPorts};
 pub enum ServeError {
     #[error(transparent)]
     Monitor(#[from] MonitorError),
-    #[error("writing the monitor's results into {dir:?}: {source}")]
-    Write {
-        dir: PathBuf,
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Write(#[from] WriteError),
 }
 
 /// The monitor role over already-built `ports` (transport-agnostic): charges the run's power
-/// truth to a [`Ledger`] with the live view in `out_dir/live.json`, rings `ports.done` once
-/// everything is read, and writes `monitor.json` and `power.csv` into `out_dir`.
+/// truth to a [`Ledger`] with the live view in `out_dir/live.json`, writing `power.csv` into
+/// `out_dir` as it goes, rings `ports.done` once everything is read, and writes `monitor.json`.
 ///
 /// The monitor always sleeps between batches (it is off the lockstep's critical path), with a
 /// timeout longer than the plant's, so a hung controller is reported by the plant (which
@@ -52,13 +50,14 @@ pub fn serve(
 ) -> Result<MonitorSummary, ServeError> {
     let run = &host.run;
     let ledger = Ledger::new(host.power, run.legs, run.joints_per_leg);
-    let timeout = run.timeout() * 2 + Duration::from_secs(1);
+    let timeout = run.follower_timeout();
     let mut live = live::LiveFile::new(out_dir);
     let mut view = |l: &Ledger, t: f64| live.update(l, t);
-    let outcome = shell::run(ledger, ports, WaitMode::Blocking, timeout, Some(&mut view))?;
-    host::write_outcome(out_dir, &outcome).map_err(|source| ServeError::Write {
-        dir: out_dir.to_owned(),
-        source,
-    })?;
+    let mut csv = host::PowerCsv::create(out_dir)?;
+    let mut rows = |r: &[ledger::PowerRow]| csv.rows(r);
+    let wait = WaitMode::Blocking;
+    let outcome = shell::run(ledger, ports, wait, timeout, Some(&mut view), &mut rows)?;
+    csv.finish()?;
+    host::write_summary(out_dir, &outcome)?;
     Ok(host::summarize(&outcome))
 }

@@ -9,6 +9,7 @@ use ipc_types::transport::{Bell, Doorbell, InStream, Patience, TransportError, W
 use ipc_types::{ControllerStatus, EndOfRun, PowerBatch, PowerEventKind};
 
 use crate::ledger::{Ledger, PowerReport, PowerRow};
+use ipc_types::record::WriteError;
 
 pub struct MonitorPorts {
     pub power: InStream<PowerBatch>,
@@ -24,6 +25,9 @@ pub struct MonitorPorts {
 /// Optional live view: called after every batch with the ledger and the latest sim time.
 pub type LiveView<'a> = &'a mut dyn FnMut(&Ledger, f64);
 
+/// Where the `power.csv` rows go as they are made (one snapshot per iteration end).
+pub type RowSink<'a> = &'a mut dyn FnMut(&[PowerRow]) -> Result<(), WriteError>;
+
 pub struct MonitorOutcome {
     pub report: PowerReport,
     /// Received per stream name.
@@ -31,9 +35,8 @@ pub struct MonitorOutcome {
     /// Messages the senders say they sent but that never arrived (must be 0).
     pub lost_messages: u64,
     pub end: EndOfRun,
-    pub statuses: Vec<ControllerStatus>,
-    /// power.csv rows, one snapshot per iteration end.
-    pub rows: Vec<PowerRow>,
+    /// Controller statuses received (not counting the final ones).
+    pub statuses: u64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -42,35 +45,38 @@ pub enum MonitorError {
     Transport(#[from] TransportError),
     #[error("stream {stream}: {detail}")]
     Count { stream: String, detail: String },
+    #[error(transparent)]
+    Record(#[from] WriteError),
 }
 
-/// What the monitor has taken in so far.
-struct Intake {
+/// What the monitor has taken in so far (constant size: rows leave through the sink).
+struct Intake<'a> {
     ledger: Ledger,
     end: Option<EndOfRun>,
     /// Per controller process: the count its final status announced.
     finals: Vec<Option<u64>>,
-    statuses: Vec<ControllerStatus>,
-    rows: Vec<PowerRow>,
+    statuses: u64,
+    rows: RowSink<'a>,
     events: u64,
     now_s: f64,
 }
 
 /// Runs until the plant's end-of-run and every controller's final status have arrived, then
-/// rings `ports.done`.
+/// rings `ports.done`; the `power.csv` rows go to `rows` as they are made.
 pub fn run(
     ledger: Ledger,
     ports: &mut MonitorPorts,
     wait: WaitMode,
     timeout: Duration,
     mut live: Option<LiveView>,
+    rows: RowSink,
 ) -> Result<MonitorOutcome, MonitorError> {
     let mut intake = Intake {
         ledger,
         end: None,
         finals: vec![None; ports.statuses.len()],
-        statuses: Vec::new(),
-        rows: Vec::new(),
+        statuses: 0,
+        rows,
         events: 0,
         now_s: 0.0,
     };
@@ -90,7 +96,7 @@ pub fn run(
                 if st.is_final != 0 {
                     intake.finals[i] = Some(st.sent);
                 } else {
-                    intake.statuses.push(st);
+                    intake.statuses += 1;
                 }
             }
         }
@@ -111,7 +117,7 @@ pub fn run(
     }
 }
 
-impl Intake {
+impl Intake<'_> {
     /// Charges every event of one power batch from `stream`.
     fn power(&mut self, b: &PowerBatch, stream: &str) -> Result<(), MonitorError> {
         for e in b.events() {
@@ -125,7 +131,7 @@ impl Intake {
                 Some(PowerEventKind::Sample) => ledger.on_sample(l, j, t, e.value),
                 Some(PowerEventKind::IterationEnd) => {
                     ledger.on_iteration_end(l, e.value as u64, t);
-                    self.rows.extend(ledger.snapshot(t));
+                    (self.rows)(&ledger.snapshot(t))?;
                 }
                 None => {
                     return Err(MonitorError::Count {
@@ -177,6 +183,5 @@ fn finish(
         lost_messages: lost,
         end,
         statuses: intake.statuses,
-        rows: intake.rows,
     })
 }

@@ -20,10 +20,11 @@
 //! - [`ports`]: the plant's ends of every stream ([`ports::PlantPorts`]).
 //! - [`inject`]: runtime injection (`piezogait inject`) at a rendezvous.
 //! - [`pacer`]: paced mode (`--realtime`).
-//! - [`truth`]: what the plant applied and sampled, batched for the monitor and kept whole.
+//! - [`truth`]: what the plant applied and sampled, batched for the monitor, handed to the
+//!   records as it happens, and tallied.
 //! - [`report`]: what the lockstep reports at the end ([`report::PlantReport`]).
 //! - [`summary`]: the plant's part of `summary.json` (`plant.json`).
-//! - [`output`]: the plant's CSVs.
+//! - [`output`]: the plant's CSVs, written row by row.
 //! - [`probe`]: a one-shot noise-free probe of a preset's response (`piezogait probe`).
 
 pub mod bank;
@@ -44,7 +45,9 @@ pub mod summary;
 pub mod timeline;
 pub mod truth;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use ipc_types::record::WriteError;
 
 use barrier::LockstepError;
 use fields::FieldError;
@@ -59,11 +62,8 @@ pub enum ServeError {
     Config(#[from] FieldError),
     #[error(transparent)]
     Lockstep(#[from] LockstepError),
-    #[error("writing the plant's results into {dir:?}: {source}")]
-    Write {
-        dir: PathBuf,
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Write(#[from] WriteError),
 }
 
 /// The plant role over already-built `ports` (transport-agnostic): builds the plant of `host`,
@@ -74,17 +74,13 @@ pub fn serve(
     ports: &mut PlantPorts,
     out_dir: &Path,
 ) -> Result<PlantSummary, ServeError> {
-    let lockstep = host::build_lockstep(&host.plant, &host.run)?;
+    let records = output::CsvRecords::create(out_dir)?;
+    let lockstep = host::build_lockstep(&host.plant, &host.run)?.with_records(Box::new(records));
     let report = lockstep.run(ports)?;
     let summary = summary::summarize(&report, host.run.legs);
-    let write = || -> std::io::Result<()> {
-        output::write_truth(out_dir, &report.truth)?;
-        let json = serde_json::to_vec_pretty(&summary).map_err(std::io::Error::other)?;
-        std::fs::write(out_dir.join("plant.json"), json)
-    };
-    write().map_err(|source| ServeError::Write {
-        dir: out_dir.to_owned(),
-        source,
-    })?;
+    let path = out_dir.join("plant.json");
+    let json = serde_json::to_vec_pretty(&summary).map_err(std::io::Error::other);
+    json.and_then(|j| std::fs::write(&path, j))
+        .map_err(|source| WriteError { path, source })?;
     Ok(summary)
 }

@@ -1,88 +1,143 @@
-//! The plant's CSVs: `edges.csv`, `analog.csv` and `samples.csv` (the truth the monitor was
-//! sent), `events.csv` (disturbances as applied, see [`crate::disturbance::csv`]), `body.csv`
-//! (robot runs) and `truth.csv` (ground-truth probes), from the run's [`Truth`].
+//! The plant's CSVs, written row by row as the run goes ([`CsvRecords`]): `edges.csv`,
+//! `analog.csv` and `samples.csv` (the truth the monitor was sent), `events.csv`
+//! (disturbances as applied, see [`crate::disturbance::csv`]), `body.csv` (robot runs) and
+//! `truth.csv` (ground-truth probes). The last three exist only when there is a row to write.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
 
-use crate::disturbance::csv as events;
-use crate::truth::Truth;
+use ipc_types::record::{CsvFile, LazyCsv, WriteError};
 
-/// Creates `dir/name` with the line `header` and the rows `rows` writes.
-fn csv_file(
-    dir: &Path,
-    name: &str,
-    header: &str,
-    rows: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    let mut f = BufWriter::new(File::create(dir.join(name))?);
-    writeln!(f, "{header}")?;
-    rows(&mut f)?;
-    f.flush()
+use crate::disturbance::Disturbance;
+use crate::disturbance::csv as events;
+use crate::truth::{AnalogRecord, EdgeRecord, ProbeRecord, SampleRecord, TruthRecords};
+
+/// The plant's CSV files in the output directory; the first failed write is kept and
+/// reported by [`TruthRecords::finish`] (the lockstep stops at the next rendezvous).
+pub struct CsvRecords {
+    edges: CsvFile,
+    analog: CsvFile,
+    samples: CsvFile,
+    events: LazyCsv,
+    body: LazyCsv,
+    truth: LazyCsv,
+    error: Option<WriteError>,
 }
 
-/// Writes the plant's CSVs into `dir`; `events.csv`, `body.csv` and `truth.csv` only when
-/// there is something to write.
-pub fn write_truth(dir: &Path, t: &Truth) -> std::io::Result<()> {
-    csv_file(dir, "edges.csv", "time_s,leg,joint,level", |f| {
-        for e in &t.edges {
+impl CsvRecords {
+    /// Creates the files in `dir` (the lazy ones at their first row).
+    pub fn create(dir: &Path) -> Result<CsvRecords, WriteError> {
+        Ok(CsvRecords {
+            edges: CsvFile::create(dir.join("edges.csv"), "time_s,leg,joint,level")?,
+            analog: CsvFile::create(dir.join("analog.csv"), "time_s,leg,joint,volts")?,
+            samples: CsvFile::create(
+                dir.join("samples.csv"),
+                "time_s,leg,joint,period_s,truth,measured",
+            )?,
+            events: LazyCsv::new(dir.join("events.csv"), events::HEADER),
+            body: LazyCsv::new(
+                dir.join("body.csv"),
+                "time_s,x_m,y_m,z_m,qx,qy,qz,qw,vx_m_s,vy_m_s,vz_m_s",
+            ),
+            truth: LazyCsv::new(dir.join("truth.csv"), "time_s,leg,iteration,joint,truth"),
+            error: None,
+        })
+    }
+
+    /// Keeps the first failure; later rows after a failure are not attempted.
+    fn keep(&mut self, r: Result<(), WriteError>) {
+        if let Err(e) = r {
+            self.error.get_or_insert(e);
+        }
+    }
+}
+
+impl TruthRecords for CsvRecords {
+    fn edge(&mut self, e: &EdgeRecord) {
+        if self.error.is_none() {
             let level = u8::from(e.on);
-            writeln!(f, "{:.12e},{},{},{level}", e.time_s, e.leg, e.joint)?;
+            let r = self
+                .edges
+                .row(|f| writeln!(f, "{:.12e},{},{},{level}", e.time_s, e.leg, e.joint));
+            self.keep(r);
         }
-        Ok(())
-    })?;
-    csv_file(dir, "analog.csv", "time_s,leg,joint,volts", |f| {
-        for a in &t.analog {
-            writeln!(
-                f,
-                "{:.12e},{},{},{:.12e}",
-                a.time_s, a.leg, a.joint, a.volts
-            )?;
+    }
+
+    fn analog(&mut self, a: &AnalogRecord) {
+        if self.error.is_none() {
+            let r = self.analog.row(|f| {
+                writeln!(
+                    f,
+                    "{:.12e},{},{},{:.12e}",
+                    a.time_s, a.leg, a.joint, a.volts
+                )
+            });
+            self.keep(r);
         }
-        Ok(())
-    })?;
-    let header = "time_s,leg,joint,period_s,truth,measured";
-    csv_file(dir, "samples.csv", header, |f| {
-        for s in &t.samples {
+    }
+
+    fn sample(&mut self, s: &SampleRecord) {
+        if self.error.is_none() {
             let t_s = s.t_ns as f64 * 1e-9;
-            writeln!(
-                f,
-                "{t_s:.12e},{},{},{:.12e},{:.12e},{:.12e}",
-                s.leg, s.joint, s.period_s, s.truth, s.measured
-            )?;
+            let r = self.samples.row(|f| {
+                writeln!(
+                    f,
+                    "{t_s:.12e},{},{},{:.12e},{:.12e},{:.12e}",
+                    s.leg, s.joint, s.period_s, s.truth, s.measured
+                )
+            });
+            self.keep(r);
         }
-        Ok(())
-    })?;
-    if !t.disturbances.is_empty() {
-        // The event log: what was applied at which rendezvous (replayable as a schedule).
-        csv_file(dir, "events.csv", events::HEADER, |f| {
-            for (t_ns, d) in &t.disturbances {
-                events::write_row(f, *t_ns, d)?;
-            }
-            Ok(())
-        })?;
     }
-    if !t.body.is_empty() {
-        let header = "time_s,x_m,y_m,z_m,qx,qy,qz,qw,vx_m_s,vy_m_s,vz_m_s";
-        csv_file(dir, "body.csv", header, |f| {
-            for (t_ns, s) in &t.body {
-                let cells: Vec<String> = s.iter().map(|v| format!("{v:.9e}")).collect();
-                writeln!(f, "{:.9},{}", *t_ns as f64 * 1e-9, cells.join(","))?;
-            }
-            Ok(())
-        })?;
-    }
-    if !t.probes.is_empty() {
-        csv_file(dir, "truth.csv", "time_s,leg,iteration,joint,truth", |f| {
-            for p in &t.probes {
-                let t_s = p.t_ns as f64 * 1e-9;
+
+    fn probe(&mut self, p: &ProbeRecord) {
+        if self.error.is_none() {
+            let t_s = p.t_ns as f64 * 1e-9;
+            let r = self.truth.row(|f| {
                 for (j, y) in p.outputs().iter().enumerate() {
                     writeln!(f, "{t_s:.12e},{},{},{j},{y:.12e}", p.leg, p.iteration)?;
                 }
-            }
-            Ok(())
-        })?;
+                Ok(())
+            });
+            self.keep(r);
+        }
     }
-    Ok(())
+
+    fn body(&mut self, t_ns: u64, state: &[f64; 10]) {
+        if self.error.is_none() {
+            let r = self.body.row(|f| {
+                write!(f, "{:.9}", t_ns as f64 * 1e-9)?;
+                for v in state {
+                    write!(f, ",{v:.9e}")?;
+                }
+                writeln!(f)
+            });
+            self.keep(r);
+        }
+    }
+
+    fn disturbance(&mut self, t_ns: u64, d: &Disturbance) {
+        // The event log: what was applied at which rendezvous (replayable as a schedule).
+        if self.error.is_none() {
+            let r = self.events.row(|f| events::write_row(f, t_ns, d));
+            self.keep(r);
+        }
+    }
+
+    fn failed(&self) -> bool {
+        self.error.is_some()
+    }
+
+    fn finish(&mut self) -> Result<(), WriteError> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        for f in [&mut self.edges, &mut self.analog, &mut self.samples] {
+            f.finish()?;
+        }
+        for f in [&mut self.events, &mut self.body, &mut self.truth] {
+            f.finish()?;
+        }
+        Ok(())
+    }
 }

@@ -1,11 +1,11 @@
-//! What the plant's lockstep reports at the end of a run (the raw material of `plant.json` and
-//! the plant's CSVs, see [`crate::summary`] and [`crate::output`]).
+//! What the plant's lockstep reports at the end of a run (the raw material of `plant.json`,
+//! see [`crate::summary`]; the CSVs were written as the run went, see [`crate::output`]).
 
 use std::collections::BTreeMap;
 
 use hdrhistogram::Histogram;
 
-use crate::truth::Truth;
+use crate::truth::TruthTally;
 
 /// What the plant reports at the end.
 #[derive(Debug, Clone)]
@@ -17,7 +17,8 @@ pub struct PlantReport {
     pub messages: BTreeMap<String, u64>,
     /// Publish-to-answer wall time per rendezvous, ns.
     pub round_trip_ns: Histogram<u64>,
-    pub truth: Truth,
+    /// What the records add up to (the records themselves went to their files).
+    pub tally: TruthTally,
     /// Mass the robot moved (kg), for the cost of transport.
     pub mass_kg: Option<f64>,
     /// Iteration period and each leg's first iteration start (ns): iteration k of leg l

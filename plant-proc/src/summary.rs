@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::report::PlantReport;
-use crate::truth::Truth;
+use crate::truth::TruthTally;
 
 /// The plant's part of `summary.json`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -69,9 +69,8 @@ fn yaw_deg(q: &[f64]) -> f64 {
         .to_degrees()
 }
 
-fn body_motion(t: &Truth, mass_kg: Option<f64>) -> Option<BodyMotion> {
-    let (first, last) = (t.body.first()?, t.body.last()?);
-    let (a, b) = (&first.1, &last.1);
+fn body_motion(t: &TruthTally, mass_kg: Option<f64>) -> Option<BodyMotion> {
+    let (a, b) = (t.body_first.as_ref()?, t.body_last.as_ref()?);
     let (dx, dz) = (b[0] - a[0], b[2] - a[2]);
     Some(BodyMotion {
         mass_kg: mass_kg.unwrap_or(f64::NAN),
@@ -109,30 +108,18 @@ pub struct PlantLeg {
 pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
     let h = &r.round_trip_ns;
     let us = |q: f64| h.value_at_quantile(q) as f64 / 1e3;
+    let t = &r.tally;
     let per_leg = (0..legs)
-        .map(|l| PlantLeg {
-            leg: l,
-            iterations: r
-                .truth
-                .iteration_ends
-                .iter()
-                .filter(|e| e.0 as usize == l)
-                .count() as u64,
-            edges: r.truth.edges.iter().filter(|e| e.leg as usize == l).count(),
-            samples: r
-                .truth
-                .samples
-                .iter()
-                .filter(|e| e.leg as usize == l)
-                .count(),
-            truth_final: r
-                .truth
-                .probes
-                .iter()
-                .rev()
-                .find(|p| p.leg as usize == l)
-                .map(|p| p.outputs().to_vec()),
-            first_start_s: r.leg_offset_ns.get(l).copied().unwrap_or(0) as f64 * 1e-9,
+        .map(|l| {
+            let tl = t.legs.get(l).copied().unwrap_or_default();
+            PlantLeg {
+                leg: l,
+                iterations: tl.iterations,
+                edges: tl.edges as usize,
+                samples: tl.samples as usize,
+                truth_final: tl.last_probe.map(|p| p.outputs().to_vec()),
+                first_start_s: r.leg_offset_ns.get(l).copied().unwrap_or(0) as f64 * 1e-9,
+            }
         })
         .collect();
     PlantSummary {
@@ -150,15 +137,12 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
             p999: us(0.999),
             max: h.max() as f64 / 1e3,
         },
-        edges: r.truth.edges.len(),
-        samples: r.truth.samples.len(),
+        edges: t.edges as usize,
+        samples: t.samples as usize,
         legs: per_leg,
-        body: body_motion(&r.truth, r.mass_kg),
-        disturbances: r
-            .truth
-            .disturbances
-            .iter()
-            .map(|(t, d)| (*t as f64 * 1e-9, d.kind().to_owned()))
+        body: body_motion(t, r.mass_kg),
+        disturbances: (t.disturbances.iter())
+            .map(|(t, kind)| (*t as f64 * 1e-9, (*kind).to_owned()))
             .collect(),
     }
 }

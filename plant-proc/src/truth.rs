@@ -1,9 +1,12 @@
 //! Truth for the monitor: every input edge, analog update and sample the plant actually
-//! applied or took, batched for the power stream and kept whole for the run's CSVs. Power
-//! accounting uses these, never the controllers' intentions.
+//! applied or took, batched for the power stream and handed, as it happens, to the run's
+//! records (the CSVs: [`crate::output`]), of which only running aggregates stay in memory
+//! ([`TruthTally`]). Power accounting uses these, never the controllers' intentions.
 
 use std::collections::VecDeque;
+use std::sync::{Arc, Mutex};
 
+use ipc_types::record::WriteError;
 use ipc_types::{
     Header, MAX_JOINTS_PER_LEG, POWER_EVENTS_PER_MSG, PowerBatch, PowerEvent, PowerEventKind,
 };
@@ -57,14 +60,13 @@ impl ProbeRecord {
     }
 }
 
-/// Everything applied or sampled, in simulation-time order per leg.
+/// Everything applied or sampled, in simulation-time order per leg, kept whole: what
+/// [`Kept`] collects (tests and tools; a run streams its records to disk instead).
 #[derive(Debug, Clone, Default)]
 pub struct Truth {
     pub edges: Vec<EdgeRecord>,
     pub analog: Vec<AnalogRecord>,
     pub samples: Vec<SampleRecord>,
-    /// (leg, iteration, end time ns).
-    pub iteration_ends: Vec<(u32, u64, u64)>,
     /// Ground-truth probes.
     pub probes: Vec<ProbeRecord>,
     /// Robot body pose at each rendezvous: (time ns, position m, quaternion, velocity m/s).
@@ -73,27 +75,138 @@ pub struct Truth {
     pub disturbances: Vec<(u64, Disturbance)>,
 }
 
-/// Collects truth and cuts it into [`PowerBatch`]es.
+/// Where the plant's records go as they happen (issue 16, defect 6: nothing grows with the
+/// run's length). A failed write is kept ([`TruthRecords::failed`]) and ends the run at the
+/// next rendezvous; writing must not allocate per record.
+pub trait TruthRecords: Send {
+    fn edge(&mut self, r: &EdgeRecord);
+    fn analog(&mut self, r: &AnalogRecord);
+    fn sample(&mut self, r: &SampleRecord);
+    fn probe(&mut self, r: &ProbeRecord);
+    fn body(&mut self, t_ns: u64, state: &[f64; 10]);
+    fn disturbance(&mut self, t_ns: u64, d: &Disturbance);
+    /// Whether a write failed (the error comes from [`TruthRecords::finish`]).
+    fn failed(&self) -> bool;
+    /// Flushes everything; the first failure, naming its file.
+    fn finish(&mut self) -> Result<(), WriteError>;
+}
+
+/// Records nobody keeps.
+pub struct Discard;
+
+impl TruthRecords for Discard {
+    fn edge(&mut self, _: &EdgeRecord) {}
+    fn analog(&mut self, _: &AnalogRecord) {}
+    fn sample(&mut self, _: &SampleRecord) {}
+    fn probe(&mut self, _: &ProbeRecord) {}
+    fn body(&mut self, _: u64, _: &[f64; 10]) {}
+    fn disturbance(&mut self, _: u64, _: &Disturbance) {}
+    fn failed(&self) -> bool {
+        false
+    }
+    fn finish(&mut self) -> Result<(), WriteError> {
+        Ok(())
+    }
+}
+
+/// Records kept whole in memory, readable through the shared [`Truth`] after the run.
+#[derive(Clone, Default)]
+pub struct Kept(pub Arc<Mutex<Truth>>);
+
+impl Kept {
+    /// What was kept so far.
+    pub fn truth(&self) -> Truth {
+        self.0.lock().map(|t| t.clone()).unwrap_or_default()
+    }
+
+    fn with(&mut self, f: impl FnOnce(&mut Truth)) {
+        if let Ok(mut t) = self.0.lock() {
+            f(&mut t);
+        }
+    }
+}
+
+impl TruthRecords for Kept {
+    fn edge(&mut self, r: &EdgeRecord) {
+        self.with(|t| t.edges.push(*r));
+    }
+    fn analog(&mut self, r: &AnalogRecord) {
+        self.with(|t| t.analog.push(*r));
+    }
+    fn sample(&mut self, r: &SampleRecord) {
+        self.with(|t| t.samples.push(*r));
+    }
+    fn probe(&mut self, r: &ProbeRecord) {
+        self.with(|t| t.probes.push(*r));
+    }
+    fn body(&mut self, t_ns: u64, state: &[f64; 10]) {
+        self.with(|t| t.body.push((t_ns, *state)));
+    }
+    fn disturbance(&mut self, t_ns: u64, d: &Disturbance) {
+        self.with(|t| t.disturbances.push((t_ns, *d)));
+    }
+    fn failed(&self) -> bool {
+        false
+    }
+    fn finish(&mut self) -> Result<(), WriteError> {
+        Ok(())
+    }
+}
+
+/// Per leg, what the summary needs of the records: counts and the last probe.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LegTally {
+    pub edges: u64,
+    pub samples: u64,
+    pub iterations: u64,
+    pub last_probe: Option<ProbeRecord>,
+}
+
+/// The running aggregates of the records (constant size per leg): all `plant.json` needs.
+#[derive(Debug, Clone, Default)]
+pub struct TruthTally {
+    pub legs: Vec<LegTally>,
+    pub edges: u64,
+    pub samples: u64,
+    /// Robot body pose at the first and the last rendezvous.
+    pub body_first: Option<[f64; 10]>,
+    pub body_last: Option<[f64; 10]>,
+    /// Disturbances as applied: (rendezvous time ns, kind). One per disturbance, not per
+    /// iteration.
+    pub disturbances: Vec<(u64, &'static str)>,
+}
+
+impl TruthTally {
+    fn leg(&mut self, leg: usize) -> &mut LegTally {
+        if self.legs.len() <= leg {
+            self.legs.resize(leg + 1, LegTally::default());
+        }
+        &mut self.legs[leg]
+    }
+}
+
+/// Collects truth: cuts it into [`PowerBatch`]es for the monitor, hands every record to its
+/// [`TruthRecords`] and keeps the [`TruthTally`].
 pub struct PowerTruth {
     queue: VecDeque<PowerEvent>,
     flush_due: bool,
     sent: u64,
-    truth: Truth,
-}
-
-impl Default for PowerTruth {
-    fn default() -> Self {
-        Self::new()
-    }
+    tally: TruthTally,
+    records: Box<dyn TruthRecords>,
 }
 
 impl PowerTruth {
-    pub fn new() -> Self {
+    /// For `legs` legs, records going to `records`.
+    pub fn new(legs: usize, records: Box<dyn TruthRecords>) -> Self {
         PowerTruth {
             queue: VecDeque::with_capacity(4 * POWER_EVENTS_PER_MSG),
             flush_due: false,
             sent: 0,
-            truth: Truth::default(),
+            tally: TruthTally {
+                legs: vec![LegTally::default(); legs],
+                ..TruthTally::default()
+            },
+            records,
         }
     }
 
@@ -120,7 +233,9 @@ impl PowerTruth {
                     joint: j,
                     on,
                 };
-                self.truth.edges.push(r);
+                self.records.edge(&r);
+                self.tally.edges += 1;
+                self.tally.leg(leg).edges += 1;
                 (PowerEventKind::Edge, time_s, f64::from(u8::from(on)))
             }
             DriveEvent::Analog { time_s, volts } => {
@@ -130,7 +245,7 @@ impl PowerTruth {
                     joint: j,
                     volts,
                 };
-                self.truth.analog.push(r);
+                self.records.analog(&r);
                 (PowerEventKind::Analog, time_s, volts)
             }
         };
@@ -147,7 +262,7 @@ impl PowerTruth {
         measured: f64,
     ) {
         let period_s = period_ns as f64 * 1e-9;
-        self.truth.samples.push(SampleRecord {
+        self.records.sample(&SampleRecord {
             t_ns,
             leg: leg as u32,
             joint: joint as u32,
@@ -155,6 +270,8 @@ impl PowerTruth {
             truth,
             measured,
         });
+        self.tally.samples += 1;
+        self.tally.leg(leg).samples += 1;
         self.push(
             PowerEventKind::Sample,
             leg,
@@ -165,11 +282,14 @@ impl PowerTruth {
     }
 
     pub fn disturbance(&mut self, t_ns: u64, d: Disturbance) {
-        self.truth.disturbances.push((t_ns, d));
+        self.records.disturbance(t_ns, &d);
+        self.tally.disturbances.push((t_ns, d.kind()));
     }
 
     pub fn body(&mut self, t_ns: u64, state: [f64; 10]) {
-        self.truth.body.push((t_ns, state));
+        self.records.body(t_ns, &state);
+        self.tally.body_first.get_or_insert(state);
+        self.tally.body_last = Some(state);
     }
 
     /// Records the outputs `y` (one per joint, at most [`MAX_JOINTS_PER_LEG`]) of a probe.
@@ -182,13 +302,12 @@ impl PowerTruth {
             y: [f64::NAN; MAX_JOINTS_PER_LEG],
         };
         r.y[..y.len()].copy_from_slice(y);
-        self.truth.probes.push(r);
+        self.records.probe(&r);
+        self.tally.leg(leg).last_probe = Some(r);
     }
 
     pub fn iteration_end(&mut self, leg: usize, iteration: u64, t_ns: u64) {
-        self.truth
-            .iteration_ends
-            .push((leg as u32, iteration, t_ns));
+        self.tally.leg(leg).iterations += 1;
         self.push(
             PowerEventKind::IterationEnd,
             leg,
@@ -226,7 +345,15 @@ impl PowerTruth {
         self.sent
     }
 
-    pub fn into_truth(self) -> Truth {
-        self.truth
+    /// Whether writing a record failed (see [`TruthRecords::failed`]).
+    pub fn failed(&self) -> bool {
+        self.records.failed()
+    }
+
+    /// Flushes the records; the aggregates (taken: a second call has none), or the first
+    /// failed write.
+    pub fn finish(&mut self) -> Result<TruthTally, WriteError> {
+        self.records.finish()?;
+        Ok(std::mem::take(&mut self.tally))
     }
 }

@@ -1,10 +1,10 @@
 //! The rendezvous loop allocates nothing per rendezvous (`barrier.rs`, "Allocation"): with a
-//! counting global allocator, a run ten times longer costs only the amortised growth of the
-//! truth's record `Vec`s more, never an allocation per rendezvous.
+//! counting global allocator, a run ten times longer costs no more allocations, records
+//! included (they are written to the run's CSV files as they happen, issue 16 defect 6).
 //!
 //! Only the plant's thread is counted (the scripted controller and the power drain run in
 //! threads of their own), and the body is a physics-free one, so what is measured is the
-//! barrier, the drives, the truth and the channel transport.
+//! barrier, the drives, the truth, the CSV writers and the channel transport.
 
 mod common;
 
@@ -17,6 +17,7 @@ use models::noise::{NoiseSpec, SensorNoise};
 use plant_proc::bank::PlantBody;
 use plant_proc::barrier::Lockstep;
 use plant_proc::drive::{DriveEvent, JointDrive};
+use plant_proc::output::CsvRecords;
 use plant_proc::timeline::Timeline;
 
 struct Counting;
@@ -115,7 +116,14 @@ fn allocations(iterations: u64) -> (u64, u64) {
         y: vec![0.0; LEGS],
     });
     let timeout = Duration::from_secs(10);
-    let ls = Lockstep::new(body, noise, timeline, WaitMode::Blocking, timeout);
+    let dir = std::env::temp_dir().join(format!(
+        "plant-allocations-{}-{iterations}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let records = CsvRecords::create(&dir).unwrap();
+    let ls = Lockstep::new(body, noise, timeline, WaitMode::Blocking, timeout)
+        .with_records(Box::new(records));
     let mut rig = common::rig(LEGS, common::saa_like);
     ALLOCATIONS.with(|n| n.set(0));
     COUNTING.with(|on| on.set(true));
@@ -124,7 +132,17 @@ fn allocations(iterations: u64) -> (u64, u64) {
     let counted = ALLOCATIONS.with(Cell::get);
     rig.close();
     let report = report.unwrap();
-    assert_eq!(report.truth.samples.len() as u64, LEGS as u64 * iterations);
+    assert_eq!(report.tally.samples, LEGS as u64 * iterations);
+    let rows = std::fs::read_to_string(dir.join("samples.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(
+        rows as u64,
+        1 + LEGS as u64 * iterations,
+        "every sample is in samples.csv"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
     (report.rendezvous, counted)
 }
 
@@ -133,10 +151,10 @@ fn allocations_do_not_grow_with_the_rendezvous() {
     let (few_r, few) = allocations(100);
     let (many_r, many) = allocations(1000);
     assert!(many_r >= 10 * few_r - 10, "{few_r} → {many_r} rendezvous");
-    // Amortised record growth: each record Vec of the truth (edges, samples, iteration ends,
-    // probes) reallocates about log2(10) ≈ 3.3 more times over ten times the records; give
-    // each 5. One allocation per rendezvous would add about 1800.
-    let bound = 4 * 5;
+    // Nothing grows with the run: records go to their files. A little slack for the
+    // transport's own amortised growth; one allocation per rendezvous would add about 1800,
+    // and records kept in `Vec`s (before issue 16) grew 4 of them by ~3 doublings each.
+    let bound = 4;
     println!("{few_r} rendezvous: {few} allocations; {many_r}: {many}");
     assert!(
         many <= few + bound,

@@ -28,8 +28,9 @@ fn serve(host: ControllerHost, out: PathBuf) -> Result<()> {
     let timeout = run.timeout();
 
     let (mut legs, mut factories) = (Vec::new(), Vec::new());
+    // A reader that stops reading fails our send after the run's timeout, naming it.
+    let lockstep = StreamShape::LOCKSTEP.with_stall(timeout);
     for leg in run.legs_of(p) {
-        let lockstep = StreamShape::LOCKSTEP;
         let o = iox::in_stream::<_, Observation>(&node, &names.observations(leg), lockstep)?;
         let c = iox::out_stream::<_, Command>(&node, &names.commands(leg), lockstep)?;
         legs.push(LegPorts {
@@ -39,8 +40,9 @@ fn serve(host: ControllerHost, out: PathBuf) -> Result<()> {
         });
         factories.push((o.factory, c.factory));
     }
+    let bulk = StreamShape::BULK.with_stall(timeout);
     let status =
-        iox::out_stream::<_, ControllerStatus>(&node, &names.status(p), StreamShape::BULK)?;
+        iox::out_stream::<_, ControllerStatus>(&node, &names.status(p), bulk)?;
     let (f1, doorbell) = iox::doorbell(&node, &names.controller_wake(p))?;
     let (f3, monitor_bell) = iox::bell(&node, &names.monitor_wake())?;
     let (f4, mut monitor_done) = iox::doorbell(&node, &names.monitor_done())?;

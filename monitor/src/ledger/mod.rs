@@ -26,7 +26,7 @@ mod report;
 #[cfg(test)]
 mod tests;
 
-pub use report::{BatteryReport, Components, IterationEnergy, LegPower, PowerReport, PowerRow};
+pub use report::{BatteryReport, Components, LegPower, PowerReport, PowerRow};
 
 use serde::{Deserialize, Serialize};
 
@@ -97,10 +97,11 @@ struct Joint {
     analog: Option<Analog>,
 }
 
-#[derive(Debug, Clone)]
+/// Per leg: when its last iteration closed (the energy at each iteration end goes to
+/// `power.csv` through [`Ledger::snapshot`], not into memory).
+#[derive(Debug, Clone, Copy)]
 struct Leg {
     last_iteration_s: f64,
-    through: Vec<(u64, f64, [f64; 3])>,
 }
 
 /// Energy ledger; see the module doc for what each event costs.
@@ -135,7 +136,6 @@ impl Ledger {
             legs: vec![
                 Leg {
                     last_iteration_s: f64::NEG_INFINITY,
-                    through: Vec::new()
                 };
                 legs
             ],
@@ -228,18 +228,15 @@ impl Ledger {
         self.counts.samples += 1;
     }
 
-    /// Closes iteration `iteration` of `leg` at `time_s` (s): records the leg's cumulative
-    /// energy at that time. Times must not decrease per leg.
-    pub fn on_iteration_end(&mut self, leg: usize, iteration: u64, time_s: f64) {
+    /// Closes iteration `iteration` of `leg` at `time_s` (s); the energies at that time are
+    /// [`Ledger::snapshot`]'s (`power.csv`). Times must not decrease per leg.
+    pub fn on_iteration_end(&mut self, leg: usize, _iteration: u64, time_s: f64) {
         if leg >= self.legs.len() || !time_s.is_finite() || time_s < self.legs[leg].last_iteration_s
         {
             self.counts.rejected_events += 1;
             return;
         }
-        let e = self.leg_energy_j(leg, time_s);
-        let l = &mut self.legs[leg];
-        l.last_iteration_s = time_s;
-        l.through.push((iteration, time_s, e));
+        self.legs[leg].last_iteration_s = time_s;
     }
 
     /// Joint energy (J) per part at `time_s`, including the continuous analog terms.

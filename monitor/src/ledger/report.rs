@@ -40,18 +40,6 @@ impl Components {
     }
 }
 
-/// A leg's cumulative energy at the end of one iteration, µJ.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct IterationEnergy {
-    pub iteration: u64,
-    /// Simulation time of the iteration end, s.
-    pub time_s: f64,
-    pub total: f64,
-    pub actuator: f64,
-    pub driving: f64,
-    pub sensing: f64,
-}
-
 /// Per-leg part of the report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LegPower {
@@ -60,8 +48,6 @@ pub struct LegPower {
     pub components_uw: Components,
     /// Energy over the run, µJ.
     pub energy_uj: Components,
-    /// Cumulative energy at each iteration end (µJ), non-decreasing.
-    pub energy_through_iteration_uj: Vec<IterationEnergy>,
 }
 
 /// Budget and battery check of the whole robot (all legs).
@@ -130,25 +116,10 @@ impl Ledger {
             .map(|leg| {
                 let e = self.leg_energy_j(leg, end_time_s);
                 (0..3).for_each(|k| all[k] += e[k]);
-                let through = self.legs[leg]
-                    .through
-                    .iter()
-                    .map(|&(iteration, time_s, e)| {
-                        let c = Components::from_parts(e, 1e6);
-                        IterationEnergy {
-                            iteration,
-                            time_s,
-                            total: c.total,
-                            actuator: c.actuator,
-                            driving: c.driving,
-                            sensing: c.sensing,
-                        }
-                    });
                 LegPower {
                     leg,
                     components_uw: Components::from_parts(e, 1e6 * per_s),
                     energy_uj: Components::from_parts(e, 1e6),
-                    energy_through_iteration_uj: through.collect(),
                 }
             })
             .collect();

@@ -145,6 +145,8 @@ fn analog_step_charge_square_wave_equals_switching() {
 #[test]
 fn totals_are_sums_and_iterations_monotone() {
     let mut l = Ledger::new(PowerConfig::default(), 3, 2);
+    // The power.csv rows at every iteration end, as the monitor writes them.
+    let mut ends: Vec<Vec<PowerRow>> = Vec::new();
     for k in 0..200u64 {
         let t = k as f64 * 1e-3;
         let leg = (k % 3) as usize;
@@ -155,6 +157,7 @@ fn totals_are_sums_and_iterations_monotone() {
         }
         if k % 20 == 19 {
             (0..3).for_each(|g| l.on_iteration_end(g, k / 20 + 1, t));
+            ends.push(l.snapshot(t));
         }
     }
     let r = l.finish(0.25);
@@ -170,18 +173,16 @@ fn totals_are_sums_and_iterations_monotone() {
     assert!(close(r.energy_uj.actuator, sum(|c| c.actuator)));
     assert!(close(r.energy_uj.driving, sum(|c| c.driving)));
     assert!(close(r.energy_uj.sensing, sum(|c| c.sensing)));
-    for g in &r.legs {
-        assert_eq!(g.energy_through_iteration_uj.len(), 10);
-        for w in g.energy_through_iteration_uj.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            assert!(
-                b.total >= a.total
-                    && b.actuator >= a.actuator
-                    && b.driving >= a.driving
-                    && b.sensing >= a.sensing
-            );
+    assert_eq!(ends.len(), 10);
+    for w in ends.windows(2) {
+        for (a, b) in w[0].iter().zip(&w[1]) {
+            assert_eq!((a.leg, a.component), (b.leg, b.component));
+            assert!(b.energy_j >= a.energy_j, "{a:?} → {b:?}");
         }
-        assert!(g.energy_through_iteration_uj.last().unwrap().total <= g.energy_uj.total);
+    }
+    for row in ends.last().unwrap() {
+        let g = &r.legs[row.leg];
+        assert!(row.component != Component::Total || row.energy_j * 1e6 <= g.energy_uj.total);
     }
     assert!(r.legs[2].energy_uj.driving > r.legs[1].energy_uj.driving); // the amplifier
     let snap = l.snapshot(0.25);
@@ -223,12 +224,7 @@ fn report_json_field_names() {
     for k in ["actuator", "driving", "sensing", "total"] {
         assert!(v["components_uw"][k].is_f64() && v["energy_uj"][k].is_f64());
         assert!(v["legs"][0]["components_uw"][k].is_f64());
-        assert!(v["legs"][0]["energy_through_iteration_uj"][0][k].is_f64());
     }
-    assert_eq!(
-        v["legs"][0]["energy_through_iteration_uj"][0]["iteration"],
-        1
-    );
     for k in [
         "budget_uw",
         "battery_j",

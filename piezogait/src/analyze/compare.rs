@@ -116,13 +116,12 @@ fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Resu
     let r = run(&s, &RunOptions::into_dir(dir.clone()))?;
     let sum = &r.summary;
     let leg = &sum["legs"][0];
-    let p = &sum["power"]["components_uw"];
-    let through = &sum["power"]["legs"][0]["energy_through_iteration_uj"];
-    let energy = through
-        .as_array()
+    let p = &sum["power"]["components"];
+    let through = crate::run::summary::energy_series(&dir)?;
+    let energy = (through.get(&0))
         .and_then(|a| a.get(iterations as usize - 1))
-        .and_then(|e| e["total"].as_f64())
-        .context("energy through the last iteration")?;
+        .map(|e| e.1)
+        .context("energy through the last iteration (power.csv)")?;
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
     let ts_ms = first_sample_period_ms(&dir);
     Ok(Row {
@@ -135,10 +134,10 @@ fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Resu
             .as_f64()
             .or_else(|| leg["final_error"].as_f64())
             .unwrap_or(f64::NAN),
-        sensing_uw: f(&p["sensing"]),
-        driving_uw: f(&p["driving"]),
-        actuator_uw: f(&p["actuator"]),
-        total_uw: f(&p["total"]),
+        sensing_uw: f(&p["sensing"]["average_uW"]),
+        driving_uw: f(&p["driving"]["average_uW"]),
+        actuator_uw: f(&p["actuator"]["average_uW"]),
+        total_uw: f(&sum["power"]["total_uW"]),
         energy_uj: energy,
         iterations,
         trajectory_hash: r.trajectory_hash().to_owned(),

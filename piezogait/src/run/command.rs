@@ -156,13 +156,14 @@ fn print_result(r: &RunResult, quiet: bool) {
             );
         }
     }
-    let p = &s["power"]["components_uw"];
+    let p = &s["power"];
+    let avg = |c: &str| p["components"][c]["average_uW"].as_f64().unwrap_or(0.0);
     sayln!(
         "  power (µW): sensing {:.1}  driving {:.1}  actuator {:.2}  total {:.1}",
-        p["sensing"].as_f64().unwrap_or(0.0),
-        p["driving"].as_f64().unwrap_or(0.0),
-        p["actuator"].as_f64().unwrap_or(0.0),
-        p["total"].as_f64().unwrap_or(0.0)
+        avg("sensing"),
+        avg("driving"),
+        avg("actuator"),
+        p["total_uW"].as_f64().unwrap_or(0.0)
     );
     sayln!(
         "  lockstep round trip p50 {:.1} µs, p99 {:.1} µs; {} rendezvous; lost messages {}; hash {}",

@@ -172,21 +172,6 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     let names = RunServices::new(&run.run_id).map_err(anyhow::Error::msg)?;
     let pid = std::process::id();
     let (plant, controllers, monitor) = wire(h);
-    let mut infos = vec![ProcessInfo {
-        role: "monitor".into(),
-        legs: vec![],
-        pid,
-    }];
-    infos.extend((0..controllers.len()).map(|p| ProcessInfo {
-        role: "controller".into(),
-        legs: run.legs_of(p),
-        pid,
-    }));
-    infos.push(ProcessInfo {
-        role: "plant".into(),
-        legs: (0..run.legs).collect(),
-        pid,
-    });
     thread::scope(|scope| -> Result<()> {
         let names = &names;
         let mut handles = vec![(
@@ -216,7 +201,25 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
         ));
         join_in_finishing_order(handles)
     })?;
+    // One process: every role's peak memory is the launcher's.
+    let info = |role: &str, legs: Vec<usize>| ProcessInfo {
+        role: role.into(),
+        legs,
+        pid,
+        peak_rss_kib: own_peak_rss_kib(),
+    };
+    let mut infos = vec![info("monitor", vec![])];
+    infos.extend((0..run.controller_procs()).map(|p| info("controller", run.legs_of(p))));
+    infos.push(info("plant", (0..run.legs).collect()));
     Ok(infos)
+}
+
+/// This process's peak resident memory, KiB.
+fn own_peak_rss_kib() -> Option<u64> {
+    // SAFETY: a zeroed rusage is valid for getrusage to fill; it writes only into it.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let ok = unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } == 0;
+    ok.then(|| u64::try_from(usage.ru_maxrss).unwrap_or(0))
 }
 
 /// Joins the threads in the order they finish, so the error reported is the cause (a failed

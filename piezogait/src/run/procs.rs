@@ -3,8 +3,8 @@
 
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
-use std::process::{ExitStatus, Stdio};
-use std::time::Duration;
+use std::process::ExitStatus;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use iceoryx2::prelude::ipc;
@@ -14,65 +14,11 @@ use crate::run::hosts::Hosts;
 use crate::run::live::Viewer;
 use crate::run::summary::ProcessInfo;
 
-/// What a child process is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Role {
-    Plant,
-    Controller(usize),
-    Monitor,
-}
+mod child;
+pub mod signals;
 
-impl Role {
-    fn binary(self) -> &'static str {
-        match self {
-            Role::Plant => "piezogait-plant",
-            Role::Controller(_) => "piezogait-controller",
-            Role::Monitor => "piezogait-monitor",
-        }
-    }
-
-    fn role(self) -> &'static str {
-        match self {
-            Role::Plant => "plant",
-            Role::Controller(_) => "controller",
-            Role::Monitor => "monitor",
-        }
-    }
-
-    fn file_stem(self) -> String {
-        match self {
-            Role::Controller(i) => format!("controller-{i}"),
-            r => r.role().to_owned(),
-        }
-    }
-}
-
-/// A spawned child and where its stderr goes.
-struct Child {
-    role: Role,
-    legs: Vec<usize>,
-    proc: std::process::Child,
-    stderr: PathBuf,
-    done: bool,
-}
-
-impl Child {
-    fn info(&self) -> ProcessInfo {
-        ProcessInfo {
-            role: self.role.role().to_owned(),
-            legs: self.legs.clone(),
-            pid: self.proc.id(),
-        }
-    }
-
-    fn describe(&self) -> String {
-        let legs = match self.role {
-            Role::Controller(_) => format!(" of legs {:?}", self.legs),
-            _ => String::new(),
-        };
-        format!("{}{legs} (pid {})", self.role.file_stem(), self.proc.id())
-    }
-}
+use child::{Child, Role};
+pub use signals::Interrupted;
 
 /// Where the process binaries are: `$PIEZOGAIT_BIN_DIR`, else next to this executable.
 pub fn bin_dir() -> Result<PathBuf> {
@@ -83,43 +29,13 @@ pub fn bin_dir() -> Result<PathBuf> {
     Ok(exe.parent().map(Path::to_path_buf).unwrap_or_default())
 }
 
-/// Starts the binary of `role` on the host file `host`, writing into `dir`.
-fn spawn(role: Role, legs: Vec<usize>, host: &Path, dir: &Path) -> Result<Child> {
-    let bin = bin_dir()?.join(role.binary());
-    let stderr = dir.join(format!("{}.stderr", role.file_stem()));
-    let err_file = std::fs::File::create(&stderr)?;
-    let proc = std::process::Command::new(&bin)
-        .arg("--host")
-        .arg(host)
-        .arg("--out")
-        .arg(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(err_file)
-        .spawn()
-        .with_context(|| {
-            format!(
-                "starting {} ({bin:?}); build it with `cargo build --release` or set PIEZOGAIT_BIN_DIR",
-                role.file_stem()
-            )
-        })?;
-    Ok(Child {
-        role,
-        legs,
-        proc,
-        stderr,
-        done: false,
-    })
-}
-
 /// Kills and reaps every child still running.
 fn kill_all(children: &mut [Child]) {
-    for c in children.iter_mut().filter(|c| !c.done) {
-        let _ = c.proc.kill();
+    for c in children.iter() {
+        c.kill();
     }
-    for c in children.iter_mut().filter(|c| !c.done) {
-        let _ = c.proc.wait();
-        c.done = true;
+    for c in children.iter_mut() {
+        let _ = c.reap(true);
     }
 }
 
@@ -130,12 +46,6 @@ fn status_text(s: ExitStatus) -> String {
         (None, Some(sig)) => format!("was killed by signal {sig}"),
         _ => format!("ended: {s}"),
     }
-}
-
-fn tail(path: &Path, lines: usize) -> String {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
-    let all: Vec<&str> = text.lines().collect();
-    all[all.len().saturating_sub(lines)..].join("\n")
 }
 
 /// When the plant gave up on legs whose controller stopped answering, names that controller.
@@ -167,40 +77,99 @@ fn silent_controllers(children: &[Child], plant_stderr: &str) -> String {
     }
 }
 
-/// Waits for every child. The first one to fail is named (with the tail of its stderr), the
-/// others are stopped, and what dead processes left in shared memory is removed.
+/// Children that are stopped (SIGSTOP, a debugger) while another failed: the likely cause.
+fn stopped_children(children: &[Child]) -> String {
+    let stopped: Vec<String> = (children.iter())
+        .filter(|c| c.is_stopped())
+        .map(Child::describe)
+        .collect();
+    if stopped.is_empty() {
+        String::new()
+    } else {
+        format!("{} is stopped (SIGSTOP?), so ", stopped.join(", "))
+    }
+}
+
+/// How long after the first failure the others may still fail too: the plant's report (it
+/// names the legs it waited for) is preferred over its peers' timeouts that follow it.
+const SETTLE: Duration = Duration::from_millis(300);
+
+/// The child to blame among the failed ones: one killed by a signal (a crash, SIGKILL), else
+/// the plant (it knows which legs it waited for), else the first that failed.
+fn culprit(children: &[Child], failed: &[usize]) -> usize {
+    let killed = |i: &usize| children[*i].exit.is_some_and(|(s, _)| s.signal().is_some());
+    let plant = |i: &usize| children[*i].role == Role::Plant;
+    (failed.iter().copied().find(killed))
+        .or_else(|| failed.iter().copied().find(plant))
+        .unwrap_or(failed[0])
+}
+
+/// The error for a failed run: the culprit named with the tail of its stderr.
+fn failure(children: &[Child], failed: &[usize]) -> anyhow::Error {
+    let c = &children[culprit(children, failed)];
+    let status = c.exit.map(|(s, _)| status_text(s)).unwrap_or_default();
+    let t = c.stderr_tail();
+    let blame = format!("{}{}", stopped_children(children), silent_controllers(children, &t));
+    let t = if t.trim().is_empty() {
+        "(no output on stderr)".to_owned()
+    } else {
+        t
+    };
+    anyhow::anyhow!(
+        "{blame}{} {status}; stopped the other processes.\n--- last lines of its stderr ---\n{t}",
+        c.describe()
+    )
+}
+
+/// Reaps what has exited; returns the indices of children that failed.
+fn reap_finished(children: &mut [Child]) -> Result<Vec<usize>> {
+    let mut failed = Vec::new();
+    for (i, c) in children.iter_mut().enumerate() {
+        if !c.done()
+            && let Some(status) = c.reap(false)?
+            && !status.success()
+        {
+            failed.push(i);
+        }
+    }
+    Ok(failed)
+}
+
+/// Waits for every child. The one to blame for a failure is named (with the tail of its
+/// stderr), the others are stopped, and what dead processes left in shared memory is removed.
+/// SIGINT or SIGTERM to the launcher stops them all too and returns [`Interrupted`].
 fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
+    let signals = signals::Guard::install();
+    let mut failed: Vec<usize> = Vec::new();
+    let mut first_failure: Option<Instant> = None;
     loop {
         tick();
-        let mut failed = None;
-        for (i, c) in children.iter_mut().enumerate().filter(|(_, c)| !c.done) {
-            if let Some(status) = c.proc.try_wait()? {
-                c.done = true;
-                if !status.success() {
-                    failed = Some((i, status));
-                    break;
-                }
-            }
-        }
-        if let Some((i, status)) = failed {
+        if let Some(interrupted) = signals.received() {
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
+                "piezogait: {}: stopping the run's processes",
+                signals::signal_name(interrupted.signal)
+            );
             kill_all(children);
             iox::cleanup_dead_nodes::<ipc::Service>();
-            let c = &children[i];
-            let t = tail(&c.stderr, 20);
-            let blame = silent_controllers(children, &t);
-            let t = if t.is_empty() {
-                "(no output on stderr)".to_owned()
-            } else {
-                t
-            };
-            bail!(
-                "{}{} {}; stopped the other processes.\n--- last lines of its stderr ---\n{t}",
-                blame,
-                c.describe(),
-                status_text(status)
-            );
+            return Err(interrupted.into());
         }
-        if children.iter().all(|c| c.done) {
+        failed.extend(reap_finished(children)?);
+        if !failed.is_empty() {
+            let since = *first_failure.get_or_insert_with(Instant::now);
+            // Name the stopped one at once; else let the plant's own report arrive.
+            let settled = since.elapsed() >= SETTLE || children.iter().any(Child::is_stopped);
+            let c = &children[culprit(children, &failed)];
+            let killed = c.exit.is_some_and(|(s, _)| s.signal().is_some());
+            if settled || killed || c.role == Role::Plant {
+                let e = failure(children, &failed);
+                kill_all(children);
+                iox::cleanup_dead_nodes::<ipc::Service>();
+                return Err(e);
+            }
+        }
+        if children.iter().all(Child::done) {
             return Ok(());
         }
         std::thread::sleep(Duration::from_millis(2));
@@ -228,14 +197,17 @@ pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     };
     let mut children: Vec<Child> = Vec::new();
     let spawned = (|| -> Result<()> {
+        let bin = bin_dir()?;
         let p = write("monitor.host.json", &h.monitor)?;
-        children.push(spawn(Role::Monitor, vec![], &p, dir)?);
+        children.push(Child::spawn(&bin, Role::Monitor, vec![], &p, dir)?);
         for (i, c) in h.controllers.iter().enumerate() {
             let p = write(&format!("controller-{i}.host.json"), c)?;
-            children.push(spawn(Role::Controller(i), h.run.legs_of(i), &p, dir)?);
+            let legs = h.run.legs_of(i);
+            children.push(Child::spawn(&bin, Role::Controller(i), legs, &p, dir)?);
         }
         let p = write("plant.host.json", &h.plant)?;
-        children.push(spawn(Role::Plant, (0..h.run.legs).collect(), &p, dir)?);
+        let legs = (0..h.run.legs).collect();
+        children.push(Child::spawn(&bin, Role::Plant, legs, &p, dir)?);
         Ok(())
     })();
     if let Err(e) = spawned {
@@ -243,12 +215,12 @@ pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
         iox::cleanup_dead_nodes::<ipc::Service>();
         return Err(e);
     }
-    let infos = children.iter().map(Child::info).collect();
     let total_s = h.plant.plant.iterations as f64 * h.plant.plant.step_period_s;
     let mut view = Viewer::new(dir, total_s);
     let supervised = supervise(&mut children, &mut || view.tick());
     view.finish();
     supervised?;
+    let infos = children.iter().map(Child::info).collect();
     let left = iox::services_of_run::<ipc::Service>(&h.run.run_id);
     if !left.is_empty() {
         iox::cleanup_dead_nodes::<ipc::Service>();

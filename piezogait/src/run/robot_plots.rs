@@ -72,23 +72,10 @@ fn joint_errors(dir: &Path, rec: &Records, note: &str) -> Result<()> {
     crate::plot::write(&chart.log_y(), dir, "joint-errors")
 }
 
-fn power_per_leg(dir: &Path, summary: &serde_json::Value, note: &str) -> Result<()> {
-    let series: Vec<Series> = summary["power"]["legs"]
-        .as_array()
+fn power_per_leg(dir: &Path, _summary: &serde_json::Value, note: &str) -> Result<()> {
+    let series: Vec<Series> = crate::run::summary::energy_series(dir)?
         .into_iter()
-        .flatten()
-        .enumerate()
-        .map(|(i, leg)| {
-            Series::line(
-                format!("leg {i}"),
-                leg["energy_through_iteration_uj"]
-                    .as_array()
-                    .into_iter()
-                    .flatten()
-                    .filter_map(|e| Some((e["time_s"].as_f64()?, e["total"].as_f64()?)))
-                    .collect(),
-            )
-        })
+        .map(|(leg, points)| Series::line(format!("leg {leg}"), points))
         .collect();
     let chart = LineChart::new(
         format!("electrical energy per leg{note}"),

@@ -1,5 +1,12 @@
 //! `summary.json`: the run's machine-readable result, merged from what the plant, the
-//! controllers and the monitor wrote. Field names are a contract; add, never rename.
+//! controllers and the monitor wrote. Field names are a contract: every field, with its unit,
+//! is described in `schemas/summary.schema.json` (draft 2020-12, tested against every shipped
+//! scenario); a rename needs a new [`SCHEMA_VERSION`].
+//!
+//! Version 2 (issue 17): no field twice (v1 had `power.energy_uJ` and `power.energy_uj`,
+//! `power.legs` and `power.per_leg`, `power.battery` beside `power.budget`), `power.total_uW`
+//! and `power.energy_uJ` are numbers, per-component values sit under `components`, and the
+//! per-iteration energy series left the summary: it is `power.csv` ([`energy_series`]).
 
 use std::path::Path;
 
@@ -15,13 +22,17 @@ use serde_json::json;
 use crate::run::scenario::Scenario;
 
 /// Version of the `summary.json` layout.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
+/// One process of the run (`processes[]`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ProcessInfo {
     pub role: String,
     pub legs: Vec<usize>,
     pub pid: u32,
+    /// Peak resident memory of the process, KiB (`--in-process`: the launcher's, shared by
+    /// every role); None if unknown.
+    pub peak_rss_kib: Option<u64>,
 }
 
 fn read<T: for<'de> Deserialize<'de>>(dir: &Path, name: &str) -> Result<T> {
@@ -191,30 +202,91 @@ fn robot_section(
     })
 }
 
-/// The ledger's report plus the issue's field names (`per_leg`, `total_uW`, `energy_uJ`,
-/// `budget`), which scripts rely on; both spellings stay.
+/// `power`: the monitor's ledger in µW and µJ, each quantity once (see the schema).
 fn power_section(p: &monitor::ledger::PowerReport) -> serde_json::Value {
-    let mut v = serde_json::to_value(p).unwrap_or_default();
-    let per_leg: Vec<serde_json::Value> = p
-        .legs
-        .iter()
+    use monitor::ledger::Components;
+    let components = |avg_uw: &Components, energy_uj: &Components| {
+        let one = |a: f64, e: f64| json!({ "average_uW": a, "energy_uJ": e });
+        json!({
+            "actuator": one(avg_uw.actuator, energy_uj.actuator),
+            "driving": one(avg_uw.driving, energy_uj.driving),
+            "sensing": one(avg_uw.sensing, energy_uj.sensing),
+        })
+    };
+    let legs: Vec<serde_json::Value> = (p.legs.iter())
         .map(|l| {
-            let mut lv = serde_json::to_value(l).unwrap_or_default();
-            lv["total_uW"] = serde_json::to_value(l.components_uw).unwrap_or_default();
-            lv["energy_uJ"] = serde_json::to_value(l.energy_uj).unwrap_or_default();
-            lv
+            json!({
+                "leg": l.leg,
+                "total_uW": l.components_uw.total,
+                "energy_uJ": l.energy_uj.total,
+                "components": components(&l.components_uw, &l.energy_uj),
+            })
         })
         .collect();
-    v["per_leg"] = json!(per_leg);
-    v["total_uW"] = serde_json::to_value(p.components_uw).unwrap_or_default();
-    v["energy_uJ"] = serde_json::to_value(p.energy_uj).unwrap_or_default();
     let b = &p.battery;
-    v["budget"] = json!({
-        "budget_uW": b.budget_uw,
-        "margin_uW": b.margin_uw,
-        "battery_mWh": b.battery_j / 3.6,
-        "projected_hours": b.projected_runtime_s.map(|s| s / 3600.0),
-        "within_budget": b.within_budget,
-    });
-    v
+    json!({
+        "sim_time_s": p.sim_time_s,
+        "total_uW": p.components_uw.total,
+        "energy_uJ": p.energy_uj.total,
+        "components": components(&p.components_uw, &p.energy_uj),
+        "legs": legs,
+        "budget": {
+            "budget_uW": b.budget_uw,
+            "margin_uW": b.margin_uw,
+            "within_budget": b.within_budget,
+            "battery_mWh": b.battery_j / 3.6,
+            "projected_hours": b.projected_runtime_s.map(|s| s / 3600.0),
+        },
+        "counts": p.counts,
+    })
+}
+
+/// Per leg, the electrical energy of all components over time, from `power.csv` in `dir`:
+/// (simulation time s, cumulative energy µJ) at every iteration end (of any leg: robot legs
+/// step at their own phases), one point per instant. For legs that all start together (joint
+/// runs) entry k − 1 is the energy through iteration k.
+pub fn energy_series(dir: &Path) -> Result<std::collections::BTreeMap<usize, Vec<(f64, f64)>>> {
+    use std::io::BufRead;
+    let path = dir.join("power.csv");
+    let file = std::fs::File::open(&path).with_context(|| format!("reading {path:?}"))?;
+    let mut series: std::collections::BTreeMap<usize, Vec<(f64, f64)>> = Default::default();
+    for (n, line) in std::io::BufReader::new(file).lines().enumerate().skip(1) {
+        let line = line.with_context(|| format!("reading {path:?}"))?;
+        // time_s,leg,component,energy_j,avg_power_w
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 5 || f[2] != "total" {
+            continue;
+        }
+        let parsed = (|| Some((f[0].parse().ok()?, f[1].parse().ok()?, f[3].parse().ok()?)))();
+        let (t, leg, e): (f64, usize, f64) =
+            parsed.with_context(|| format!("{path:?} line {}: {line:?}", n + 1))?;
+        let points = series.entry(leg).or_default();
+        if points.last().is_none_or(|p| p.0 != t) {
+            points.push((t, e * 1e6));
+        }
+    }
+    Ok(series)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn energy_series_reads_each_legs_totals_once_per_instant() {
+        let dir = crate::staging::scratch_dir("energy-series");
+        std::fs::create_dir_all(&dir).unwrap();
+        let csv = "time_s,leg,component,energy_j,avg_power_w\n\
+            0.2,0,actuator,1e-6,0\n0.2,0,total,2.5e-6,0\n0.2,1,total,1e-6,0\n\
+            0.2,0,total,2.5e-6,0\n0.4,0,total,4e-6,0\n";
+        std::fs::write(dir.join("power.csv"), csv).unwrap();
+        let s = energy_series(&dir).unwrap();
+        let leg0: Vec<(f64, f64)> = s[&0].clone();
+        assert_eq!(leg0.len(), 2, "{leg0:?}");
+        assert!((leg0[0].1 - 2.5).abs() < 1e-9 && (leg0[1].1 - 4.0).abs() < 1e-9);
+        assert_eq!(s[&1].len(), 1);
+        std::fs::write(dir.join("power.csv"), "h\nx,0,total,1,0\n").unwrap();
+        assert!(energy_series(&dir).unwrap_err().to_string().contains("line 2"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

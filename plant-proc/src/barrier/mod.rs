@@ -31,10 +31,11 @@
 //!
 //! The rendezvous loop allocates nothing itself: the legs due, the pending answers and the
 //! answers received live in scratch buffers the [`Lockstep`] owns, sized at construction
-//! (`tests/allocations.rs` counts). What does allocate, outside this claim: the truth records
-//! ([`crate::truth`]: every edge, sample, probe and body pose is kept for the run's CSVs) grow
-//! their `Vec`s, amortised (a doubling now and then, O(log n) allocations over a run, a
-//! separate issue); the body's physics may allocate per step: [`JointBank`](crate::bank::JointBank)
+//! (`tests/allocations.rs` counts). The truth records ([`crate::truth`]: every edge, sample,
+//! probe and body pose) go to their CSV files as they happen, through buffered writers, and
+//! only running aggregates stay ([`crate::truth::TruthTally`]), so memory does not grow with
+//! the run's length either. What does allocate, outside this claim: a disturbance's entry in
+//! the tally; the body's physics may allocate per step: [`JointBank`](crate::bank::JointBank)
 //! integrates with the joint models' heap-backed nalgebra vectors (measured: about one
 //! allocation per joint and rendezvous for `mems-leg`), which the allocation test therefore
 //! replaces by a physics-free body; a runtime injection reconnects now and then.
@@ -54,7 +55,7 @@ use crate::drive::JointDrive;
 use crate::ports::PlantPorts;
 use crate::report::PlantReport;
 use crate::timeline::{LegClock, Timeline};
-use crate::truth::PowerTruth;
+use crate::truth::{PowerTruth, TruthRecords};
 use models::noise::{NoiseScale, SensorNoise};
 
 /// An observation published at the current rendezvous and not yet answered.
@@ -102,6 +103,8 @@ pub enum LockstepError {
         t_ns: u64,
         detail: String,
     },
+    #[error(transparent)]
+    Record(#[from] ipc_types::record::WriteError),
     #[error(
         "no answer from legs {legs:?} to the rendezvous at t = {t_ns} ns within {timeout:?} \
          (their controller process hung or died)"
@@ -128,7 +131,7 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
             .map(|i| JointDrive::new(body.u_max_v(i / jpl, i % jpl)))
             .collect();
         Lockstep {
-            truth: PowerTruth::new(),
+            truth: PowerTruth::new(legs, Box::new(crate::truth::Discard)),
             body,
             drives,
             noise,
@@ -151,6 +154,13 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
     /// Paces rendezvous to the wall clock at `factor` simulated seconds per second.
     pub fn with_pacing(mut self, factor: Option<f64>) -> Self {
         self.pacer = factor.map(crate::pacer::Pacer::new);
+        self
+    }
+
+    /// Where the records go as they happen (default: nowhere); e.g. the run's CSV files
+    /// ([`crate::output::CsvRecords`]).
+    pub fn with_records(mut self, records: Box<dyn TruthRecords>) -> Self {
+        self.truth = PowerTruth::new(self.clocks.len(), records);
         self
     }
 
@@ -270,6 +280,10 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
                     .take()
                     .expect("collect waits for every answer");
                 self.apply(p.leg, p.kind, t, &cmd)?;
+            }
+            if self.truth.failed() {
+                // A record could not be written (a full disk): stop, naming the file.
+                self.truth.finish()?;
             }
         }
         self.finish(ports, rtt, loop_started.elapsed())
@@ -395,7 +409,7 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
             physics_steps: self.body.physics_steps(),
             pacing: self.pacer.as_ref().map(|p| p.report()),
             leg_offset_ns: self.timeline.leg_offset_ns.clone(),
-            truth: self.truth.into_truth(),
+            tally: self.truth.finish()?,
         })
     }
 }

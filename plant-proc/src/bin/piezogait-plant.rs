@@ -55,8 +55,9 @@ impl Opened {
     fn new(node: &Node<Ipc>, names: &RunServices, run: &RunParams) -> Result<Opened> {
         let (mut observations, mut commands) = (Vec::new(), Vec::new());
         let (mut obs_f, mut cmd_f) = (Vec::new(), Vec::new());
+        // A reader that stops reading fails our send after the run's timeout, naming it.
+        let lockstep = StreamShape::LOCKSTEP.with_stall(run.timeout());
         for leg in 0..run.legs {
-            let lockstep = StreamShape::LOCKSTEP;
             let o = iox::out_stream::<_, Observation>(node, &names.observations(leg), lockstep)?;
             let c = iox::in_stream::<_, Command>(node, &names.commands(leg), lockstep)?;
             observations.push(o.stream);
@@ -64,8 +65,9 @@ impl Opened {
             obs_f.push(o.factory);
             cmd_f.push(c.factory);
         }
-        let power = iox::out_stream::<_, PowerBatch>(node, &names.power(), StreamShape::BULK)?;
-        let end = iox::out_stream::<_, EndOfRun>(node, &names.end_of_run(), StreamShape::LOCKSTEP)?;
+        let bulk = StreamShape::BULK.with_stall(run.timeout());
+        let power = iox::out_stream::<_, PowerBatch>(node, &names.power(), bulk)?;
+        let end = iox::out_stream::<_, EndOfRun>(node, &names.end_of_run(), lockstep)?;
         let mut events = Vec::new();
         let mut controller_bells = Vec::new();
         for p in 0..run.controller_procs() {

@@ -143,13 +143,13 @@ pub fn run_all(
 fn one_run(s: &Scenario, seed: u64, dir: &Path, in_process: bool) -> Result<SeedRun> {
     let opts = RunOptions::into_dir(dir.to_path_buf()).with_in_process(in_process);
     let r = run(&s.with_seed(seed)?, &opts)?;
+    let series = crate::run::summary::energy_series(&r.dir);
     let _ = std::fs::remove_dir_all(dir);
     let leg = &r.summary["legs"][0];
-    let curve: Vec<f64> = r.summary["power"]["legs"][0]["energy_through_iteration_uj"]
-        .as_array()
-        .context("summary has power.legs[0].energy_through_iteration_uj")?
-        .iter()
-        .map(|e| e["total"].as_f64().unwrap_or(f64::NAN))
+    let curve: Vec<f64> = (series?.remove(&0))
+        .context("power.csv has leg 0's energy")?
+        .into_iter()
+        .map(|(_, e)| e)
         .collect();
     let k = leg["iterations_to_converge"].as_u64();
     Ok(SeedRun {
