@@ -31,7 +31,7 @@ fn check(scenario: &str) {
         .iter()
         .map(|&ts| sensing_power_w(ts) * ts)
         .sum();
-    let e = &s["power"]["energy_uj"];
+    let e = |c: &str| s["power"]["components"][c]["energy_uJ"].as_f64().unwrap();
     let close = |got: f64, want_j: f64, what: &str| {
         let want = want_j * 1e6;
         assert!(
@@ -39,24 +39,17 @@ fn check(scenario: &str) {
             "{scenario} {what}: ledger {got} µJ, recomputed {want} µJ"
         );
     };
-    close(
-        e["actuator"].as_f64().unwrap(),
-        n_edges * ACTUATOR_J,
-        "actuator",
-    );
-    close(e["driving"].as_f64().unwrap(), n_edges * DRIVE_J, "driving");
-    close(e["sensing"].as_f64().unwrap(), sensing_j, "sensing");
-    let total = e["total"].as_f64().unwrap();
-    let parts: f64 = ["actuator", "driving", "sensing"]
-        .iter()
-        .map(|k| e[k].as_f64().unwrap())
-        .sum();
+    close(e("actuator"), n_edges * ACTUATOR_J, "actuator");
+    close(e("driving"), n_edges * DRIVE_J, "driving");
+    close(e("sensing"), sensing_j, "sensing");
+    let total = s["power"]["energy_uJ"].as_f64().unwrap();
+    let parts: f64 = ["actuator", "driving", "sensing"].iter().map(|k| e(k)).sum();
     assert!(
         (total - parts).abs() < 1e-9 * total,
         "{scenario}: total is the sum"
     );
     let sim = s["sim_time_s"].as_f64().unwrap();
-    let avg = s["power"]["components_uw"]["total"].as_f64().unwrap();
+    let avg = s["power"]["total_uW"].as_f64().unwrap();
     assert!(
         (avg - total / sim).abs() < 1e-6 * avg,
         "{scenario}: average power = energy / time"
@@ -117,11 +110,8 @@ fn analog_ledger_matches_a_recomputation_from_the_published_truth() {
         actuator_j += 1e-9 * v[i] * v[i] / (2.0 * t_act) * (until - t[i]);
     }
     let driving_j = 2.0 * 20.0 * 10e-6 * (end - t[0]);
-    let e = &s["power"]["energy_uj"];
-    let (got_a, got_d) = (
-        e["actuator"].as_f64().unwrap(),
-        e["driving"].as_f64().unwrap(),
-    );
+    let e = |c: &str| s["power"]["components"][c]["energy_uJ"].as_f64().unwrap();
+    let (got_a, got_d) = (e("actuator"), e("driving"));
     assert!(
         (got_d - driving_j * 1e6).abs() <= 1e-6 * got_d,
         "driving {got_d} vs {}",

@@ -22,8 +22,8 @@ use crate::run::shipped;
 /// The flags of `piezogait bench ipc`.
 #[derive(Debug, Args)]
 pub struct IpcArgs {
-    /// Round trips per measurement (after 10% warm-up).
-    #[arg(long, default_value_t = 20_000)]
+    /// Round trips per measurement (after 10% warm-up), 100..=10000000.
+    #[arg(long, default_value_t = 20_000, value_parser = parse_rounds)]
     pub rounds: u64,
     /// Where to write the JSON report.
     #[arg(long, default_value = "out/bench-ipc.json")]
@@ -48,28 +48,41 @@ fn quantiles(h: &Histogram<u64>) -> Quantiles {
     }
 }
 
+/// The range of `--rounds`: at 10 M round trips the slowest measurement (blocking, ~25 µs
+/// each, twice) takes about ten minutes.
+pub const ROUNDS: std::ops::RangeInclusive<u64> = 100..=10_000_000;
+
+/// `--rounds`: an integer in [`ROUNDS`].
+fn parse_rounds(s: &str) -> Result<u64, String> {
+    let allowed = format!("allowed an integer in {}..={}", ROUNDS.start(), ROUNDS.end());
+    match s.parse::<u64>() {
+        Ok(n) if ROUNDS.contains(&n) => Ok(n),
+        _ => Err(format!("{s}: {allowed}")),
+    }
+}
+
 /// `piezogait bench ipc`: both wait strategies, printed and written to `--out`.
 pub fn command(a: &IpcArgs) -> Result<()> {
-    if a.rounds < 100 {
-        bail!("--rounds {}: allowed >= 100", a.rounds);
-    }
+    parse_rounds(&a.rounds.to_string()).map_err(|e| anyhow::anyhow!("--rounds {e}"))?;
     let mut rows = Vec::new();
     for wait in ["spin", "blocking"] {
-        let bare = bare_ping_pong(wait == "spin", a.rounds)?;
-        let lock = lockstep(wait, a.rounds)?;
+        let (bare, bare_lost) = bare_ping_pong(wait == "spin", a.rounds)?;
+        let (lock, lost) = lockstep(wait, a.rounds)?;
         rows.push(json!({
             "wait": wait,
             "bare_us": bare,
             "lockstep_us": lock,
             "ratio_p50": lock.p50 / bare.p50,
             "ratio_p99": lock.p99 / bare.p99,
+            "lost_messages": lost,
+            "bare_lost_messages": bare_lost,
         }));
         println!(
             "{wait:<9} bare  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}",
             bare.p50, bare.p99, bare.p999, bare.max
         );
         println!(
-            "{wait:<9} lock  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}   (p50 ratio {:.2})",
+            "{wait:<9} lock  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}   (p50 ratio {:.2}; lost messages {lost}, bare {bare_lost})",
             lock.p50,
             lock.p99,
             lock.p999,
@@ -92,8 +105,8 @@ pub fn command(a: &IpcArgs) -> Result<()> {
 }
 
 /// The lockstep round trip of a real run: one leg, open loop, a sample every 20 µs of
-/// simulation time, so nearly every rendezvous is a sample.
-fn lockstep(wait: &str, rounds: u64) -> Result<Quantiles> {
+/// simulation time, so nearly every rendezvous is a sample; and the run's `lost_messages`.
+fn lockstep(wait: &str, rounds: u64) -> Result<(Quantiles, u64)> {
     let per_iter: u64 = 1000;
     let iterations = rounds.div_ceil(per_iter);
     let sets: Vec<String> = [
@@ -110,13 +123,15 @@ fn lockstep(wait: &str, rounds: u64) -> Result<Quantiles> {
     let r = run(&s, &RunOptions::into_dir(out.clone()))?;
     let q = &r.summary["ipc_round_trip_us"];
     let get = |k: &str| q[k].as_f64().unwrap_or(f64::NAN);
+    let lost = r.summary["lost_messages"].as_u64().unwrap_or(u64::MAX);
     let _ = std::fs::remove_dir_all(out);
-    Ok(Quantiles {
+    let q = Quantiles {
         p50: get("p50"),
         p99: get("p99"),
         p999: get("p999"),
         max: get("max"),
-    })
+    };
+    Ok((q, lost))
 }
 
 type ObsFactory =
@@ -171,10 +186,15 @@ fn open(prefix: &str) -> Result<Ends> {
     })
 }
 
-fn recv_cmd(e: &Ends, spin: bool) -> Result<Command> {
+/// The next echo, or None after 10 s without one (a lost message).
+fn recv_cmd(e: &Ends, spin: bool) -> Result<Option<Command>> {
+    let start = Instant::now();
     loop {
         if let Some(s) = e.cmd.receive().map_err(|x| anyhow::anyhow!("{x:?}"))? {
-            return Ok(*s);
+            return Ok(Some(*s));
+        }
+        if start.elapsed() > Duration::from_secs(10) {
+            return Ok(None);
         }
         if spin {
             std::hint::spin_loop();
@@ -199,8 +219,9 @@ fn obs_msg(i: u64) -> Observation {
     }
 }
 
-/// The pinger: publishes an Observation-sized message, waits for a Command-sized echo.
-fn bare_ping_pong(spin: bool, rounds: u64) -> Result<Quantiles> {
+/// The pinger: publishes an Observation-sized message, waits for a Command-sized echo; the
+/// quantiles and the echoes that never came or answered another message (lost).
+fn bare_ping_pong(spin: bool, rounds: u64) -> Result<(Quantiles, u64)> {
     iox::quiet_logs();
     let prefix = format!("piezogait/bench-{}-{}", std::process::id(), u8::from(spin));
     let e = open(&prefix)?;
@@ -221,6 +242,7 @@ fn bare_ping_pong(spin: bool, rounds: u64) -> Result<Quantiles> {
         std::thread::sleep(Duration::from_millis(1));
     }
     let mut h = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3)?;
+    let mut lost = 0;
     for i in 0..rounds + warm {
         let start = Instant::now();
         e.obs
@@ -229,7 +251,12 @@ fn bare_ping_pong(spin: bool, rounds: u64) -> Result<Quantiles> {
         if !spin {
             e.wake_peer.notify().map_err(|x| anyhow::anyhow!("{x:?}"))?;
         }
-        let _c = recv_cmd(&e, spin)?;
+        let Some(c) = recv_cmd(&e, spin)? else {
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!("message {i} of the bare ping-pong was lost: no echo within 10 s");
+        };
+        lost += u64::from(c.header.t_ns != i);
         if i >= warm {
             h.saturating_record(start.elapsed().as_nanos() as u64);
         }
@@ -238,7 +265,7 @@ fn bare_ping_pong(spin: bool, rounds: u64) -> Result<Quantiles> {
     if !status.success() {
         bail!("the pong process failed: {status}");
     }
-    Ok(quantiles(&h))
+    Ok((quantiles(&h), lost))
 }
 
 /// The echo side: answers every Observation with a Command.

@@ -109,7 +109,11 @@ fn failure(children: &[Child], failed: &[usize]) -> anyhow::Error {
     let c = &children[culprit(children, failed)];
     let status = c.exit.map(|(s, _)| status_text(s)).unwrap_or_default();
     let t = c.stderr_tail();
-    let blame = format!("{}{}", stopped_children(children), silent_controllers(children, &t));
+    // A stopped child is the cause; else the controllers the plant waited for, if it says.
+    let mut blame = stopped_children(children);
+    if blame.is_empty() {
+        blame = silent_controllers(children, &t);
+    }
     let t = if t.trim().is_empty() {
         "(no output on stderr)".to_owned()
     } else {
