@@ -167,7 +167,11 @@ impl IterationsCsv {
             } else {
                 dir.join(format!("iterations-{p}.leg-{leg}.part"))
             };
-            let header = if p == 0 && i == 0 { ITERATIONS_HEADER } else { "" };
+            let header = if p == 0 && i == 0 {
+                ITERATIONS_HEADER
+            } else {
+                ""
+            };
             let f = CsvFile::create(part.clone(), header)?;
             parts.push((leg, part, f));
         }

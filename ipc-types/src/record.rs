@@ -106,7 +106,10 @@ mod tests {
         let big = "x".repeat(100_000);
         let e = f.row(|w| writeln!(w, "{big}")).unwrap_err();
         let text = e.to_string();
-        assert!(text.contains("/dev/full") && e.source.raw_os_error() == Some(28), "{text}");
+        assert!(
+            text.contains("/dev/full") && e.source.raw_os_error() == Some(28),
+            "{text}"
+        );
         let mut lazy = LazyCsv::new("/dev/full".into(), "h");
         lazy.row(|w| writeln!(w, "1")).unwrap();
         let e = lazy.finish().unwrap_err();

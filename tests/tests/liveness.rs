@@ -36,13 +36,23 @@ fn pids_with(needles: &[&str]) -> Vec<u32> {
 
 fn signal(pid: u32, sig: i32) {
     // SAFETY: kill takes a pid and a signal number and touches no memory.
-    assert_eq!(unsafe { libc::kill(pid as i32, sig) }, 0, "kill {sig} {pid}");
+    assert_eq!(
+        unsafe { libc::kill(pid as i32, sig) },
+        0,
+        "kill {sig} {pid}"
+    );
 }
 
 /// A long 2-leg run into `out`, started in the background.
 fn start_long_run(out: &Path, extra: &[&str]) -> Child {
     Command::new(piezogait())
-        .args(["run", "open-loop-mems", "--out", out.to_str().unwrap(), "-q"])
+        .args([
+            "run",
+            "open-loop-mems",
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ])
         .args(["--set", "plant.legs=2", "--set", "plant.iterations=1000000"])
         .args(extra)
         .stdout(Stdio::null())
@@ -55,14 +65,21 @@ fn start_long_run(out: &Path, extra: &[&str]) -> Child {
 fn wait_until_running(out: &Path) -> PathBuf {
     let start = Instant::now();
     loop {
-        let staged = std::fs::read_dir(out).into_iter().flatten().flatten().find(|e| {
-            e.file_name().to_string_lossy().starts_with(".partial-")
-                && e.path().join("live.json").exists()
-        });
+        let staged = std::fs::read_dir(out)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .find(|e| {
+                e.file_name().to_string_lossy().starts_with(".partial-")
+                    && e.path().join("live.json").exists()
+            });
         if let Some(e) = staged {
             return e.path();
         }
-        assert!(start.elapsed() < Duration::from_secs(20), "the run never started");
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the run never started"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
 }
@@ -80,7 +97,12 @@ fn finish(mut child: Child, limit: Duration) -> (bool, String) {
     }
     let mut err = String::new();
     use std::io::Read;
-    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
     (child.wait().unwrap().success(), err)
 }
 
@@ -116,7 +138,13 @@ fn a_foreign_subscriber_is_refused_and_the_run_goes_on() {
     let _cpu = serial();
     let out = scratch("foreign").join("run");
     let child = Command::new(piezogait())
-        .args(["run", "open-loop-mems", "--out", out.to_str().unwrap(), "-q"])
+        .args([
+            "run",
+            "open-loop-mems",
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ])
         .args(["--set", "plant.legs=2", "--set", "plant.iterations=20000"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -154,7 +182,10 @@ fn sigint_and_sigterm_to_the_launcher_stop_its_children() {
         assert!(!ok, "{name}");
         assert!(err.contains(name), "{name}: {err}");
         assert!(signalled.elapsed() < Duration::from_secs(3), "{name}");
-        assert!(pids_with(&[staged.to_str().unwrap()]).is_empty(), "{name}: orphans");
+        assert!(
+            pids_with(&[staged.to_str().unwrap()]).is_empty(),
+            "{name}: orphans"
+        );
         assert!(!staged.exists(), "{name}: the staging directory is left");
     }
 }
@@ -168,7 +199,11 @@ fn a_sigkilled_launcher_leaves_no_orphans() {
     let mut child = start_long_run(&out, &[]);
     let staged = wait_until_running(&out);
     let staged = staged.to_str().unwrap().to_owned();
-    assert_eq!(pids_with(&[&staged]).len(), 4, "plant, two controllers, monitor");
+    assert_eq!(
+        pids_with(&[&staged]).len(),
+        4,
+        "plant, two controllers, monitor"
+    );
     signal(child.id(), libc::SIGKILL);
     let _ = child.wait();
     let start = Instant::now();
@@ -190,8 +225,15 @@ fn a_sigkilled_launcher_leaves_no_orphans() {
 #[test]
 fn a_role_with_a_full_stderr_exits_1_not_101() {
     let bin = piezogait().parent().unwrap().to_owned();
-    for role in ["piezogait-plant", "piezogait-controller", "piezogait-monitor"] {
-        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    for role in [
+        "piezogait-plant",
+        "piezogait-controller",
+        "piezogait-monitor",
+    ] {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
         let status = Command::new(bin.join(role))
             .arg("--no-such-flag")
             .stderr(full)
@@ -209,26 +251,54 @@ fn a_full_disk_is_reported_with_the_file_that_failed() {
     let _cpu = serial();
     let mnt = scratch("tiny-tmpfs");
     let mounted = Command::new("mount")
-        .args(["-t", "tmpfs", "-o", "size=1m", "tmpfs", mnt.to_str().unwrap()])
+        .args([
+            "-t",
+            "tmpfs",
+            "-o",
+            "size=1m",
+            "tmpfs",
+            mnt.to_str().unwrap(),
+        ])
         .stderr(Stdio::null())
         .status()
         .is_ok_and(|s| s.success());
     // SAFETY: geteuid has no preconditions.
     if !mounted {
-        assert_ne!(unsafe { libc::geteuid() }, 0, "root could not mount a tmpfs");
+        assert_ne!(
+            unsafe { libc::geteuid() },
+            0,
+            "root could not mount a tmpfs"
+        );
         return;
     }
     let o = Command::new(piezogait())
-        .args(["run", "saa-mems", "--out", mnt.join("run").to_str().unwrap(), "-q"])
-        .args(["--set", "plant.iterations=20000", "--set", "plant.truth_probe_s=0.002"])
+        .args([
+            "run",
+            "saa-mems",
+            "--out",
+            mnt.join("run").to_str().unwrap(),
+            "-q",
+        ])
+        .args([
+            "--set",
+            "plant.iterations=20000",
+            "--set",
+            "plant.truth_probe_s=0.002",
+        ])
         .output()
         .unwrap();
     let _ = Command::new("umount").arg(&mnt).status();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(err.contains("No space left on device"), "{err}");
-    assert!(err.contains(".csv") || err.contains(".json"), "names the file: {err}");
-    assert!(!err.contains("status 101") && !err.contains("no output on stderr"), "{err}");
+    assert!(
+        err.contains(".csv") || err.contains(".json"),
+        "names the file: {err}"
+    );
+    assert!(
+        !err.contains("status 101") && !err.contains("no output on stderr"),
+        "{err}"
+    );
 }
 
 /// Peak resident memory (KiB) per role of a 2-leg saa-mems run of `iterations`.
@@ -285,5 +355,8 @@ fn bench_ipc_rounds_are_bounded() {
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains("--rounds") && err.contains("10000000"), "{err}");
+    assert!(
+        err.contains("--rounds") && err.contains("10000000"),
+        "{err}"
+    );
 }

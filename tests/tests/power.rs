@@ -43,7 +43,10 @@ fn check(scenario: &str) {
     close(e("driving"), n_edges * DRIVE_J, "driving");
     close(e("sensing"), sensing_j, "sensing");
     let total = s["power"]["energy_uJ"].as_f64().unwrap();
-    let parts: f64 = ["actuator", "driving", "sensing"].iter().map(|k| e(k)).sum();
+    let parts: f64 = ["actuator", "driving", "sensing"]
+        .iter()
+        .map(|k| e(k))
+        .sum();
     assert!(
         (total - parts).abs() < 1e-9 * total,
         "{scenario}: total is the sum"

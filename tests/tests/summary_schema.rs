@@ -70,7 +70,10 @@ fn the_schema_refuses_undescribed_and_mistyped_fields() {
     assert!(validator.is_valid(&good));
     let mut v1 = good.clone();
     v1["power"]["energy_uj"] = serde_json::json!({"total": 1.0});
-    assert!(!validator.is_valid(&v1), "power.energy_uj (v1) is not in v2");
+    assert!(
+        !validator.is_valid(&v1),
+        "power.energy_uj (v1) is not in v2"
+    );
     let mut wrong = good.clone();
     wrong["power"]["total_uW"] = serde_json::json!({"total": 1.0});
     assert!(!validator.is_valid(&wrong), "power.total_uW is a number");

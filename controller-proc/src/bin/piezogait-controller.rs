@@ -41,8 +41,7 @@ fn serve(host: ControllerHost, out: PathBuf) -> Result<()> {
         factories.push((o.factory, c.factory));
     }
     let bulk = StreamShape::BULK.with_stall(timeout);
-    let status =
-        iox::out_stream::<_, ControllerStatus>(&node, &names.status(p), bulk)?;
+    let status = iox::out_stream::<_, ControllerStatus>(&node, &names.status(p), bulk)?;
     let (f1, doorbell) = iox::doorbell(&node, &names.controller_wake(p))?;
     let (f3, monitor_bell) = iox::bell(&node, &names.monitor_wake())?;
     let (f4, mut monitor_done) = iox::doorbell(&node, &names.monitor_done())?;

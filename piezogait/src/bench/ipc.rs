@@ -54,7 +54,11 @@ pub const ROUNDS: std::ops::RangeInclusive<u64> = 100..=10_000_000;
 
 /// `--rounds`: an integer in [`ROUNDS`].
 fn parse_rounds(s: &str) -> Result<u64, String> {
-    let allowed = format!("allowed an integer in {}..={}", ROUNDS.start(), ROUNDS.end());
+    let allowed = format!(
+        "allowed an integer in {}..={}",
+        ROUNDS.start(),
+        ROUNDS.end()
+    );
     match s.parse::<u64>() {
         Ok(n) if ROUNDS.contains(&n) => Ok(n),
         _ => Err(format!("{s}: {allowed}")),

@@ -286,7 +286,12 @@ mod tests {
         assert!((leg0[0].1 - 2.5).abs() < 1e-9 && (leg0[1].1 - 4.0).abs() < 1e-9);
         assert_eq!(s[&1].len(), 1);
         std::fs::write(dir.join("power.csv"), "h\nx,0,total,1,0\n").unwrap();
-        assert!(energy_series(&dir).unwrap_err().to_string().contains("line 2"));
+        assert!(
+            energy_series(&dir)
+                .unwrap_err()
+                .to_string()
+                .contains("line 2")
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

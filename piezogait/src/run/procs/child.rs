@@ -244,7 +244,10 @@ impl Child {
         }
         let stat = std::fs::read_to_string(format!("/proc/{}/stat", self.pid)).unwrap_or_default();
         // "pid (comm) S ...": the state follows the last ')'.
-        let state = stat.rsplit(')').next().and_then(|r| r.trim_start().chars().next());
+        let state = stat
+            .rsplit(')')
+            .next()
+            .and_then(|r| r.trim_start().chars().next());
         matches!(state, Some('T' | 't'))
     }
 
