@@ -97,7 +97,9 @@ pub trait Bell {
 
 /// Where a blocking process sleeps until a peer rings (or the timeout passes).
 pub trait Doorbell {
-    /// Returns after a ring (draining all pending rings; `true`) or after `timeout` (`false`).
+    /// Returns after a ring (draining all pending rings; `true`) or after `timeout` (`false`);
+    /// it may also return `false` early (the iceoryx2 doorbell after clearing a stale
+    /// notification), so callers re-check their streams and wait again.
     fn wait(&mut self, timeout: Duration) -> Result<bool, String>;
 }
 
