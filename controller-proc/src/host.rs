@@ -86,7 +86,7 @@ pub fn build_leg(
         .collect()
 }
 
-/// Per-leg results of one controller host (`controller-<p>.json`).
+/// Per-leg results of one controller host (in `controller-<p>.json`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LegResult {
     pub leg: usize,
@@ -134,11 +134,22 @@ pub fn leg_result(o: &LegOutcome) -> LegResult {
     }
 }
 
+/// What one controller process reports (`controller-<p>.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ControllerReport {
+    pub legs: Vec<LegResult>,
+    /// The process's peak resident memory, KiB.
+    pub peak_rss_kib: Option<u64>,
+}
+
 /// Writes `controller-<p>.json`.
 pub fn write_results(dir: &Path, p: usize, outcomes: &[LegOutcome]) -> Result<(), WriteError> {
-    let results: Vec<LegResult> = outcomes.iter().map(leg_result).collect();
+    let report = ControllerReport {
+        legs: outcomes.iter().map(leg_result).collect(),
+        peak_rss_kib: ipc_types::run::peak_rss_kib(),
+    };
     let path = dir.join(format!("controller-{p}.json"));
-    let json = serde_json::to_vec_pretty(&results).map_err(std::io::Error::other);
+    let json = serde_json::to_vec_pretty(&report).map_err(std::io::Error::other);
     json.and_then(|j| std::fs::write(&path, j))
         .map_err(|source| WriteError { path, source })
 }

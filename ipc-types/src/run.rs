@@ -105,6 +105,14 @@ pub fn load_host<T: DeserializeOwned>(args: &[String]) -> Result<(T, PathBuf), H
     Ok((host, out))
 }
 
+/// This process's peak resident memory (`VmHWM` of `/proc/self/status`), KiB: of this
+/// executable only (a child's `getrusage` maximum also counts the launcher it was forked from).
+pub fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
 /// The environment variable the launcher sets on its children: its pid (see [`role_main`]).
 pub const LAUNCHER_PID_ENV: &str = "PIEZOGAIT_LAUNCHER_PID";
 
@@ -182,6 +190,16 @@ mod tests {
 
     fn args(a: &[&str]) -> Vec<String> {
         a.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn peak_memory_is_read_and_grows_with_what_is_touched() {
+        let before = peak_rss_kib().expect("VmHWM");
+        let mut big = vec![0u8; 64 << 20];
+        big.iter_mut().step_by(4096).for_each(|b| *b = 1);
+        let after = peak_rss_kib().unwrap();
+        assert!(after >= before + 60 * 1024, "{before} → {after} KiB");
+        drop(big);
     }
 
     #[test]

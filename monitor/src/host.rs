@@ -26,6 +26,9 @@ pub struct MonitorSummary {
     /// The trajectory hash the plant announced at the end (hex).
     pub plant_trajectory_hash: String,
     pub statuses: u64,
+    /// The monitor process's peak resident memory, KiB.
+    #[serde(default)]
+    pub peak_rss_kib: Option<u64>,
 }
 
 pub fn summarize(o: &MonitorOutcome) -> MonitorSummary {
@@ -35,6 +38,7 @@ pub fn summarize(o: &MonitorOutcome) -> MonitorSummary {
         lost_messages: o.lost_messages,
         plant_trajectory_hash: ipc_types::hash::hex(o.end.hash_lo, o.end.hash_hi),
         statuses: o.statuses,
+        peak_rss_kib: ipc_types::run::peak_rss_kib(),
     }
 }
 

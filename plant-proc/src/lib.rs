@@ -77,7 +77,8 @@ pub fn serve(
     let records = output::CsvRecords::create(out_dir)?;
     let lockstep = host::build_lockstep(&host.plant, &host.run)?.with_records(Box::new(records));
     let report = lockstep.run(ports)?;
-    let summary = summary::summarize(&report, host.run.legs);
+    let mut summary = summary::summarize(&report, host.run.legs);
+    summary.peak_rss_kib = ipc_types::run::peak_rss_kib();
     let path = out_dir.join("plant.json");
     let json = serde_json::to_vec_pretty(&summary).map_err(std::io::Error::other);
     json.and_then(|j| std::fs::write(&path, j))

@@ -37,6 +37,9 @@ pub struct PlantSummary {
     /// Robot runs: the body's motion.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body: Option<BodyMotion>,
+    /// The plant process's peak resident memory, KiB (set by [`crate::serve`]).
+    #[serde(default)]
+    pub peak_rss_kib: Option<u64>,
 }
 
 /// How the robot body moved (from its pose at every rendezvous).
@@ -141,6 +144,7 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
         samples: t.samples as usize,
         legs: per_leg,
         body: body_motion(t, r.mass_kg),
+        peak_rss_kib: None,
         disturbances: (t.disturbances.iter())
             .map(|(t, kind)| (*t as f64 * 1e-9, (*kind).to_owned()))
             .collect(),

@@ -201,25 +201,17 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
         ));
         join_in_finishing_order(handles)
     })?;
-    // One process: every role's peak memory is the launcher's.
+    // One process: every role's peak memory is the launcher's (`summary::merge` fills it in).
     let info = |role: &str, legs: Vec<usize>| ProcessInfo {
         role: role.into(),
         legs,
         pid,
-        peak_rss_kib: own_peak_rss_kib(),
+        peak_rss_kib: None,
     };
     let mut infos = vec![info("monitor", vec![])];
     infos.extend((0..run.controller_procs()).map(|p| info("controller", run.legs_of(p))));
     infos.push(info("plant", (0..run.legs).collect()));
     Ok(infos)
-}
-
-/// This process's peak resident memory, KiB.
-fn own_peak_rss_kib() -> Option<u64> {
-    // SAFETY: a zeroed rusage is valid for getrusage to fill; it writes only into it.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let ok = unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } == 0;
-    ok.then(|| u64::try_from(usage.ru_maxrss).unwrap_or(0))
 }
 
 /// Joins the threads in the order they finish, so the error reported is the cause (a failed

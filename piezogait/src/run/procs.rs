@@ -97,7 +97,7 @@ const SETTLE: Duration = Duration::from_millis(300);
 /// The child to blame among the failed ones: one killed by a signal (a crash, SIGKILL), else
 /// the plant (it knows which legs it waited for), else the first that failed.
 fn culprit(children: &[Child], failed: &[usize]) -> usize {
-    let killed = |i: &usize| children[*i].exit.is_some_and(|(s, _)| s.signal().is_some());
+    let killed = |i: &usize| children[*i].exit.is_some_and(|s| s.signal().is_some());
     let plant = |i: &usize| children[*i].role == Role::Plant;
     (failed.iter().copied().find(killed))
         .or_else(|| failed.iter().copied().find(plant))
@@ -107,7 +107,7 @@ fn culprit(children: &[Child], failed: &[usize]) -> usize {
 /// The error for a failed run: the culprit named with the tail of its stderr.
 fn failure(children: &[Child], failed: &[usize]) -> anyhow::Error {
     let c = &children[culprit(children, failed)];
-    let status = c.exit.map(|(s, _)| status_text(s)).unwrap_or_default();
+    let status = c.exit.map(status_text).unwrap_or_default();
     let t = c.stderr_tail();
     // A stopped child is the cause; else the controllers the plant waited for, if it says.
     let mut blame = stopped_children(children);
@@ -165,7 +165,7 @@ fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
             // Name the stopped one at once; else let the plant's own report arrive.
             let settled = since.elapsed() >= SETTLE || children.iter().any(Child::is_stopped);
             let c = &children[culprit(children, &failed)];
-            let killed = c.exit.is_some_and(|(s, _)| s.signal().is_some());
+            let killed = c.exit.is_some_and(|s| s.signal().is_some());
             if settled || killed || c.role == Role::Plant {
                 let e = failure(children, &failed);
                 kill_all(children);

@@ -12,7 +12,7 @@ use std::path::Path;
 
 use crate::run::reconverge;
 use anyhow::{Context, Result, bail};
-use controller_proc::host::LegResult;
+use controller_proc::host::{ControllerReport, LegResult};
 use ipc_types::run::RunParams;
 use monitor::host::MonitorSummary;
 use plant_proc::summary::PlantSummary;
@@ -30,8 +30,8 @@ pub struct ProcessInfo {
     pub role: String,
     pub legs: Vec<usize>,
     pub pid: u32,
-    /// Peak resident memory of the process, KiB (`--in-process`: the launcher's, shared by
-    /// every role); None if unknown.
+    /// Peak resident memory of the process (its own `VmHWM`), KiB (`--in-process`: the
+    /// launcher's, shared by every role); None if unknown.
     pub peak_rss_kib: Option<u64>,
 }
 
@@ -55,11 +55,21 @@ pub fn merge(
     let plant: PlantSummary = read(dir, "plant.json")?;
     let mon: MonitorSummary = read(dir, "monitor.json")?;
     let mut legs: Vec<LegResult> = Vec::new();
+    let mut controller_rss = Vec::new();
     for p in 0..run.controller_procs() {
-        legs.extend(read::<Vec<LegResult>>(
-            dir,
-            &format!("controller-{p}.json"),
-        )?);
+        let c: ControllerReport = read(dir, &format!("controller-{p}.json"))?;
+        legs.extend(c.legs);
+        controller_rss.push(c.peak_rss_kib);
+    }
+    let mut processes = processes;
+    let mut controllers = controller_rss.into_iter();
+    for info in &mut processes {
+        // Each process reports its own peak (see ipc_types::run::peak_rss_kib).
+        info.peak_rss_kib = match info.role.as_str() {
+            "plant" => plant.peak_rss_kib,
+            "monitor" => mon.peak_rss_kib,
+            _ => controllers.next().flatten(),
+        };
     }
     legs.sort_by_key(|l| l.leg);
     if mon.plant_trajectory_hash != plant.trajectory_hash {

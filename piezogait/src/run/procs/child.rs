@@ -1,7 +1,8 @@
 //! One child process of a multi-process run: spawned with its stderr on a pipe that a thread
 //! copies into `<role>.stderr` while keeping the last lines in memory (so the cause of a
 //! failure reaches the launcher even when the output directory's disk is full), reaped with
-//! `wait4` (its exit status and peak resident memory), and inspected for being stopped.
+//! `waitpid` (never through std, so a reaped pid is never signalled), and inspected for being
+//! stopped.
 
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader, Write};
@@ -137,11 +138,11 @@ pub(super) struct Child {
     pub(super) role: Role,
     pub(super) legs: Vec<usize>,
     pid: u32,
-    /// Never waited through std (reaped with `wait4` in [`Child::reap`]).
+    /// Never waited through std (reaped with `waitpid` in [`Child::reap`]).
     _proc: std::process::Child,
     stderr: StderrTee,
-    /// Set once reaped: the exit status and the peak resident memory (KiB).
-    pub(super) exit: Option<(ExitStatus, u64)>,
+    /// Set once reaped: the exit status.
+    pub(super) exit: Option<ExitStatus>,
 }
 
 impl Child {
@@ -192,7 +193,9 @@ impl Child {
             role: self.role.role().to_owned(),
             legs: self.legs.clone(),
             pid: self.pid,
-            peak_rss_kib: self.exit.map(|(_, kib)| kib),
+            // Each process reports its own (`summary::merge`): a child's wait4 maximum also
+            // counts the launcher it was forked from.
+            peak_rss_kib: None,
         }
     }
 
@@ -206,15 +209,13 @@ impl Child {
 
     /// Reaps the child if it has exited (`block`: waits for it); returns its status then.
     pub(super) fn reap(&mut self, block: bool) -> Result<Option<ExitStatus>> {
-        if let Some((s, _)) = self.exit {
+        if let Some(s) = self.exit {
             return Ok(Some(s));
         }
         let mut status = 0;
-        // SAFETY: a zeroed rusage is a valid value for wait4 to fill.
-        let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
         let flags = if block { 0 } else { libc::WNOHANG };
-        // SAFETY: `pid` is our unreaped child; wait4 writes only into the two locals.
-        let r = unsafe { libc::wait4(self.pid as i32, &mut status, flags, &mut usage) };
+        // SAFETY: `pid` is our unreaped child; waitpid writes only into `status`.
+        let r = unsafe { libc::waitpid(self.pid as i32, &mut status, flags) };
         if r == 0 {
             return Ok(None);
         }
@@ -223,8 +224,7 @@ impl Child {
             return Err(e).with_context(|| format!("waiting for {}", self.describe()));
         }
         let s = ExitStatus::from_raw(status);
-        // ru_maxrss is in KiB on Linux.
-        self.exit = Some((s, u64::try_from(usage.ru_maxrss).unwrap_or(0)));
+        self.exit = Some(s);
         self.stderr.finish();
         Ok(Some(s))
     }
