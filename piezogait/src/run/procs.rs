@@ -1,5 +1,9 @@
-//! The multi-process run ([`run_processes`]) and its child processes: spawning them,
-//! watching them, and stopping them all when one fails, naming the one that did.
+//! The multi-process run ([`run_processes`]) and its child processes: spawning them
+//! (`procs/child.rs`: stderr through a pipe, reaping), watching them, and stopping them all
+//! when one fails, naming the one to blame: a stopped child, else the controllers the plant
+//! waited for, else a child killed by a signal, else the first that failed. SIGINT and SIGTERM
+//! stop them too (`procs/signals.rs`: [`Interrupted`]); children die with the launcher on
+//! their own (`ipc_types::run::die_with_launcher`).
 
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
