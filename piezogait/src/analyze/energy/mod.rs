@@ -6,8 +6,8 @@
 //! to convergence (the prediction's pick is reported next to it, never substituted).
 //!
 //! Energy comes from the monitor's ledger (`power.csv`, the energy at each iteration end, read
-//! by `run::summary::energy_series`): actuator ½CV² per switch, switching drive, and sensing P(T_s)·T_s per sample actually
-//! taken. "Energy to convergence" is the total through the iteration at which the controller
+//! by `run::summary::energy_series`): actuator ½CV² per switch, switching drive, and sensing
+//! P(T_s)·T_s per sample actually taken. "Energy to convergence" is the total through the iteration at which the controller
 //! turned sensing off; "horizon energy" adds the open-loop replay up to `--iterations`.
 //!
 //! ```no_run
