@@ -172,21 +172,6 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     let names = RunServices::new(&run.run_id).map_err(anyhow::Error::msg)?;
     let pid = std::process::id();
     let (plant, controllers, monitor) = wire(h);
-    let mut infos = vec![ProcessInfo {
-        role: "monitor".into(),
-        legs: vec![],
-        pid,
-    }];
-    infos.extend((0..controllers.len()).map(|p| ProcessInfo {
-        role: "controller".into(),
-        legs: run.legs_of(p),
-        pid,
-    }));
-    infos.push(ProcessInfo {
-        role: "plant".into(),
-        legs: (0..run.legs).collect(),
-        pid,
-    });
     thread::scope(|scope| -> Result<()> {
         let names = &names;
         let mut handles = vec![(
@@ -216,6 +201,16 @@ pub fn run(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
         ));
         join_in_finishing_order(handles)
     })?;
+    // One process: every role's peak memory is the launcher's (`summary::merge` fills it in).
+    let info = |role: &str, legs: Vec<usize>| ProcessInfo {
+        role: role.into(),
+        legs,
+        pid,
+        peak_rss_kib: None,
+    };
+    let mut infos = vec![info("monitor", vec![])];
+    infos.extend((0..run.controller_procs()).map(|p| info("controller", run.legs_of(p))));
+    infos.push(info("plant", (0..run.legs).collect()));
     Ok(infos)
 }
 
