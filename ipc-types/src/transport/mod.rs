@@ -14,6 +14,10 @@
 pub mod channel;
 pub mod iox;
 
+/// What a send reports when its reader has gone (the peer exited first): the launcher reads
+/// it in a failed process's stderr to blame the peer that left, not the one that noticed.
+pub const PEER_GONE: &str = "no subscriber is connected";
+
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};

@@ -99,13 +99,22 @@ fn stopped_children(children: &[Child]) -> String {
 const SETTLE: Duration = Duration::from_millis(300);
 
 /// The child to blame among the failed ones: one killed by a signal (a crash, SIGKILL), else
-/// the plant (it knows which legs it waited for), else the first that failed.
+/// the plant (it knows which legs it waited for) unless it only noticed that a peer had gone,
+/// else the first that failed for its own reason (a full disk, a refused port).
 fn culprit(children: &[Child], failed: &[usize]) -> usize {
     let killed = |i: &usize| children[*i].exit.is_some_and(|s| s.signal().is_some());
-    let plant = |i: &usize| children[*i].role == Role::Plant;
+    let own = |i: &usize| !noticed_peer_gone(&children[*i]);
+    let plant = |i: &usize| children[*i].role == Role::Plant && own(i);
     (failed.iter().copied().find(killed))
         .or_else(|| failed.iter().copied().find(plant))
+        .or_else(|| failed.iter().copied().find(own))
         .unwrap_or(failed[0])
+}
+
+/// Whether a child failed only because a peer it sends to had already exited: the peer's own
+/// error is the cause, and it may be reaped a moment later.
+fn noticed_peer_gone(c: &Child) -> bool {
+    c.stderr_tail().contains(ipc_types::transport::PEER_GONE)
 }
 
 /// The error for a failed run: the culprit named with the tail of its stderr.
@@ -170,7 +179,9 @@ fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
             let settled = since.elapsed() >= SETTLE || children.iter().any(Child::is_stopped);
             let c = &children[culprit(children, &failed)];
             let killed = c.exit.is_some_and(|s| s.signal().is_some());
-            if settled || killed || c.role == Role::Plant {
+            let plant_report = c.role == Role::Plant && !noticed_peer_gone(c);
+            let all_done = children.iter().all(Child::done);
+            if settled || killed || plant_report || all_done {
                 let e = failure(children, &failed);
                 kill_all(children);
                 iox::cleanup_dead_nodes::<ipc::Service>();

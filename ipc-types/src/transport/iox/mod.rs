@@ -171,7 +171,7 @@ fn refused(stream: &str, port: &str) -> TransportError {
 impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> RawSender<M> for IoxSender<S, M> {
     fn send(&mut self, m: &M) -> Result<(), String> {
         match self.publisher.send_copy(*m) {
-            Ok(0) => Err("no subscriber is connected: the message would be lost".to_owned()),
+            Ok(0) => Err(format!("{}: the message would be lost", super::PEER_GONE)),
             Ok(_) => Ok(()),
             Err(SendError::UnableToDeliver) => Err(format!(
                 "stalled: the subscriber read nothing for {:?} and its buffer is full (a \
