@@ -7,6 +7,7 @@
 //! - [`messages`]: the `#[repr(C)]` messages (observation, command, power batch, status, end
 //!   of run, injection) and their header.
 //! - [`capacity`]: the fixed capacities of the messages and the check that names them.
+//! - [`frames`]: the live view's lossy frame stream (robot frames for `piezogait-view live`).
 //! - [`services`]: the service names of one run.
 //! - [`hash`]: the trajectory hash.
 //! - [`record`]: CSV files written row by row as a run goes, and the error naming a file
@@ -17,6 +18,7 @@
 //!   and `transport::channel` (crossbeam) implement them.
 
 pub mod capacity;
+pub mod frames;
 pub mod hash;
 pub mod messages;
 pub mod record;

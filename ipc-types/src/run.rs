@@ -36,6 +36,13 @@ pub struct RunParams {
     /// other process can send this run a disturbance.
     #[serde(default)]
     pub allow_inject: bool,
+    /// Robot frames for viewers per second of simulation time (`run.frames_hz`; 0 = none).
+    /// Frames never enter the trajectory hash.
+    #[serde(default)]
+    pub frames_hz: f64,
+    /// `run --view`: the plant offers its frames on the lossy `frames` service.
+    #[serde(default)]
+    pub view: bool,
 }
 
 impl RunParams {
@@ -229,6 +236,8 @@ mod tests {
             jitter_us: 0,
             realtime: None,
             allow_inject: false,
+            frames_hz: 0.0,
+            view: false,
         };
         let text = serde_json::to_string(&run).unwrap();
         assert!(text.contains(r#""wait":"spin""#), "{text}");

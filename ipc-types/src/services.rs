@@ -85,6 +85,10 @@ impl RunServices {
     pub fn inject_reject(&self) -> String {
         self.name("inject/reject")
     }
+    /// Robot frames for the live view (lossy: see [`crate::frames`]).
+    pub fn frames(&self) -> String {
+        self.name("frames")
+    }
 }
 
 #[cfg(test)]

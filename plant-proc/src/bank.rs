@@ -39,6 +39,14 @@ pub trait PlantBody {
     fn physics_steps(&self) -> Option<u64> {
         None
     }
+    /// The `frames.csv` header when this body records frames for viewers (robot with
+    /// `run.frames_hz` > 0), else `None`.
+    fn frame_header(&self) -> Option<String> {
+        None
+    }
+    /// Hands the frames captured since the last call to `sink` (one row each, oldest first;
+    /// see [`crate::robot::frames`]). Frames are never part of the trajectory hash.
+    fn drain_frames(&mut self, _sink: &mut dyn FnMut(&[f64])) {}
     /// Applies a disturbance now.
     fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
         Err(format!(

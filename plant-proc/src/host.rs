@@ -53,8 +53,9 @@ pub fn build_lockstep(
     let period_ns = (plant.step_period_s * 1e9).round() as u64;
     let (bank, offsets, reset): (Box<AnyBody>, Vec<u64>, bool) = if plant.is_robot() {
         let preset = plant.preset()?;
-        let body = crate::robot::RobotBody::new(&plant.robot_params(), &preset, run.seed)
+        let mut body = crate::robot::RobotBody::new(&plant.robot_params(), &preset, run.seed)
             .map_err(|e| field_error("plant.robot", e.to_string()))?;
+        body.enable_frames(run.frames_hz);
         let offsets = crate::robot::gait::phase_offsets(plant.gait, run.legs)
             .iter()
             .map(|f| (f * period_ns as f64).round() as u64)

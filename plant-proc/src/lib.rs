@@ -19,6 +19,7 @@
 //! - [`timeline`]: when iterations, samples and probes fall, per leg.
 //! - [`ports`]: the plant's ends of every stream ([`ports::PlantPorts`]).
 //! - [`inject`]: runtime injection (`piezogait inject`) at a rendezvous.
+//! - [`live`]: the plant's end of the live view's lossy frame stream.
 //! - [`pacer`]: paced mode (`--realtime`).
 //! - [`truth`]: what the plant applied and sampled, batched for the monitor, handed to the
 //!   records as it happens, and tallied.
@@ -35,6 +36,7 @@ pub mod drive;
 pub mod fields;
 pub mod host;
 pub mod inject;
+pub mod live;
 pub mod output;
 pub mod pacer;
 pub mod ports;
@@ -74,8 +76,22 @@ pub fn serve(
     ports: &mut PlantPorts,
     out_dir: &Path,
 ) -> Result<PlantSummary, ServeError> {
-    let records = output::CsvRecords::create(out_dir)?;
-    let lockstep = host::build_lockstep(&host.plant, &host.run)?.with_records(Box::new(records));
+    serve_with_tap(host, ports, out_dir, None)
+}
+
+/// [`serve`], also offering every robot frame to `tap` (the live view's stream; never
+/// waited on, never hashed).
+pub fn serve_with_tap(
+    host: &PlantHost,
+    ports: &mut PlantPorts,
+    out_dir: &Path,
+    tap: Option<Box<dyn robot::frames::FrameTap>>,
+) -> Result<PlantSummary, ServeError> {
+    let lockstep = host::build_lockstep(&host.plant, &host.run)?;
+    let records = output::CsvRecords::create(out_dir)?
+        .with_frames(out_dir, lockstep.frame_header())?
+        .with_tap(tap);
+    let lockstep = lockstep.with_records(Box::new(records));
     let report = lockstep.run(ports)?;
     let mut summary = summary::summarize(&report, host.run.legs);
     summary.peak_rss_kib = ipc_types::run::peak_rss_kib();

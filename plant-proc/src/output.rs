@@ -2,6 +2,7 @@
 //! `analog.csv` and `samples.csv` (the truth the monitor was sent), `events.csv`
 //! (disturbances as applied, see [`crate::disturbance::csv`]), `body.csv` (robot runs) and
 //! `truth.csv` (ground-truth probes). The last three exist only when there is a row to write.
+//! `frames.csv` (robot frames for viewers, [`crate::robot::frames`]) exists when frames are on.
 
 use std::io::Write;
 use std::path::Path;
@@ -10,6 +11,7 @@ use ipc_types::record::{CsvFile, LazyCsv, WriteError};
 
 use crate::disturbance::Disturbance;
 use crate::disturbance::csv as events;
+use crate::robot::frames::FrameTap;
 use crate::truth::{AnalogRecord, EdgeRecord, ProbeRecord, SampleRecord, TruthRecords};
 
 /// The plant's CSV files in the output directory; the first failed write is kept and
@@ -21,6 +23,8 @@ pub struct CsvRecords {
     events: LazyCsv,
     body: LazyCsv,
     truth: LazyCsv,
+    frames: Option<CsvFile>,
+    tap: Option<Box<dyn FrameTap>>,
     error: Option<WriteError>,
 }
 
@@ -40,8 +44,24 @@ impl CsvRecords {
                 "time_s,x_m,y_m,z_m,qx,qy,qz,qw,vx_m_s,vy_m_s,vz_m_s",
             ),
             truth: LazyCsv::new(dir.join("truth.csv"), "time_s,leg,iteration,joint,truth"),
+            frames: None,
+            tap: None,
             error: None,
         })
+    }
+
+    /// Also writes `frames.csv` in `dir`, under `header` (the body's frame layout).
+    pub fn with_frames(mut self, dir: &Path, header: Option<String>) -> Result<Self, WriteError> {
+        if let Some(h) = header {
+            self.frames = Some(CsvFile::create(dir.join("frames.csv"), &h)?);
+        }
+        Ok(self)
+    }
+
+    /// Also offers every frame to `tap` (the live view).
+    pub fn with_tap(mut self, tap: Option<Box<dyn FrameTap>>) -> Self {
+        self.tap = tap;
+        self
     }
 
     /// Keeps the first failure; later rows after a failure are not attempted.
@@ -124,15 +144,38 @@ impl TruthRecords for CsvRecords {
         }
     }
 
+    fn frame(&mut self, row: &[f64]) {
+        if let Some(t) = &mut self.tap {
+            t.frame(row);
+        }
+        if let (None, Some(f)) = (&self.error, &mut self.frames) {
+            let r = f.row(|f| {
+                // Time to the ns; 7 significant digits elsewhere (nm, µrad, mN·1e-4).
+                write!(f, "{:.9}", row[0])?;
+                for v in &row[1..] {
+                    write!(f, ",{v:.6e}")?;
+                }
+                writeln!(f)
+            });
+            self.keep(r);
+        }
+    }
+
     fn failed(&self) -> bool {
         self.error.is_some()
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {
+        if let Some(t) = &mut self.tap {
+            t.end();
+        }
         if let Some(e) = self.error.take() {
             return Err(e);
         }
         for f in [&mut self.edges, &mut self.analog, &mut self.samples] {
+            f.finish()?;
+        }
+        if let Some(f) = &mut self.frames {
             f.finish()?;
         }
         for f in [&mut self.events, &mut self.body, &mut self.truth] {

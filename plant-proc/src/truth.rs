@@ -85,6 +85,8 @@ pub trait TruthRecords: Send {
     fn probe(&mut self, r: &ProbeRecord);
     fn body(&mut self, t_ns: u64, state: &[f64; 10]);
     fn disturbance(&mut self, t_ns: u64, d: &Disturbance);
+    /// A frame for viewers ([`crate::robot::frames`]); kept nowhere by default.
+    fn frame(&mut self, _row: &[f64]) {}
     /// Whether a write failed (the error comes from [`TruthRecords::finish`]).
     fn failed(&self) -> bool;
     /// Flushes everything; the first failure, naming its file.
@@ -284,6 +286,10 @@ impl PowerTruth {
     pub fn disturbance(&mut self, t_ns: u64, d: Disturbance) {
         self.records.disturbance(t_ns, &d);
         self.tally.disturbances.push((t_ns, d.kind()));
+    }
+
+    pub fn frame(&mut self, row: &[f64]) {
+        self.records.frame(row);
     }
 
     pub fn body(&mut self, t_ns: u64, state: [f64; 10]) {

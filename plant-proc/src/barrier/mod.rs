@@ -164,6 +164,11 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
         self
     }
 
+    /// The body's `frames.csv` header if it records frames for viewers.
+    pub fn frame_header(&self) -> Option<String> {
+        self.body.frame_header()
+    }
+
     /// Measurement noise from the sensing circuit model instead of a fixed σ.
     pub fn with_noise_scale(mut self, scale: NoiseScale) -> Self {
         self.noise_scale = scale;
@@ -321,6 +326,8 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
                     leg::hash_drive_event(hasher, i, &e);
                     truth.drive(i / jpl, i % jpl, e)
                 });
+            // Frames for viewers: written, never hashed.
+            self.body.drain_frames(&mut |row| truth.frame(row));
             self.now_ns = t;
         }
     }

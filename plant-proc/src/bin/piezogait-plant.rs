@@ -16,6 +16,7 @@ use ipc_types::transport::iox::{self, EventFactory, StreamFactory, StreamShape};
 use ipc_types::{Command, EndOfRun, Inject, Observation, PowerBatch};
 use plant_proc::host::PlantHost;
 use plant_proc::inject::InjectPorts;
+use plant_proc::live::IoxFrameTap;
 use plant_proc::ports::PlantPorts;
 
 fn main() -> ExitCode {
@@ -28,7 +29,15 @@ fn serve(host: PlantHost, out: PathBuf) -> Result<()> {
     let node = iox::create_node::<ipc::Service>("piezogait-plant")?;
     let mut opened = Opened::new(&node, &names, &host.run)?;
     opened.wait_for_peers(&names, &host.run)?;
-    plant_proc::serve(&host, &mut opened.ports, &out)?;
+    // `run --view`: frames also go to the live view's lossy stream (never waited on).
+    let tap: Option<Box<dyn plant_proc::robot::frames::FrameTap>> =
+        if host.run.view && host.plant.is_robot() {
+            let t = IoxFrameTap::open(&names.frames(), host.run.legs);
+            Some(Box::new(t.map_err(anyhow::Error::msg)?))
+        } else {
+            None
+        };
+    plant_proc::serve_with_tap(&host, &mut opened.ports, &out, tap)?;
     // Our unread samples live in our shared memory: stay until the monitor has read them.
     iox::await_monitor(opened.monitor_done.as_mut(), host.run.timeout())?;
     drop(opened);

@@ -9,6 +9,7 @@
 //! - [`fidelity`]: one joint driven alone against (3.58), for the tests and `bench robot`.
 //! - [`terrain`]: the ground (flat, a slope or a seeded rough heightfield; friction patches and
 //!   step obstacles).
+//! - [`frames`]: what a frame for viewers holds (`frames.csv`) and when frames fall.
 //! - [`gait`]: per-leg phase offsets (tripod, wave, ripple).
 //! - [`body`]: [`RobotBody`], stepping and reading the world (`body/build.rs`: building it).
 //!
@@ -21,6 +22,7 @@ pub mod body;
 pub mod coupling;
 pub mod error;
 pub mod fidelity;
+pub mod frames;
 pub mod gait;
 pub mod params;
 pub mod terrain;

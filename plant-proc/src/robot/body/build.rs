@@ -72,6 +72,7 @@ impl RobotBody {
             legs,
             time_ns: 0,
             steps: 0,
+            frames: None,
         })
     }
 }

@@ -27,6 +27,7 @@
 //! interact only to second order in the angles).
 
 mod build;
+mod record;
 
 use rapier3d_f64::math::Vector;
 use rapier3d_f64::prelude::*;
@@ -69,6 +70,8 @@ pub struct RobotBody {
     legs: Vec<Leg>,
     time_ns: u64,
     steps: u64,
+    /// Frames for viewers (`run.frames_hz`), `None` when off: read-only, never hashed.
+    frames: Option<super::frames::FrameSampler>,
 }
 
 const GROUND: Group = Group::GROUP_1;
@@ -387,6 +390,7 @@ impl PlantBody for RobotBody {
                 let dt_ns = base + u64::from(k < longer);
                 self.step(t_ns as f64 * 1e-9, dt_ns);
                 t_ns += dt_ns;
+                self.record_frame(from_ns + t_ns, t_ns as f64 * 1e-9, dt_ns);
             }
         }
         for leg in &mut self.legs {
@@ -441,6 +445,16 @@ impl PlantBody for RobotBody {
 
     fn physics_steps(&self) -> Option<u64> {
         Some(self.steps)
+    }
+
+    fn frame_header(&self) -> Option<String> {
+        self.frames.as_ref().map(|_| self.frame_layout().header())
+    }
+
+    fn drain_frames(&mut self, sink: &mut dyn FnMut(&[f64])) {
+        if let Some(f) = &mut self.frames {
+            f.drain(sink);
+        }
     }
 
     fn mass_kg(&self) -> Option<f64> {
