@@ -75,3 +75,4 @@ pub mod progress;
 pub mod run;
 pub mod say;
 pub mod staging;
+pub mod view;

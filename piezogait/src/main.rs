@@ -9,6 +9,7 @@ use piezogait::analyze::{self, compare, sweep};
 use piezogait::bench;
 use piezogait::probe;
 use piezogait::run::{command, inject, replay};
+use piezogait::view;
 
 #[derive(Parser)]
 #[command(
@@ -66,6 +67,9 @@ fails."
     Scenarios,
     /// Check a scenario (and overrides) without running it.
     Validate(command::ValidateArgs),
+    /// Write a rerun recording (.rrd) of a finished run: the robot in 3D, joints, power,
+    /// errors and events over simulation time (needs `cargo build --release -p viewer`).
+    View(view::ViewArgs),
 }
 
 fn main() -> ExitCode {
@@ -93,5 +97,6 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         Cmd::Bench(b) => bench::command(&b),
         Cmd::Scenarios => command::scenarios(),
         Cmd::Validate(a) => command::validate(&a),
+        Cmd::View(a) => view::command(&a),
     }
 }

@@ -108,6 +108,13 @@ pub fn validate_run(r: &RunSection) -> Result<(), String> {
             r.timeout_s
         ));
     }
+    if !(r.frames_hz.is_finite() && (0.0..=100_000.0).contains(&r.frames_hz)) {
+        return Err(format!(
+            "run.frames_hz: is {}; allowed: a finite number in [0, 100000] frames per simulated \
+             second (0 = no frames)",
+            r.frames_hz
+        ));
+    }
     if r.legs_per_process == 0 || r.legs_per_process > ipc_types::MAX_LEGS {
         return Err(format!(
             "run.legs_per_process: is {}; allowed: 1..={}",

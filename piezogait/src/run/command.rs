@@ -42,6 +42,15 @@ pub struct RunArgs {
     #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1.0",
           value_parser = parse_realtime)]
     pub realtime: Option<f64>,
+    /// Robot runs: do not write the preview animation preview.png (run.frames_hz = 0 turns
+    /// it off too, with the frames).
+    #[arg(long)]
+    pub no_preview: bool,
+    /// Robot runs: stream the robot to a rerun viewer while the run goes (one is started if
+    /// none listens on 127.0.0.1:9876 and `rerun` is on PATH). Multi-process only; needs
+    /// `cargo build --release -p viewer`. The view may drop frames, the run never waits.
+    #[arg(long)]
+    pub view: bool,
     /// Print only the path of summary.json.
     #[arg(long, short)]
     pub quiet: bool,
@@ -96,6 +105,8 @@ pub fn run_command(a: &RunArgs) -> Result<()> {
         in_process: a.in_process,
         jitter_us: a.debug_jitter_us,
         realtime: a.realtime,
+        preview: !a.no_preview,
+        view: a.view,
     };
     let r = run(&s, &opts)?;
     print_result(&r, a.quiet);

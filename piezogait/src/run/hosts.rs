@@ -35,6 +35,10 @@ pub struct RunOptions {
     pub jitter_us: u64,
     /// Paced mode: simulated seconds per wall second (`--realtime`).
     pub realtime: Option<f64>,
+    /// Robot runs: write the preview animation `preview.png` from `frames.csv` (default).
+    pub preview: bool,
+    /// Robot runs: stream the frames to a rerun viewer while the run goes (`--view`).
+    pub view: bool,
 }
 
 impl RunOptions {
@@ -45,6 +49,8 @@ impl RunOptions {
             in_process: false,
             jitter_us: 0,
             realtime: None,
+            preview: true,
+            view: false,
         }
     }
 
@@ -79,6 +85,8 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
         realtime: opts.realtime,
         // Threads have no injection service; a process run opens one only if allowed.
         allow_inject: s.run.allow_inject && !opts.in_process,
+        frames_hz: s.run.frames_hz,
+        view: opts.view,
     };
     let nominal = s.nominal();
     let controllers = (0..run.controller_procs())

@@ -136,13 +136,18 @@ fn run_staged(
 ) -> Result<serde_json::Value> {
     let h = hosts(s, run_id, opts);
     write(&dir.join("scenario.toml"), s.resolved_toml.as_bytes())?;
+    let forwarder = live_view(s, opts, run_id, dir)?;
     let started = Instant::now();
     let processes = if opts.in_process {
-        inproc::run(&h, dir)?
+        inproc::run(&h, dir)
     } else {
-        procs::run_processes(&h, dir)?
+        procs::run_processes(&h, dir)
     };
     let wall = started.elapsed().as_secs_f64();
+    if let Some(f) = forwarder {
+        f.finish(crate::view::live::FINISH_WITHIN);
+    }
+    let processes = processes?;
     // Per-iteration records feed the robot's convergence report and plots; joint runs
     // (sweeps of hundreds of runs) need neither, so they skip the read.
     let records = if h.plant.plant.is_robot() {
@@ -158,8 +163,30 @@ fn run_staged(
     iterations::merge_csv(dir, h.run.controller_procs())?;
     if h.plant.plant.is_robot() {
         robot_plots::write(dir, &summary, &records)?;
+        if opts.preview {
+            crate::view::preview::write_for_run(dir)?;
+        }
     }
     Ok(summary)
+}
+
+/// `--view`: the live forwarder, started before the run's processes (robot, multi-process).
+fn live_view(
+    s: &Scenario,
+    opts: &RunOptions,
+    run_id: &str,
+    dir: &Path,
+) -> Result<Option<crate::view::live::Forwarder>> {
+    if !opts.view {
+        return Ok(None);
+    }
+    if opts.in_process || !s.plant.is_robot() || s.run.frames_hz <= 0.0 {
+        anyhow::bail!(
+            "--view: allowed only for a multi-process robot run with frames (not \
+             --in-process, plant.model = \"robot\", run.frames_hz > 0)"
+        );
+    }
+    crate::view::live::start(run_id, dir).map(Some)
 }
 
 /// Writes a file, the error naming its path (a full disk says which file it could not write).

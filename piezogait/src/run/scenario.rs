@@ -33,6 +33,10 @@ pub struct RunSection {
     /// process runs only). Default `false`: the plant then opens no injection service, so no
     /// other process can change the run.
     pub allow_inject: bool,
+    /// Robot runs: frames for viewers (`frames.csv`: body, links, joint angles and inputs,
+    /// foot contacts) per second of simulation time, 0..=100000; 0 = off (no frames, no
+    /// preview). Default 1000. Never part of the trajectory hash.
+    pub frames_hz: f64,
 }
 
 /// The largest `run.seed`: TOML integers are 64-bit signed, so a scenario cannot spell a
@@ -81,6 +85,7 @@ impl Default for RunSection {
             timeout_s: 10.0,
             legs_per_process: 1,
             allow_inject: false,
+            frames_hz: 1000.0,
         }
     }
 }
