@@ -77,6 +77,10 @@ struct Row {
     /// Joint fidelity at this step (rad): the lift, and the swing with the lift held.
     fidelity_lift_rad: f64,
     fidelity_swing_rad: f64,
+    /// The same run with `run.frames_hz = 0` (no frames for viewers), µs per step, and what
+    /// the frames (on by default) cost: co-simulation µs/step with them over without, − 1.
+    frames_off_us_per_step: f64,
+    frames_cost: f64,
 }
 
 /// `piezogait bench robot`: every leg count measured, printed and written to `--out`.
@@ -94,14 +98,15 @@ pub fn command(a: &RobotArgs) -> Result<()> {
     for &legs in &a.legs {
         let row = measure(a, legs)?;
         eprintln!(
-            "  {:>2} legs: co-simulation {:7.1} µs/step ({:.2}× real time), bare rapier {:7.1} µs/step, ratio {:.2}, joint fidelity {:.1e} / {:.1e} rad",
+            "  {:>2} legs: co-simulation {:7.1} µs/step ({:.2}× real time), bare rapier {:7.1} µs/step, ratio {:.2}, joint fidelity {:.1e} / {:.1e} rad, frames cost {:+.1} %",
             row.legs,
             row.cosim_us_per_step,
             row.realtime_factor,
             row.bare_us_per_step,
             row.ratio,
             row.fidelity_lift_rad,
-            row.fidelity_swing_rad
+            row.fidelity_swing_rad,
+            row.frames_cost * 100.0
         );
         rows.push(row);
     }
@@ -140,6 +145,7 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
     let out = crate::staging::scratch_dir("bench-robot");
     let opts = RunOptions::into_dir(out.clone()).with_in_process(a.in_process);
     let r = run(&s, &opts);
+    let frames_off = frames_off_us_per_step(&sets, a);
     let edges = r
         .as_ref()
         .ok()
@@ -166,6 +172,7 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
     let bare = bare_us(false)?;
     let bare_touched = bare_us(true)?;
     let dt_us = params.dt_ns as f64 * 1e-3;
+    let frames_off = frames_off?;
     let fidelity = |case| fidelity::measure(&params, &preset, case).map(|f| f.max_error_rad);
     Ok(Row {
         legs,
@@ -182,7 +189,26 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         coupling: params.coupling,
         fidelity_lift_rad: fidelity(FidelityCase::Lift)?,
         fidelity_swing_rad: fidelity(FidelityCase::SwingLiftHeld)?,
+        frames_off_us_per_step: frames_off,
+        frames_cost: cosim / frames_off - 1.0,
     })
+}
+
+/// µs per physics step of the same run without frames (`run.frames_hz = 0`), into `out`.
+fn frames_off_us_per_step(sets: &[String], a: &RobotArgs) -> Result<f64> {
+    let mut sets = sets.to_vec();
+    sets.push("run.frames_hz=0".to_owned());
+    let s = shipped::load(&a.scenario, &sets)?;
+    let off = crate::staging::scratch_dir("bench-robot-noframes");
+    let r = run(
+        &s,
+        &RunOptions::into_dir(off.clone()).with_in_process(a.in_process),
+    );
+    let _ = std::fs::remove_dir_all(&off);
+    let summary = r?.summary;
+    let steps = summary["physics_steps"].as_u64().unwrap_or(0).max(1);
+    let wall = summary["plant_loop_wall_s"].as_f64().unwrap_or(f64::NAN);
+    Ok(wall * 1e6 / steps as f64)
 }
 
 /// (time s, leg, joint, level) from a run's `edges.csv`.
