@@ -46,6 +46,10 @@ pub struct ControllerHost {
     pub nominal: NominalWire,
     pub run: RunParams,
     pub proc_index: usize,
+    /// Per joint (j = entry j): `controller.external.params` as JSON for a joint whose
+    /// controller is external, null otherwise. Empty when no joint is external.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub external: Vec<Option<serde_json::Value>>,
 }
 
 /// Parses a `[controller]` table given as TOML text.
@@ -70,6 +74,29 @@ pub fn build_leg(
     host: &ControllerHost,
     leg: usize,
 ) -> Result<Vec<Box<dyn JointController>>, BuildError> {
+    build_leg_with(host, leg, &|_, _, _, cfg, model, seed| {
+        cfg.build(Some(model), seed).map_err(|e| e.to_string())
+    })
+}
+
+/// Builds one joint's controller: (host, leg, joint, its `[controller]` table, the nominal
+/// model, its seed).
+pub type JointBuilder<'a> = &'a dyn Fn(
+    &ControllerHost,
+    usize,
+    usize,
+    &ControllerConfig,
+    &NominalModel,
+    u64,
+) -> Result<Box<dyn JointController>, String>;
+
+/// The joint controllers of `leg`, each built by `build` from its table and seed (the
+/// named stream "controller" of that (leg, joint)).
+pub fn build_leg_with(
+    host: &ControllerHost,
+    leg: usize,
+    build: JointBuilder,
+) -> Result<Vec<Box<dyn JointController>>, BuildError> {
     let model = host.nominal.to_model();
     (0..host.run.joints_per_leg)
         .map(|joint| {
@@ -80,8 +107,7 @@ pub fn build_leg(
                 .unwrap_or(&host.controller_toml);
             let cfg = parse_controller(text).map_err(error)?;
             let seed = models::seed::controller_seed(host.run.seed, leg as u32, joint as u32);
-            cfg.build(Some(&model), seed)
-                .map_err(|e| error(e.to_string()))
+            build(host, leg, joint, &cfg, &model, seed).map_err(error)
         })
         .collect()
 }

@@ -7,8 +7,13 @@
 //!   builds its joint controllers, and what it writes (`controller-<p>.json`,
 //!   `iterations-<p>.csv`).
 //! - [`shell`]: the lockstep answerer over the hosted legs' streams ([`shell::run`]).
+//! - [`process`]: the iceoryx2 ports of a controller process and its readiness handshake.
+//! - [`external`]: the public API for a controller written outside this workspace: implement
+//!   [`controllers::api::JointController`], call [`external::serve`] from `main`.
 
+pub mod external;
 pub mod host;
+pub mod process;
 pub mod shell;
 
 use std::path::Path;
@@ -29,6 +34,13 @@ pub enum ServeError {
     Write(#[from] WriteError),
 }
 
+/// Builds the joint controllers of one hosted leg (joint j = entry j).
+pub type LegBuilder<'a> =
+    &'a dyn Fn(
+        &ControllerHost,
+        usize,
+    ) -> Result<Vec<Box<dyn controllers::api::JointController>>, BuildError>;
+
 /// The controller role over already-built `ports` (transport-agnostic): builds the joint
 /// controllers of every hosted leg, answers the plant until it shuts every leg down, writing
 /// `iterations-<p>.csv` row by row as it goes, and `controller-<p>.json` at the end, into
@@ -38,10 +50,21 @@ pub fn serve(
     ports: &mut HostPorts,
     out_dir: &Path,
 ) -> Result<Vec<LegResult>, ServeError> {
+    serve_with(host, ports, out_dir, &host::build_leg)
+}
+
+/// [`serve`] with the hosted legs' controllers built by `build` (an external controller's
+/// factory, [`external::serve`]).
+pub fn serve_with(
+    host: &ControllerHost,
+    ports: &mut HostPorts,
+    out_dir: &Path,
+    build: LegBuilder,
+) -> Result<Vec<LegResult>, ServeError> {
     let joints = ports
         .legs
         .iter()
-        .map(|l| host::build_leg(host, l.leg))
+        .map(|l| build(host, l.leg))
         .collect::<Result<Vec<_>, _>>()?;
     let run = &host.run;
     let jitter = (run.jitter_us > 0).then(|| Jitter::new(Duration::from_micros(run.jitter_us)));

@@ -3,7 +3,7 @@
 //!
 //! ```toml
 //! [controller]
-//! kind = "saa"            # "ha" | "saa" | "lqg" | "pwm" | "open-loop"
+//! kind = "saa"            # "ha" | "saa" | "lqg" | "pwm" | "open-loop" | "external"
 //! [controller.saa]        # only the table of the selected kind is validated
 //! r = 0.3
 //! ```
@@ -30,6 +30,9 @@ pub enum ControllerKind {
     Lqg,
     Pwm,
     OpenLoop,
+    /// A controller program of the user's (`[controller.external]`): the launcher starts it
+    /// as the leg's controller process; it cannot be built here.
+    External,
 }
 
 /// The `[controller]` table: the selected kind plus one optional table per kind (defaults
@@ -49,6 +52,8 @@ pub struct ControllerConfig {
     pub pwm: PwmParams,
     #[serde(default)]
     pub open_loop: OpenLoopParams,
+    #[serde(default)]
+    pub external: ExternalParams,
 }
 
 impl ControllerConfig {
@@ -63,6 +68,7 @@ impl ControllerConfig {
                 self.pwm.validate()
             }
             ControllerKind::OpenLoop => self.open_loop.validate(),
+            ControllerKind::External => self.external.validate(),
         }
     }
 
@@ -93,6 +99,8 @@ impl ControllerConfig {
                     out.push(("controller.open_loop.toggles_s", t));
                 }
             }
+            // Its instants are the program's: the plant checks every program it is sent.
+            ControllerKind::External => {}
         }
         out
     }
@@ -136,6 +144,48 @@ impl ControllerConfig {
                 Box::new(PwmController::new(self.lqg.clone(), self.pwm.clone(), m)?)
             }
             ControllerKind::OpenLoop => Box::new(OpenLoopController::new(self.open_loop.clone())?),
+            ControllerKind::External => {
+                return Err(ConfigError::OutOfRange {
+                    field: "controller.kind".into(),
+                    value: "\"external\"".into(),
+                    allowed: "a built-in kind here: an external controller runs in its own \
+                              process, the program of controller.external.command"
+                        .into(),
+                });
+            }
         })
+    }
+}
+
+/// `[controller.external]`: a controller program of the user's, started by the launcher in
+/// place of `piezogait-controller` for the legs whose joints select it. It speaks the
+/// controller protocol itself (`controller_proc::external` for Rust, `python/piezogait` for
+/// Python).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalParams {
+    /// The program and its arguments: `["path/to/program", "arg", ...]`. A program with a
+    /// `/` is relative to the scenario file's directory; a bare name is looked up next to the
+    /// `piezogait` executable (where `cargo build --release` puts workspace binaries), then
+    /// on `PATH`. The launcher appends `--host HOST.json --out DIR`.
+    pub command: Vec<String>,
+    /// Passed through to the program unchanged, as JSON in its host file (`external.params`
+    /// of each joint).
+    #[serde(default)]
+    pub params: toml::Table,
+}
+
+impl ExternalParams {
+    fn validate(&self) -> Result<(), ConfigError> {
+        match self.command.first() {
+            Some(p) if !p.trim().is_empty() => Ok(()),
+            _ => Err(ConfigError::OutOfRange {
+                field: "controller.external.command".into(),
+                value: format!("{:?}", self.command),
+                allowed: "a non-empty program name followed by its arguments, e.g. \
+                          [\"piezogait-example-bang-bang\"]"
+                    .into(),
+            }),
+        }
     }
 }

@@ -49,6 +49,10 @@ fn describe_plan(p: SamplePlan) -> String {
 /// sample plan.
 pub fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<SamplePlan, String> {
     use controllers::api::Program;
+    // An external program plans at run time; the plant checks every program it is sent.
+    if controller.kind == ControllerKind::External {
+        return Ok(SamplePlan::NONE);
+    }
     let p = plant.preset().map_err(|e| e.to_string())?;
     let m = &p.model;
     let model = controllers::lqg::NominalModel {
@@ -128,6 +132,7 @@ pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) ->
         ControllerKind::Lqg => ("lqg", &["lqg"]),
         ControllerKind::Pwm => ("pwm", &["lqg", "pwm"]),
         ControllerKind::OpenLoop => ("open-loop", &["open_loop"]),
+        ControllerKind::External => ("external", &["external"]),
     };
     table
         .keys()

@@ -60,6 +60,9 @@ pub struct Hosts {
     pub plant: PlantHost,
     pub controllers: Vec<ControllerHost>,
     pub monitor: MonitorHost,
+    /// The program every controller process runs instead of `piezogait-controller`, and the
+    /// directory a relative one starts from (`controller.kind = "external"`).
+    pub external: Option<(Vec<String>, Option<PathBuf>)>,
 }
 
 /// The host configuration of every process of run `run_id` of scenario `s`.
@@ -88,6 +91,11 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
             nominal: nominal.clone(),
             run: run.clone(),
             proc_index: p,
+            external: s
+                .external
+                .as_ref()
+                .map(|e| e.params.clone())
+                .unwrap_or_default(),
         })
         .collect();
     Hosts {
@@ -104,6 +112,7 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
             },
             run: run.clone(),
         },
+        external: (s.external.as_ref()).map(|e| (e.command.clone(), s.base_dir.clone())),
         run,
     }
 }

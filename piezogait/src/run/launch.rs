@@ -116,6 +116,9 @@ pub fn run_accepted(
     opts: &RunOptions,
     accept: impl FnOnce(&serde_json::Value) -> Result<()>,
 ) -> Result<RunResult> {
+    if opts.in_process {
+        crate::run::external::refuse_in_process(s.external.as_ref())?;
+    }
     let run_id = new_run_id(&s.name);
     let staging = match &opts.out {
         OutDir::Exactly(dir) => Staging::inside(dir, &run_id, run_file)?,

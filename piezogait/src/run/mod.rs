@@ -18,6 +18,7 @@
 
 pub mod checks;
 pub mod command;
+pub mod external;
 pub mod hosts;
 pub mod inject;
 pub mod inproc;

@@ -208,10 +208,15 @@ pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
         let bin = bin_dir()?;
         let p = write("monitor.host.json", &h.monitor)?;
         children.push(Child::spawn(&bin, Role::Monitor, vec![], &p, dir)?);
+        let program = external_program(h, &bin)?;
         for (i, c) in h.controllers.iter().enumerate() {
             let p = write(&format!("controller-{i}.host.json"), c)?;
             let legs = h.run.legs_of(i);
-            children.push(Child::spawn(&bin, Role::Controller(i), legs, &p, dir)?);
+            let role = Role::Controller(i);
+            children.push(match &program {
+                None => Child::spawn(&bin, role, legs, &p, dir)?,
+                Some(program) => Child::spawn_program(program, role, legs, &p, dir)?,
+            });
         }
         let p = write("plant.host.json", &h.plant)?;
         let legs = (0..h.run.legs).collect();
@@ -235,6 +240,19 @@ pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
         bail!("the run left iceoryx2 services behind: {left:?}");
     }
     Ok(infos)
+}
+
+/// The external controller program (path, arguments), resolved (see
+/// [`crate::run::external::resolve`]), if the scenario has one.
+fn external_program(h: &Hosts, bin: &Path) -> Result<Option<(PathBuf, Vec<String>)>> {
+    let Some((command, base)) = &h.external else {
+        return Ok(None);
+    };
+    let (first, args) = command
+        .split_first()
+        .context("controller.external.command")?;
+    let path = crate::run::external::resolve(first, base.as_deref(), bin)?;
+    Ok(Some((path, args.to_vec())))
 }
 
 /// Serialising the three host types through one closure.

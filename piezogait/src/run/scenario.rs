@@ -1,7 +1,7 @@
 //! Scenario files: TOML with unknown keys refused, `--set key=value` overrides applied before
 //! validation, and every error naming the dotted key and the allowed range.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use controller_proc::host::{NominalWire, parse_controller};
 use controllers::config::{ControllerConfig, ControllerKind};
@@ -12,6 +12,7 @@ use serde::Deserialize;
 
 use crate::input::{InputError, MAX_SCENARIO_BYTES, read_text};
 use crate::run::checks::{dry_run, same_sensing_schedule, unused_tables, validate_run};
+use crate::run::external::{self, External};
 use crate::run::overrides::apply_set;
 
 /// `[run]`: how the processes run (never what they compute, except `seed`).
@@ -121,6 +122,11 @@ pub struct Scenario {
     /// What the scenario sets but the run will not use, or will use late (see
     /// [`Scenario::warnings`]).
     pub warnings: Vec<String>,
+    /// The program of the joints whose controller is `"external"`, if any.
+    pub external: Option<External>,
+    /// The scenario file's directory, which relative external commands start from (None:
+    /// the current directory).
+    pub base_dir: Option<PathBuf>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -145,7 +151,9 @@ impl Scenario {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        Self::from_str(&text, &p, &stem, sets)
+        let s = Self::from_str(&text, &p, &stem, sets)?;
+        let base_dir = path.parent().map(Path::to_path_buf);
+        Ok(Scenario { base_dir, ..s })
     }
 
     /// Parses `text` (read from `path`, named `default_name` unless it names itself),
@@ -204,6 +212,7 @@ impl Scenario {
         warnings.extend(unused_tables("controller", &file.controller, &controller));
         let mut plans = Vec::new();
         let mut joint_controller_toml = Vec::new();
+        let mut joint_configs = Vec::new();
         for (j, t) in file.joint_controller.iter().enumerate() {
             let c: ControllerConfig =
                 serde_path_to_error::deserialize(toml::Value::Table(t.clone()))
@@ -215,6 +224,7 @@ impl Scenario {
             plans.push(plan);
             warnings.extend(unused_tables(&format!("joint_controller[{j}]"), t, &c));
             joint_controller_toml.push(toml::to_string(t).unwrap_or_default());
+            joint_configs.push(c);
         }
         if joint_controller_toml.len() > file.plant.joints_per_leg() {
             return Err(invalid(format!(
@@ -225,6 +235,9 @@ impl Scenario {
         }
         same_sensing_schedule(&plans, default_plan, file.plant.joints_per_leg())
             .map_err(invalid)?;
+        let external =
+            external::of_scenario(&controller, &joint_configs, file.plant.joints_per_leg())
+                .map_err(invalid)?;
         Ok(Scenario {
             name: file.name.unwrap_or_else(|| default_name.to_owned()),
             description: file.description.unwrap_or_default(),
@@ -236,6 +249,8 @@ impl Scenario {
             monitor: file.monitor,
             resolved_toml,
             warnings,
+            external,
+            base_dir: None,
         })
     }
 
@@ -249,12 +264,14 @@ impl Scenario {
     /// The same scenario with `run.seed = seed`, re-validated from its resolved text (so
     /// `scenario.toml` in the run directory shows the seed that ran).
     pub fn with_seed(&self, seed: u64) -> Result<Scenario, ScenarioError> {
-        Scenario::from_str(
+        let s = Scenario::from_str(
             &self.resolved_toml,
             &self.name,
             &self.name,
             &[format!("run.seed={seed}")],
-        )
+        )?;
+        let base_dir = self.base_dir.clone();
+        Ok(Scenario { base_dir, ..s })
     }
 
     /// The controller's kind as scenarios spell it (`ha`, `saa`, `lqg`, `pwm`, `open-loop`).
@@ -265,6 +282,7 @@ impl Scenario {
             ControllerKind::Lqg => "lqg",
             ControllerKind::Pwm => "pwm",
             ControllerKind::OpenLoop => "open-loop",
+            ControllerKind::External => "external",
         }
     }
 
@@ -276,6 +294,7 @@ impl Scenario {
             ControllerKind::Saa => Some(c.saa.r),
             ControllerKind::Lqg | ControllerKind::Pwm => Some(c.lqg.r),
             ControllerKind::OpenLoop => c.open_loop.r,
+            ControllerKind::External => None,
         }
     }
 

@@ -29,6 +29,8 @@ pub const ALL: &[(&str, &str)] = shipped![
     "hexapod-ha",
     "hexapod-disturbances",
     "hexapod-rough",
+    "external-rust-mems",
+    "external-rust-hexapod",
 ];
 
 /// Loads a scenario file, or a shipped scenario by name.

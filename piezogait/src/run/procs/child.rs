@@ -143,6 +143,8 @@ pub(super) struct Child {
     stderr: StderrTee,
     /// Set once reaped: the exit status.
     pub(super) exit: Option<ExitStatus>,
+    /// An external controller's program (named in errors).
+    program: Option<String>,
 }
 
 impl Child {
@@ -155,23 +157,50 @@ impl Child {
         dir: &Path,
     ) -> Result<Child> {
         let bin = bin_dir.join(role.binary());
-        let mut proc = std::process::Command::new(&bin)
+        let hint = "build it with `cargo build --release` or set PIEZOGAIT_BIN_DIR";
+        Self::start(&bin, &[], role, legs, host, dir, hint)
+    }
+
+    /// Starts an external controller `program` (path, arguments; `controller.external`)
+    /// as `role` on the host file `host`, writing into `dir`.
+    pub(super) fn spawn_program(
+        (path, args): &(PathBuf, Vec<String>),
+        role: Role,
+        legs: Vec<usize>,
+        host: &Path,
+        dir: &Path,
+    ) -> Result<Child> {
+        let hint = "controller.external.command: it must be an executable program";
+        let mut c = Self::start(path, args, role, legs, host, dir, hint)?;
+        c.program = Some(path.display().to_string());
+        Ok(c)
+    }
+
+    fn start(
+        bin: &Path,
+        args: &[String],
+        role: Role,
+        legs: Vec<usize>,
+        host: &Path,
+        dir: &Path,
+        hint: &str,
+    ) -> Result<Child> {
+        let mut proc = std::process::Command::new(bin)
+            .args(args)
             .arg("--host")
             .arg(host)
             .arg("--out")
             .arg(dir)
             // The child dies with us (ipc_types::run::die_with_launcher).
-            .env(ipc_types::run::LAUNCHER_PID_ENV, std::process::id().to_string())
+            .env(
+                ipc_types::run::LAUNCHER_PID_ENV,
+                std::process::id().to_string(),
+            )
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
-            .with_context(|| {
-                format!(
-                    "starting {} ({bin:?}); build it with `cargo build --release` or set PIEZOGAIT_BIN_DIR",
-                    role.file_stem()
-                )
-            })?;
+            .with_context(|| format!("starting {} ({bin:?}); {hint}", role.file_stem()))?;
         let pipe = proc.stderr.take().context("the child's stderr pipe")?;
         let stderr = StderrTee::start(pipe, dir.join(format!("{}.stderr", role.file_stem())));
         Ok(Child {
@@ -181,6 +210,7 @@ impl Child {
             _proc: proc,
             stderr,
             exit: None,
+            program: None,
         })
     }
 
@@ -204,7 +234,12 @@ impl Child {
             Role::Controller(_) => format!(" of legs {:?}", self.legs),
             _ => String::new(),
         };
-        format!("{}{legs} (pid {})", self.role.file_stem(), self.pid)
+        let program = (self.program.as_ref()).map_or(String::new(), |p| format!(" ({p})"));
+        format!(
+            "{}{program}{legs} (pid {})",
+            self.role.file_stem(),
+            self.pid
+        )
     }
 
     /// Reaps the child if it has exited (`block`: waits for it); returns its status then.
