@@ -50,6 +50,10 @@ pub struct ControllerHost {
     /// controller is external, null otherwise. Empty when no joint is external.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub external: Vec<Option<serde_json::Value>>,
+    /// With external joints: per hosted leg (in leg order), each joint's seed
+    /// (`models::seed::controller_seed`), for programs that cannot derive it themselves.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub external_seeds: Vec<Vec<u64>>,
 }
 
 /// Parses a `[controller]` table given as TOML text.

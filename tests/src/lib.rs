@@ -33,6 +33,9 @@ pub fn piezogait() -> PathBuf {
                 "controller-proc",
                 "-p",
                 "monitor",
+                // The shipped external-rust-* scenarios' controller program.
+                "-p",
+                "piezogait-example-bang-bang",
                 "--bins",
             ])
             .status()

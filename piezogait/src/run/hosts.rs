@@ -96,6 +96,7 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
                 .as_ref()
                 .map(|e| e.params.clone())
                 .unwrap_or_default(),
+            external_seeds: external_seeds(s, &run, p),
         })
         .collect();
     Hosts {
@@ -115,4 +116,15 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
         external: (s.external.as_ref()).map(|e| (e.command.clone(), s.base_dir.clone())),
         run,
     }
+}
+
+/// Each joint's controller seed of the legs process `p` hosts, for an external program.
+fn external_seeds(s: &Scenario, run: &RunParams, p: usize) -> Vec<Vec<u64>> {
+    if s.external.is_none() {
+        return Vec::new();
+    }
+    let seed = |leg: usize, j: usize| models::seed::controller_seed(run.seed, leg as u32, j as u32);
+    (run.legs_of(p).into_iter())
+        .map(|leg| (0..run.joints_per_leg).map(|j| seed(leg, j)).collect())
+        .collect()
 }
