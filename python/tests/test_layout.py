@@ -45,8 +45,9 @@ class LayoutMatchesRust(unittest.TestCase):
                 ours = m.layout(cls)
                 self.assertEqual(ours["size"], rust["size"])
                 self.assertEqual(ours["align"], rust["align"])
-                # Same fields, same order, same offsets.
-                self.assertEqual(list(ours["fields"].items()), list(rust["fields"].items()))
+                # Same fields at the same offsets (so in the same order).
+                by_offset = lambda fields: sorted(fields.items(), key=lambda kv: kv[1])  # noqa: E731
+                self.assertEqual(by_offset(ours["fields"]), by_offset(rust["fields"]))
                 self.assertEqual(cls.type_name(), rust["type_name"])
 
 
