@@ -189,3 +189,32 @@ impl ExternalParams {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> ControllerConfig {
+        toml::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn external_needs_a_program_and_is_never_built_here() {
+        let c = parse(
+            "kind = \"external\"\n[external]\ncommand = [\"prog\", \"-v\"]\n[external.params]\nk = 2\n",
+        );
+        c.validate().unwrap();
+        assert_eq!(c.external.params["k"].as_integer(), Some(2));
+        let e = c.build(None, 0).err().unwrap().to_string();
+        assert!(e.contains("controller.external.command"), "{e}");
+        for bad in ["[]", "[\" \"]"] {
+            let c = parse(&format!(
+                "kind = \"external\"\n[external]\ncommand = {bad}\n"
+            ));
+            let e = c.validate().unwrap_err().to_string();
+            assert!(e.contains("controller.external.command"), "{e}");
+        }
+        let e = toml::from_str::<ControllerConfig>("kind = \"external\"\n[external]\ncmd = []\n");
+        assert!(e.is_err(), "unknown keys are refused");
+    }
+}
