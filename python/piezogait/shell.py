@@ -19,6 +19,7 @@ process's ``plant/wake`` notifier exists, so it is created last):
 import json
 import math
 import os
+import random
 import sys
 import time
 from dataclasses import dataclass
@@ -112,6 +113,8 @@ def _serve_host(host, out, factory):
     csv = IterationsCsv(out, p, [leg for leg, _ in legs])
     states = [_LegState(leg, joints) for leg, joints in legs]
     blocking = run["wait"] == "blocking"
+    jitter_ns = int(run.get("jitter_us", 0)) * 1000
+    jitter = random.SystemRandom()
     # Twice the plant's timeout and a second: the plant, which knows whom it waits for,
     # fails first when a controller stops answering (RunParams::follower_timeout).
     follower_s = 2 * run["timeout_s"] + 1
@@ -126,6 +129,11 @@ def _serve_host(host, out, factory):
                 continue
             progressed = True
             cmd = st.answer(obs, ports, csv)
+            if jitter_ns:
+                # --debug-jitter-us: timing noise on purpose (unseeded), never part of a result.
+                until = time.perf_counter_ns() + jitter.randint(0, jitter_ns)
+                while time.perf_counter_ns() < until:
+                    pass
             ports.send_command(i, cmd)
             if blocking:
                 ports.plant_bell.notify()

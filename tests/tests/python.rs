@@ -1,7 +1,8 @@
 //! Issue 14, the Python side: the package `python/piezogait` mirrors the Rust messages
 //! exactly (its unit tests, given the Rust layout written here), and the HA law written in
 //! plain Python runs `ha-macro` as an external controller process: the built-in HA's
-//! iterations to converge (indeed its very trajectory), identical hashes in a repeat.
+//! iterations to converge (indeed its very trajectory), identical hashes in a repeat, spinning
+//! and with jitter.
 //!
 //! Python is optional for the workspace's tests: the layout test needs a `python3`, the run
 //! one with the `iceoryx2` 0.10 bindings (`$PIEZOGAIT_PYTHON`, else `.venv/bin/python3` as
@@ -113,11 +114,12 @@ fn python_ha_on_ha_macro_is_the_built_in_ha() {
         bin.display(),
         std::env::var("PATH").unwrap_or_default()
     );
-    let run = |name: &str| {
+    let run = |name: &str, extra: &[&str]| {
         let out = scratch(name);
         let o = Command::new(piezogait())
             .current_dir(root())
             .args(["run", scenario, "--out", out.to_str().unwrap(), "-q"])
+            .args(extra)
             .env("PATH", &path)
             .output()
             .unwrap();
@@ -125,7 +127,7 @@ fn python_ha_on_ha_macro_is_the_built_in_ha() {
         assert!(o.status.success(), "{name}: {err}");
         piezogait_tests::summary(&out)
     };
-    let py = run("python-ha");
+    let py = run("python-ha", &[]);
     assert_eq!(py["lost_messages"], 0);
     let leg = &py["legs"][0];
     assert_eq!(leg["controller"], "python-ha");
@@ -142,5 +144,9 @@ fn python_ha_on_ha_macro_is_the_built_in_ha() {
     assert_eq!(&leg["iterations_to_converge"], converged);
     // Every floating-point step is the built-in's, so the trajectory is too.
     assert_eq!(hash(&py), hash(&builtin));
-    assert_eq!(hash(&run("python-ha-repeat")), hash(&py));
+    assert_eq!(hash(&run("python-ha-repeat", &[])), hash(&py));
+    let spin = run("python-ha-spin", &["--set", "run.wait=\"spin\""]);
+    assert_eq!(hash(&spin), hash(&py), "spin");
+    let jitter = run("python-ha-jitter", &["--debug-jitter-us", "200"]);
+    assert_eq!(hash(&jitter), hash(&py), "jitter");
 }
