@@ -197,7 +197,8 @@ mod tests {
                 ..
             }
         ));
-        assert_eq!(c.schedule_s(), vec![100e-6, 150e-6, 200e-6]);
+        let at = |ns: u64| ns as f64 * 1e-9;
+        assert_eq!(c.schedule_s(), vec![at(100_000), at(150_000), at(200_000)]);
         let r = c.report();
         // Mean |y − r| over samples 2 and 3: (0.01 + 0.2) / 2.
         assert!((r.error - 0.105).abs() < 1e-12, "{r:?}");
