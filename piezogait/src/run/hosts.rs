@@ -66,6 +66,9 @@ pub struct Hosts {
     pub plant: PlantHost,
     pub controllers: Vec<ControllerHost>,
     pub monitor: MonitorHost,
+    /// The program every controller process runs instead of `piezogait-controller`, and the
+    /// directory a relative one starts from (`controller.kind = "external"`).
+    pub external: Option<(Vec<String>, Option<PathBuf>)>,
 }
 
 /// The host configuration of every process of run `run_id` of scenario `s`.
@@ -96,6 +99,12 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
             nominal: nominal.clone(),
             run: run.clone(),
             proc_index: p,
+            external: s
+                .external
+                .as_ref()
+                .map(|e| e.params.clone())
+                .unwrap_or_default(),
+            external_seeds: external_seeds(s, &run, p),
         })
         .collect();
     Hosts {
@@ -112,6 +121,18 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
             },
             run: run.clone(),
         },
+        external: (s.external.as_ref()).map(|e| (e.command.clone(), s.base_dir.clone())),
         run,
     }
+}
+
+/// Each joint's controller seed of the legs process `p` hosts, for an external program.
+fn external_seeds(s: &Scenario, run: &RunParams, p: usize) -> Vec<Vec<u64>> {
+    if s.external.is_none() {
+        return Vec::new();
+    }
+    let seed = |leg: usize, j: usize| models::seed::controller_seed(run.seed, leg as u32, j as u32);
+    (run.legs_of(p).into_iter())
+        .map(|leg| (0..run.joints_per_leg).map(|j| seed(leg, j)).collect())
+        .collect()
 }
