@@ -155,7 +155,7 @@ pub fn write_results(dir: &Path, p: usize, outcomes: &[LegOutcome]) -> Result<()
 }
 
 /// The header of `iterations.csv`.
-pub const ITERATIONS_HEADER: &str = "leg,joint,controller,iteration,cost,error,sensing_on,converged,measurements,switching_instants_s,measured";
+pub const ITERATIONS_HEADER: &str = "leg,joint,controller,iteration,cost,error,sensing_on,converged,measurements,switching_instants_s,measured,estimate_instants_s";
 
 /// `iterations-<p>.csv`, written row by row as iterations close: rows grouped by leg in leg
 /// order, each leg's in iteration order (a process hosting several legs writes one part file
@@ -239,6 +239,8 @@ pub fn write_iteration(f: &mut impl Write, r: &IterationRecord) -> std::io::Resu
     join(f, &r.schedule_s)?;
     write!(f, ",")?;
     join(f, &r.measurements)?;
+    write!(f, ",")?;
+    join(f, &r.estimate_s)?;
     writeln!(f)
 }
 

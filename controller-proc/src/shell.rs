@@ -77,6 +77,8 @@ pub struct IterationRecord {
     pub report: IterationReport,
     pub schedule_s: Vec<f64>,
     pub measurements: Vec<f64>,
+    /// The estimate's schedule at the iteration's start ([`JointController::estimate_s`]).
+    pub estimate_s: Vec<f64>,
 }
 
 /// Running aggregates of a leg's iteration records (joint 0, measurements of every joint):
@@ -149,6 +151,7 @@ struct LegState {
     joints: Vec<Box<dyn JointController>>,
     measurements: Vec<Vec<f64>>,
     schedules: Vec<Vec<f64>>,
+    estimates: Vec<Vec<f64>>,
     tally: LegTally,
     compute: Histogram<u64>,
     samples: u32,
@@ -239,6 +242,7 @@ impl LegState {
             joints,
             measurements: vec![Vec::new(); n],
             schedules: vec![Vec::new(); n],
+            estimates: vec![Vec::new(); n],
             tally: LegTally::default(),
             compute: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("bounds"),
             samples: 0,
@@ -323,6 +327,7 @@ impl LegState {
         for j in 0..self.joints.len() {
             let p = self.joints[j].begin_iteration(iteration);
             self.schedules[j] = self.joints[j].schedule_s();
+            self.estimates[j] = self.joints[j].estimate_s();
             cmd.joints[j] = to_wire(&p.program).map_err(|d| self.controller_error(j, d))?;
             self.sampled[j] = p.samples.count > 0;
             let q = plan.unwrap_or(p.samples);
@@ -357,6 +362,7 @@ impl LegState {
                 report: r,
                 schedule_s: std::mem::take(&mut self.schedules[j]),
                 measurements: std::mem::take(&mut self.measurements[j]),
+                estimate_s: std::mem::take(&mut self.estimates[j]),
             };
             self.tally.add(&record);
             (reports.rows)(&record)?;

@@ -104,6 +104,13 @@ pub trait JointController: Send {
     /// Switching instants of the current schedule (seconds after iteration start), for
     /// `iterations.csv`. Empty for analog controllers.
     fn schedule_s(&self) -> Vec<f64>;
+    /// Switching instants of the controller's current estimate at the start of this
+    /// iteration, where it differs from what it applies (SAA applies τ̂ + c_k·σ, a probe around
+    /// its estimate τ̂): what a noise-free evaluation of the estimate needs (issue 17). By
+    /// default the applied schedule.
+    fn estimate_s(&self) -> Vec<f64> {
+        self.schedule_s()
+    }
     /// The feedback gains of a model-based baseline (LQG, PWM), for reports.
     fn gains(&self) -> Option<Gains> {
         None

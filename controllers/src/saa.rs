@@ -576,4 +576,8 @@ impl JointController for SaaController {
     fn schedule_s(&self) -> Vec<f64> {
         self.params.schedule(&self.applied).toggles_s
     }
+
+    fn estimate_s(&self) -> Vec<f64> {
+        self.params.schedule(&self.tau_hat).toggles_s
+    }
 }
