@@ -67,6 +67,7 @@
 
 pub mod analyze;
 pub mod bench;
+pub mod cluster;
 pub mod input;
 pub mod plot;
 pub mod pool;

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use piezogait::analyze::{self, compare, sweep};
 use piezogait::bench;
+use piezogait::cluster::{merge, slurm, status};
 use piezogait::probe;
 use piezogait::run::{command, inject, replay};
 
@@ -53,6 +54,13 @@ fails."
     Replay(replay::ReplayArgs),
     /// Monte Carlo: N seeded co-simulations of one scenario, summarised in sweep.json.
     Sweep(sweep::SweepArgs),
+    /// Merge the shards of a sharded sweep into the sweep.json one machine would write.
+    Merge(merge::MergeArgs),
+    /// Run a sweep on a Slurm cluster: a job array of shards and a merge job.
+    #[command(subcommand)]
+    Slurm(slurm::SlurmCmd),
+    /// Shards of a sharded run: done, running, failed, pending.
+    Status(status::StatusArgs),
     /// Print the noise-free output of a joint preset under an on-off schedule, as JSON.
     Probe(probe::ProbeArgs),
     /// Offline analyses of the controllers: error bounds, HA region, SAA local minima,
@@ -86,6 +94,9 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         Cmd::Run(a) => command::run_command(&a),
         Cmd::Probe(a) => probe::command(&a),
         Cmd::Sweep(a) => sweep::command(&a),
+        Cmd::Merge(a) => merge::command(&a),
+        Cmd::Slurm(a) => slurm::command(&a),
+        Cmd::Status(a) => status::command(&a),
         Cmd::Inject(a) => inject::inject(&a),
         Cmd::Replay(a) => replay::replay(&a),
         Cmd::Compare(a) => compare::command(&a),

@@ -1,5 +1,7 @@
 //! `piezogait sweep`: N seeded co-simulations of one scenario (uncertainty draws and noise
-//! change with the seed), `--jobs` at a time, summarised in `sweep.json`.
+//! change with the seed), `--jobs` at a time, summarised in `sweep.json` (its JSON Schema:
+//! `schemas/sweep.schema.json`), `sweep.csv` and a CDF plot. With `--shard K/M` it runs only
+//! seeds K, K+M, … into `OUT/shard-K-of-M/` for `piezogait merge` ([`crate::cluster`]).
 //!
 //! ```no_run
 //! use piezogait::analyze::sweep::{SweepArgs, sweep};
@@ -17,30 +19,50 @@
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 
+mod aggregate;
+pub mod estimate;
+pub mod output;
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
+use crate::cluster::shard::{self, Binary, ShardFile, ShardRun, ShardSpec};
 use crate::run::hosts::RunOptions;
 use crate::run::launch::{run, safe_component};
 use crate::run::overrides::refuse_owned;
-use crate::run::scenario::MAX_SEED;
+use crate::run::scenario::{MAX_SEED, Scenario};
 use crate::run::shipped;
 use crate::say::sayln;
 use crate::staging::Staging;
 
+use aggregate::aggregate;
+use estimate::EstimateProbe;
+
+/// Layout version of `sweep.json`: 2 since `first_within` is judged on the controller's
+/// estimate (issue 17) and the applied motion's figure moved to `first_within_applied`.
+pub const SCHEMA_VERSION: u32 = 2;
+
 /// The flags of `piezogait sweep`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 #[command(
     after_help = "Each seed is a full co-simulation (real processes unless --in-process) \
 with run.seed = first-seed + i. Per seed it reports iterations_to_converge (the controller's \
-own criterion), first_within (first iteration whose error is within --tolerance: the plant's \
-noise-free truth probe when the scenario sets plant.truth_probe_s, else the measured error), \
-final_error and whether it ended within tolerance.\n\nExample: 100 SAA runs of 300 motions, \
-plain SPSA:\n  piezogait sweep saa-mems --seeds 100 --set plant.iterations=300 --set \
-controller.saa.variant=plain"
+own criterion: the iteration at which it turned sensing off, its hold iterations included), \
+first_within (the first iteration whose estimate is within --tolerance: for SAA the \
+noise-free output of the motion at the controller's estimate τ̂, evaluated offline on the \
+run's true plant, never measured or charged; for other controllers the truth probe of the \
+applied motion when the scenario sets plant.truth_probe_s, else the measured error), \
+first_within_applied (the same for the motion actually applied, for SAA τ̂ + c_k·σ), \
+final_error and whether it ended within tolerance. Writes sweep.json, sweep.csv (one row per \
+seed and leg: pandas.read_csv) and sweep-cdf.png/svg.\n\nWith --shard K/M only seeds K, K+M, \
+K+2M, … (0-based) run, into OUT/shard-K-of-M/; `piezogait merge OUT` writes the same \
+sweep.json as one run of all seeds.\n\nExamples:\n  100 SAA runs of 300 motions, plain \
+SPSA:\n  piezogait sweep saa-mems --seeds 100 --set plant.iterations=300 --set \
+controller.saa.variant=plain\n  The same in 4 shards, then merged:\n  for k in 0 1 2 3; do \
+piezogait sweep saa-mems --seeds 100 --shard $k/4 --out out/s; done; piezogait merge out/s"
 )]
 pub struct SweepArgs {
     /// A scenario file or shipped scenario name.
@@ -64,9 +86,13 @@ pub struct SweepArgs {
     /// Threads instead of processes (same results, less start-up cost).
     #[arg(long)]
     pub in_process: bool,
-    /// Output directory for sweep.json (default out/sweep-<scenario>).
+    /// Output directory (default out/sweep-<scenario>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Run only shard K of M (0 <= K < M): seeds K, K+M, K+2M, … of the whole plan, into
+    /// OUT/shard-K-of-M/ (merge with `piezogait merge OUT`).
+    #[arg(long, value_name = "K/M")]
+    pub shard: Option<ShardSpec>,
 }
 
 impl SweepArgs {
@@ -82,13 +108,43 @@ impl SweepArgs {
             jobs: None,
             in_process: false,
             out: None,
+            shard: None,
         }
     }
+
+    /// `--out`, or its default.
+    pub fn out_dir(&self) -> Result<PathBuf> {
+        Ok(match &self.out {
+            Some(o) => o.clone(),
+            None => {
+                let name = shipped::load(&self.scenario, &self.sets)?.name;
+                PathBuf::from("out").join(format!("sweep-{}", safe_component(&name)))
+            }
+        })
+    }
+}
+
+/// Everything that fixes a sweep's results: what a shard carries and its fingerprint covers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPlan {
+    /// The scenario's name.
+    pub scenario: String,
+    /// xxh3-64 (hex) of the resolved scenario (overrides applied), so two files of one name
+    /// are not taken for one plan.
+    pub scenario_hash: String,
+    pub seeds: u64,
+    pub first_seed: u64,
+    pub overrides: Vec<String>,
+    pub tolerance: f64,
+    pub mode: String,
+    /// What `first_within` is judged on: `estimate`, `truth-probe` or `measured`.
+    pub first_within_on: String,
 }
 
 /// What `sweep.json` holds: the runs and their aggregate.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepReport {
+    pub schema_version: u32,
     pub scenario: String,
     pub seeds: u64,
     pub first_seed: u64,
@@ -96,7 +152,10 @@ pub struct SweepReport {
     /// The error tolerance used (output units).
     pub tolerance: f64,
     /// `multi-process` or `in-process`.
-    pub mode: &'static str,
+    pub mode: String,
+    /// What `first_within` is judged on: `estimate` (the noise-free motion at the controller's
+    /// estimate), `truth-probe` (the applied motion's noise-free output) or `measured`.
+    pub first_within_on: String,
     /// One per seed and leg, in that order.
     pub runs: Vec<SeedResult>,
     pub aggregate: Aggregate,
@@ -115,42 +174,35 @@ pub struct Aggregate {
     pub first_within_median: Option<f64>,
     pub first_within_p90: Option<f64>,
     pub fraction_reached: f64,
+    pub first_within_applied_median: Option<f64>,
+    pub first_within_applied_p90: Option<f64>,
+    pub fraction_reached_applied: f64,
     pub measurements_median: Option<f64>,
 }
 
 /// One leg of one seed's run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeedResult {
     pub seed: u64,
     pub leg: u64,
+    /// The controller's own criterion: the iteration at which it turned sensing off (SAA/HA:
+    /// after its hold iterations within tolerance).
     pub iterations_to_converge: Option<u64>,
+    /// First iteration whose estimate is within tolerance (see `first_within_on`).
     pub first_within: Option<u64>,
+    /// First iteration whose applied motion is within tolerance (truth probe, else measured).
+    pub first_within_applied: Option<u64>,
     pub final_error: Option<f64>,
+    /// The estimate's error in the last iteration (with `first_within_on` = `estimate`).
+    pub final_error_estimate: Option<f64>,
     pub end_within: bool,
     pub measurements_used: u64,
     pub trajectory_hash: String,
 }
 
-fn percentile(sorted: &[u64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    // Nearest-rank percentile.
-    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
-    Some(sorted[rank - 1] as f64)
-}
-
-fn median(sorted: &[u64]) -> Option<f64> {
-    let n = sorted.len();
-    match n {
-        0 => None,
-        _ if n % 2 == 1 => Some(sorted[n / 2] as f64),
-        _ => Some((sorted[n / 2 - 1] + sorted[n / 2]) as f64 / 2.0),
-    }
-}
-
-/// First iteration whose error is within `tol`, from truth.csv (probe) or iterations.csv.
-fn first_within(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Option<u64> {
+/// First iteration whose applied motion is within `tol`, from truth.csv (probe) or
+/// iterations.csv (measured).
+fn first_within_applied(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Option<u64> {
     if let (Ok(text), Some(r)) = (std::fs::read_to_string(dir.join("truth.csv")), r) {
         return text.lines().skip(1).find_map(|l| {
             let f: Vec<&str> = l.split(',').collect();
@@ -174,41 +226,32 @@ fn first_within(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Option<u64> {
     })
 }
 
-/// Runs the sweep (no file written): every seed's result and the aggregate.
-pub fn sweep(a: &SweepArgs) -> Result<SweepReport> {
+/// A checked sweep before it runs: its scenario, tolerance and plan.
+struct Prepared {
+    plan: SweepPlan,
+    reference: Option<f64>,
+}
+
+fn prepare(a: &SweepArgs) -> Result<Prepared> {
     check(a)?;
     let base = shipped::load(&a.scenario, &a.sets)?;
     let tol = a.tolerance.or(base.tolerance()).unwrap_or(0.01);
     if !(tol.is_finite() && tol > 0.0) {
         bail!("--tolerance {tol}: allowed a finite number > 0");
     }
-    let r = base.reference();
-    let scratch = crate::staging::scratch_dir("sweep");
-    let seeds: Vec<u64> = (0..a.seeds).map(|i| a.first_seed + i).collect();
-    let bar = crate::progress::bar(a.seeds, "seeds");
-    let outcomes = crate::pool::map(&seeds, crate::pool::jobs(a.jobs), &bar, |&seed| {
-        one_seed(a, seed, r, tol, &scratch).map_err(|e| format!("seed {seed}: {e:#}"))
-    });
-    bar.finish_and_clear();
-    let _ = std::fs::remove_dir_all(&scratch);
-    let (mut results, mut failures) = (Vec::new(), Vec::new());
-    for o in outcomes {
-        match o {
-            Ok(mut rs) => results.append(&mut rs),
-            Err(e) => failures.push(e),
-        }
-    }
-    if !failures.is_empty() {
-        bail!(
-            "{} of {} runs failed:\n{}",
-            failures.len(),
-            a.seeds,
-            failures.join("\n")
-        );
-    }
-    results.sort_by_key(|r| (r.seed, r.leg));
-    Ok(SweepReport {
-        scenario: base.name,
+    let first_within_on = if EstimateProbe::for_run(&base)?.is_some() {
+        "estimate"
+    } else if base.plant.truth_probe_s.is_some() && base.reference().is_some() {
+        "truth-probe"
+    } else {
+        "measured"
+    };
+    let plan = SweepPlan {
+        scenario_hash: format!(
+            "{:016x}",
+            xxhash_rust::xxh3::xxh3_64(base.resolved_toml.as_bytes())
+        ),
+        scenario: base.name.clone(),
         seeds: a.seeds,
         first_seed: a.first_seed,
         overrides: a.sets.clone(),
@@ -217,9 +260,78 @@ pub fn sweep(a: &SweepArgs) -> Result<SweepReport> {
             "in-process"
         } else {
             "multi-process"
-        },
-        aggregate: aggregate(&results),
-        runs: results,
+        }
+        .to_owned(),
+        first_within_on: first_within_on.to_owned(),
+    };
+    Ok(Prepared {
+        plan,
+        reference: base.reference(),
+    })
+}
+
+/// Runs seeds `first_seed + i` for the plan's items `items`, in that order: per item its legs.
+fn run_items(a: &SweepArgs, p: &Prepared, items: &[u64]) -> Result<Vec<Vec<SeedResult>>> {
+    let scratch = crate::staging::scratch_dir("sweep");
+    let seeds: Vec<u64> = items.iter().map(|i| a.first_seed + i).collect();
+    let bar = crate::progress::bar(seeds.len() as u64, "seeds");
+    let outcomes = crate::pool::map(&seeds, crate::pool::jobs(a.jobs), &bar, |&seed| {
+        one_seed(a, seed, p, &scratch).map_err(|e| format!("seed {seed}: {e:#}"))
+    });
+    bar.finish_and_clear();
+    let _ = std::fs::remove_dir_all(&scratch);
+    let (mut results, mut failures) = (Vec::new(), Vec::new());
+    for o in outcomes {
+        match o {
+            Ok(rs) => results.push(rs),
+            Err(e) => failures.push(e),
+        }
+    }
+    if !failures.is_empty() {
+        bail!(
+            "{} of {} runs failed:\n{}",
+            failures.len(),
+            seeds.len(),
+            failures.join("\n")
+        );
+    }
+    Ok(results)
+}
+
+/// The checked plan of `a` (nothing runs).
+pub fn plan(a: &SweepArgs) -> Result<SweepPlan> {
+    prepare(a).map(|p| p.plan)
+}
+
+/// Runs the sweep (no file written): every seed's result and the aggregate.
+pub fn sweep(a: &SweepArgs) -> Result<SweepReport> {
+    let p = prepare(a)?;
+    let items: Vec<u64> = (0..a.seeds).collect();
+    let runs = run_items(a, &p, &items)?.into_iter().flatten().collect();
+    Ok(SweepReport::from_plan(&p.plan, runs))
+}
+
+/// Runs shard `spec` of the sweep (no file written): its items and their results.
+pub fn sweep_shard(a: &SweepArgs, spec: ShardSpec) -> Result<ShardFile> {
+    let p = prepare(a)?;
+    let items = spec.items(a.seeds);
+    let results = run_items(a, &p, &items)?;
+    let plan = serde_json::to_value(&p.plan)?;
+    let binary = Binary::current()?;
+    Ok(ShardFile {
+        shard_format: shard::SHARD_FORMAT,
+        kind: "sweep".to_owned(),
+        fingerprint: shard::fingerprint("sweep", &plan, &binary),
+        plan,
+        binary,
+        shard: spec,
+        total_items: a.seeds,
+        items,
+        results: results
+            .iter()
+            .map(serde_json::to_value)
+            .collect::<Result<_, _>>()?,
+        wall_time_s: 0.0,
     })
 }
 
@@ -245,25 +357,36 @@ fn check(a: &SweepArgs) -> Result<()> {
 }
 
 impl SweepReport {
-    /// Writes `out/sweep.json` (through a staging directory: all or nothing); returns its
-    /// path.
+    /// The report of `plan` from its runs (sorted here by seed and leg).
+    pub fn from_plan(plan: &SweepPlan, mut runs: Vec<SeedResult>) -> Self {
+        runs.sort_by_key(|r| (r.seed, r.leg));
+        SweepReport {
+            schema_version: SCHEMA_VERSION,
+            scenario: plan.scenario.clone(),
+            seeds: plan.seeds,
+            first_seed: plan.first_seed,
+            overrides: plan.overrides.clone(),
+            tolerance: plan.tolerance,
+            mode: plan.mode.clone(),
+            first_within_on: plan.first_within_on.clone(),
+            aggregate: aggregate(&runs),
+            runs,
+        }
+    }
+
+    /// Writes `out/sweep.json`, `sweep.csv` and the plots (through a staging directory: all
+    /// or nothing); returns the path of `sweep.json`.
     pub fn write(&self, out: &Path) -> Result<PathBuf> {
         let staging = Staging::beside(out)?;
         self.write_staged(&staging)?;
         Ok(staging.commit()?.join("sweep.json"))
     }
 
-    fn write_staged(&self, staging: &Staging) -> Result<()> {
-        // Through a JSON value, so keys come out sorted as they always have.
-        let doc = serde_json::to_value(self)?;
-        staging.write("sweep.json", &serde_json::to_vec_pretty(&doc)?)
-    }
-
     /// The one-line summary the command prints.
     pub fn headline(&self) -> String {
         let g = serde_json::to_value(&self.aggregate).unwrap_or_default();
         format!(
-            "{} × {} seeds: converged {:.0}%, end within {} {:.0}%; iterations to converge median {} p90 {}; first within median {} p90 {}",
+            "{} × {} seeds: converged {:.0}%, end within {} {:.0}%; iterations to converge (controller's criterion, hold included) median {} p90 {}; first within on the {} median {} p90 {}; applied motion first within median {} p90 {}",
             self.scenario,
             self.seeds,
             self.aggregate.fraction_converged * 100.0,
@@ -271,47 +394,64 @@ impl SweepReport {
             self.aggregate.fraction_end_within * 100.0,
             g["median"],
             g["p90"],
+            self.first_within_on,
             g["first_within_median"],
-            g["first_within_p90"]
+            g["first_within_p90"],
+            g["first_within_applied_median"],
+            g["first_within_applied_p90"]
         )
     }
 }
 
-/// `piezogait sweep`: the sweep, written to `sweep.json` and summarised on stdout.
+/// `piezogait sweep`: the sweep, written to `sweep.json` and summarised on stdout; with
+/// `--shard`, one shard into `OUT/shard-K-of-M/`.
 pub fn command(a: &SweepArgs) -> Result<()> {
     check(a)?;
-    let out = match &a.out {
-        Some(o) => o.clone(),
-        None => {
-            let name = shipped::load(&a.scenario, &a.sets)?.name;
-            PathBuf::from("out").join(format!("sweep-{}", safe_component(&name)))
-        }
-    };
+    let out = a.out_dir()?;
+    if let Some(spec) = a.shard {
+        prepare(a)?;
+        let run = ShardRun::start(&out, spec)?;
+        let path = run.finish(sweep_shard(a, spec))?;
+        sayln!(
+            "shard {spec}: {} of {} seeds; wrote {}",
+            spec.items(a.seeds).len(),
+            a.seeds,
+            path.display()
+        );
+        sayln!(
+            "when every shard is there: piezogait merge {}",
+            out.display()
+        );
+        return Ok(());
+    }
     // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&out)?;
     let report = sweep(a)?;
     report.write_staged(&staging)?;
     let dir = staging.commit()?;
     sayln!("{}", report.headline());
-    sayln!("wrote {}", dir.join("sweep.json").display());
+    for f in output::FILES {
+        sayln!("wrote {}", dir.join(f).display());
+    }
     Ok(())
 }
 
-fn one_seed(
-    a: &SweepArgs,
-    seed: u64,
-    r: Option<f64>,
-    tol: f64,
-    scratch: &Path,
-) -> Result<Vec<SeedResult>> {
+fn one_seed(a: &SweepArgs, seed: u64, p: &Prepared, scratch: &Path) -> Result<Vec<SeedResult>> {
+    let (r, tol) = (p.reference, p.plan.tolerance);
     let mut sets = a.sets.clone();
     sets.push(format!("run.seed={seed}"));
-    let s = shipped::load(&a.scenario, &sets)?;
+    let s: Scenario = shipped::load(&a.scenario, &sets)?;
     let dir = scratch.join(format!("seed-{seed}"));
     let res = run(
         &s,
         &RunOptions::into_dir(dir.clone()).with_in_process(a.in_process),
     )?;
+    let probe = EstimateProbe::for_run(&s)?;
+    let iterations = match &probe {
+        Some(_) => std::fs::read_to_string(dir.join("iterations.csv"))
+            .with_context(|| format!("seed {seed}: reading iterations.csv"))?,
+        None => String::new(),
+    };
     let legs = res.summary["legs"].as_array().context("summary has legs")?;
     let out = legs
         .iter()
@@ -320,12 +460,19 @@ fn one_seed(
             let final_error = l["final_error_true"]
                 .as_f64()
                 .or_else(|| l["final_error"].as_f64());
+            let applied = first_within_applied(&dir, leg, r, tol);
+            let errors = probe.as_ref().map(|pr| pr.errors(&iterations, leg));
             SeedResult {
                 seed,
                 leg,
                 iterations_to_converge: l["iterations_to_converge"].as_u64(),
-                first_within: first_within(&dir, leg, r, tol),
+                first_within: match &errors {
+                    Some(e) => estimate::first_within(e, tol),
+                    None => applied,
+                },
+                first_within_applied: applied,
                 final_error,
+                final_error_estimate: errors.and_then(|e| e.last().map(|(_, x)| *x)),
                 end_within: final_error.is_some_and(|e| e <= tol),
                 measurements_used: l["measurements_used"].as_u64().unwrap_or(0),
                 trajectory_hash: res.trajectory_hash().to_owned(),
@@ -334,39 +481,4 @@ fn one_seed(
         .collect();
     let _ = std::fs::remove_dir_all(&dir);
     Ok(out)
-}
-
-fn aggregate(rs: &[SeedResult]) -> Aggregate {
-    let n = rs.len().max(1) as f64;
-    let mut conv: Vec<u64> = rs.iter().filter_map(|r| r.iterations_to_converge).collect();
-    conv.sort_unstable();
-    let mut first: Vec<u64> = rs.iter().filter_map(|r| r.first_within).collect();
-    first.sort_unstable();
-    let mut meas: Vec<u64> = rs.iter().map(|r| r.measurements_used).collect();
-    meas.sort_unstable();
-    Aggregate {
-        median: median(&conv),
-        p90: percentile(&conv, 0.9),
-        fraction_converged: conv.len() as f64 / n,
-        fraction_end_within: rs.iter().filter(|r| r.end_within).count() as f64 / n,
-        first_within_median: median(&first),
-        first_within_p90: percentile(&first, 0.9),
-        fraction_reached: first.len() as f64 / n,
-        measurements_median: median(&meas),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn percentiles_are_nearest_rank() {
-        let v: Vec<u64> = (1..=10).collect();
-        assert_eq!(median(&v), Some(5.5));
-        assert_eq!(percentile(&v, 0.9), Some(9.0));
-        assert_eq!(percentile(&v, 1.0), Some(10.0));
-        assert_eq!(median(&[]), None);
-        assert_eq!(median(&[3]), Some(3.0));
-    }
 }

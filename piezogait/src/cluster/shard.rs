@@ -1,0 +1,298 @@
+//! A shard of a plan: which items it runs, what it writes, and the fingerprint that keeps
+//! shards of different plans (or of different binaries) from ever being merged.
+//!
+//! Layout of a sharded output directory `OUT`:
+//! * `OUT/shard-K-of-M/shard.json`: a finished shard ([`ShardFile`]), committed whole;
+//! * `OUT/shard-K-of-M.running`: written when the shard starts, removed when it ends;
+//! * `OUT/shard-K-of-M.failed`: written when it fails, with the error (removed by a re-run).
+
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+
+use crate::staging::Staging;
+
+/// Layout version of `shard.json`.
+pub const SHARD_FORMAT: u32 = 1;
+
+/// `--shard K/M`: shard K (0-based, as `$SLURM_ARRAY_TASK_ID`) of M.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardSpec {
+    pub index: u64,
+    pub count: u64,
+}
+
+/// The most shards a plan may be split into (Slurm's default MaxArraySize is 1001).
+pub const MAX_SHARDS: u64 = 100_000;
+
+impl FromStr for ShardSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("--shard {s}: allowed K/M with 1 <= M <= {MAX_SHARDS} and 0 <= K < M");
+        let (k, m) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (
+            k.trim().parse::<u64>().map_err(|_| bad())?,
+            m.trim().parse::<u64>().map_err(|_| bad())?,
+        );
+        if count == 0 || count > MAX_SHARDS || index >= count {
+            return Err(bad());
+        }
+        Ok(ShardSpec { index, count })
+    }
+}
+
+impl std::fmt::Display for ShardSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl ShardSpec {
+    /// The items of a plan of `total` items this shard runs: K, K+M, K+2M, …
+    pub fn items(&self, total: u64) -> Vec<u64> {
+        (self.index..total).step_by(self.count as usize).collect()
+    }
+
+    /// The shard's directory name, `shard-K-of-M`.
+    pub fn dir_name(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+
+    /// Parses a `shard-K-of-M` name (a directory or the stem of a marker file).
+    pub fn from_dir_name(name: &str) -> Option<Self> {
+        let rest = name.strip_prefix("shard-")?;
+        let (k, m) = rest.split_once("-of-")?;
+        format!("{k}/{m}").parse().ok()
+    }
+}
+
+/// The binary that ran a shard: results of two builds are not assumed equal.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Binary {
+    /// The crate version.
+    pub version: String,
+    /// xxh3-64 of the launcher executable's bytes (hex).
+    pub build: String,
+}
+
+impl Binary {
+    /// This process's binary.
+    pub fn current() -> Result<Self> {
+        let exe = std::env::current_exe().context("locating the piezogait executable")?;
+        let bytes = std::fs::read(&exe).with_context(|| format!("reading {}", exe.display()))?;
+        Ok(Binary {
+            version: env!("CARGO_PKG_VERSION").to_owned(),
+            build: format!("{:016x}", xxhash_rust::xxh3::xxh3_64(&bytes)),
+        })
+    }
+}
+
+/// The fingerprint of a plan: xxh3-64 (hex) over its kind, its plan and the binary.
+pub fn fingerprint(kind: &str, plan: &serde_json::Value, binary: &Binary) -> String {
+    let doc = serde_json::json!({ "kind": kind, "plan": plan, "binary": binary });
+    format!(
+        "{:016x}",
+        xxhash_rust::xxh3::xxh3_64(doc.to_string().as_bytes())
+    )
+}
+
+/// `shard.json`: one shard's items and their full results.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ShardFile {
+    pub shard_format: u32,
+    /// What was sharded (`sweep`).
+    pub kind: String,
+    pub fingerprint: String,
+    /// The whole plan (every flag that changes results), as the one-machine command has it.
+    pub plan: serde_json::Value,
+    pub binary: Binary,
+    pub shard: ShardSpec,
+    /// Total items of the plan (a sweep: seeds).
+    pub total_items: u64,
+    /// The plan's items this shard ran (0-based).
+    pub items: Vec<u64>,
+    /// Per item, in `items` order: its results (a sweep: the seed's legs).
+    pub results: Vec<serde_json::Value>,
+    /// Wall time of the shard (not part of any merged result).
+    pub wall_time_s: f64,
+}
+
+/// The marker files beside the shard directories.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Marker {
+    Running,
+    Failed,
+}
+
+impl Marker {
+    pub fn ext(self) -> &'static str {
+        match self {
+            Marker::Running => "running",
+            Marker::Failed => "failed",
+        }
+    }
+    pub fn path(self, out: &Path, spec: &ShardSpec) -> PathBuf {
+        out.join(format!("{}.{}", spec.dir_name(), self.ext()))
+    }
+}
+
+/// What a marker says: where and since when the shard ran, and why it failed.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MarkerInfo {
+    pub host: String,
+    pub pid: u32,
+    pub started_unix_s: u64,
+    pub slurm_job: Option<String>,
+    pub error: Option<String>,
+}
+
+/// This machine's host name.
+pub fn hostname() -> String {
+    let mut buf = [0u8; 256];
+    // SAFETY: the buffer is valid for its length; gethostname NUL-terminates on success.
+    let rc = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len()) };
+    if rc != 0 {
+        return "unknown".to_owned();
+    }
+    let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
+    String::from_utf8_lossy(&buf[..end]).into_owned()
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}
+
+/// A shard in progress: marks itself running in `out`, and on [`ShardRun::finish`] commits
+/// its directory (or marks itself failed).
+pub struct ShardRun {
+    out: PathBuf,
+    spec: ShardSpec,
+    info: MarkerInfo,
+    started: std::time::Instant,
+}
+
+impl ShardRun {
+    /// Marks shard `spec` of `out` running (creating `out`), clearing an earlier failure.
+    pub fn start(out: &Path, spec: ShardSpec) -> Result<Self> {
+        std::fs::create_dir_all(out).with_context(|| format!("--out {}", out.display()))?;
+        let info = MarkerInfo {
+            host: hostname(),
+            pid: std::process::id(),
+            started_unix_s: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs()),
+            slurm_job: std::env::var("SLURM_JOB_ID").ok(),
+            error: None,
+        };
+        let _ = std::fs::remove_file(Marker::Failed.path(out, &spec));
+        write_atomic(
+            &Marker::Running.path(out, &spec),
+            &serde_json::to_vec_pretty(&info)?,
+        )?;
+        Ok(ShardRun {
+            out: out.to_owned(),
+            spec,
+            info,
+            started: std::time::Instant::now(),
+        })
+    }
+
+    /// Ends the shard: commits `OUT/shard-K-of-M/shard.json` from `file` (its wall time
+    /// filled in here), or writes the failure marker. Either way the running marker goes.
+    pub fn finish(self, file: Result<ShardFile>) -> Result<PathBuf> {
+        let committed = file.and_then(|mut f| {
+            f.wall_time_s = self.started.elapsed().as_secs_f64();
+            let staging = Staging::beside(&self.out.join(self.spec.dir_name()))?;
+            staging.write("shard.json", &serde_json::to_vec_pretty(&f)?)?;
+            staging.commit()
+        });
+        let _ = std::fs::remove_file(Marker::Running.path(&self.out, &self.spec));
+        match committed {
+            Ok(dir) => Ok(dir.join("shard.json")),
+            Err(e) => {
+                let info = MarkerInfo {
+                    error: Some(format!("{e:#}")),
+                    ..self.info
+                };
+                let marker = Marker::Failed.path(&self.out, &self.spec);
+                if let Ok(bytes) = serde_json::to_vec_pretty(&info) {
+                    let _ = write_atomic(&marker, &bytes);
+                }
+                Err(e)
+            }
+        }
+    }
+}
+
+/// Reads `dir/shard.json`.
+pub fn read(dir: &Path) -> Result<ShardFile> {
+    let path = dir.join("shard.json");
+    let text = crate::input::read_text(&path, crate::input::MAX_RUN_FILE_BYTES)?;
+    let f: ShardFile =
+        serde_json::from_str(&text).with_context(|| format!("{}: not a shard", path.display()))?;
+    if f.shard_format != SHARD_FORMAT {
+        bail!(
+            "{}: shard_format {} (this piezogait reads {SHARD_FORMAT})",
+            path.display(),
+            f.shard_format
+        );
+    }
+    Ok(f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_partition_the_items() {
+        let m = 4;
+        let mut all: Vec<u64> = (0..m)
+            .flat_map(|k| ShardSpec { index: k, count: m }.items(10))
+            .collect();
+        assert_eq!(ShardSpec { index: 1, count: 4 }.items(10), vec![1, 5, 9]);
+        all.sort_unstable();
+        assert_eq!(all, (0..10).collect::<Vec<_>>());
+        // More shards than items: the extra shards are empty.
+        assert!(ShardSpec { index: 5, count: 8 }.items(3).is_empty());
+    }
+
+    #[test]
+    fn shard_flag_is_checked() {
+        assert_eq!("2/4".parse(), Ok(ShardSpec { index: 2, count: 4 }));
+        for bad in ["4/4", "1/0", "x/2", "3", "-1/2", "1/100001"] {
+            let e = bad.parse::<ShardSpec>().unwrap_err();
+            assert!(
+                e.contains("--shard") && e.contains("0 <= K < M"),
+                "{bad}: {e}"
+            );
+        }
+        let s = ShardSpec { index: 3, count: 7 };
+        assert_eq!(ShardSpec::from_dir_name(&s.dir_name()), Some(s));
+        assert_eq!(ShardSpec::from_dir_name("shard-7-of-7"), None);
+    }
+
+    #[test]
+    fn fingerprints_differ_with_plan_and_build() {
+        let b = Binary {
+            version: "1".into(),
+            build: "a".into(),
+        };
+        let p = serde_json::json!({"seeds": 8});
+        let f = fingerprint("sweep", &p, &b);
+        assert_eq!(f, fingerprint("sweep", &p, &b));
+        assert_ne!(
+            f,
+            fingerprint("sweep", &serde_json::json!({"seeds": 9}), &b)
+        );
+        let b2 = Binary {
+            build: "b".into(),
+            ..b.clone()
+        };
+        assert_ne!(f, fingerprint("sweep", &p, &b2));
+    }
+}

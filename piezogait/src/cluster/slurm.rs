@@ -1,0 +1,356 @@
+//! `piezogait slurm sweep ...`: a sweep as a Slurm job array. Writes two sbatch scripts into
+//! `OUT/slurm/`: `shards.sbatch`, an array of M tasks where task K runs
+//! `piezogait sweep ... --shard K/M` (multi-process, `--jobs` = the task's CPUs), and
+//! `merge.sbatch`, submitted after every task has ended (`afterany`, so a failed task makes
+//! the merge fail naming the missing shard instead of waiting forever), which runs
+//! `piezogait merge OUT`. Nothing here schedules anything: Slurm does.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+
+use super::shard::MAX_SHARDS;
+use crate::analyze::sweep::{self, SweepArgs};
+use crate::run::launch::safe_component;
+use crate::say::sayln;
+
+/// `piezogait slurm` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum SlurmCmd {
+    /// A sweep as a job array of --array shards plus a merge job.
+    #[command(
+        after_help = "Writes OUT/slurm/shards.sbatch (task K runs `piezogait sweep ... \
+--shard K/M --out OUT`) and OUT/slurm/merge.sbatch (`piezogait merge OUT`, after every task), \
+then submits both with sbatch and prints the job ids; with --dry-run prints the scripts \
+instead. OUT must be on a file system every node sees. Progress: `piezogait status OUT`.\n\n\
+Examples:\n  piezogait slurm sweep saa-mems --seeds 1000 --array 50 --time 00:30:00 --dry-run\n  \
+piezogait slurm sweep saa-mems --seeds 100 --array 4 --out /shared/s --wait"
+    )]
+    Sweep(SlurmSweepArgs),
+}
+
+/// The flags of `piezogait slurm sweep`.
+#[derive(Debug, Args)]
+pub struct SlurmSweepArgs {
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+    #[command(flatten)]
+    pub slurm: SlurmOpts,
+}
+
+/// What every Slurm command takes.
+#[derive(Debug, Clone, Args)]
+pub struct SlurmOpts {
+    /// Tasks of the job array (shards): 1..=min(100000, the plan's items).
+    #[arg(long, value_name = "M")]
+    pub array: u64,
+    /// Slurm partition (default: the cluster's default).
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// Time limit per task, in Slurm's format (e.g. 30, 01:00:00, 1-00:00:00).
+    #[arg(long)]
+    pub time: Option<String>,
+    /// CPUs per task: co-simulations at once in each task (default 1).
+    #[arg(long, default_value_t = 1)]
+    pub cpus_per_task: u32,
+    /// Write and print the scripts, submit nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// After submitting, wait for the merge job to end (sbatch --wait) and report its result.
+    #[arg(long)]
+    pub wait: bool,
+}
+
+/// `'…'`: a word the shell takes literally.
+fn quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+fn check(o: &SlurmOpts, items: u64) -> Result<()> {
+    let most = items.min(MAX_SHARDS);
+    if o.array == 0 || o.array > most {
+        bail!(
+            "--array {}: allowed 1..={most} (the plan has {items} items)",
+            o.array
+        );
+    }
+    if o.cpus_per_task == 0 || o.cpus_per_task > 4096 {
+        bail!("--cpus-per-task {}: allowed 1..=4096", o.cpus_per_task);
+    }
+    if let Some(t) = &o.time
+        && (t.is_empty()
+            || !t
+                .chars()
+                .all(|c| c.is_ascii_digit() || c == ':' || c == '-'))
+    {
+        bail!("--time {t}: allowed Slurm's forms, e.g. 30, 01:00:00, 1-00:00:00");
+    }
+    if let Some(p) = &o.partition
+        && (p.is_empty()
+            || !p
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "_-.,".contains(c)))
+    {
+        bail!("--partition {p}: allowed letters, digits and _-., (a partition name)");
+    }
+    Ok(())
+}
+
+/// The two scripts of a sharded command.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scripts {
+    pub shards: String,
+    pub merge: String,
+}
+
+/// The `#SBATCH` lines every script carries.
+fn header(name: &str, log: &Path, cwd: &Path, cpus: u32, o: &SlurmOpts) -> String {
+    let mut s = format!(
+        "#!/bin/bash\n#SBATCH --job-name={name}\n#SBATCH --output={}\n#SBATCH --chdir={}\n\
+         #SBATCH --cpus-per-task={cpus}\n",
+        log.display(),
+        cwd.display()
+    );
+    if let Some(p) = &o.partition {
+        s += &format!("#SBATCH --partition={p}\n");
+    }
+    if let Some(t) = &o.time {
+        s += &format!("#SBATCH --time={t}\n");
+    }
+    s
+}
+
+/// The scripts for running `command` (the piezogait words before `--shard`) as `o.array`
+/// shards into `out` and merging them; `exe`, `out` and `cwd` absolute.
+pub fn scripts(
+    exe: &Path,
+    command: &[String],
+    out: &Path,
+    cwd: &Path,
+    name: &str,
+    o: &SlurmOpts,
+) -> Scripts {
+    let m = o.array;
+    let slurm = out.join("slurm");
+    let words: Vec<String> = command.iter().map(|w| quote(w)).collect();
+    let mut shards = header(name, &slurm.join("shard-%a.log"), cwd, o.cpus_per_task, o);
+    shards += &format!(
+        "#SBATCH --array=0-{}\n# piezogait: task K of this array runs shard K/{m}; \
+         `piezogait status {}` shows progress.\nset -eu\nexec {} {} --out {} --shard \
+         \"${{SLURM_ARRAY_TASK_ID}}/{m}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\"\n",
+        m - 1,
+        quote(&out.display().to_string()),
+        quote(&exe.display().to_string()),
+        words.join(" "),
+        quote(&out.display().to_string()),
+    );
+    let mut merge = header(
+        &format!("{name}-merge"),
+        &slurm.join("merge.log"),
+        cwd,
+        1,
+        o,
+    );
+    merge += &format!(
+        "# piezogait: merges the {m} shards into {}/sweep.json once every task has ended.\n\
+         set -eu\nexec {} merge {}\n",
+        out.display(),
+        quote(&exe.display().to_string()),
+        quote(&out.display().to_string()),
+    );
+    Scripts { shards, merge }
+}
+
+fn write_script(path: &Path, text: &str) -> Result<()> {
+    let tmp = path.with_extension("sbatch.tmp");
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}
+
+/// `sbatch --parsable ARGS`: the job id.
+fn sbatch(args: &[&str]) -> Result<String> {
+    let out = Command::new("sbatch")
+        .arg("--parsable")
+        .args(args)
+        .output()
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::NotFound => anyhow::anyhow!(
+                "sbatch not found on PATH: run on a Slurm login node, or use --dry-run"
+            ),
+            _ => anyhow::Error::new(e).context("running sbatch"),
+        })?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        bail!(
+            "sbatch {} failed ({}): {}",
+            args.join(" "),
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+    }
+    // --parsable prints "id" or "id;cluster"; --wait adds nothing on stdout.
+    let id = stdout
+        .lines()
+        .next()
+        .unwrap_or("")
+        .split(';')
+        .next()
+        .unwrap_or("");
+    if id.is_empty() {
+        bail!("sbatch {} printed no job id", args.join(" "));
+    }
+    Ok(id.trim().to_owned())
+}
+
+/// `piezogait slurm ...`.
+pub fn command(cmd: &SlurmCmd) -> Result<()> {
+    let SlurmCmd::Sweep(a) = cmd;
+    let s = &a.sweep;
+    if s.shard.is_some() {
+        bail!("--shard: not allowed with slurm (each array task sets its own)");
+    }
+    let plan = sweep::plan(s)?;
+    check(&a.slurm, plan.seeds)?;
+    let cwd = std::env::current_dir().context("the current directory")?;
+    let out = cwd.join(s.out_dir()?);
+    let exe = std::env::current_exe().context("locating the piezogait executable")?;
+    let scenario = if Path::new(&s.scenario).exists() {
+        cwd.join(&s.scenario).display().to_string()
+    } else {
+        s.scenario.clone()
+    };
+    let mut words = vec![
+        "sweep".to_owned(),
+        scenario,
+        "--seeds".to_owned(),
+        s.seeds.to_string(),
+        "--first-seed".to_owned(),
+        s.first_seed.to_string(),
+    ];
+    for set in &s.sets {
+        words.extend(["--set".to_owned(), set.clone()]);
+    }
+    if let Some(t) = s.tolerance {
+        words.extend(["--tolerance".to_owned(), t.to_string()]);
+    }
+    if s.in_process {
+        words.push("--in-process".to_owned());
+    }
+    let name = format!("piezogait-sweep-{}", safe_component(&plan.scenario));
+    let sc = scripts(&exe, &words, &out, &cwd, &name, &a.slurm);
+    let dir = out.join("slurm");
+    std::fs::create_dir_all(&dir).with_context(|| format!("--out {}", out.display()))?;
+    let (shards_path, merge_path): (PathBuf, PathBuf) =
+        (dir.join("shards.sbatch"), dir.join("merge.sbatch"));
+    write_script(&shards_path, &sc.shards)?;
+    write_script(&merge_path, &sc.merge)?;
+    if a.slurm.dry_run {
+        sayln!("# {}\n{}", shards_path.display(), sc.shards);
+        sayln!("# {}\n{}", merge_path.display(), sc.merge);
+        sayln!(
+            "# submit with:\n#   id=$(sbatch --parsable {}) && sbatch --dependency=afterany:$id {}",
+            shards_path.display(),
+            merge_path.display()
+        );
+        return Ok(());
+    }
+    let array = sbatch(&[&shards_path.display().to_string()])?;
+    sayln!(
+        "submitted job array {array}: {} tasks (shards 0..{} of {} seeds), logs {}/shard-<K>.log",
+        a.slurm.array,
+        a.slurm.array - 1,
+        plan.seeds,
+        dir.display()
+    );
+    let dep = format!("--dependency=afterany:{array}");
+    let merge_file = merge_path.display().to_string();
+    let mut merge_args = vec![dep.as_str()];
+    if a.slurm.wait {
+        merge_args.push("--wait");
+    }
+    merge_args.push(&merge_file);
+    if a.slurm.wait {
+        sayln!("waiting for the merge job (after every task) ...");
+    }
+    let merge = sbatch(&merge_args)?;
+    sayln!(
+        "merge job {merge} (after array {array}); progress: piezogait status {}",
+        out.display()
+    );
+    sayln!("results: {}", out.join("sweep.json").display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opts(array: u64) -> SlurmOpts {
+        SlurmOpts {
+            array,
+            partition: Some("debug".into()),
+            time: Some("00:10:00".into()),
+            cpus_per_task: 2,
+            dry_run: true,
+            wait: false,
+        }
+    }
+
+    #[test]
+    fn the_array_script_runs_shard_k_of_m_in_task_k() {
+        let sc = scripts(
+            Path::new("/opt/pg/piezogait"),
+            &[
+                "sweep".into(),
+                "saa-mems".into(),
+                "--set".into(),
+                "a.b='x y'".into(),
+            ],
+            Path::new("/shared/o"),
+            Path::new("/home/u"),
+            "pg",
+            &opts(4),
+        );
+        assert!(sc.shards.starts_with("#!/bin/bash\n"));
+        for line in [
+            "#SBATCH --array=0-3\n",
+            "#SBATCH --cpus-per-task=2\n",
+            "#SBATCH --partition=debug\n",
+            "#SBATCH --time=00:10:00\n",
+            "#SBATCH --chdir=/home/u\n",
+            "#SBATCH --output=/shared/o/slurm/shard-%a.log\n",
+        ] {
+            assert!(sc.shards.contains(line), "{line} missing:\n{}", sc.shards);
+        }
+        assert!(sc.shards.contains(
+            "exec '/opt/pg/piezogait' 'sweep' 'saa-mems' '--set' 'a.b='\\''x y'\\''' --out \
+             '/shared/o' --shard \"${SLURM_ARRAY_TASK_ID}/4\""
+        ));
+        assert!(
+            sc.merge
+                .contains("exec '/opt/pg/piezogait' merge '/shared/o'\n")
+        );
+        assert!(!sc.merge.contains("--array"));
+    }
+
+    #[test]
+    fn slurm_flags_are_checked() {
+        assert!(check(&opts(4), 10).is_ok());
+        let e = check(&opts(11), 10).unwrap_err().to_string();
+        assert!(e.contains("--array 11: allowed 1..=10"), "{e}");
+        assert!(check(&opts(0), 10).is_err());
+        let mut o = opts(2);
+        o.time = Some("1h".into());
+        assert!(check(&o, 10).unwrap_err().to_string().contains("--time 1h"));
+        o.time = None;
+        o.partition = Some("a b".into());
+        assert!(
+            check(&o, 10)
+                .unwrap_err()
+                .to_string()
+                .contains("--partition")
+        );
+    }
+}

@@ -1,0 +1,201 @@
+//! `piezogait status DIR`: how far a sharded run is, read from the files its shards wrote
+//! (`shard-K-of-M/shard.json`, `.running` and `.failed` markers; see [`super::shard`]). A
+//! running marker whose process is gone (on this host) counts as failed: Slurm kills a task
+//! at its time limit without letting it write anything.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use serde::Serialize;
+
+use super::shard::{self, MarkerInfo, ShardSpec};
+use crate::say::sayln;
+
+/// The flags of `piezogait status`.
+#[derive(Debug, Clone, Args)]
+#[command(after_help = "Example:\n  piezogait status out/sweep-saa-mems")]
+pub struct StatusArgs {
+    /// A sharded run's output directory (`--out` of `sweep --shard` or `slurm sweep`).
+    pub dir: PathBuf,
+    /// Print the status as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One shard's state.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "state")]
+pub enum ShardState {
+    Done {
+        wall_time_s: f64,
+    },
+    Running {
+        host: String,
+        pid: u32,
+        since_unix_s: u64,
+    },
+    Failed {
+        host: String,
+        error: String,
+    },
+    Pending,
+}
+
+/// Every shard of the directory, by index, and the shard count.
+#[derive(Debug, Clone, Serialize)]
+pub struct Status {
+    pub shards: u64,
+    pub states: BTreeMap<u64, ShardState>,
+    /// Whether the merged result (`sweep.json`) is there.
+    pub merged: bool,
+}
+
+impl Status {
+    pub fn count(&self, f: fn(&ShardState) -> bool) -> usize {
+        self.states.values().filter(|s| f(s)).count()
+    }
+}
+
+fn alive_here(info: &MarkerInfo) -> Option<bool> {
+    if info.host != shard::hostname() {
+        return None;
+    }
+    // SAFETY: signal 0 only checks that the process exists.
+    let rc = unsafe { libc::kill(info.pid as libc::pid_t, 0) };
+    Some(rc == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM))
+}
+
+fn read_marker(p: &Path) -> Option<MarkerInfo> {
+    let text = crate::input::read_text(p, 1 << 20).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// The status of `dir`.
+pub fn status(dir: &Path) -> Result<Status> {
+    let entries = std::fs::read_dir(dir).with_context(|| format!("{}", dir.display()))?;
+    let mut counts = std::collections::BTreeSet::new();
+    let mut seen: Vec<(ShardSpec, ShardState)> = Vec::new();
+    for e in entries.filter_map(|e| e.ok()) {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let (stem, ext) = name.rsplit_once('.').unwrap_or((&name, ""));
+        let (Some(spec), path) = (ShardSpec::from_dir_name(stem), e.path()) else {
+            continue;
+        };
+        let state = match ext {
+            "" if path.join("shard.json").is_file() => match shard::read(&path) {
+                Ok(f) => ShardState::Done {
+                    wall_time_s: f.wall_time_s,
+                },
+                Err(err) => ShardState::Failed {
+                    host: String::new(),
+                    error: format!("{err:#}"),
+                },
+            },
+            "running" => match read_marker(&path) {
+                Some(i) if alive_here(&i) == Some(false) => ShardState::Failed {
+                    error: format!("process {} on {} is gone without finishing", i.pid, i.host),
+                    host: i.host,
+                },
+                Some(i) => ShardState::Running {
+                    host: i.host,
+                    pid: i.pid,
+                    since_unix_s: i.started_unix_s,
+                },
+                None => continue,
+            },
+            "failed" => {
+                let i = read_marker(&path);
+                ShardState::Failed {
+                    host: i.as_ref().map_or_else(String::new, |i| i.host.clone()),
+                    error: i.and_then(|i| i.error).unwrap_or_default(),
+                }
+            }
+            _ => continue,
+        };
+        counts.insert(spec.count);
+        seen.push((spec, state));
+    }
+    if counts.len() > 1 {
+        bail!(
+            "{}: shards of different splits ({} shards): one directory per plan",
+            dir.display(),
+            counts
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(" and ")
+        );
+    }
+    let Some(&m) = counts.iter().next() else {
+        bail!("{}: no shard has written anything here", dir.display());
+    };
+    let mut states: BTreeMap<u64, ShardState> = (0..m).map(|k| (k, ShardState::Pending)).collect();
+    // A finished shard outranks a stale marker; a live run outranks an earlier failure.
+    let rank = |s: &ShardState| match s {
+        ShardState::Done { .. } => 3,
+        ShardState::Running { .. } => 2,
+        ShardState::Failed { .. } => 1,
+        ShardState::Pending => 0,
+    };
+    for (spec, st) in seen {
+        let slot = states.entry(spec.index).or_insert(ShardState::Pending);
+        if rank(&st) > rank(slot) {
+            *slot = st;
+        }
+    }
+    Ok(Status {
+        shards: m,
+        states,
+        merged: dir.join("sweep.json").is_file(),
+    })
+}
+
+/// `piezogait status`.
+pub fn command(a: &StatusArgs) -> Result<()> {
+    let s = status(&a.dir)?;
+    if a.json {
+        sayln!("{}", serde_json::to_string_pretty(&s)?);
+        return Ok(());
+    }
+    let m = s.shards;
+    for (k, st) in &s.states {
+        let line = match st {
+            ShardState::Done { wall_time_s } => format!("done     ({wall_time_s:.1} s)"),
+            ShardState::Running { host, pid, .. } => format!("running  (pid {pid} on {host})"),
+            ShardState::Failed { host, error } => format!("FAILED   on {host}: {error}"),
+            ShardState::Pending => "pending".to_owned(),
+        };
+        sayln!("shard {k}/{m}: {line}");
+    }
+    sayln!(
+        "{}: {} shards: {} done, {} running, {} failed, {} pending; merged: {}",
+        a.dir.display(),
+        m,
+        s.count(|x| matches!(x, ShardState::Done { .. })),
+        s.count(|x| matches!(x, ShardState::Running { .. })),
+        s.count(|x| matches!(x, ShardState::Failed { .. })),
+        s.count(|x| matches!(x, ShardState::Pending)),
+        if s.merged { "yes (sweep.json)" } else { "no" }
+    );
+    let failed: Vec<u64> = s
+        .states
+        .iter()
+        .filter(|(_, x)| matches!(x, ShardState::Failed { .. }))
+        .map(|(k, _)| *k)
+        .collect();
+    if !failed.is_empty() {
+        sayln!(
+            "re-run a failed shard alone with the same command and --shard K/{m} (K in {}), then \
+             piezogait merge {}",
+            failed
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
+            a.dir.display()
+        );
+    }
+    Ok(())
+}
