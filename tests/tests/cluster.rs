@@ -245,6 +245,8 @@ fn a_sweep_array_on_a_real_slurm_equals_the_one_machine_sweep() {
     a.extend_from_slice(&PLAN);
     a.extend_from_slice(&["--array", "4", "--time", "00:10:00", "--wait"]);
     a.extend_from_slice(&["--out", arr.to_str().unwrap()]);
+    // Built first, so the time announced below is Slurm's and the runs', not cargo's.
+    piezogait_tests::piezogait();
     let started = std::time::Instant::now();
     let out = ok(&a);
     assert!(
