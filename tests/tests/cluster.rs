@@ -92,6 +92,51 @@ fn four_shards_merge_into_the_one_machine_sweep_byte_for_byte() {
 }
 
 #[test]
+fn energy_planning_shards_merge_into_the_one_machine_files() {
+    let d = scratch("cluster-energy");
+    let plan = [
+        "analyze",
+        "energy",
+        "--controller",
+        "saa",
+        "--switches",
+        "1,2",
+        "--seeds",
+        "2",
+        "--iterations",
+        "20",
+    ];
+    let (one, sharded) = (d.join("one"), d.join("sharded"));
+    let with = |out: &Path, extra: &[&str]| {
+        let mut a = plan.to_vec();
+        a.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        a.extend_from_slice(extra);
+        ok(&a)
+    };
+    with(&one, &[]);
+    for k in 0..3 {
+        with(&sharded, &["--shard", &format!("{k}/3")]);
+    }
+    // 2 settings × 2 seeds = 4 items over 3 shards: shard 0 runs items 0 and 3.
+    let s0 = json(&sharded.join("shard-0-of-3/shard.json"));
+    assert_eq!(s0["items"], serde_json::json!([0, 3]));
+    let out = ok(&["merge", sharded.to_str().unwrap()]);
+    assert!(out.contains("merged 3 shards of 4 co-simulations"), "{out}");
+    for f in [
+        "energy.json",
+        "energy.png",
+        "energy.svg",
+        "energy-evolution.png",
+        "energy-evolution.svg",
+    ] {
+        assert!(read(&one.join(f)) == read(&sharded.join(f)), "{f} differs");
+    }
+    let e = json(&one.join("energy.json"));
+    assert_eq!(e["settings"].as_array().unwrap().len(), 2);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
 fn merging_refuses_missing_duplicate_and_foreign_shards() {
     let d = scratch("cluster-refuse");
     let plan = ["saa-mems", "--seeds", "4", "--set", "plant.iterations=10"];

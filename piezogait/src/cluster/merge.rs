@@ -17,7 +17,7 @@ use crate::say::sayln;
 #[derive(Debug, Clone, Args)]
 #[command(
     after_help = "Each DIR is a shard directory (holding shard.json) or a directory holding \
-shard-K-of-M/ directories (a sharded sweep's --out). Fails, writing nothing, naming the cause \
+shard-K-of-M/ directories (the --out of `sweep --shard` or `analyze energy --shard`). Fails, writing nothing, naming the cause \
 if the shards belong to different plans or binaries, if a shard or an item is missing or \
 given twice.\n\nExamples:\n  piezogait merge out/sweep-saa-mems\n  piezogait merge \
 a/shard-0-of-2 b/shard-1-of-2 --out merged"
@@ -199,7 +199,8 @@ pub fn command(a: &MergeArgs) -> Result<()> {
             sayln!("{}", report.headline());
             sayln!("wrote {}", path.display());
         }
-        other => bail!("shards of kind {other}: this piezogait merges sweep shards"),
+        "energy" => crate::analyze::energy::shard::merge(&shards, &out)?,
+        other => bail!("shards of kind {other}: this piezogait merges sweep and energy shards"),
     }
     Ok(())
 }

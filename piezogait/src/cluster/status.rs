@@ -148,7 +148,7 @@ pub fn status(dir: &Path) -> Result<Status> {
     Ok(Status {
         shards: m,
         states,
-        merged: dir.join("sweep.json").is_file(),
+        merged: dir.join("sweep.json").is_file() || dir.join("energy.json").is_file(),
     })
 }
 
@@ -177,7 +177,7 @@ pub fn command(a: &StatusArgs) -> Result<()> {
         s.count(|x| matches!(x, ShardState::Running { .. })),
         s.count(|x| matches!(x, ShardState::Failed { .. })),
         s.count(|x| matches!(x, ShardState::Pending)),
-        if s.merged { "yes (sweep.json)" } else { "no" }
+        if s.merged { "yes" } else { "no" }
     );
     let failed: Vec<u64> = s
         .states

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::run::hosts::RunOptions;
 use crate::run::launch::run;
@@ -24,7 +24,7 @@ pub struct GridPoint {
 }
 
 /// One seeded co-simulation.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeedRun {
     pub seed: u64,
     pub iterations_to_converge: Option<u64>,
@@ -103,30 +103,33 @@ pub fn saa_points(
         .collect()
 }
 
-/// Runs every (grid point, seed 1..=seeds) on `jobs` workers; results per grid point in
-/// seed order.
-pub fn run_all(
+/// The plan's work items: item `i` is grid point `i / seeds` at seed `i % seeds + 1`, so
+/// `0..grid.len() × seeds` is every (grid point, seed) in grid then seed order.
+pub fn item(i: u64, seeds: u64) -> (usize, u64) {
+    ((i / seeds) as usize, i % seeds + 1)
+}
+
+/// Runs the plan's `items` on `jobs` workers; their results in item order.
+pub fn run_items(
     grid: &[GridPoint],
     seeds: u64,
+    items: &[u64],
     jobs: usize,
     in_process: bool,
     scratch: &Path,
     bar: &ProgressBar,
-) -> Result<Vec<Vec<SeedRun>>> {
-    let work: Vec<(usize, u64)> = (0..grid.len())
-        .flat_map(|g| (0..seeds).map(move |s| (g, s + 1)))
-        .collect();
+) -> Result<Vec<SeedRun>> {
+    let work: Vec<(usize, u64)> = items.iter().map(|&i| item(i, seeds)).collect();
     let outcomes = crate::pool::map(&work, jobs, bar, |&(g, seed)| {
         let dir = scratch.join(format!("{g}-{seed}"));
         one_run(&grid[g].scenario, seed, &dir, in_process)
-            .map(|r| (g, r))
             .map_err(|e| format!("{} seed {seed}: {e:#}", grid[g].label))
     });
-    let mut per: Vec<Vec<SeedRun>> = vec![Vec::new(); grid.len()];
+    let mut runs = Vec::with_capacity(outcomes.len());
     let mut failed = Vec::new();
     for o in outcomes {
         match o {
-            Ok((g, r)) => per[g].push(r),
+            Ok(r) => runs.push(r),
             Err(e) => failed.push(e),
         }
     }
@@ -137,7 +140,7 @@ pub fn run_all(
             failed.join("\n")
         );
     }
-    Ok(per)
+    Ok(runs)
 }
 
 fn one_run(s: &Scenario, seed: u64, dir: &Path, in_process: bool) -> Result<SeedRun> {

@@ -27,6 +27,7 @@
 pub mod grid;
 pub mod output;
 pub mod settings;
+pub mod shard;
 
 use std::path::PathBuf;
 
@@ -84,6 +85,10 @@ pub struct EnergyArgs {
     /// Output directory (default out/analyze-energy-<controller>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Run only shard K of M (0 <= K < M) of the (setting, seed) runs, into
+    /// OUT/shard-K-of-M/ (merge with `piezogait merge OUT`).
+    #[arg(long, value_name = "K/M")]
+    pub shard: Option<crate::cluster::shard::ShardSpec>,
 }
 
 impl EnergyArgs {
@@ -101,6 +106,7 @@ impl EnergyArgs {
             processes: false,
             jobs: None,
             out: None,
+            shard: None,
         }
     }
 }
@@ -128,8 +134,24 @@ pub struct EnergyReport {
     pub settings: Vec<Setting>,
 }
 
-/// Validates the flags, runs the grid's co-simulations and predicts beside them.
-pub fn analyze(a: &EnergyArgs) -> Result<EnergyReport> {
+/// A checked planning before it runs: the scenario, its grid and the tolerance.
+pub struct EnergyPlan {
+    /// The scenario as given (a file or a shipped name).
+    pub name: String,
+    pub base: Scenario,
+    pub grid: Vec<GridPoint>,
+    pub tol: f64,
+}
+
+impl EnergyPlan {
+    /// Work items: every (grid point, seed), see [`grid::item`].
+    pub fn items(&self, seeds: u64) -> u64 {
+        self.grid.len() as u64 * seeds
+    }
+}
+
+/// Validates the flags and builds the grid (nothing runs).
+pub fn plan(a: &EnergyArgs) -> Result<EnergyPlan> {
     validate(a)?;
     let name = a
         .scenario
@@ -157,28 +179,55 @@ pub fn analyze(a: &EnergyArgs) -> Result<EnergyReport> {
         }
     };
     let tol = base.tolerance().unwrap_or(0.01);
-    let bar = crate::progress::bar((grid.len() * a.seeds as usize) as u64, "co-simulations");
+    Ok(EnergyPlan {
+        name,
+        base,
+        grid,
+        tol,
+    })
+}
+
+/// Runs the plan's `items` (all of them: `0..p.items(seeds)`); results in item order.
+pub fn run_items(a: &EnergyArgs, p: &EnergyPlan, items: &[u64]) -> Result<Vec<grid::SeedRun>> {
+    let bar = crate::progress::bar(items.len() as u64, "co-simulations");
     let scratch = crate::staging::scratch_dir("energy");
     let jobs = crate::pool::jobs(a.jobs);
-    let runs = grid::run_all(&grid, a.seeds, jobs, !a.processes, &scratch, &bar)?;
+    let runs = grid::run_items(&p.grid, a.seeds, items, jobs, !a.processes, &scratch, &bar);
     bar.finish_and_clear();
     let _ = std::fs::remove_dir_all(&scratch);
-    let preset = base.plant.preset()?;
+    runs
+}
+
+/// The report from every item's run, in item order (from one machine or merged shards).
+pub fn report(a: &EnergyArgs, p: &EnergyPlan, runs: Vec<grid::SeedRun>) -> Result<EnergyReport> {
+    let mut per: Vec<Vec<grid::SeedRun>> = vec![Vec::new(); p.grid.len()];
+    for (i, r) in runs.into_iter().enumerate() {
+        per[grid::item(i as u64, a.seeds).0].push(r);
+    }
+    let preset = p.base.plant.preset()?;
     let predictor = Predictor {
         controller: a.controller,
         preset: &preset,
         drive_at_sample_rate: a.drive_at_sample_rate,
-        tol,
+        tol: p.tol,
     };
     Ok(EnergyReport {
         controller: a.controller,
-        scenario: name,
-        tolerance: tol,
+        scenario: p.name.clone(),
+        tolerance: p.tol,
         seeds: a.seeds,
         iterations: a.iterations,
         in_process: !a.processes,
-        settings: predictor.settings(&grid, runs),
+        settings: predictor.settings(&p.grid, per),
     })
+}
+
+/// Validates the flags, runs the grid's co-simulations and predicts beside them.
+pub fn analyze(a: &EnergyArgs) -> Result<EnergyReport> {
+    let p = plan(a)?;
+    let items: Vec<u64> = (0..p.items(a.seeds)).collect();
+    let runs = run_items(a, &p, &items)?;
+    report(a, &p, runs)
 }
 
 /// `piezogait analyze energy`: the plan printed and written into `--out`.
@@ -187,6 +236,9 @@ pub fn command(a: &EnergyArgs) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(format!("analyze-energy-{}", a.controller.name()))
     });
+    if let Some(spec) = a.shard {
+        return shard::command(a, spec, &out);
+    }
     // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&out)?;
     let report = analyze(a)?.json();
