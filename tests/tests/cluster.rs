@@ -258,6 +258,30 @@ fn slurm_dry_run_writes_and_prints_an_array_and_a_merge_job() {
         "--dry-run",
     ]);
     assert!(e.contains("--array 4: allowed 1..=3"), "{e}");
+    // analyze energy: its (setting, seed) runs are the items.
+    let eout = d.join("e");
+    ok(&[
+        "slurm",
+        "energy",
+        "--controller",
+        "saa",
+        "--switches",
+        "1,2",
+        "--seeds",
+        "3",
+        "--array",
+        "6",
+        "--dry-run",
+        "--out",
+        eout.to_str().unwrap(),
+    ]);
+    let shards = std::fs::read_to_string(eout.join("slurm/shards.sbatch")).unwrap();
+    assert!(shards.contains("#SBATCH --array=0-5\n"), "{shards}");
+    assert!(
+        shards.contains("'analyze' 'energy' '--controller' 'saa'"),
+        "{shards}"
+    );
+    assert!(shards.contains("'--switches' '1,2'"), "{shards}");
     let _ = std::fs::remove_dir_all(&d);
 }
 

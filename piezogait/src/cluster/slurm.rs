@@ -29,6 +29,23 @@ Examples:\n  piezogait slurm sweep saa-mems --seeds 1000 --array 50 --time 00:30
 piezogait slurm sweep saa-mems --seeds 100 --array 4 --out /shared/s --wait"
     )]
     Sweep(SlurmSweepArgs),
+    /// `analyze energy` as a job array of --array shards of its (setting, seed) runs plus a
+    /// merge job.
+    #[command(
+        after_help = "As `slurm sweep`, for `piezogait analyze energy`: task K runs \
+`analyze energy ... --shard K/M --out OUT`, the merge job writes OUT/energy.json and its plots.\n\n\
+Example:\n  piezogait slurm energy --controller saa --seeds 40 --array 8 --out /shared/e --dry-run"
+    )]
+    Energy(SlurmEnergyArgs),
+}
+
+/// The flags of `piezogait slurm energy`.
+#[derive(Debug, Args)]
+pub struct SlurmEnergyArgs {
+    #[command(flatten)]
+    pub energy: crate::analyze::energy::EnergyArgs,
+    #[command(flatten)]
+    pub slurm: SlurmOpts,
 }
 
 /// The flags of `piezogait slurm sweep`.
@@ -204,18 +221,20 @@ fn sbatch(args: &[&str]) -> Result<String> {
     Ok(id.trim().to_owned())
 }
 
-/// `piezogait slurm ...`.
-pub fn command(cmd: &SlurmCmd) -> Result<()> {
-    let SlurmCmd::Sweep(a) = cmd;
-    let s = &a.sweep;
+/// What the array runs: the piezogait words before `--out`/`--shard`, the plan's item
+/// count, its output directory and a job name.
+struct Job {
+    words: Vec<String>,
+    items: u64,
+    out: PathBuf,
+    name: String,
+}
+
+fn sweep_job(s: &SweepArgs, cwd: &Path) -> Result<Job> {
     if s.shard.is_some() {
         bail!("--shard: not allowed with slurm (each array task sets its own)");
     }
     let plan = sweep::plan(s)?;
-    check(&a.slurm, plan.seeds)?;
-    let cwd = std::env::current_dir().context("the current directory")?;
-    let out = cwd.join(s.out_dir()?);
-    let exe = std::env::current_exe().context("locating the piezogait executable")?;
     let scenario = if Path::new(&s.scenario).exists() {
         cwd.join(&s.scenario).display().to_string()
     } else {
@@ -238,15 +257,85 @@ pub fn command(cmd: &SlurmCmd) -> Result<()> {
     if s.in_process {
         words.push("--in-process".to_owned());
     }
-    let name = format!("piezogait-sweep-{}", safe_component(&plan.scenario));
-    let sc = scripts(&exe, &words, &out, &cwd, &name, &a.slurm);
+    Ok(Job {
+        words,
+        items: plan.seeds,
+        out: cwd.join(s.out_dir()?),
+        name: format!("piezogait-sweep-{}", safe_component(&plan.scenario)),
+    })
+}
+
+fn energy_job(e: &crate::analyze::energy::EnergyArgs, cwd: &Path) -> Result<Job> {
+    if e.shard.is_some() {
+        bail!("--shard: not allowed with slurm (each array task sets its own)");
+    }
+    let plan = crate::analyze::energy::plan(e)?;
+    let list = |v: Vec<String>| v.join(",");
+    let mut words = vec![
+        "analyze".to_owned(),
+        "energy".to_owned(),
+        "--controller".to_owned(),
+        e.controller.name().to_owned(),
+        "--seeds".to_owned(),
+        e.seeds.to_string(),
+        "--iterations".to_owned(),
+        e.iterations.to_string(),
+    ];
+    if let Some(sc) = &e.scenario {
+        let sc = if Path::new(sc).exists() {
+            cwd.join(sc).display().to_string()
+        } else {
+            sc.clone()
+        };
+        words.extend(["--scenario".to_owned(), sc]);
+    }
+    if !e.rates_hz.is_empty() {
+        let v = e.rates_hz.iter().map(f64::to_string).collect();
+        words.extend(["--rates-hz".to_owned(), list(v)]);
+    }
+    if !e.switches.is_empty() {
+        let v = e.switches.iter().map(usize::to_string).collect();
+        words.extend(["--switches".to_owned(), list(v)]);
+    }
+    if e.drive_at_sample_rate {
+        words.push("--drive-at-sample-rate".to_owned());
+    }
+    if e.processes {
+        words.push("--processes".to_owned());
+    }
+    let out = e.out.clone().unwrap_or_else(|| {
+        PathBuf::from("out").join(format!("analyze-energy-{}", e.controller.name()))
+    });
+    Ok(Job {
+        words,
+        items: plan.items(e.seeds),
+        out: cwd.join(out),
+        name: format!("piezogait-energy-{}", e.controller.name()),
+    })
+}
+
+/// `piezogait slurm ...`.
+pub fn command(cmd: &SlurmCmd) -> Result<()> {
+    let cwd = std::env::current_dir().context("the current directory")?;
+    let (job, opts) = match cmd {
+        SlurmCmd::Sweep(a) => (sweep_job(&a.sweep, &cwd)?, &a.slurm),
+        SlurmCmd::Energy(a) => (energy_job(&a.energy, &cwd)?, &a.slurm),
+    };
+    submit(&job, opts, &cwd)
+}
+
+fn submit(job: &Job, o: &SlurmOpts, cwd: &Path) -> Result<()> {
+    check(o, job.items)?;
+    let exe = std::env::current_exe().context("locating the piezogait executable")?;
+    let out = &job.out;
+    let sc = scripts(&exe, &job.words, out, cwd, &job.name, o);
     let dir = out.join("slurm");
     std::fs::create_dir_all(&dir).with_context(|| format!("--out {}", out.display()))?;
     let (shards_path, merge_path): (PathBuf, PathBuf) =
         (dir.join("shards.sbatch"), dir.join("merge.sbatch"));
     write_script(&shards_path, &sc.shards)?;
     write_script(&merge_path, &sc.merge)?;
-    if a.slurm.dry_run {
+    if o.dry_run {
         sayln!("# {}\n{}", shards_path.display(), sc.shards);
         sayln!("# {}\n{}", merge_path.display(), sc.merge);
         sayln!(
@@ -258,20 +347,20 @@ pub fn command(cmd: &SlurmCmd) -> Result<()> {
     }
     let array = sbatch(&[&shards_path.display().to_string()])?;
     sayln!(
-        "submitted job array {array}: {} tasks (shards 0..{} of {} seeds), logs {}/shard-<K>.log",
-        a.slurm.array,
-        a.slurm.array - 1,
-        plan.seeds,
+        "submitted job array {array}: {} tasks (shards 0..{} of {} items), logs {}/shard-<K>.log",
+        o.array,
+        o.array - 1,
+        job.items,
         dir.display()
     );
     let dep = format!("--dependency=afterany:{array}");
     let merge_file = merge_path.display().to_string();
     let mut merge_args = vec![dep.as_str()];
-    if a.slurm.wait {
+    if o.wait {
         merge_args.push("--wait");
     }
     merge_args.push(&merge_file);
-    if a.slurm.wait {
+    if o.wait {
         sayln!("waiting for the merge job (after every task) ...");
     }
     let merge = sbatch(&merge_args)?;
@@ -279,7 +368,7 @@ pub fn command(cmd: &SlurmCmd) -> Result<()> {
         "merge job {merge} (after array {array}); progress: piezogait status {}",
         out.display()
     );
-    sayln!("results: {}", out.join("sweep.json").display());
+    sayln!("results: {} (when the merge job has run)", out.display());
     Ok(())
 }
 
