@@ -109,6 +109,21 @@ fn saa_ends_within_001_rad_in_95_percent_of_100_noisy_runs_plain_and_secant() {
         median < plain_median,
         "the improved variant must need fewer motions"
     );
+    // Issue 17: first_within is judged on the estimate τ̂ (an independent computation of
+    // plain SPSA gives median 65), not on the applied probe τ̂ + c_k·σ, which lands within
+    // tolerance by chance about twice as early.
+    assert_eq!(plain["first_within_on"], "estimate");
+    assert!(
+        (52.0..=78.0).contains(&plain_median),
+        "plain SPSA: median iterations to an estimate within 0.01 rad {plain_median}, want 65 ± 20 %"
+    );
+    let applied = plain["aggregate"]["first_within_applied_median"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        applied < 0.75 * plain_median,
+        "the applied probe ({applied}) reaches tolerance before the estimate ({plain_median})"
+    );
 }
 
 #[test]
