@@ -111,6 +111,9 @@ pub struct LegResult {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct ComputeNs {
     pub p50: u64,
+    /// The 99.9th percentile (the budget verdict of `analyze latency` compares it).
+    #[serde(default)]
+    pub p999: u64,
     pub max: u64,
 }
 
@@ -129,6 +132,7 @@ pub fn leg_result(o: &LegOutcome) -> LegResult {
         kalman_gain: o.gains.as_ref().map(|g| g.kalman.clone()),
         compute_ns: ComputeNs {
             p50: o.compute_ns.value_at_quantile(0.5),
+            p999: o.compute_ns.value_at_quantile(0.999),
             max: o.compute_ns.max(),
         },
     }

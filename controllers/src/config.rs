@@ -49,11 +49,31 @@ pub struct ControllerConfig {
     pub pwm: PwmParams,
     #[serde(default)]
     pub open_loop: OpenLoopParams,
+    /// The controller hardware's latency between a measurement and the command that depends
+    /// on it (s, default 0): applied by the plant (`plant-proc/src/barrier/latency.rs`).
+    #[serde(default)]
+    pub latency_s: f64,
+    /// Uniform jitter added to `latency_s`, drawn per program from its own seeded stream (s,
+    /// default 0).
+    #[serde(default)]
+    pub latency_jitter_s: f64,
 }
+
+/// The largest `latency_s` and `latency_jitter_s` accepted (s); each is further bounded by the
+/// plant's iteration ([`ControllerConfig::validate_within`]).
+pub const MAX_LATENCY_S: f64 = 10.0;
 
 impl ControllerConfig {
     /// Validates the table of the selected kind (and `lqg` for PWM).
     pub fn validate(&self) -> Result<(), ConfigError> {
+        let f = crate::fields::Fields("controller");
+        f.closed("latency_s", self.latency_s, 0.0, MAX_LATENCY_S)?;
+        f.closed(
+            "latency_jitter_s",
+            self.latency_jitter_s,
+            0.0,
+            MAX_LATENCY_S,
+        )?;
         match self.kind {
             ControllerKind::Ha => self.ha.validate(),
             ControllerKind::Saa => self.saa.validate(),
@@ -100,6 +120,19 @@ impl ControllerConfig {
     /// Every switching instant of the selected kind falls inside an iteration of
     /// `step_period_s` (the plant would clip a later one, silently changing the motion).
     pub fn validate_within(&self, step_period_s: f64) -> Result<(), ConfigError> {
+        let latest = self.latency_s + self.latency_jitter_s;
+        if latest >= step_period_s {
+            return Err(ConfigError::OutOfRange {
+                field: "controller.latency_s".to_owned(),
+                value: format!(
+                    "{:?} s (+ latency_jitter_s {:?} s)",
+                    self.latency_s, self.latency_jitter_s
+                ),
+                allowed: format!(
+                    "latency_s + latency_jitter_s below the plant's iteration (plant.step_period_s = {step_period_s:?} s)"
+                ),
+            });
+        }
         match self
             .latest_instants()
             .into_iter()

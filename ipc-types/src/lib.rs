@@ -11,6 +11,7 @@
 //! - [`hash`]: the trajectory hash.
 //! - [`record`]: CSV files written row by row as a run goes, and the error naming a file
 //!   that could not be written.
+//! - [`placement`]: where a role process runs (CPU affinity, SCHED_FIFO), applied by itself.
 //! - [`run`]: what every process of a run is started with ([`run::RunParams`]) and the shared
 //!   start of the role binaries ([`run::role_main`], [`run::load_host`]).
 //! - [`transport`]: streams, bells and doorbells, and wait loops; `transport::iox` (iceoryx2)
@@ -19,6 +20,7 @@
 pub mod capacity;
 pub mod hash;
 pub mod messages;
+pub mod placement;
 pub mod record;
 pub mod run;
 

@@ -36,6 +36,10 @@ pub struct RunParams {
     /// other process can send this run a disturbance.
     #[serde(default)]
     pub allow_inject: bool,
+    /// Where each role process runs (`run.cpu_affinity`, `run.realtime_priority`), applied by
+    /// the process itself at start ([`role_main`]).
+    #[serde(default)]
+    pub placement: crate::placement::Placement,
 }
 
 impl RunParams {
@@ -141,7 +145,10 @@ where
     let result = die_with_launcher().and_then(|()| {
         let args: Vec<String> = std::env::args().collect();
         match load_host::<T>(&args) {
-            Ok((host, out)) => serve(host, out).map_err(|e| format!("{e:#}")),
+            Ok((host, out)) => {
+                place(role, &args)?;
+                serve(host, out).map_err(|e| format!("{e:#}"))
+            }
             Err(e) => Err(e.to_string()),
         }
     });
@@ -154,6 +161,27 @@ where
             ExitCode::FAILURE
         }
     }
+}
+
+/// Applies this role's placement (`run.placement` of the host file, see
+/// [`crate::placement`]); a refused realtime request is logged, not fatal.
+fn place(role: &str, args: &[String]) -> Result<(), String> {
+    let Some(r) = crate::placement::Role::from_name(role) else {
+        return Ok(());
+    };
+    let path = args.windows(2).find(|w| w[0] == "--host").map(|w| &w[1]);
+    let text = path.and_then(|p| std::fs::read_to_string(p).ok());
+    let value: Option<serde_json::Value> = text.and_then(|t| serde_json::from_str(&t).ok());
+    let placement = match value.as_ref().and_then(|v| v.get("run")?.get("placement")) {
+        Some(p) => crate::placement::Placement::deserialize(p)
+            .map_err(|e| format!("run.placement: {e}"))?,
+        None => return Ok(()),
+    };
+    let placed = placement.apply(r)?;
+    if let Some(why) = placed.refused {
+        tracing::warn!("{role}: run.realtime_priority: {why}; running at normal priority");
+    }
+    Ok(())
 }
 
 /// Makes the kernel kill this process when the launcher that started it dies, however it dies
@@ -229,6 +257,7 @@ mod tests {
             jitter_us: 0,
             realtime: None,
             allow_inject: false,
+            placement: Default::default(),
         };
         let text = serde_json::to_string(&run).unwrap();
         assert!(text.contains(r#""wait":"spin""#), "{text}");

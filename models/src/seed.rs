@@ -8,7 +8,8 @@
 //! seeded result of every run.
 //!
 //! - [`stream_rng`] / [`stream_seed`]: a full 256-bit ChaCha8 seed. Used by the plant's
-//!   streams: [`SENSOR_NOISE_STREAM`], [`PLANT_DRAW_STREAM`], `"terrain"`.
+//!   streams: [`SENSOR_NOISE_STREAM`], [`PLANT_DRAW_STREAM`], `"terrain"`,
+//!   [`LATENCY_STREAM`].
 //! - [`stream_u64`]: a 64-bit seed, for consumers that take a `u64` and expand it with
 //!   `ChaCha8Rng::seed_from_u64` (the controllers' [`CONTROLLER_STREAM`]). Its FNV-1a runs
 //!   over every field rather than over the name alone, so its values are not those of
@@ -25,6 +26,8 @@ pub const PLANT_DRAW_STREAM: &str = "plant-draw";
 pub const CONTROLLER_STREAM: &str = "controller";
 /// The rough terrain's sinusoids (leg 0, joint 0).
 pub const TERRAIN_STREAM: &str = "terrain";
+/// The jitter of a controller's latency (`controller.latency_jitter_s`), per (leg, joint).
+pub const LATENCY_STREAM: &str = "controller-latency";
 
 /// The ChaCha8 generator of stream `stream` for `(leg, joint)` in run `run_seed`.
 pub fn stream_rng(run_seed: u64, stream: &str, leg: u32, joint: u32) -> ChaCha8Rng {

@@ -19,6 +19,10 @@ use models::seed::{PLANT_DRAW_STREAM, stream_rng};
 pub struct PlantHost {
     pub plant: PlantConfig,
     pub run: RunParams,
+    /// Controller latency per joint slot (`controller.latency_s`, or the joint's
+    /// `[[joint_controller]]`); missing slots have none.
+    #[serde(default)]
+    pub latency: Vec<crate::barrier::latency::LatencySpec>,
 }
 
 /// The joint plant of every leg, drawn from the run seed (stream "plant-draw", per leg/joint).

@@ -75,7 +75,9 @@ pub fn serve(
     out_dir: &Path,
 ) -> Result<PlantSummary, ServeError> {
     let records = output::CsvRecords::create(out_dir)?;
-    let lockstep = host::build_lockstep(&host.plant, &host.run)?.with_records(Box::new(records));
+    let lockstep = host::build_lockstep(&host.plant, &host.run)?
+        .with_latency(host.run.seed, &host.latency)
+        .with_records(Box::new(records));
     let report = lockstep.run(ports)?;
     let mut summary = summary::summarize(&report, host.run.legs);
     summary.peak_rss_kib = ipc_types::run::peak_rss_kib();

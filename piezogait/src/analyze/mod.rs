@@ -10,6 +10,7 @@
 //!
 //! * [`bounds`], [`ha_region`], [`saa_minima`]: the offline analyses (Chapter 3).
 //! * [`rate`], [`energy`]: Chapter 4's estimates against co-simulations.
+//! * [`latency`]: controller latency tolerance and budget verdict (issue 15).
 //! * [`sweep`], [`compare`]: batches of co-simulations (`piezogait sweep`, `compare`).
 //! * [`args`], [`comparison`], [`report`]: the flags they share, the model-vs-dissertation
 //!   table, and how the offline analyses print and write their reports.
@@ -20,6 +21,7 @@ pub mod compare;
 pub mod comparison;
 pub mod energy;
 pub mod ha_region;
+pub mod latency;
 pub mod rate;
 pub mod report;
 pub mod saa_minima;
@@ -50,6 +52,10 @@ pub enum AnalyzeCmd {
     /// Energy planning (Figs 4.4–4.7, 4.11–4.15): co-simulations over HA sample rates or SAA
     /// switch counts; energy to converge, energy after sensing stops, the measured optimum.
     Energy(energy::EnergyArgs),
+    /// Controller latency: co-simulations over controller.latency_s; iterations (or RMS error)
+    /// and energy to converge, the tolerated latency, and whether the implementation's compute
+    /// and round-trip tail fit it.
+    Latency(latency::LatencyArgs),
 }
 
 /// `piezogait analyze SUB`.
@@ -60,5 +66,6 @@ pub fn command(cmd: &AnalyzeCmd) -> Result<()> {
         AnalyzeCmd::SaaMinima(a) => saa_minima::command(a),
         AnalyzeCmd::Rate(a) => rate::command(a),
         AnalyzeCmd::Energy(a) => energy::command(a),
+        AnalyzeCmd::Latency(a) => latency::command(a),
     }
 }

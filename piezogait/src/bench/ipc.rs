@@ -1,6 +1,10 @@
 //! `piezogait bench ipc`: the lockstep's round trip (plant publishes an observation → the
 //! controller's answer arrives) for both wait strategies, next to a bare iceoryx2 ping-pong of
-//! the same message sizes between two processes, measured in the same run.
+//! the same message sizes between two processes, measured in the same run, under three
+//! placements ([`Layout`]): the scheduler's default, pinned (plant / pinger on CPU 0,
+//! controller / ponger and the monitor on CPU 1: `run.cpu_affinity`), and pinned + SCHED_FIFO
+//! (`run.realtime_priority`, blocking waits only: a SCHED_FIFO process spinning on one of 2
+//! cores starves whatever shares its core, the monitor included, for 950 ms of every second).
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -65,39 +69,110 @@ fn parse_rounds(s: &str) -> Result<u64, String> {
     }
 }
 
-/// `piezogait bench ipc`: both wait strategies, printed and written to `--out`.
+/// Where the bench's processes run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// Wherever the scheduler puts them.
+    Default,
+    /// The plant (and the pinger) on CPU 0, the controller (the ponger) and the monitor on 1.
+    Pinned,
+    /// Pinned, at SCHED_FIFO priority [`FIFO_PRIORITY`], memory locked.
+    PinnedFifo,
+}
+
+/// The SCHED_FIFO priority `bench ipc` asks for (low: above every normal task, below the
+/// kernel's own realtime threads).
+pub const FIFO_PRIORITY: u32 = 10;
+
+impl Layout {
+    pub const ALL: [Layout; 3] = [Layout::Default, Layout::Pinned, Layout::PinnedFifo];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::Default => "default",
+            Layout::Pinned => "pinned",
+            Layout::PinnedFifo => "pinned+fifo",
+        }
+    }
+
+    /// (pinger CPU, ponger CPU, priority).
+    fn cpus(self) -> (Option<usize>, Option<usize>, u32) {
+        match self {
+            Layout::Default => (None, None, 0),
+            Layout::Pinned => (Some(0), Some(1), 0),
+            Layout::PinnedFifo => (Some(0), Some(1), FIFO_PRIORITY),
+        }
+    }
+
+    /// The run's `--set`s for this layout.
+    fn sets(self) -> Vec<String> {
+        let (ping, pong, rt) = self.cpus();
+        let mut v = Vec::new();
+        if let (Some(a), Some(b)) = (ping, pong) {
+            v.push(format!("run.cpu_affinity.plant=[{a}]"));
+            v.push(format!("run.cpu_affinity.controllers=[{b}]"));
+            v.push(format!("run.cpu_affinity.monitor=[{b}]"));
+        }
+        if rt > 0 {
+            v.push(format!("run.realtime_priority={rt}"));
+        }
+        v
+    }
+
+    /// Places the calling thread on `cpu` at `rt` (0: normal); `Err` names what was refused.
+    pub fn place(cpu: Option<usize>, rt: u32) -> Result<()> {
+        use ipc_types::placement::{CpuAffinity, Placement, Role};
+        let p = Placement {
+            cpu_affinity: CpuAffinity {
+                plant: cpu.into_iter().collect(),
+                ..CpuAffinity::default()
+            },
+            realtime_priority: rt,
+        };
+        let placed = p.apply(Role::Plant).map_err(anyhow::Error::msg)?;
+        match placed.refused {
+            Some(why) => bail!("{why}"),
+            None => Ok(()),
+        }
+    }
+}
+
+/// `piezogait bench ipc`: both wait strategies under every layout, printed and written to
+/// `--out`.
 pub fn command(a: &IpcArgs) -> Result<()> {
     parse_rounds(&a.rounds.to_string()).map_err(|e| anyhow::anyhow!("--rounds {e}"))?;
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut rows = Vec::new();
-    for wait in ["spin", "blocking"] {
-        let (bare, bare_lost) = bare_ping_pong(wait == "spin", a.rounds)?;
-        let (lock, lost) = lockstep(wait, a.rounds)?;
-        rows.push(json!({
-            "wait": wait,
-            "bare_us": bare,
-            "lockstep_us": lock,
-            "ratio_p50": lock.p50 / bare.p50,
-            "ratio_p99": lock.p99 / bare.p99,
-            "lost_messages": lost,
-            "bare_lost_messages": bare_lost,
-        }));
-        println!(
-            "{wait:<9} bare  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}",
-            bare.p50, bare.p99, bare.p999, bare.max
-        );
-        println!(
-            "{wait:<9} lock  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}   (p50 ratio {:.2}; lost messages {lost}, bare {bare_lost})",
-            lock.p50,
-            lock.p99,
-            lock.p999,
-            lock.max,
-            lock.p50 / bare.p50
-        );
+    for layout in Layout::ALL {
+        if layout != Layout::Default && cpus < 2 {
+            println!(
+                "{:<12} skipped: needs 2 CPUs, this machine has {cpus}",
+                layout.name()
+            );
+            continue;
+        }
+        for wait in ["spin", "blocking"] {
+            if layout == Layout::PinnedFifo && wait == "spin" {
+                continue;
+            }
+            match measure(layout, wait, a.rounds) {
+                Ok(row) => rows.push(row),
+                // Refused realtime (no CAP_SYS_NICE): said, and the other rows still run.
+                Err(e) if layout == Layout::PinnedFifo => {
+                    println!("{:<12} {wait:<9} not measured: {e:#}", layout.name());
+                    rows.push(
+                        json!({"layout": layout.name(), "wait": wait, "refused": format!("{e:#}")}),
+                    );
+                }
+                Err(e) => return Err(e),
+            }
+        }
     }
     let report = json!({
         "observation_bytes": std::mem::size_of::<Observation>(),
         "command_bytes": std::mem::size_of::<Command>(),
         "rounds": a.rounds,
+        "fifo_priority": FIFO_PRIORITY,
         "results": rows,
     });
     if let Some(d) = a.out.parent() {
@@ -108,12 +183,53 @@ pub fn command(a: &IpcArgs) -> Result<()> {
     Ok(())
 }
 
+/// One layout and wait strategy: the bare ping-pong, then the lockstep, printed.
+fn measure(layout: Layout, wait: &str, rounds: u64) -> Result<serde_json::Value> {
+    let spin = wait == "spin";
+    // The pinger places itself: on a thread of its own, so this process keeps its CPUs.
+    let (bare, bare_lost) = std::thread::scope(|s| {
+        s.spawn(|| {
+            let (cpu, _, rt) = layout.cpus();
+            Layout::place(cpu, rt)?;
+            bare_ping_pong(spin, rounds, layout)
+        })
+        .join()
+        .map_err(|_| anyhow::anyhow!("the pinger thread panicked"))?
+    })?;
+    let (lock, lost) = lockstep(wait, rounds, layout)?;
+    let name = layout.name();
+    println!(
+        "{name:<12} {wait:<9} bare  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}",
+        bare.p50, bare.p99, bare.p999, bare.max
+    );
+    println!(
+        "{name:<12} {wait:<9} lock  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}   (ratio p50 {:.2}, p99 {:.2}; lost {lost}, bare {bare_lost})",
+        lock.p50,
+        lock.p99,
+        lock.p999,
+        lock.max,
+        lock.p50 / bare.p50,
+        lock.p99 / bare.p99
+    );
+    Ok(json!({
+        "layout": name,
+        "wait": wait,
+        "bare_us": bare,
+        "lockstep_us": lock,
+        "ratio_p50": lock.p50 / bare.p50,
+        "ratio_p99": lock.p99 / bare.p99,
+        "ratio_p999": lock.p999 / bare.p999,
+        "lost_messages": lost,
+        "bare_lost_messages": bare_lost,
+    }))
+}
+
 /// The lockstep round trip of a real run: one leg, open loop, a sample every 20 µs of
 /// simulation time, so nearly every rendezvous is a sample; and the run's `lost_messages`.
-fn lockstep(wait: &str, rounds: u64) -> Result<(Quantiles, u64)> {
+fn lockstep(wait: &str, rounds: u64, layout: Layout) -> Result<(Quantiles, u64)> {
     let per_iter: u64 = 1000;
     let iterations = rounds.div_ceil(per_iter);
-    let sets: Vec<String> = [
+    let mut sets: Vec<String> = [
         format!("run.wait={wait}"),
         format!("plant.iterations={iterations}"),
         "plant.step_period_s=0.025".into(),
@@ -122,6 +238,7 @@ fn lockstep(wait: &str, rounds: u64) -> Result<(Quantiles, u64)> {
         "controller.open_loop.sample_period_ns=20000".into(),
     ]
     .into();
+    sets.extend(layout.sets());
     let s = shipped::load("open-loop-mems", &sets)?;
     let out = crate::staging::scratch_dir("bench-ipc");
     let r = run(&s, &RunOptions::into_dir(out.clone()))?;
@@ -225,9 +342,14 @@ fn obs_msg(i: u64) -> Observation {
 
 /// The pinger: publishes an Observation-sized message, waits for a Command-sized echo; the
 /// quantiles and the echoes that never came or answered another message (lost).
-fn bare_ping_pong(spin: bool, rounds: u64) -> Result<(Quantiles, u64)> {
+fn bare_ping_pong(spin: bool, rounds: u64, layout: Layout) -> Result<(Quantiles, u64)> {
     iox::quiet_logs();
-    let prefix = format!("piezogait/bench-{}-{}", std::process::id(), u8::from(spin));
+    let prefix = format!(
+        "piezogait/bench-{}-{}-{}",
+        std::process::id(),
+        u8::from(spin),
+        layout as u8
+    );
     let e = open(&prefix)?;
     let warm = rounds / 10;
     let exe = std::env::current_exe()?;
@@ -235,6 +357,10 @@ fn bare_ping_pong(spin: bool, rounds: u64) -> Result<(Quantiles, u64)> {
         .args(["bench", "pong", "--prefix", &prefix, "--count"])
         .arg((rounds + warm).to_string())
         .args(if spin { vec!["--spin"] } else { vec![] })
+        .args(match layout.cpus() {
+            (_, Some(c), rt) => vec![format!("--cpu={c}"), format!("--rt-priority={rt}")],
+            _ => vec![],
+        })
         .spawn()
         .context("starting the pong process")?;
     let t0 = Instant::now();

@@ -14,7 +14,8 @@ use clap::Subcommand;
 /// The `bench` subcommands.
 #[derive(Debug, Subcommand)]
 pub enum BenchCmd {
-    /// Lockstep round trip vs bare iceoryx2 ping-pong, spin and blocking.
+    /// Lockstep round trip vs bare iceoryx2 ping-pong, spin and blocking, default placement,
+    /// pinned, and pinned + SCHED_FIFO.
     Ipc(ipc::IpcArgs),
     /// Robot co-simulation µs per physics step and real-time factor vs bare rapier, for
     /// 6, 12 and 24 legs.
@@ -30,6 +31,12 @@ pub enum BenchCmd {
         spin: bool,
         #[arg(long)]
         count: u64,
+        /// CPU to pin to.
+        #[arg(long)]
+        cpu: Option<usize>,
+        /// SCHED_FIFO priority (0: normal).
+        #[arg(long, default_value_t = 0)]
+        rt_priority: u32,
     },
 }
 
@@ -49,7 +56,12 @@ pub fn command(cmd: &BenchCmd) -> Result<()> {
             prefix,
             spin,
             count,
-        } => ipc::pong(prefix, *spin, *count),
+            cpu,
+            rt_priority,
+        } => {
+            ipc::Layout::place(*cpu, *rt_priority)?;
+            ipc::pong(prefix, *spin, *count)
+        }
     }
 }
 

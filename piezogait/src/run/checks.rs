@@ -115,7 +115,16 @@ pub fn validate_run(r: &RunSection) -> Result<(), String> {
             ipc_types::MAX_LEGS
         ));
     }
-    Ok(())
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    placement(r).validate(cpus)
+}
+
+/// Where the run's processes go (`run.cpu_affinity`, `run.realtime_priority`).
+pub fn placement(r: &RunSection) -> ipc_types::placement::Placement {
+    ipc_types::placement::Placement {
+        cpu_affinity: r.cpu_affinity.clone(),
+        realtime_priority: r.realtime_priority,
+    }
 }
 
 /// The `[controller.<kind>]` tables of `table` (a `[controller]` or `[[joint_controller]]`
@@ -129,9 +138,12 @@ pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) ->
         ControllerKind::Pwm => ("pwm", &["lqg", "pwm"]),
         ControllerKind::OpenLoop => ("open-loop", &["open_loop"]),
     };
+    // Scalars (`kind`, `latency_s`, ...) belong to every kind; only kinds' tables can be unused.
     table
-        .keys()
-        .filter(|k| k.as_str() != "kind" && !used.contains(&k.as_str()))
+        .iter()
+        .filter(|(_, v)| v.is_table())
+        .map(|(k, _)| k)
+        .filter(|k| !used.contains(&k.as_str()))
         .map(|k| {
             format!(
                 "{prefix}.{k} is set but not used: {prefix}.kind = \"{kind}\" reads only {}",

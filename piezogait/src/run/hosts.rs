@@ -79,6 +79,7 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
         realtime: opts.realtime,
         // Threads have no injection service; a process run opens one only if allowed.
         allow_inject: s.run.allow_inject && !opts.in_process,
+        placement: crate::run::checks::placement(&s.run),
     };
     let nominal = s.nominal();
     let controllers = (0..run.controller_procs())
@@ -94,6 +95,7 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
         plant: PlantHost {
             plant: s.plant.clone(),
             run: run.clone(),
+            latency: s.latency.clone(),
         },
         controllers,
         monitor: MonitorHost {

@@ -7,6 +7,7 @@ use controller_proc::host::{NominalWire, parse_controller};
 use controllers::config::{ControllerConfig, ControllerKind};
 use ipc_types::transport::WaitMode;
 use monitor::config::PowerConfig;
+use plant_proc::barrier::latency::LatencySpec;
 use plant_proc::config::PlantConfig;
 use serde::Deserialize;
 
@@ -33,6 +34,10 @@ pub struct RunSection {
     /// process runs only). Default `false`: the plant then opens no injection service, so no
     /// other process can change the run.
     pub allow_inject: bool,
+    /// `[run.cpu_affinity]`: CPUs per role (`plant`, `controllers`, `monitor`; default any).
+    pub cpu_affinity: ipc_types::placement::CpuAffinity,
+    /// 0 (default) or 1..=99: SCHED_FIFO at that priority and mlockall, where permitted.
+    pub realtime_priority: u32,
 }
 
 /// The largest `run.seed`: TOML integers are 64-bit signed, so a scenario cannot spell a
@@ -81,6 +86,8 @@ impl Default for RunSection {
             timeout_s: 10.0,
             legs_per_process: 1,
             allow_inject: false,
+            cpu_affinity: Default::default(),
+            realtime_priority: 0,
         }
     }
 }
@@ -115,6 +122,9 @@ pub struct Scenario {
     pub controller_toml: String,
     /// `[[joint_controller]]` tables as TOML text (joint j = entry j).
     pub joint_controller_toml: Vec<String>,
+    /// Controller latency per joint slot, for the plant (`controller.latency_s`, or the
+    /// joint's `[[joint_controller]]`).
+    pub latency: Vec<LatencySpec>,
     pub monitor: PowerConfig,
     /// The resolved scenario (overrides applied) as TOML, written next to the results.
     pub resolved_toml: String,
@@ -204,6 +214,8 @@ impl Scenario {
         warnings.extend(unused_tables("controller", &file.controller, &controller));
         let mut plans = Vec::new();
         let mut joint_controller_toml = Vec::new();
+        let spec = |c: &ControllerConfig| LatencySpec::from_s(c.latency_s, c.latency_jitter_s);
+        let mut latency = vec![spec(&controller); file.plant.joints_per_leg()];
         for (j, t) in file.joint_controller.iter().enumerate() {
             let c: ControllerConfig =
                 serde_path_to_error::deserialize(toml::Value::Table(t.clone()))
@@ -213,6 +225,9 @@ impl Scenario {
             let plan = dry_run(&file.plant, &c)
                 .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
             plans.push(plan);
+            if let Some(l) = latency.get_mut(j) {
+                *l = spec(&c);
+            }
             warnings.extend(unused_tables(&format!("joint_controller[{j}]"), t, &c));
             joint_controller_toml.push(toml::to_string(t).unwrap_or_default());
         }
@@ -233,6 +248,7 @@ impl Scenario {
             controller,
             controller_toml,
             joint_controller_toml,
+            latency,
             monitor: file.monitor,
             resolved_toml,
             warnings,

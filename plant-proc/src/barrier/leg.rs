@@ -3,8 +3,9 @@
 //! clock), each entering the trajectory hash in a fixed order.
 
 use ipc_types::hash::TrajectoryHasher;
-use ipc_types::{Command, Header, MAX_JOINTS_PER_LEG, Observation, ObservationKind};
+use ipc_types::{Command, Header, JointProgram, MAX_JOINTS_PER_LEG, Observation, ObservationKind};
 
+use super::latency::Effect;
 use super::{Lockstep, LockstepError};
 use crate::bank::PlantBody;
 use crate::drive::DriveEvent;
@@ -57,6 +58,7 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
             n_joints: jpl as u32,
             y,
         };
+        self.latency.observed(leg, kind, t);
         let h = &mut self.hasher;
         h.u64(t);
         h.u32(leg as u32);
@@ -76,21 +78,16 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
         cmd: &Command,
     ) -> Result<(), LockstepError> {
         let jpl = self.body.joints_per_leg();
-        let h = &mut self.hasher;
         for (j, p) in cmd.joints.iter().enumerate().take(jpl) {
+            let h = &mut self.hasher;
             h.u32(p.action);
             h.u32(p.initial_on);
             h.f64s(p.toggles());
             h.f64(p.volts);
-            let event = self.drives[leg * jpl + j].apply(t, p).map_err(|detail| {
-                LockstepError::Protocol {
-                    leg,
-                    detail: format!("joint {j}: {detail}"),
-                }
-            })?;
-            if let Some(e) = event {
-                hash_drive_event(h, leg * jpl + j, &e);
-                self.truth.drive(leg, j, e);
+            match self.latency.receive(leg, j, t, p) {
+                Effect::Now => self.take_effect(leg, j, t, p)?,
+                // Only a delayed program adds to the hash: no latency, today's hashes.
+                Effect::At(at) => self.hasher.u64(at),
             }
         }
         match kind {
@@ -106,6 +103,49 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
             }
             ObservationKind::Shutdown => self.clocks[leg].done = true,
             ObservationKind::Sample | ObservationKind::Tick => {}
+        }
+        Ok(())
+    }
+}
+
+impl<B: PlantBody + ?Sized> Lockstep<B> {
+    /// Program `p` replaces joint `j` of `leg`'s program at `t` (its schedule counts from `t`).
+    fn take_effect(
+        &mut self,
+        leg: usize,
+        j: usize,
+        t: u64,
+        p: &JointProgram,
+    ) -> Result<(), LockstepError> {
+        let i = leg * self.body.joints_per_leg() + j;
+        let event = self.drives[i]
+            .apply(t, p)
+            .map_err(|detail| LockstepError::Protocol {
+                leg,
+                detail: format!("joint {j}: {detail}"),
+            })?;
+        if let Some(e) = event {
+            hash_drive_event(&mut self.hasher, i, &e);
+            self.truth.drive(leg, j, e);
+        }
+        Ok(())
+    }
+
+    /// Integrates up to each delayed program due by the rendezvous `t` and applies it there,
+    /// in time order (joint order at one instant), probes taken on the way.
+    pub(super) fn apply_delayed(&mut self, t: u64) -> Result<(), LockstepError> {
+        if !self.latency.is_active() {
+            return Ok(());
+        }
+        while let Some(at) = self.latency.next_due().filter(|&at| at <= t) {
+            self.take_probes(at);
+            self.advance_to(at);
+            let jpl = self.body.joints_per_leg();
+            for i in 0..self.latency.joints() {
+                while let Some((_, p)) = self.latency.take_due(i, at) {
+                    self.take_effect(i / jpl, i % jpl, at, &p)?;
+                }
+            }
         }
         Ok(())
     }

@@ -24,6 +24,11 @@
 //! * Waiting uses the wall clock for liveness only (a peer silent past the timeout is an
 //!   error); it never changes what is computed.
 //!
+//! * A program takes effect at the rendezvous that delivered it unless the controller has a
+//!   latency (`controller.latency_s`): then it may take effect later, its whole schedule
+//!   shifted, the previous program applying until then. The rule is in `latency.rs`
+//!   ([`latency::LatencyRule`]); without a latency it changes nothing.
+//!
 //! The loop is here; what a rendezvous does to one leg (its observation, the application of
 //! its answer, the hashing of both) is in `leg.rs`.
 //!
@@ -40,6 +45,7 @@
 //! allocation per joint and rendezvous for `mems-leg`), which the allocation test therefore
 //! replaces by a physics-free body; a runtime injection reconnects now and then.
 
+pub mod latency;
 mod leg;
 
 use std::time::{Duration, Instant};
@@ -84,6 +90,8 @@ pub struct Lockstep<B: PlantBody + ?Sized> {
     next_disturbance: usize,
     /// Paced mode: rendezvous held to the wall clock (results unchanged).
     pacer: Option<crate::pacer::Pacer>,
+    /// When received programs take effect (`latency.rs`).
+    latency: latency::LatencyRule,
     /// Scratch, one slot per leg, reused at every rendezvous (see the module doc).
     horizons: Vec<u64>,
     pending: Vec<Pending>,
@@ -145,6 +153,7 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
             rendezvous: 0,
             next_disturbance: 0,
             pacer: None,
+            latency: latency::LatencyRule::new(0, legs, jpl, &[]),
             horizons: vec![0; legs],
             pending: Vec::with_capacity(legs),
             answers: vec![None; legs],
@@ -161,6 +170,14 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
     /// ([`crate::output::CsvRecords`]).
     pub fn with_records(mut self, records: Box<dyn TruthRecords>) -> Self {
         self.truth = PowerTruth::new(self.clocks.len(), records);
+        self
+    }
+
+    /// Controller latency per joint slot (`per_joint[j]` for joint j of every leg), jitter
+    /// drawn from run seed `seed` (see `latency.rs`).
+    pub fn with_latency(mut self, seed: u64, per_joint: &[latency::LatencySpec]) -> Self {
+        let (legs, jpl) = (self.body.legs(), self.body.joints_per_leg());
+        self.latency = latency::LatencyRule::new(seed, legs, jpl, per_joint);
         self
     }
 
@@ -251,6 +268,7 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
             .expect("valid histogram bounds");
         let loop_started = Instant::now();
         while let Some(t) = (0..legs).filter_map(|l| self.next_of(l)).map(|n| n.0).min() {
+            self.apply_delayed(t)?;
             self.take_probes(t);
             self.advance_to(t);
             self.apply_disturbances(t)?;

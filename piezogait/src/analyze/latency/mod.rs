@@ -1,0 +1,272 @@
+//! `piezogait analyze latency`: how much controller latency each controller tolerates, and
+//! whether its implementation fits that budget (issue 15).
+//!
+//! Real co-simulations of the shipped single-joint scenarios (`ha-macro`, `saa-mems`,
+//! `lqg-mems`, `pwm-mems`; or one robot scenario with one latency for every joint) over a grid
+//! of `controller.latency_s` (the rule: `plant-proc/src/barrier/latency.rs`). Per latency:
+//! iterations to converge (HA, SAA, the robot's slowest joint: the controller's own
+//! criterion), or, for the per-sample feedbacks LQG and PWM, which converge within their one
+//! closed-loop iteration, the RMS error of the noise-free output over it; energy to
+//! convergence (through that iteration, from `power.csv`); final error; share of seeds
+//! converged; the robot's walking speed.
+//!
+//! The **tolerated latency** is the largest grid latency up to which every latency converges
+//! as often as at zero latency and with at most 10 % more effort (iterations, or RMS error)
+//! ([`verdict::tolerated`]). The **budget verdict** compares the implementation's tail in the
+//! zero-latency runs, compute p99.9 (`legs[].compute_ns.p999`) plus lockstep round trip p99.9
+//! (`ipc_round_trip_us.p999`), with it.
+//!
+//! The default grid comes from each scenario's first sample plan: for an iterative controller
+//! it spans the rest between its last sample and the next iteration start (where nothing can
+//! change: the next program is returned at the iteration start) and goes past it by fractions
+//! of the motion ([`grid::PAST_REST`]); for a per-sample feedback it runs from 0 to 3 sample
+//! periods ([`grid::SAMPLE_PERIODS`]).
+
+pub mod grid;
+pub mod output;
+pub mod verdict;
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::{Args, ValueEnum};
+use serde::Serialize;
+
+use crate::analyze::latency::grid::{Line, SeedRun};
+use crate::analyze::latency::verdict::{Budget, Cell, Measure, Tolerated};
+use crate::say::sayln;
+use crate::staging::Staging;
+
+/// A controller `analyze latency` measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Timed {
+    /// HA (§3.3) on `ha-macro`.
+    Ha,
+    /// SAA (§3.4) on `saa-mems`.
+    Saa,
+    /// LQG (§5.1) on `lqg-mems`.
+    Lqg,
+    /// PWM (§5.1) on `pwm-mems`.
+    Pwm,
+}
+
+impl Timed {
+    pub fn name(self) -> &'static str {
+        match self {
+            Timed::Ha => "ha",
+            Timed::Saa => "saa",
+            Timed::Lqg => "lqg",
+            Timed::Pwm => "pwm",
+        }
+    }
+
+    /// The shipped scenario it runs on.
+    pub fn scenario(self) -> &'static str {
+        match self {
+            Timed::Ha => "ha-macro",
+            Timed::Saa => "saa-mems",
+            Timed::Lqg => "lqg-mems",
+            Timed::Pwm => "pwm-mems",
+        }
+    }
+
+    pub fn measure(self) -> Measure {
+        match self {
+            Timed::Ha | Timed::Saa => Measure::Iterations,
+            Timed::Lqg | Timed::Pwm => Measure::RmsError,
+        }
+    }
+}
+
+/// The flags of `piezogait analyze latency`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Each grid point is a full co-simulation per seed (iceoryx2 processes unless \
+--in-process) with controller.latency_s set (every joint's, for a robot). Writes latency.json, \
+latency.csv (one row per controller, latency and seed) and latency.png/.svg (iterations or RMS \
+error relative to zero latency, and energy to converge, vs latency), and prints the budget \
+table: controller | compute p99.9 | round trip p99.9 | tolerated latency | fits?\n\nExamples:\n  \
+piezogait analyze latency\n  piezogait analyze latency --controller lqg,pwm --latencies-s \
+0,1e-4,2e-4,5e-4\n  piezogait analyze latency --scenario hexapod-tripod-flat --seeds 1"
+)]
+pub struct LatencyArgs {
+    /// Controllers to measure (default: all four).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub controller: Vec<Timed>,
+    /// A robot (or other shipped) scenario instead, one latency for all its joints.
+    #[arg(long, conflicts_with = "controller")]
+    pub scenario: Option<String>,
+    /// Latencies (s); 0 is always added. Default: each scenario's own grid (see --help).
+    #[arg(long, value_delimiter = ',', value_parser = crate::analyze::args::non_negative_s)]
+    pub latencies_s: Vec<f64>,
+    /// Seeded runs per latency (plant draw and noise change with the seed).
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// Run the co-simulations as threads instead of iceoryx2 processes (same trajectories;
+    /// the budget's round trip is then the channels').
+    #[arg(long)]
+    pub in_process: bool,
+    /// Runs at once (default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Output directory (default out/analyze-latency, or out/analyze-latency-<scenario>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+impl LatencyArgs {
+    /// The command line's defaults: all four controllers, their default grids.
+    pub fn new() -> Self {
+        Self {
+            controller: Vec::new(),
+            scenario: None,
+            latencies_s: Vec::new(),
+            seeds: 3,
+            in_process: false,
+            jobs: None,
+            out: None,
+        }
+    }
+}
+
+impl Default for LatencyArgs {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// One line's result: its cells, tolerated latency, budget and seeds' runs.
+#[derive(Debug, Clone, Serialize)]
+pub struct LineReport {
+    pub label: String,
+    pub scenario: String,
+    pub measure: Measure,
+    /// The rest between the last sample and the next iteration (iterative controllers) or
+    /// the sample period (per-sample feedback), s: the plot's latency unit.
+    pub slack_s: f64,
+    pub cells: Vec<Cell>,
+    pub tolerated: Tolerated,
+    /// Whether the effort never decreases with latency over the grid.
+    pub effort_non_decreasing: bool,
+    pub budget: Budget,
+    /// Per latency (as `cells`), per seed.
+    pub runs: Vec<Vec<SeedRun>>,
+}
+
+/// What `latency.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct LatencyReport {
+    pub seeds: u64,
+    pub mode: &'static str,
+    pub tolerated_ratio: f64,
+    pub lines: Vec<LineReport>,
+}
+
+/// The most runs one analysis starts (lines × latencies × seeds).
+pub const MAX_RUNS: usize = 10_000;
+
+/// Validates the flags, builds every line's scenarios and runs them.
+pub fn analyze(a: &LatencyArgs) -> Result<LatencyReport> {
+    validate(a)?;
+    let lines: Vec<Line> = match &a.scenario {
+        Some(name) => vec![grid::line(name, name, Measure::Iterations, &a.latencies_s)?],
+        None => controllers(a)
+            .iter()
+            .map(|c| grid::line(c.name(), c.scenario(), c.measure(), &a.latencies_s))
+            .collect::<Result<_>>()?,
+    };
+    let total: usize = lines.iter().map(|l| l.scenarios.len()).sum::<usize>() * a.seeds as usize;
+    if total > MAX_RUNS {
+        bail!(
+            "--seeds {} × the grid = {total} co-simulations; allowed at most {MAX_RUNS}",
+            a.seeds
+        );
+    }
+    let bar = crate::progress::bar(total as u64, "co-simulations");
+    let scratch = crate::staging::scratch_dir("latency");
+    let jobs = crate::pool::jobs(a.jobs);
+    let runs = grid::run_all(&lines, a.seeds, jobs, a.in_process, &scratch, &bar);
+    bar.finish_and_clear();
+    let _ = std::fs::remove_dir_all(&scratch);
+    let reports = lines.iter().zip(runs?).map(|(l, r)| report(l, r)).collect();
+    Ok(LatencyReport {
+        seeds: a.seeds,
+        mode: if a.in_process {
+            "in-process"
+        } else {
+            "multi-process"
+        },
+        tolerated_ratio: verdict::TOLERATED_RATIO,
+        lines: reports,
+    })
+}
+
+fn report(l: &Line, runs: Vec<Vec<SeedRun>>) -> LineReport {
+    let cells: Vec<Cell> = (l.latencies_s.iter().zip(&runs))
+        .map(|(&lat, r)| grid::cell(lat, r, l.measure))
+        .collect();
+    let tolerated = verdict::tolerated(&cells, l.measure);
+    let zero = &runs[0];
+    let max = |f: fn(&SeedRun) -> Option<u64>| zero.iter().filter_map(f).max();
+    let budget = Budget::new(
+        &l.label,
+        max(|r| r.compute_p999_ns),
+        max(|r| r.compute_max_ns),
+        max(|r| r.round_trip_p999_ns),
+        tolerated,
+    );
+    LineReport {
+        label: l.label.clone(),
+        scenario: l.scenario_name.clone(),
+        measure: l.measure,
+        slack_s: l.slack_s,
+        effort_non_decreasing: verdict::non_decreasing(&cells, l.measure),
+        cells,
+        tolerated,
+        budget,
+        runs,
+    }
+}
+
+fn controllers(a: &LatencyArgs) -> Vec<Timed> {
+    if a.controller.is_empty() {
+        vec![Timed::Ha, Timed::Saa, Timed::Lqg, Timed::Pwm]
+    } else {
+        let mut c = a.controller.clone();
+        c.dedup();
+        c
+    }
+}
+
+fn validate(a: &LatencyArgs) -> Result<()> {
+    if a.seeds == 0 || a.seeds > 1000 {
+        bail!("--seeds {}: allowed 1..=1000", a.seeds);
+    }
+    if a.latencies_s.len() > 200 {
+        bail!(
+            "--latencies-s: {} values; allowed at most 200",
+            a.latencies_s.len()
+        );
+    }
+    Ok(())
+}
+
+/// `piezogait analyze latency`: the grid run, the table printed, the files written.
+pub fn command(a: &LatencyArgs) -> Result<()> {
+    validate(a)?;
+    let out = a.out.clone().unwrap_or_else(|| {
+        PathBuf::from("out").join(match &a.scenario {
+            Some(s) => format!("analyze-latency-{}", crate::run::launch::safe_component(s)),
+            None => "analyze-latency".to_owned(),
+        })
+    });
+    // Staged before the runs, so an unwritable --out fails now, not after them.
+    let staging = Staging::beside(&out)?;
+    let report = analyze(a)?;
+    output::write(&staging, &report)?;
+    staging.commit()?;
+    output::print_table(&report);
+    sayln!("wrote {}", out.join("latency.json").display());
+    Ok(())
+}
