@@ -24,9 +24,10 @@ pub enum Role {
 }
 
 impl Role {
-    /// From the role name `role_main` is called with (`plant`, `controller`, `monitor`).
+    /// From the role name `role_main` is called with (`piezogait-plant`, ...; the prefix is
+    /// optional).
     pub fn from_name(name: &str) -> Option<Role> {
-        match name {
+        match name.strip_prefix("piezogait-").unwrap_or(name) {
             "plant" => Some(Role::Plant),
             "controller" => Some(Role::Controller),
             "monitor" => Some(Role::Monitor),
@@ -192,6 +193,17 @@ pub fn current_cpus() -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn roles_are_named_as_the_binaries_name_themselves() {
+        assert_eq!(Role::from_name("piezogait-plant"), Some(Role::Plant));
+        assert_eq!(
+            Role::from_name("piezogait-controller"),
+            Some(Role::Controller)
+        );
+        assert_eq!(Role::from_name("monitor"), Some(Role::Monitor));
+        assert_eq!(Role::from_name("piezogait"), None);
+    }
 
     #[test]
     fn validation_names_the_key_and_the_range() {

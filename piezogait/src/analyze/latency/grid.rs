@@ -8,6 +8,8 @@ use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use serde::Serialize;
 
+use controllers::config::ControllerConfig;
+
 use crate::analyze::latency::verdict::{Cell, Measure};
 use crate::run::checks::dry_run;
 use crate::run::hosts::RunOptions;
@@ -42,7 +44,13 @@ pub struct Line {
 /// The controller's slack (see [`Line::slack_s`]) and the motion before its last sample (s),
 /// from its first iteration's sample plan.
 pub fn slack(base: &Scenario, measure: Measure) -> Result<(f64, f64)> {
-    let plan = dry_run(&base.plant, &base.controller).map_err(anyhow::Error::msg)?;
+    // A robot's joints share one sensing schedule: joint 0's controller gives it.
+    let joint0: Option<ControllerConfig> = match base.joint_controller_toml.first() {
+        Some(t) => Some(toml::from_str(t).context("joint_controller[0]")?),
+        None => None,
+    };
+    let c = joint0.as_ref().unwrap_or(&base.controller);
+    let plan = dry_run(&base.plant, c).map_err(anyhow::Error::msg)?;
     if plan.count == 0 {
         bail!(
             "{}: its controller takes no samples, so no latency applies",
