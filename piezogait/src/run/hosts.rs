@@ -90,6 +90,7 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
         allow_inject: s.run.allow_inject && !opts.in_process,
         frames_hz: s.run.frames_hz,
         view: opts.view,
+        placement: crate::run::checks::placement(&s.run),
     };
     let nominal = s.nominal();
     let controllers = (0..run.controller_procs())
@@ -111,6 +112,7 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
         plant: PlantHost {
             plant: s.plant.clone(),
             run: run.clone(),
+            latency: s.latency.clone(),
         },
         controllers,
         monitor: MonitorHost {
