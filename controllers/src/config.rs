@@ -20,6 +20,7 @@ use crate::lqg::{LqgController, LqgParams, NominalModel};
 use crate::open_loop::{OpenLoopController, OpenLoopParams};
 use crate::pwm::{PwmController, PwmParams};
 use crate::saa::{SaaController, SaaParams};
+use crate::sensing_off::SensingOffParams;
 
 /// Which controller a joint runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -63,6 +64,25 @@ impl ControllerConfig {
                 self.pwm.validate()
             }
             ControllerKind::OpenLoop => self.open_loop.validate(),
+        }
+    }
+
+    /// The selected controller's reference r (output units), if it has one.
+    pub fn reference(&self) -> Option<f64> {
+        match self.kind {
+            ControllerKind::Ha => Some(self.ha.r),
+            ControllerKind::Saa => Some(self.saa.r),
+            ControllerKind::Lqg | ControllerKind::Pwm => Some(self.lqg.r),
+            ControllerKind::OpenLoop => self.open_loop.r,
+        }
+    }
+
+    /// When the selected controller counts itself converged and stops sensing (HA, SAA).
+    pub fn sensing_off(&self) -> Option<SensingOffParams> {
+        match self.kind {
+            ControllerKind::Ha => Some(self.ha.sensing_off),
+            ControllerKind::Saa => Some(self.saa.sensing_off),
+            _ => None,
         }
     }
 

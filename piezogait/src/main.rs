@@ -26,7 +26,8 @@ processes are scheduled.",
 piezogait run my.toml --set plant.iterations=50 --set run.seed=7\n  \
 piezogait run ha-macro --in-process     # same logic as threads: same trajectory hash\n  \
 piezogait probe --preset mems-leg --instants 0.0005,0.00089,0.00127 --initial off --samples 0.002\n  \
-piezogait scenarios                    # list the shipped scenarios"
+piezogait scenarios                    # list the shipped scenarios\n  \
+piezogait <command> --help             # every command explains its arguments, with examples"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -35,15 +36,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Run one co-simulation and write DIR/summary.json (plus CSVs).
-    #[command(
-        after_help = "Writes into a new directory out/<scenario>/<run-id>/ (out/<scenario>/latest \
-points at the newest), or into --out DIR: summary.json (the result), iterations.csv (per \
-iteration: switching instants, measurements, cost), edges.csv and samples.csv (what the plant \
-applied and measured), power.csv (energy per leg and component over time), scenario.toml \
-(the resolved scenario) and one .stderr log per process. Nothing is left behind if the run \
-fails."
-    )]
+    /// Run one co-simulation and write DIR/summary.json (plus CSVs and plots).
     Run(command::RunArgs),
     /// Table 5.1 / 5.2 from real co-simulations: LQG vs PWM vs on-off, power and energy.
     Compare(compare::CompareArgs),
@@ -57,16 +50,19 @@ fails."
     Probe(probe::ProbeArgs),
     /// Offline analyses of the controllers: error bounds, HA region, SAA local minima,
     /// convergence rate (Chapter 4) and energy planning.
-    #[command(subcommand)]
+    #[command(subcommand, after_help = analyze::AFTER_HELP)]
     Analyze(analyze::AnalyzeCmd),
     /// Benchmarks (reported, never asserted in tests).
-    #[command(subcommand)]
+    #[command(subcommand, after_help = bench::AFTER_HELP)]
     Bench(bench::BenchCmd),
-    /// List the shipped scenarios.
-    Scenarios,
+    /// List the shipped scenarios, or print one with every key explained.
+    Scenarios(command::ScenariosArgs),
     /// Check a scenario (and overrides) without running it.
     Validate(command::ValidateArgs),
 }
+
+#[cfg(test)]
+mod help_tests;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -91,7 +87,7 @@ fn dispatch(cmd: Cmd) -> anyhow::Result<()> {
         Cmd::Compare(a) => compare::command(&a),
         Cmd::Analyze(a) => analyze::command(&a),
         Cmd::Bench(b) => bench::command(&b),
-        Cmd::Scenarios => command::scenarios(),
+        Cmd::Scenarios(a) => command::scenarios(&a),
         Cmd::Validate(a) => command::validate(&a),
     }
 }

@@ -33,9 +33,9 @@ impl Preset {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Planned {
-    /// HA (§3.3) over sample rates (`--rates-hz`).
+    /// HA (§3.3): the ha-macro scenario on the macro-testbed joint.
     Ha,
-    /// SAA (§3.4) over switching-instant counts (`--switches`).
+    /// SAA (§3.4): the saa-mems scenario on the MEMS leg joint.
     Saa,
 }
 

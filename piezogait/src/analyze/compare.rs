@@ -42,13 +42,15 @@ pub enum Case {
 #[command(
     after_help = "Writes compare-<case>.json, .csv, .md, and a bar chart (.png, .svg) \
 into --out. Sensing power counts only while a controller samples: LQG and PWM replay their \
-first iteration open-loop afterwards, HA and SAA stop sampling once converged (§5.1)."
+first iteration open-loop afterwards, HA and SAA stop sampling once converged (§5.1).\n\n\
+Examples:\n  piezogait compare mems-leg\n  piezogait compare macro-testbed --set run.seed=3 --out out/compare-seed3"
 )]
 pub struct CompareArgs {
+    /// Which table to reproduce: macro-testbed (Table 5.1) or mems-leg (Table 5.2).
     #[arg(value_enum)]
     pub case: Case,
     /// Output directory (default out/compare).
-    #[arg(long, default_value = "out/compare")]
+    #[arg(long, value_name = "DIR", default_value = "out/compare")]
     pub out: PathBuf,
     /// Scenario overrides applied to all three runs (e.g. run.seed=3).
     #[arg(long = "set", value_name = "KEY=VALUE")]

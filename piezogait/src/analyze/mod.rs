@@ -52,6 +52,13 @@ pub enum AnalyzeCmd {
     Energy(energy::EnergyArgs),
 }
 
+/// What `analyze --help` says after the subcommands.
+pub const AFTER_HELP: &str = "Each subcommand prints its figures next to the dissertation's \
+and writes <sub>.json and PNG/SVG plots into --out; `piezogait analyze <sub> --help` explains \
+the equations and outputs.\n\n\
+Examples:\n  piezogait analyze bounds --preset mems-leg\n  \
+piezogait analyze rate --controller ha\n  piezogait analyze energy --controller saa";
+
 /// `piezogait analyze SUB`.
 pub fn command(cmd: &AnalyzeCmd) -> Result<()> {
     match cmd {

@@ -11,15 +11,37 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 
+/// What `bench --help` says after the subcommands.
+pub const AFTER_HELP: &str = "Timings depend on the machine and its load: each report gives \
+ratios measured in the same run (ours against the bare baseline), which carry over between \
+machines better than absolute times.\n\n\
+Examples:\n  piezogait bench ipc\n  piezogait bench robot --legs 6,12\n  \
+piezogait bench analyze --grid 6,6,5";
+
 /// The `bench` subcommands.
 #[derive(Debug, Subcommand)]
 pub enum BenchCmd {
     /// Lockstep round trip vs bare iceoryx2 ping-pong, spin and blocking.
+    #[command(
+        after_help = "Prints and writes (--out) the round-trip quantiles of the \
+co-simulation's lockstep and of a bare iceoryx2 ping-pong, spin and blocking, and their ratio \
+from the same run.\n\nExamples:\n  piezogait bench ipc\n  \
+piezogait bench ipc --rounds 100000 --out out/bench/ipc-long.json"
+    )]
     Ipc(ipc::IpcArgs),
     /// Robot co-simulation µs per physics step and real-time factor vs bare rapier, for
-    /// 6, 12 and 24 legs.
+    /// 6, 12, 24 and 32 legs.
+    #[command(
+        after_help = "Per leg count: the co-simulation's µs per physics step and \
+real-time factor, the same robot stepped by rapier alone (the ratio is from the same run), and \
+one joint's fidelity against (3.58) at the step used. Prints no inject hint: its runs end \
+before anyone could inject.\n\nExamples:\n  piezogait bench robot\n  \
+piezogait bench robot --legs 6 --sim-s 1 --in-process"
+    )]
     Robot(robot::RobotArgs),
     /// Time of the macro-testbed HA region map at Figure 3.6's resolution, on 2 threads.
+    #[command(after_help = "Examples:\n  piezogait bench analyze\n  \
+piezogait bench analyze --grid 9,9,7 --threads 1")]
     Analyze(analyze::AnalyzeBenchArgs),
     /// (internal) The echo side of the bare ping-pong.
     #[command(hide = true)]

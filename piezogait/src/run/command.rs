@@ -11,9 +11,11 @@ use crate::run::hosts::{OutDir, RunOptions};
 use crate::run::launch::{RunResult, run, safe_component};
 use crate::run::scenario::Scenario;
 use crate::run::shipped;
+use controllers::config::{ControllerConfig, ControllerKind};
 
 /// `piezogait run`.
 #[derive(Debug, Args)]
+#[command(after_help = RUN_AFTER_HELP)]
 pub struct RunArgs {
     /// A scenario file, or the name of a shipped scenario (see `piezogait scenarios`).
     pub scenario: String,
@@ -51,12 +53,56 @@ pub struct RunArgs {
 /// use and far below the smallest `run.timeout_s` (0.1 s), which a longer sleep would trip.
 pub const MAX_JITTER_US: u64 = 10_000;
 
+/// What `run --help` says after the flags: what a run writes, and examples.
+const RUN_AFTER_HELP: &str = "Prints what ran (controller, joint preset, legs, iterations), the \
+target and tolerance, per joint the final error and the iteration the controller judged it \
+converged (its own criterion, hold iterations included), the power per component, and the files \
+it wrote. Robot runs also print the path speed, heading drift, cost of transport and the \
+re-convergence after each disturbance.\n\n\
+Writes into a new directory out/<scenario>/<run-id>/ (out/<scenario>/latest points at the \
+newest), or into --out DIR: summary.json (the result; fields in schemas/summary.schema.json), \
+iterations.csv (per iteration and joint: cost, error, measurements, switching instants), \
+edges.csv, analog.csv and samples.csv (what the plant applied and \
+measured), power.csv (energy per leg and component at each iteration end), truth.csv (with \
+plant.truth_probe_s), body.csv and events.csv (robot runs), scenario.toml (the resolved \
+scenario), PNG/SVG plots, and a .stderr log per process that wrote to stderr. Nothing is left \
+behind if the run fails.\n\n\
+Examples:\n  \
+piezogait run saa-mems                                  # the main job: SAA on the MEMS joint\n  \
+piezogait run ha-macro --set plant.iterations=20 --set run.seed=7\n  \
+piezogait run saa-mems --set controller.saa.r=0.25      # another target angle (rad)\n  \
+piezogait run my-scenario.toml --out results/try1       # a scenario file, a fixed directory\n  \
+piezogait run hexapod-tripod-flat --realtime 0.5        # watch; `piezogait inject` meanwhile\n  \
+piezogait run ha-macro --in-process -q                  # threads; print only summary.json's path";
+
 /// `piezogait validate`.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Checks the scenario's keys, their ranges (targets the joint can \
+reach, sample plans inside the step period) and the overrides, and prints what it would run; \
+exits non-zero naming the key and the allowed range otherwise. Nothing is run or written.\n\n\
+Examples:\n  piezogait validate saa-mems\n  \
+piezogait validate my-scenario.toml --set controller.saa.r=0.25"
+)]
 pub struct ValidateArgs {
+    /// A scenario file, or the name of a shipped scenario (see `piezogait scenarios`).
     pub scenario: String,
+    /// Override a scenario key before checking, e.g. --set plant.iterations=50 (TOML value
+    /// syntax; repeatable), as for `run`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+}
+
+/// `piezogait scenarios`.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:\n  piezogait scenarios\n  \
+piezogait scenarios --show saa-mems > my-scenario.toml   # a commented copy to edit\n  \
+piezogait run my-scenario.toml")]
+pub struct ScenariosArgs {
+    /// Print the shipped scenario NAME as TOML, every key commented with its unit, default
+    /// and allowed range (a valid scenario file: `piezogait run` reads it back unchanged).
+    #[arg(long, value_name = "NAME")]
+    pub show: Option<String>,
 }
 
 /// `--realtime` factor: finite, in [0.001, 1000].
@@ -96,9 +142,10 @@ pub fn run_command(a: &RunArgs) -> Result<()> {
         in_process: a.in_process,
         jitter_us: a.debug_jitter_us,
         realtime: a.realtime,
+        inject_hint: !a.quiet,
     };
     let r = run(&s, &opts)?;
-    print_result(&r, a.quiet);
+    print_result(&s, &r, a.quiet);
     Ok(())
 }
 
@@ -117,8 +164,11 @@ pub fn validate(a: &ValidateArgs) -> Result<()> {
     Ok(())
 }
 
-/// `piezogait scenarios`: the shipped scenarios with their descriptions.
-pub fn scenarios() -> Result<()> {
+/// `piezogait scenarios`: the shipped scenarios with their descriptions, or one of them.
+pub fn scenarios(a: &ScenariosArgs) -> Result<()> {
+    if let Some(name) = &a.show {
+        return show(name);
+    }
     for (name, text) in shipped::ALL {
         let s = Scenario::from_str(text, name, name, &[])?;
         sayln!("{name:<22} {}", s.description);
@@ -126,52 +176,192 @@ pub fn scenarios() -> Result<()> {
     Ok(())
 }
 
-fn print_result(r: &RunResult, quiet: bool) {
+/// What `run` prints: what ran, the target and tolerance, the result per joint (robot:
+/// the walk and the re-convergence after each disturbance), the power, and the files.
+fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
     let path = r.dir.join("summary.json");
     if quiet {
         sayln!("{}", path.display());
         return;
     }
-    let s = &r.summary;
+    let j = &r.summary;
+    let unit = s.plant.preset().map_or("", |p| p.output_unit);
+    let unit = if unit == "1" { "(normalised)" } else { unit };
     sayln!(
-        "{} [{}, {}] sim {:.3} s in {:.3} s wall ({:.1}x real time)",
-        s["scenario"].as_str().unwrap_or(""),
-        s["mode"].as_str().unwrap_or(""),
-        s["wait"].as_str().unwrap_or(""),
-        s["sim_time_s"].as_f64().unwrap_or(0.0),
-        s["wall_time_s"].as_f64().unwrap_or(0.0),
-        s["realtime_factor"].as_f64().unwrap_or(0.0)
+        "{}: {} on {}, {} leg(s), {} iterations of {} s, seed {} [{}, {} wait]",
+        s.name,
+        s.controller_kind(),
+        s.plant.preset,
+        s.plant.legs,
+        s.plant.iterations,
+        s.plant.step_period_s,
+        s.run.seed,
+        j["mode"].as_str().unwrap_or(""),
+        j["wait"].as_str().unwrap_or("")
     );
-    if let Some(legs) = s["legs"].as_array() {
-        for l in legs {
-            sayln!(
-                "  leg {} {:<9} iterations {:>4}  final error {:>10.3e}  converged after {}",
-                l["leg"],
-                l["controller"].as_str().unwrap_or(""),
-                l["iterations"],
-                l["final_error"].as_f64().unwrap_or(f64::NAN),
-                l["iterations_to_converge"]
-                    .as_u64()
-                    .map_or("-".to_owned(), |k| k.to_string())
-            );
-        }
+    sayln!(
+        "  simulated {:.3} s in {:.3} s wall ({:.1}x real time)",
+        j["sim_time_s"].as_f64().unwrap_or(0.0),
+        j["wall_time_s"].as_f64().unwrap_or(0.0),
+        j["realtime_factor"].as_f64().unwrap_or(0.0)
+    );
+    print_targets(s, unit);
+    if j["robot"].is_object() {
+        print_robot(&j["robot"]);
+    } else {
+        print_legs(j, unit);
     }
-    let p = &s["power"];
+    let p = &j["power"];
     let avg = |c: &str| p["components"][c]["average_uW"].as_f64().unwrap_or(0.0);
     sayln!(
-        "  power (µW): sensing {:.1}  driving {:.1}  actuator {:.2}  total {:.1}",
+        "  power (µW): sensing {:.1}  driving {:.1}  actuator {:.2}  total {:.1}; energy {:.1} µJ",
         avg("sensing"),
         avg("driving"),
         avg("actuator"),
-        p["total_uW"].as_f64().unwrap_or(0.0)
+        p["total_uW"].as_f64().unwrap_or(0.0),
+        p["energy_uJ"].as_f64().unwrap_or(0.0)
     );
     sayln!(
         "  lockstep round trip p50 {:.1} µs, p99 {:.1} µs; {} rendezvous; lost messages {}; hash {}",
-        s["ipc_round_trip_us"]["p50"].as_f64().unwrap_or(0.0),
-        s["ipc_round_trip_us"]["p99"].as_f64().unwrap_or(0.0),
-        s["rendezvous_count"],
-        s["lost_messages"],
+        j["ipc_round_trip_us"]["p50"].as_f64().unwrap_or(0.0),
+        j["ipc_round_trip_us"]["p99"].as_f64().unwrap_or(0.0),
+        j["rendezvous_count"],
+        j["lost_messages"],
         r.trajectory_hash()
     );
-    sayln!("  results: {}", path.display());
+    sayln!(
+        "  wrote {}/: {}",
+        r.dir.display(),
+        written(&r.dir).join(", ")
+    );
+}
+
+/// The target and what "converged" means: the scenario's controller, or for a robot each
+/// joint's (`[[joint_controller]]`, joint 0 = lift, 1 = swing).
+fn print_targets(s: &Scenario, unit: &str) {
+    if s.plant.is_robot() && !s.joint_controller_toml.is_empty() {
+        for (joint, text) in s.joint_controller_toml.iter().enumerate() {
+            let name = if joint == 0 { "lift" } else { "swing" };
+            if let Ok(c) = toml::from_str::<ControllerConfig>(text)
+                && let Some(line) = target_line(&c, unit)
+            {
+                sayln!("  joint {joint} ({name}) {line}");
+            }
+        }
+    } else if let Some(line) = target_line(&s.controller, unit) {
+        sayln!("  {line}");
+    }
+}
+
+/// "target r = … at …; converged = …" for a controller that has a target.
+fn target_line(c: &ControllerConfig, unit: &str) -> Option<String> {
+    let r = c.reference()?;
+    let at = match c.kind {
+        ControllerKind::Saa => format!(" at t_f = {} ms", c.saa.t_f_s * 1e3),
+        _ => String::new(),
+    };
+    Some(match c.sensing_off() {
+        Some(o) => format!(
+            "target r = {r} {unit}{at}; converged = error within {} {unit} for {} consecutive \
+             measured iterations (then sensing turns off)",
+            o.tolerance, o.hold_iterations
+        ),
+        None => format!("target r = {r} {unit}{at}"),
+    })
+}
+
+/// One line per leg of a joint run.
+fn print_legs(j: &serde_json::Value, unit: &str) {
+    for l in j["legs"].as_array().into_iter().flatten() {
+        let num = |k: &str| l[k].as_f64();
+        let truth =
+            num("final_error_true").map_or(String::new(), |e| format!(" (noise-free {e:.3e})"));
+        let converged = l["iterations_to_converge"]
+            .as_u64()
+            .map_or("not converged".to_owned(), |k| {
+                format!("converged at iteration {k}")
+            });
+        sayln!(
+            "  leg {} {}: final error {:.3e} {unit} measured{truth}; {converged}",
+            l["leg"],
+            l["controller"].as_str().unwrap_or(""),
+            num("final_error").unwrap_or(f64::NAN),
+        );
+    }
+}
+
+/// The robot's walk: speed, heading drift, cost of transport, convergence from the start
+/// and after each disturbance.
+fn print_robot(b: &serde_json::Value) {
+    let num = |k: &str| b[k].as_f64().unwrap_or(f64::NAN);
+    sayln!(
+        "  robot ({} legs, {:.1} mg): speed {:.2} mm/s ({:.2} mm forward of {:.2} mm walked), \
+         heading drift {:.2}°, cost of transport {}",
+        b["legs"],
+        num("mass_mg"),
+        num("speed_mm_s"),
+        num("forward_mm"),
+        num("distance_mm"),
+        num("heading_drift_deg"),
+        b["cost_of_transport"]
+            .as_f64()
+            .map_or("-".to_owned(), |c| format!("{c:.3e}"))
+    );
+    let joints = b["convergence"].as_array().map_or(0, Vec::len);
+    let converged = (b["convergence"].as_array().into_iter().flatten())
+        .filter(|c| c["iterations"].is_u64())
+        .count();
+    let slowest = |k: &serde_json::Value| k.as_u64().map_or("-".to_owned(), |v| v.to_string());
+    sayln!(
+        "  joints converged from the start: {converged} of {joints}; the slowest after {} \
+         iterations, {} measurements",
+        slowest(&b["converge_iterations"]),
+        slowest(&b["converge_measurements"])
+    );
+    for d in b["disturbances"].as_array().into_iter().flatten() {
+        let again = match d["reconverge_iterations"].as_u64() {
+            Some(k) => format!(
+                "every joint re-converged within {k} iterations ({} measurements)",
+                slowest(&d["reconverge_measurements"])
+            ),
+            None => "not every joint re-converged".to_owned(),
+        };
+        sayln!(
+            "  after {} at {} s: {again}",
+            d["kind"].as_str().unwrap_or("?"),
+            seconds(d["t_s"].as_f64().unwrap_or(f64::NAN))
+        );
+    }
+}
+
+/// A simulation time as a short decimal (rendezvous fall on whole µs: 0.87, not
+/// 0.8700000000000001).
+fn seconds(t: f64) -> f64 {
+    (t * 1e6).round() / 1e6
+}
+
+/// The files the run wrote, sorted (hidden files left out).
+fn written(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    names.sort();
+    names
+}
+
+/// `piezogait scenarios --show NAME`: the shipped scenario's TOML.
+fn show(name: &str) -> Result<()> {
+    let Some((_, text)) = shipped::ALL.iter().find(|(n, _)| *n == name) else {
+        let names: Vec<&str> = shipped::ALL.iter().map(|(n, _)| *n).collect();
+        anyhow::bail!(
+            "--show {name:?}: no shipped scenario of that name; allowed: {}",
+            names.join(", ")
+        );
+    };
+    crate::say::say(text);
+    Ok(())
 }

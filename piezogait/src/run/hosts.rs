@@ -35,6 +35,10 @@ pub struct RunOptions {
     pub jitter_us: u64,
     /// Paced mode: simulated seconds per wall second (`--realtime`).
     pub realtime: Option<f64>,
+    /// Say on stderr, when a run that allows injection starts, how to inject into it: only
+    /// `piezogait run` without `-q` does (a benchmark's or replay's runs cannot be reached
+    /// by hand in time, and a script asked for quiet).
+    pub inject_hint: bool,
 }
 
 impl RunOptions {
@@ -45,6 +49,7 @@ impl RunOptions {
             in_process: false,
             jitter_us: 0,
             realtime: None,
+            inject_hint: false,
         }
     }
 

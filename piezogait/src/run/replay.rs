@@ -22,6 +22,14 @@ use crate::say::sayln;
 
 /// The flags of `piezogait replay`.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Reads the original's scenario.toml, events.csv and summary.json, runs \
+the scenario again with the logged disturbances scheduled at the simulation times they landed, \
+and keeps the replay only if its trajectory hash equals the original's (otherwise it fails and \
+writes nothing).\n\n\
+Examples:\n  piezogait replay out/hexapod-disturbances/latest\n  \
+piezogait replay out/hexapod-tripod-flat/<run-id> --out replays/try1"
+)]
 pub struct ReplayArgs {
     /// A finished run's output directory (its scenario.toml and events.csv are replayed).
     pub run_dir: PathBuf,

@@ -270,24 +270,13 @@ impl Scenario {
 
     /// The controller's reference r (output units), if it has one.
     pub fn reference(&self) -> Option<f64> {
-        let c = &self.controller;
-        match c.kind {
-            ControllerKind::Ha => Some(c.ha.r),
-            ControllerKind::Saa => Some(c.saa.r),
-            ControllerKind::Lqg | ControllerKind::Pwm => Some(c.lqg.r),
-            ControllerKind::OpenLoop => c.open_loop.r,
-        }
+        self.controller.reference()
     }
 
     /// The error tolerance the scenario's controller converges to (its sensing-off
     /// tolerance), if it has one.
     pub fn tolerance(&self) -> Option<f64> {
-        let c = &self.controller;
-        match c.kind {
-            ControllerKind::Ha => Some(c.ha.sensing_off.tolerance),
-            ControllerKind::Saa => Some(c.saa.sensing_off.tolerance),
-            _ => None,
-        }
+        self.controller.sensing_off().map(|o| o.tolerance)
     }
 
     /// The nominal model of the scenario's joint, for the controllers.
