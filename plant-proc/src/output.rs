@@ -1,7 +1,8 @@
 //! The plant's CSVs, written row by row as the run goes ([`CsvRecords`]): `edges.csv`,
 //! `analog.csv` and `samples.csv` (the truth the monitor was sent), `events.csv`
 //! (disturbances as applied, see [`crate::disturbance::csv`]), `body.csv` (robot runs) and
-//! `truth.csv` (ground-truth probes). The last three exist only when there is a row to write.
+//! `truth.csv` (ground-truth probes). `analog.csv` (LQG, PWM: on-off controllers have no
+//! analog updates) and the last three exist only when there is a row to write.
 
 use std::io::Write;
 use std::path::Path;
@@ -16,7 +17,7 @@ use crate::truth::{AnalogRecord, EdgeRecord, ProbeRecord, SampleRecord, TruthRec
 /// reported by [`TruthRecords::finish`] (the lockstep stops at the next rendezvous).
 pub struct CsvRecords {
     edges: CsvFile,
-    analog: CsvFile,
+    analog: LazyCsv,
     samples: CsvFile,
     events: LazyCsv,
     body: LazyCsv,
@@ -29,7 +30,7 @@ impl CsvRecords {
     pub fn create(dir: &Path) -> Result<CsvRecords, WriteError> {
         Ok(CsvRecords {
             edges: CsvFile::create(dir.join("edges.csv"), "time_s,leg,joint,level")?,
-            analog: CsvFile::create(dir.join("analog.csv"), "time_s,leg,joint,volts")?,
+            analog: LazyCsv::new(dir.join("analog.csv"), "time_s,leg,joint,volts"),
             samples: CsvFile::create(
                 dir.join("samples.csv"),
                 "time_s,leg,joint,period_s,truth,measured",
@@ -118,8 +119,12 @@ impl TruthRecords for CsvRecords {
 
     fn disturbance(&mut self, t_ns: u64, d: &Disturbance) {
         // The event log: what was applied at which rendezvous (replayable as a schedule).
+        // Flushed at once: `piezogait inject` reads the row back to say when it landed.
         if self.error.is_none() {
-            let r = self.events.row(|f| events::write_row(f, t_ns, d));
+            let r = self
+                .events
+                .row(|f| events::write_row(f, t_ns, d))
+                .and_then(|()| self.events.finish());
             self.keep(r);
         }
     }
@@ -132,10 +137,15 @@ impl TruthRecords for CsvRecords {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        for f in [&mut self.edges, &mut self.analog, &mut self.samples] {
+        for f in [&mut self.edges, &mut self.samples] {
             f.finish()?;
         }
-        for f in [&mut self.events, &mut self.body, &mut self.truth] {
+        for f in [
+            &mut self.analog,
+            &mut self.events,
+            &mut self.body,
+            &mut self.truth,
+        ] {
             f.finish()?;
         }
         Ok(())

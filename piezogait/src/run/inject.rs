@@ -25,8 +25,9 @@ piezogait inject --run … joint 2 1 0.9 0.95\n  \
 piezogait inject --run … patch 0.01 -0.005 0.02 0.005 0.2"
 )]
 pub struct InjectArgs {
-    /// Run id of a running multi-process robot run.
-    #[arg(long)]
+    /// Run id of a running multi-process robot run (printed when it starts; the name of its
+    /// directory under out/<scenario>/).
+    #[arg(long, value_name = "RUN_ID")]
     run: String,
     #[command(subcommand)]
     what: What,
@@ -34,44 +35,70 @@ pub struct InjectArgs {
 
 #[derive(Debug, Subcommand)]
 enum What {
-    /// Friction coefficient from now on.
+    /// Friction coefficient of every ground contact from now on (patches included, which it
+    /// removes).
+    #[command(after_help = "Example:\n  piezogait inject --run RUN_ID friction 0.3")]
     Friction {
-        #[arg(allow_hyphen_values = true)]
+        /// Effective contact friction coefficient μ (≥ 0; the shipped ground has 0.8).
+        #[arg(allow_hyphen_values = true, value_name = "MU")]
         value: f64,
     },
-    /// Payload mass on the body (kg).
+    /// Payload mass added to the body (kg).
+    #[command(after_help = "Example (20 mg):\n  piezogait inject --run RUN_ID payload 2e-5")]
     Payload {
+        /// Added mass (kg, ≥ 0).
         #[arg(allow_hyphen_values = true)]
         kg: f64,
     },
     /// An impulse on the body (N·s, x y z; y is up). Negative values need no `--`.
+    #[command(
+        after_help = "Example (sideways, +z):\n  piezogait inject --run RUN_ID push 0 0 1e-7"
+    )]
     Push {
+        /// Impulse along x, the walking direction (N·s).
         #[arg(allow_hyphen_values = true)]
         x: f64,
+        /// Impulse along y, up (N·s).
         #[arg(allow_hyphen_values = true)]
         y: f64,
+        /// Impulse along z, sideways (N·s).
         #[arg(allow_hyphen_values = true)]
         z: f64,
     },
     /// Scale one joint's stiffness a1 and gain b (actuator ageing).
+    #[command(
+        after_help = "Example (leg 2's swing joint 10 % softer, 5 % weaker):\n  \
+piezogait inject --run RUN_ID joint 2 1 0.9 0.95"
+    )]
     Joint {
+        /// Leg index (0 .. legs − 1; summary.json's `robot.legs`).
         leg: usize,
+        /// Joint of the leg: 0 = lift, 1 = swing.
         joint: usize,
+        /// Factor on the joint's stiffness a1 (> 0; 1 = unchanged).
         #[arg(allow_hyphen_values = true)]
         stiffness: f64,
+        /// Factor on the joint's input gain b (> 0; 1 = unchanged).
         #[arg(allow_hyphen_values = true)]
         gain: f64,
     },
     /// A friction patch MU appearing over the ground-frame rectangle [X0, X1] × [Z0, Z1] (m).
+    #[command(after_help = "Example (a slippery strip 1-2 cm ahead):\n  \
+piezogait inject --run RUN_ID patch 0.01 -0.005 0.02 0.005 0.2")]
     Patch {
+        /// Rectangle's smaller x corner (m, ground frame; x is the walking direction).
         #[arg(allow_hyphen_values = true)]
         x0: f64,
+        /// Rectangle's smaller z corner (m, ground frame; z is sideways).
         #[arg(allow_hyphen_values = true)]
         z0: f64,
+        /// Rectangle's larger x corner (m).
         #[arg(allow_hyphen_values = true)]
         x1: f64,
+        /// Rectangle's larger z corner (m).
         #[arg(allow_hyphen_values = true)]
         z1: f64,
+        /// Friction coefficient μ on the patch (≥ 0).
         #[arg(allow_hyphen_values = true)]
         mu: f64,
     },
@@ -134,7 +161,21 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
             .wait(Duration::from_millis(20))
             .map_err(anyhow::Error::msg)?
         {
-            sayln!("injected {} into run {}", d.kind(), a.run);
+            match landed(&a.run) {
+                Some(t_ns) => sayln!(
+                    "injected {} into run {}: applied at simulation time {:.6} s (logged in \
+                     its events.csv)",
+                    d.kind(),
+                    a.run,
+                    t_ns as f64 * 1e-9
+                ),
+                None => sayln!(
+                    "injected {} into run {} (its events.csv gives the simulation time it \
+                     was applied at)",
+                    d.kind(),
+                    a.run
+                ),
+            }
             return Ok(());
         }
         if reject.wait(Duration::ZERO).map_err(anyhow::Error::msg)? {
@@ -200,6 +241,32 @@ fn plant_of(run: &str) -> Option<(u32, u32)> {
             .ok()?;
         Some((pid, uid))
     })
+}
+
+/// The simulation time (ns) of the last disturbance run `run`'s plant logged, read from the
+/// `events.csv` beside its host file (the plant flushes each row before it acknowledges).
+fn landed(run: &str) -> Option<u64> {
+    let needle = format!(".partial-{run}/plant.host.json");
+    let dir = std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
+        e.file_name().to_str()?.parse::<u32>().ok()?;
+        let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
+        let host = cmd
+            .split(|b| *b == 0)
+            .map(String::from_utf8_lossy)
+            .find(|a| a.ends_with(&needle))?;
+        let host = std::path::Path::new(host.as_ref());
+        let host = if host.is_relative() {
+            std::fs::read_link(e.path().join("cwd")).ok()?.join(host)
+        } else {
+            host.to_path_buf()
+        };
+        Some(host.parent()?.to_path_buf())
+    })?;
+    let text = std::fs::read_to_string(dir.join("events.csv")).ok()?;
+    let last = text.lines().skip(1).last()?;
+    plant_proc::disturbance::csv::parse_row(last)
+        .ok()
+        .map(|(t, _)| t)
 }
 
 fn euid() -> u32 {

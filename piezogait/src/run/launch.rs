@@ -137,12 +137,19 @@ fn run_staged(
     let h = hosts(s, run_id, opts);
     write(&dir.join("scenario.toml"), s.resolved_toml.as_bytes())?;
     let started = Instant::now();
+    if opts.inject_hint && h.run.allow_inject {
+        crate::say::tellln!(
+            "piezogait: run {run_id} started; disturb it while it runs with e.g. `piezogait \
+             inject --run {run_id} friction 0.3` (see `piezogait inject --help`)"
+        );
+    }
     let processes = if opts.in_process {
         inproc::run(&h, dir)?
     } else {
         procs::run_processes(&h, dir)?
     };
     let wall = started.elapsed().as_secs_f64();
+    remove_empty_logs(dir)?;
     // Per-iteration records feed the robot's convergence report and plots; joint runs
     // (sweeps of hundreds of runs) need neither, so they skip the read.
     let records = if h.plant.plant.is_robot() {
@@ -160,6 +167,20 @@ fn run_staged(
         robot_plots::write(dir, &summary, &records)?;
     }
     Ok(summary)
+}
+
+/// Removes the `<role>.stderr` logs of processes that wrote nothing on stderr: an empty
+/// file tells a reader nothing and hides the ones that matter.
+fn remove_empty_logs(dir: &Path) -> Result<()> {
+    for e in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let e = e?;
+        let empty = e.metadata().is_ok_and(|m| m.is_file() && m.len() == 0);
+        if empty && e.file_name().to_string_lossy().ends_with(".stderr") {
+            std::fs::remove_file(e.path())
+                .with_context(|| format!("removing {}", e.path().display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// Writes a file, the error naming its path (a full disk says which file it could not write).

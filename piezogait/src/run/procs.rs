@@ -187,15 +187,6 @@ fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
 /// Runs the hosts as processes over iceoryx2 (the host files and the processes' output go
 /// into `dir`), supervised until every one has finished; returns who ran.
 pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
-    if h.run.allow_inject {
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "piezogait: run {} started (inject: piezogait inject --run {} friction 0.3)",
-            h.run.run_id,
-            h.run.run_id
-        );
-    }
     iox::quiet_logs();
     iox::cleanup_dead_nodes::<ipc::Service>();
     let write = |name: &str, v: &dyn erased_json::Json| -> Result<PathBuf> {
