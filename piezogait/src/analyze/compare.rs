@@ -20,7 +20,7 @@ use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 use serde::Serialize;
 
-use crate::plot::{Area, Figure, pe};
+use crate::plot::{Area, FONT, Figure, pe};
 use crate::run::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::overrides::refuse_owned;
@@ -325,7 +325,7 @@ impl Figure for Bars<'_> {
         let mut chart = ChartBuilder::on(root)
             .caption(
                 format!("{name}: average power per component (µW, log scale)"),
-                ("sans-serif", 22),
+                (FONT, 22),
             )
             .margin(20)
             .x_label_area_size(40)
@@ -335,6 +335,8 @@ impl Figure for Bars<'_> {
         let labels: Vec<String> = rows.iter().map(|r| r.controller.clone()).collect();
         chart
             .configure_mesh()
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
             .disable_x_mesh()
             .x_labels(rows.len() * 2 + 1)
             .x_label_formatter(&|x| {
@@ -367,6 +369,7 @@ impl Figure for Bars<'_> {
         }
         chart
             .configure_series_labels()
+            .label_font((FONT, 13))
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()

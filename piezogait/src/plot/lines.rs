@@ -4,8 +4,7 @@
 use anyhow::{Result, bail};
 use plotters::prelude::*;
 
-use crate::plot::parts::legend;
-use crate::plot::{Area, Figure, pe};
+use crate::plot::{Area, FONT, Figure, pe};
 
 /// One line: label, points, and whether to draw markers instead of a line.
 pub struct Series {
@@ -33,14 +32,21 @@ impl Series {
     }
 }
 
-/// Axes, title and series of a line chart (960 × 560 px). Points that are not finite (or
-/// not > 0 on a log axis) are left out.
+/// Axes, title and series of a line chart (960 × 560 px, the legend in a column right of
+/// the plot so that it never covers data). Points that are not finite (or not > 0 on a log
+/// axis) are left out.
 pub struct LineChart {
     pub title: String,
     pub x_desc: String,
     pub y_desc: String,
     pub log_y: bool,
     pub series: Vec<Series>,
+    /// Dashed horizontal lines (label, y): targets, tolerances.
+    pub hlines: Vec<(String, f64)>,
+    /// Dashed vertical lines (label, x): switching instants, disturbances.
+    pub vlines: Vec<(String, f64)>,
+    /// One unit of x as long as one unit of y on screen (a path seen from above).
+    pub equal_aspect: bool,
 }
 
 impl LineChart {
@@ -52,6 +58,33 @@ impl LineChart {
             y_desc: y_desc.to_owned(),
             log_y: false,
             series,
+            hlines: Vec::new(),
+            vlines: Vec::new(),
+            equal_aspect: false,
+        }
+    }
+
+    /// The same chart with dashed horizontal lines at `lines` (label, y).
+    pub fn with_hlines(self, lines: Vec<(String, f64)>) -> Self {
+        Self {
+            hlines: lines,
+            ..self
+        }
+    }
+
+    /// The same chart with dashed vertical lines at `lines` (label, x).
+    pub fn with_vlines(self, lines: Vec<(String, f64)>) -> Self {
+        Self {
+            vlines: lines,
+            ..self
+        }
+    }
+
+    /// The same chart drawn to scale: equal length per unit on both axes.
+    pub fn to_scale(self) -> Self {
+        Self {
+            equal_aspect: true,
+            ..self
         }
     }
 
@@ -82,6 +115,14 @@ impl LineChart {
         if !any {
             return None;
         }
+        for &(_, y) in self.hlines.iter().filter(|(_, y)| y.is_finite()) {
+            if !self.log_y || y > 0.0 {
+                (y0, y1) = (y0.min(y), y1.max(y));
+            }
+        }
+        for &(_, x) in self.vlines.iter().filter(|(_, x)| x.is_finite()) {
+            (x0, x1) = (x0.min(x), x1.max(x));
+        }
         if x1 <= x0 {
             x1 = x0 + 1.0;
         }
@@ -110,6 +151,75 @@ const COLORS: [RGBColor; 12] = [
     RGBColor(0x80, 0x80, 0x00),
 ];
 
+/// Width of the legend column right of the plot (px).
+const LEGEND_W: u32 = 230;
+/// Colours of the dashed horizontal lines (target first, then tolerances) and vertical lines.
+const HLINE_COLORS: [RGBColor; 3] = [
+    RGBColor(0, 0, 0),
+    RGBColor(0x80, 0x80, 0x80),
+    RGBColor(0x80, 0x80, 0x80),
+];
+const VLINE_COLOR: RGBColor = RGBColor(0xb0, 0x40, 0x40);
+
+impl LineChart {
+    /// `bounds` widened on one axis so that a unit spans as many pixels on both.
+    fn scaled(&self, (x0, x1, y0, y1): (f64, f64, f64, f64)) -> (f64, f64, f64, f64) {
+        if !self.equal_aspect || self.log_y {
+            return (x0, x1, y0, y1);
+        }
+        // The plot area inside margins, label areas, caption and legend column.
+        let (w, h) = self.size();
+        let pw = f64::from(w - LEGEND_W) - 2.0 * 18.0 - 80.0;
+        let ph = f64::from(h) - 2.0 * 18.0 - 42.0 - 30.0;
+        let u = ((x1 - x0) / pw).max((y1 - y0) / ph);
+        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+        (
+            cx - u * pw / 2.0,
+            cx + u * pw / 2.0,
+            cy - u * ph / 2.0,
+            cy + u * ph / 2.0,
+        )
+    }
+
+    /// The legend column: one swatch and label per series, then the dashed lines.
+    fn legend_column<DB: DrawingBackend>(&self, area: &Area<DB>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let mut y = 70;
+        let mut item = |label: &str, color: RGBColor, dashed: bool| -> Result<()> {
+            if label.is_empty() {
+                return Ok(()); // a second line of an entry already listed
+            }
+            let style = color.stroke_width(2);
+            if dashed {
+                for k in 0..3 {
+                    let x = 4 + 7 * k;
+                    area.draw(&PathElement::new(vec![(x, y + 7), (x + 4, y + 7)], style))
+                        .map_err(pe)?;
+                }
+            } else {
+                area.draw(&Rectangle::new([(4, y + 3), (22, y + 11)], color.filled()))
+                    .map_err(pe)?;
+            }
+            area.draw(&Text::new(label.to_owned(), (28, y), (FONT, 12)))
+                .map_err(pe)?;
+            y += 20;
+            Ok(())
+        };
+        for (i, s) in self.series.iter().enumerate() {
+            item(&s.label, COLORS[i % COLORS.len()], false)?;
+        }
+        for (i, (label, _)) in self.hlines.iter().enumerate() {
+            item(label, HLINE_COLORS[i.min(HLINE_COLORS.len() - 1)], true)?;
+        }
+        if let Some((label, _)) = self.vlines.first() {
+            item(label, VLINE_COLOR, true)?;
+        }
+        Ok(())
+    }
+}
+
 impl Figure for LineChart {
     fn size(&self) -> (u32, u32) {
         (960, 560)
@@ -119,11 +229,14 @@ impl Figure for LineChart {
     where
         DB::ErrorType: 'static,
     {
-        let Some((x0, x1, y0, y1)) = self.bounds() else {
+        let Some(bounds) = self.bounds() else {
             bail!("{}: nothing finite to plot", self.title);
         };
-        let mut b = ChartBuilder::on(root);
-        b.caption(&self.title, ("sans-serif", 20))
+        let (x0, x1, y0, y1) = self.scaled(bounds);
+        let (plot, side) = root.split_horizontally(self.size().0 - LEGEND_W);
+        self.legend_column(&side)?;
+        let mut b = ChartBuilder::on(&plot);
+        b.caption(&self.title, (FONT, 18))
             .margin(18)
             .x_label_area_size(42)
             .y_label_area_size(80);
@@ -133,6 +246,8 @@ impl Figure for LineChart {
                 let mut chart = $chart;
                 chart
                     .configure_mesh()
+                    .label_style((FONT, 13))
+                    .axis_desc_style((FONT, 14))
                     .x_desc(&self.x_desc)
                     .y_desc(&self.y_desc)
                     .draw()
@@ -145,20 +260,37 @@ impl Figure for LineChart {
                         .copied()
                         .filter(|p| self.plotted(p))
                         .collect();
-                    let drawn = if s.markers {
+                    if s.markers {
                         chart
                             .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                            .map_err(pe)?
+                            .map_err(pe)?;
                     } else {
                         chart
                             .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                            .map_err(pe)?
-                    };
-                    drawn.label(s.label.clone()).legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 4), (x + 14, y + 4)], color.filled())
-                    });
+                            .map_err(pe)?;
+                    }
                 }
-                legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+                for (i, &(_, y)) in self.hlines.iter().enumerate() {
+                    let color = HLINE_COLORS[i.min(HLINE_COLORS.len() - 1)];
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            [(x0, y), (x1, y)],
+                            8,
+                            6,
+                            color.stroke_width(1),
+                        ))
+                        .map_err(pe)?;
+                }
+                for &(_, x) in &self.vlines {
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            [(x, y0), (x, y1)],
+                            6,
+                            5,
+                            VLINE_COLOR.stroke_width(1),
+                        ))
+                        .map_err(pe)?;
+                }
             }};
         }
         if self.log_y {

@@ -13,6 +13,15 @@ use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+/// The font family of every figure's text. Not "sans-serif": on the PNG path plotters
+/// rasterises each glyph through font-kit onto a canvas that starts at the glyph's origin,
+/// so a glyph with a negative left side bearing loses its left part, and DejaVu Sans (the
+/// usual sans-serif) draws J and j that way: "µJ" came out as "µ,". DejaVu Sans Mono, what
+/// "monospace" resolves to on such systems, has no such glyph among the ones the figures
+/// use; SVG viewers resolve the generic family themselves. `tests::mu_j_renders_whole`
+/// guards it.
+pub const FONT: &str = "monospace";
+
 /// A whole figure's drawing area.
 pub type Area<DB> = DrawingArea<DB, Shift>;
 
@@ -50,4 +59,42 @@ where
     fig.draw(&root)?;
     root.present().map_err(pe)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Dark pixels of `text` drawn in `FONT` at 40 px into a 200 × 100 bitmap.
+    fn ink(text: &str) -> Vec<bool> {
+        let (w, h) = (200u32, 100u32);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.draw(&Text::new(text.to_owned(), (20, 20), (FONT, 40)))
+                .unwrap();
+            root.present().unwrap();
+        }
+        buf.chunks(3).map(|p| p[0] < 128).collect()
+    }
+
+    fn count(v: &[bool]) -> usize {
+        v.iter().filter(|b| **b).count()
+    }
+
+    /// Issue 17: "µJ" was clipped to "µ," in every PNG. The J of "µJ" (its pixels beyond
+    /// those of "µ" alone) must carry about as much ink as an L, the same height of stroke
+    /// (a J that lost its left part had 77 % of it in DejaVu Sans; a whole one has 96 %).
+    #[test]
+    fn mu_j_renders_whole() {
+        let (mu_j, mu) = (ink("µJ"), ink("µ"));
+        assert!(count(&mu) > 50, "µ drew {} pixels", count(&mu));
+        let j: Vec<bool> = mu_j.iter().zip(&mu).map(|(a, b)| *a && !*b).collect();
+        let l = count(&ink("L"));
+        assert!(
+            count(&j) as f64 >= 0.9 * l as f64,
+            "the J of µJ drew {} pixels, an L {l}",
+            count(&j)
+        );
+    }
 }

@@ -5,7 +5,7 @@ use anyhow::Result;
 use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 
-use crate::plot::{Area, pe};
+use crate::plot::{Area, FONT, pe};
 
 /// The boxed series legend (white, 85 % opaque, black border) at `pos`.
 pub fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
@@ -17,6 +17,7 @@ where
 {
     chart
         .configure_series_labels()
+        .label_font((FONT, 13))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .position(pos)
@@ -66,12 +67,8 @@ where
             BLACK.stroke_width(1),
         ))
         .map_err(pe)?;
-        area.draw(&Text::new(
-            label.clone(),
-            (x + 22, y + 1),
-            ("sans-serif", 15),
-        ))
-        .map_err(pe)?;
+        area.draw(&Text::new(label.clone(), (x + 22, y + 1), (FONT, 15)))
+            .map_err(pe)?;
         x += 30 + 8 * label.chars().count() as i32;
     }
     Ok(())

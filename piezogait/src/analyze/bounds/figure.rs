@@ -7,7 +7,7 @@ use plotters::prelude::*;
 
 use crate::analyze::bounds::compute::Computed;
 use crate::plot::parts::legend;
-use crate::plot::{Area, Figure, pe};
+use crate::plot::{Area, FONT, Figure, pe};
 
 /// The two panels of one computation.
 pub struct BoundsFig<'a> {
@@ -76,13 +76,15 @@ impl BoundsFig<'_> {
                 .fold(f64::NEG_INFINITY, f64::max);
         let pad = 0.05 * (hi - lo).max(1e-9);
         let mut ch = ChartBuilder::on(area)
-            .caption(&self.title, ("sans-serif", 20))
+            .caption(&self.title, (FONT, 20))
             .margin(12)
             .x_label_area_size(30)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..x_max, (lo - pad)..(hi + pad))
             .map_err(pe)?;
         ch.configure_mesh()
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
             .light_line_style(WHITE)
             .x_desc("t (ms)")
             .y_desc(format!("output ({})", self.unit))
@@ -162,6 +164,8 @@ impl BoundsFig<'_> {
             .build_cartesian_2d(0.0..x_max, 0.0..bmax * 1.08)
             .map_err(pe)?;
         cb.configure_mesh()
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
             .light_line_style(WHITE)
             .x_desc("t (ms)")
             .y_desc(format!("bound ({})", self.unit))

@@ -7,7 +7,7 @@ use anyhow::Result;
 use plotters::prelude::*;
 
 use crate::plot::parts::{columns, pick, swatches};
-use crate::plot::{Area, Figure, pe};
+use crate::plot::{Area, FONT, Figure, pe};
 
 /// Figure 3.6-like map: one panel per τp, (τs, τd) cells coloured by the rows of (3.28).
 pub struct RegionMap<'a> {
@@ -83,7 +83,7 @@ impl Figure for RegionMap<'_> {
                 self.closed.law.r
             ),
             (10, 10),
-            ("sans-serif", 18),
+            (FONT, 18),
         ))
         .map_err(pe)?;
         let legend: Vec<(String, RGBColor)> = CATEGORIES
@@ -101,22 +101,21 @@ impl Figure for RegionMap<'_> {
         let (ns, nd) = (cfg.tau_s_s.len(), cfg.tau_d_s.len());
         for (panel, &ip) in panels.iter().zip(&slices) {
             let mut ch = ChartBuilder::on(panel)
-                .caption(
-                    format!("τp = {:.2} ms", cfg.tau_p_s[ip] * 1e3),
-                    ("sans-serif", 15),
-                )
+                .caption(format!("τp = {:.2} ms", cfg.tau_p_s[ip] * 1e3), (FONT, 15))
                 .margin(6)
                 .x_label_area_size(28)
                 .y_label_area_size(36)
                 .build_cartesian_2d(x_range.clone(), y_range.clone())
                 .map_err(pe)?;
             ch.configure_mesh()
+                .label_style((FONT, 13))
+                .axis_desc_style((FONT, 14))
                 .disable_mesh()
                 .x_labels(5)
                 .y_labels(5)
                 .x_desc("τs (ms)")
                 .y_desc("τd (ms)")
-                .label_style(("sans-serif", 11))
+                .label_style((FONT, 11))
                 .draw()
                 .map_err(pe)?;
             let base = ip * ns * nd;

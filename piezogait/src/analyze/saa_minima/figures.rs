@@ -9,7 +9,7 @@ use models::defaults::SAA_REPORTED_OPTIMUM_S;
 use plotters::prelude::*;
 
 use crate::plot::parts::{legend, ramp};
-use crate::plot::{Area, Figure, pe};
+use crate::plot::{Area, FONT, Figure, pe};
 
 /// τ1 of Figure 3.11's slice: the reported optimum's τ1, 0.5 ms.
 pub const FIGURE_3_11_TAU1_S: f64 = SAA_REPORTED_OPTIMUM_S[0];
@@ -88,7 +88,7 @@ impl Figure for Slice<'_> {
                         g.lo, g.hi
                     ))
                 ),
-                ("sans-serif", 15),
+                (FONT, 15),
             )
             .margin(12)
             .x_label_area_size(40)
@@ -96,6 +96,8 @@ impl Figure for Slice<'_> {
             .build_cartesian_2d((x0 - h)..(x1 + h), (y0 - h)..(y1 + h))
             .map_err(pe)?;
         ch.configure_mesh()
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
             .disable_mesh()
             .x_desc("τ2 (ms)")
             .y_desc("τ3 (ms)")
@@ -145,11 +147,13 @@ where
         .build_cartesian_2d(0.0..1.0, lo..hi.max(lo + 1e-9))
         .map_err(pe)?;
     cb.configure_mesh()
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
         .disable_mesh()
         .disable_x_axis()
         .y_labels(8)
         .y_desc("nominal y_f (rad)")
-        .label_style(("sans-serif", 13))
+        .label_style((FONT, 13))
         .draw()
         .map_err(pe)?;
     let n = 100;
@@ -187,7 +191,7 @@ impl Figure for Outputs<'_> {
                     "mems-leg: outputs of the {} possible stationary points vs the free ranges",
                     s.stationary_points
                 ),
-                ("sans-serif", 18),
+                (FONT, 18),
             )
             .margin(14)
             .x_label_area_size(40)
@@ -195,6 +199,8 @@ impl Figure for Outputs<'_> {
             .build_cartesian_2d(x.clone(), (reach.lo - pad)..(reach.hi + pad))
             .map_err(pe)?;
         ch.configure_mesh()
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
             .light_line_style(WHITE)
             .x_desc("τ1 of the point (ms)")
             .y_desc("y_f (rad)")
