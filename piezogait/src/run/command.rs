@@ -143,6 +143,7 @@ pub fn run_command(a: &RunArgs) -> Result<()> {
         jitter_us: a.debug_jitter_us,
         realtime: a.realtime,
         inject_hint: !a.quiet,
+        response_plot: true,
     };
     let r = run(&s, &opts)?;
     print_result(&s, &r, a.quiet);
@@ -239,17 +240,16 @@ fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
 /// The target and what "converged" means: the scenario's controller, or for a robot each
 /// joint's (`[[joint_controller]]`, joint 0 = lift, 1 = swing).
 fn print_targets(s: &Scenario, unit: &str) {
-    if s.plant.is_robot() && !s.joint_controller_toml.is_empty() {
-        for (joint, text) in s.joint_controller_toml.iter().enumerate() {
-            let name = if joint == 0 { "lift" } else { "swing" };
-            if let Ok(c) = toml::from_str::<ControllerConfig>(text)
-                && let Some(line) = target_line(&c, unit)
-            {
-                sayln!("  joint {joint} ({name}) {line}");
-            }
+    let joints = s.joint_controllers();
+    for (j, (name, c)) in joints.iter().enumerate() {
+        let Some(line) = target_line(c, unit) else {
+            continue;
+        };
+        if joints.len() > 1 {
+            sayln!("  joint {j} ({name}) {line}");
+        } else {
+            sayln!("  {line}");
         }
-    } else if let Some(line) = target_line(&s.controller, unit) {
-        sayln!("  {line}");
     }
 }
 

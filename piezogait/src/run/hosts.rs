@@ -39,6 +39,9 @@ pub struct RunOptions {
     /// `piezogait run` without `-q` does (a benchmark's or replay's runs cannot be reached
     /// by hand in time, and a script asked for quiet).
     pub inject_hint: bool,
+    /// Draw a joint run's response plot (`response.png/.svg`): `piezogait run` does; the
+    /// hundreds of runs of a sweep or an analysis do not spend the time.
+    pub response_plot: bool,
 }
 
 impl RunOptions {
@@ -50,6 +53,7 @@ impl RunOptions {
             jitter_us: 0,
             realtime: None,
             inject_hint: false,
+            response_plot: false,
         }
     }
 

@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 
 use crate::run::hosts::{OutDir, RunOptions, hosts};
 use crate::run::scenario::Scenario;
-use crate::run::{inproc, iterations, procs, reconverge, robot_plots, summary};
+use crate::run::{inproc, iterations, joint_plots, procs, reconverge, robot_plots, summary};
 use crate::staging::Staging;
 
 /// A finished run: where its results are and the summary written there.
@@ -164,7 +164,10 @@ fn run_staged(
     )?;
     iterations::merge_csv(dir, h.run.controller_procs())?;
     if h.plant.plant.is_robot() {
-        robot_plots::write(dir, &summary, &records)?;
+        robot_plots::write(dir, &summary, &records, s.joint_tolerances())?;
+    } else if let Some(Err(e)) = opts.response_plot.then(|| joint_plots::write(dir, s)) {
+        // A figure the run could not draw (a custom preset) does not fail the run.
+        crate::say::tellln!("warning: response plot not written: {e:#}");
     }
     Ok(summary)
 }

@@ -11,7 +11,8 @@
 //! * [`live`]: the progress and power view while a run goes.
 //! * [`summary`]: `summary.json` merged from what every process wrote; [`reconverge`]: the
 //!   robot's convergence and re-convergence after disturbances; [`iterations`]: the merged
-//!   `iterations.csv`; [`robot_plots`]: a robot run's plots.
+//!   `iterations.csv`; [`robot_plots`]: a robot run's plots; [`joint_plots`]: a joint run's
+//!   response plot.
 //! * [`inject`]: disturbances into a running robot run; [`replay`]: re-running a finished run
 //!   from its event log.
 //! * [`command`]: the `run`, `validate` and `scenarios` subcommands.
@@ -22,6 +23,7 @@ pub mod hosts;
 pub mod inject;
 pub mod inproc;
 pub mod iterations;
+pub mod joint_plots;
 pub mod launch;
 pub mod live;
 pub mod overrides;

@@ -1,5 +1,6 @@
-//! Plots of a robot run, written next to its `summary.json`: the body's path seen from above
-//! (`trajectory.png/.svg`), every joint controller's error per step (`joint-errors`), and the
+//! Plots of a robot run, written next to its `summary.json`: the body's path seen from above,
+//! to scale, with its start, end and where each disturbance landed (`trajectory.png/.svg`),
+//! every joint controller's error per step with the tolerances (`joint-errors`), and the
 //! cumulative electrical energy per leg (`power-per-leg`). Disturbance times are in the titles.
 
 use std::path::Path;
@@ -9,8 +10,20 @@ use anyhow::{Context, Result};
 use crate::plot::lines::{LineChart, Series};
 use crate::run::reconverge::Records;
 
-/// Writes the three plots into `dir` (a robot run's directory, `body.csv` in it).
-pub fn write(dir: &Path, summary: &serde_json::Value, records: &Records) -> Result<()> {
+/// Writes the three plots into `dir` (a robot run's directory, `body.csv` in it);
+/// `tolerances` (label, rad) are drawn on the joint errors.
+pub fn write(
+    dir: &Path,
+    summary: &serde_json::Value,
+    records: &Records,
+    tolerances: Vec<(String, f64)>,
+) -> Result<()> {
+    let times: Vec<(String, f64)> = summary["robot"]["disturbances"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|d| Some((d["kind"].as_str()?.to_owned(), d["t_s"].as_f64()?)))
+        .collect();
     let events: Vec<String> = summary["robot"]["disturbances"]
         .as_array()
         .into_iter()
@@ -22,31 +35,59 @@ pub fn write(dir: &Path, summary: &serde_json::Value, records: &Records) -> Resu
     } else {
         format!(" ({})", events.join(", "))
     };
-    trajectory(dir, &note)?;
-    joint_errors(dir, records, &note)?;
+    trajectory(dir, &note, &times)?;
+    joint_errors(dir, records, &note, tolerances)?;
     power_per_leg(dir, summary, &note)
 }
 
-fn trajectory(dir: &Path, note: &str) -> Result<()> {
+fn trajectory(dir: &Path, note: &str, times: &[(String, f64)]) -> Result<()> {
     let text = std::fs::read_to_string(dir.join("body.csv")).context("body.csv")?;
-    let points: Vec<(f64, f64)> = text
+    // (t s, x mm, z mm) of every rendezvous.
+    let rows: Vec<(f64, f64, f64)> = text
         .lines()
         .skip(1)
         .filter_map(|l| {
             let f: Vec<f64> = l.split(',').filter_map(|x| x.parse().ok()).collect();
-            (f.len() >= 4).then(|| (f[1] * 1e3, f[3] * 1e3))
+            (f.len() >= 4).then(|| (f[0], f[1] * 1e3, f[3] * 1e3))
         })
         .collect();
+    let at = |t: f64| {
+        rows.iter()
+            .find(|r| r.0 >= t)
+            .or(rows.last())
+            .map(|r| (r.1, r.2))
+    };
+    let mut series = vec![Series::line(
+        "body centre",
+        rows.iter().map(|r| (r.1, r.2)).collect(),
+    )];
+    if let (Some(first), Some(last)) = (rows.first(), rows.last()) {
+        series.push(Series::markers("start", vec![(first.1, first.2)]));
+        series.push(Series::markers(
+            format!("end ({:.2} s)", last.0),
+            vec![(last.1, last.2)],
+        ));
+    }
+    for (kind, t) in times {
+        if let Some(p) = at(*t) {
+            series.push(Series::markers(format!("{kind} at {t} s"), vec![p]));
+        }
+    }
     let chart = LineChart::new(
-        format!("body path seen from above{note}"),
+        format!("body path seen from above, to scale{note}"),
         "x (mm, forward)",
-        "z (mm)",
-        vec![Series::line("body centre", points)],
+        "z (mm, sideways)",
+        series,
     );
-    crate::plot::write(&chart, dir, "trajectory")
+    crate::plot::write(&chart.to_scale(), dir, "trajectory")
 }
 
-fn joint_errors(dir: &Path, rec: &Records, note: &str) -> Result<()> {
+fn joint_errors(
+    dir: &Path,
+    rec: &Records,
+    note: &str,
+    tolerances: Vec<(String, f64)>,
+) -> Result<()> {
     let series: Vec<Series> = rec
         .iter()
         .map(|(&(leg, joint), rows)| {
@@ -69,7 +110,7 @@ fn joint_errors(dir: &Path, rec: &Records, note: &str) -> Result<()> {
         "rad (log)",
         series,
     );
-    crate::plot::write(&chart.log_y(), dir, "joint-errors")
+    crate::plot::write(&chart.log_y().with_hlines(tolerances), dir, "joint-errors")
 }
 
 fn power_per_leg(dir: &Path, _summary: &serde_json::Value, note: &str) -> Result<()> {

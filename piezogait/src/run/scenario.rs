@@ -279,6 +279,38 @@ impl Scenario {
         self.controller.sensing_off().map(|o| o.tolerance)
     }
 
+    /// Each joint's controller (`[[joint_controller]]` of a robot, else `[controller]`)
+    /// with its joint's name: joint 0 is the lift, 1 the swing.
+    pub fn joint_controllers(&self) -> Vec<(&'static str, ControllerConfig)> {
+        if self.joint_controller_toml.is_empty() {
+            return vec![("joint", self.controller.clone())];
+        }
+        (self.joint_controller_toml.iter().enumerate())
+            .filter_map(|(j, text)| {
+                let c = toml::from_str::<ControllerConfig>(text).ok()?;
+                Some((if j == 0 { "lift" } else { "swing" }, c))
+            })
+            .collect()
+    }
+
+    /// "tolerance <joint> (unit)" and its value for each joint whose controller has one.
+    pub fn joint_tolerances(&self) -> Vec<(String, f64)> {
+        let unit = self.plant.preset().map_or("", |p| p.output_unit);
+        let mut out: Vec<(String, f64)> = Vec::new();
+        for (name, c) in self.joint_controllers() {
+            if let Some(o) = c.sensing_off() {
+                match out.iter_mut().find(|(_, t)| *t == o.tolerance) {
+                    Some(same) => same.0 = format!("tolerance {} {unit}", o.tolerance),
+                    None => out.push((
+                        format!("tolerance {name} {} {unit}", o.tolerance),
+                        o.tolerance,
+                    )),
+                }
+            }
+        }
+        out
+    }
+
     /// The nominal model of the scenario's joint, for the controllers.
     pub fn nominal(&self) -> NominalWire {
         let p = self.plant.preset().expect("validated");

@@ -1,0 +1,148 @@
+//! The response plot of a joint run (`response.png/.svg`, next to `summary.json`): leg 0's
+//! first iteration and its last measured one, each as the nominal model's y(t) under the
+//! switching instants the plant applied in that iteration (the joint's drawn member of the
+//! family is not re-simulated here, so the line is the nominal joint's), with the plant's
+//! noise-free output and the noisy measurement at every sample it took, the switching
+//! instants of the last one, the target and the tolerance band.
+
+use std::io::BufRead;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use models::joint::UncertaintySpec;
+
+use crate::plot::lines::{LineChart, Series};
+use crate::run::scenario::Scenario;
+
+/// One iteration of leg 0, joint 0: its index, switching instants (s from its start, with
+/// the level each switches to) and samples (s from its start, truth, measured).
+#[derive(Default)]
+struct Iteration {
+    k: u64,
+    edges: Vec<(f64, bool)>,
+    samples: Vec<(f64, f64, f64)>,
+}
+
+/// Writes `response.png/.svg` into `dir` for an on-off joint run; nothing for a run
+/// without switching edges (LQG's analog drive) or whose preset `probe` cannot model.
+pub fn write(dir: &Path, s: &Scenario) -> Result<()> {
+    let period = s.plant.step_period_s;
+    let iteration_of = |t: f64| (t / period).floor().max(0.0) as u64;
+    let samples = rows(&dir.join("samples.csv"))?;
+    let leg0 = |r: &&Vec<f64>| r.len() >= 6 && r[1] == 0.0 && r[2] == 0.0;
+    let measured: Vec<&Vec<f64>> = samples.iter().filter(leg0).collect();
+    let Some(last) = measured.last().map(|r| iteration_of(r[0])) else {
+        return Ok(());
+    };
+    let mut its = vec![Iteration::default()];
+    if last > 0 {
+        its.push(Iteration {
+            k: last,
+            ..Default::default()
+        });
+    }
+    for r in &measured {
+        let k = iteration_of(r[0]);
+        if let Some(it) = its.iter_mut().find(|it| it.k == k) {
+            it.samples.push((r[0] - k as f64 * period, r[4], r[5]));
+        }
+    }
+    // edges.csv can be long (PWM): streamed, keeping only the two iterations.
+    let f = std::fs::File::open(dir.join("edges.csv")).context("edges.csv")?;
+    for line in std::io::BufReader::new(f).lines().skip(1) {
+        let r: Vec<f64> = line?.split(',').filter_map(|x| x.parse().ok()).collect();
+        if r.len() < 4 || r[1] != 0.0 || r[2] != 0.0 {
+            continue;
+        }
+        let k = iteration_of(r[0]);
+        if let Some(it) = its.iter_mut().find(|it| it.k == k) {
+            it.edges.push((r[0] - k as f64 * period, r[3] != 0.0));
+        }
+    }
+    if its.iter().all(|it| it.edges.is_empty()) {
+        return Ok(());
+    }
+    let horizon = its
+        .iter()
+        .flat_map(|it| {
+            it.samples
+                .iter()
+                .map(|p| p.0)
+                .chain(it.edges.iter().map(|e| e.0))
+        })
+        .fold(0.0_f64, f64::max)
+        * 1.15;
+    let unit = s.plant.preset().map_or("", |p| p.output_unit);
+    let mut series = Vec::new();
+    for it in &its {
+        series.extend(iteration_series(s, it, horizon)?);
+    }
+    let mut hlines = Vec::new();
+    if let Some(r) = s.reference() {
+        hlines.push((format!("target r = {r} {unit}"), r));
+        if let Some(tol) = s.tolerance() {
+            hlines.push((format!("r ± {tol} (tolerance)"), r + tol));
+            hlines.push((String::new(), r - tol));
+        }
+    }
+    let vlines = (its.iter().last().into_iter())
+        .flat_map(|it| &it.edges)
+        .map(|e| (format!("switching, iteration {}", last + 1), e.0 * 1e3))
+        .collect();
+    let chart = LineChart::new(
+        format!("{}: joint response, leg 0", s.name),
+        "time from the iteration's start (ms)",
+        &format!("y ({unit})"),
+        series,
+    )
+    .with_hlines(hlines)
+    .with_vlines(vlines);
+    crate::plot::write(&chart, dir, "response")
+}
+
+/// The nominal y(t) of one iteration's schedule, and its samples (truth and measured).
+fn iteration_series(s: &Scenario, it: &Iteration, horizon: f64) -> Result<Vec<Series>> {
+    let n = 400;
+    let grid: Vec<f64> = (1..=n).map(|i| horizon * i as f64 / n as f64).collect();
+    let instants: Vec<f64> = it.edges.iter().map(|e| e.0).collect();
+    // Before its first switch the input holds the level that switch leaves.
+    let initial_on = it.edges.first().is_some_and(|e| !e.1);
+    let y = plant_proc::probe::probe(
+        &s.plant.preset,
+        &instants,
+        initial_on,
+        &grid,
+        &UncertaintySpec::None,
+        s.run.seed,
+    )?;
+    let label = if it.k == 0 {
+        "iteration 1".to_owned()
+    } else {
+        format!("iteration {} (last measured)", it.k + 1)
+    };
+    let ms = |t: f64| t * 1e3;
+    Ok(vec![
+        Series::line(
+            format!("{label}: nominal y(t)"),
+            y.iter().map(|&(t, v)| (ms(t), v)).collect(),
+        ),
+        Series::markers(
+            format!("{label}: true y at samples"),
+            it.samples.iter().map(|p| (ms(p.0), p.1)).collect(),
+        ),
+        Series::markers(
+            format!("{label}: measured"),
+            it.samples.iter().map(|p| (ms(p.0), p.2)).collect(),
+        ),
+    ])
+}
+
+/// The numeric cells of every data row of a small CSV.
+fn rows(path: &Path) -> Result<Vec<Vec<f64>>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {path:?}"))?;
+    Ok(text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect())
+        .collect())
+}
