@@ -193,7 +193,7 @@ pub fn command(a: &EnergyArgs) -> Result<()> {
     output::write(&staging, &report)?;
     staging.commit()?;
     output::print_table(&report);
-    sayln!("wrote {}", out.join("energy.json").display());
+    sayln!("wrote {}/: {}", out.display(), output::FILES.join(", "));
     Ok(())
 }
 

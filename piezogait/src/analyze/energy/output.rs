@@ -8,6 +8,15 @@ use crate::analyze::args::sayln;
 use crate::plot::lines::{LineChart, Series};
 use crate::staging::Staging;
 
+/// What [`write`] writes.
+pub const FILES: [&str; 5] = [
+    "energy.json",
+    "energy.png",
+    "energy.svg",
+    "energy-evolution.png",
+    "energy-evolution.svg",
+];
+
 /// `energy.json` and the plots into `staging`.
 pub fn write(staging: &Staging, report: &Value) -> Result<()> {
     staging.write("energy.json", &serde_json::to_vec_pretty(report)?)?;
