@@ -60,6 +60,7 @@ pub fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<Sam
     controller
         .validate_within(plant.step_period_s)
         .map_err(|e| e.to_string())?;
+    reachable_target(&p, controller)?;
     let mut c = controller
         .build(Some(&model), 0)
         .map_err(|e| e.to_string())?;
@@ -142,4 +143,157 @@ pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) ->
             )
         })
         .collect()
+}
+
+/// Margin on the nominal joint's reachable outputs for the members of its uncertainty
+/// family and its nonlinear terms, which the linear bounds do not cover.
+const REACH_MARGIN: f64 = 0.25;
+
+/// The nominal joint `m` from rest: the integral of its impulse response h = C e^{As} B
+/// split into its positive and negative parts, and the smallest and largest step response
+/// s(t) = ∫₀ᵗ h on [0, `until`] (every 0.02 / |λ|max, exact one-step transition e^{A·dt};
+/// the integrals over twenty of the slowest time constants).
+struct Response {
+    h_neg: f64,
+    h_pos: f64,
+    s_min: f64,
+    s_max: f64,
+}
+
+fn response(m: &models::joint::LinearModel, until: f64) -> Option<Response> {
+    let eig = m.eigenvalues();
+    let fastest = eig.iter().map(|e| e.norm()).fold(0.0_f64, f64::max);
+    let slowest = (eig.iter().map(|e| -e.re))
+        .filter(|r| *r > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    if !(fastest > 0.0 && slowest.is_finite()) {
+        return None;
+    }
+    let dt = 0.02 / fastest;
+    let horizon = (20.0 / slowest).max(until);
+    let steps = (horizon / dt).ceil().min(4e6) as usize;
+    let phi = (&m.a * dt).exp();
+    let mut x = m.b.clone();
+    let mut r = Response {
+        h_neg: 0.0,
+        h_pos: 0.0,
+        s_min: 0.0,
+        s_max: 0.0,
+    };
+    let (mut h_prev, mut s) = ((&m.c * &x)[(0, 0)], 0.0);
+    for k in 1..=steps {
+        x = &phi * x;
+        let h = (&m.c * &x)[(0, 0)];
+        let area = 0.5 * (h + h_prev) * dt;
+        if area > 0.0 {
+            r.h_pos += area;
+        } else {
+            r.h_neg += area;
+        }
+        s += area;
+        if k as f64 * dt <= until {
+            (r.s_min, r.s_max) = (r.s_min.min(s), r.s_max.max(s));
+        }
+        h_prev = h;
+    }
+    Some(r)
+}
+
+/// The outputs controller `c` can drive the nominal joint `m` to, before the margin:
+/// SAA's y(t_f) is a signed sum of step responses, one per switch of its Q instants (and
+/// the initial level), so it lies within n_on·s_min − n_off·s_max .. n_on·s_max −
+/// n_off·s_min over [0, t_f]; LQG/PWM hold r in steady state with u in [0, 1], so r lies
+/// in [0, static gain]; HA (many pulses) any output y(t) = ∫ h(s) u(t − s) ds of an input
+/// in [0, 1]: [∫ min(h, 0), ∫ max(h, 0)]. None for open loop, whose r only labels errors.
+pub fn reachable_outputs(
+    m: &models::joint::LinearModel,
+    c: &ControllerConfig,
+) -> Option<(f64, f64)> {
+    match c.kind {
+        ControllerKind::Saa => {
+            let r = response(m, c.saa.t_f_s)?;
+            let q = c.saa.tau_init_s.len();
+            // Switches to on: the initial level if on, then every other instant.
+            let first_on = usize::from(!c.saa.initial_on);
+            let n_on = usize::from(c.saa.initial_on) + (first_on..q).step_by(2).count();
+            let n_off = q + usize::from(c.saa.initial_on) - n_on;
+            let (on, off) = (n_on as f64, n_off as f64);
+            Some((on * r.s_min - off * r.s_max, on * r.s_max - off * r.s_min))
+        }
+        ControllerKind::Lqg | ControllerKind::Pwm => Some((0.0, m.static_gain())),
+        ControllerKind::Ha => response(m, 0.0).map(|r| (r.h_neg, r.h_pos)),
+        ControllerKind::OpenLoop => None,
+    }
+}
+
+/// The controller's target r must be an output the joint can reach (with
+/// [`REACH_MARGIN`]): `controller.saa.r = -5` on a joint whose SAA motions end within
+/// −0.4..0.9 rad can never converge.
+fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Result<(), String> {
+    let (Some(r), Some((lo, hi))) = (c.reference(), reachable_outputs(&p.model, c)) else {
+        return Ok(());
+    };
+    let span = (hi - lo).abs();
+    let (lo, hi) = (lo - REACH_MARGIN * span, hi + REACH_MARGIN * span);
+    if r >= lo && r <= hi {
+        return Ok(());
+    }
+    let unit = if p.output_unit == "1" {
+        ""
+    } else {
+        p.output_unit
+    };
+    let kind = match c.kind {
+        ControllerKind::Ha => "ha",
+        ControllerKind::Saa => "saa",
+        _ => "lqg",
+    };
+    Err(format!(
+        "controller.{kind}.r = {r:?} {unit}: allowed [{lo:.4}, {hi:.4}] {unit}, the outputs \
+         the {} joint can reach from rest under this controller with its input in [0, u_max] \
+         (with a {}% margin for its uncertainty family)",
+        p.name,
+        (REACH_MARGIN * 100.0) as u32
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped(kind: &str, r: f64) -> ControllerConfig {
+        let text = format!("kind = \"{kind}\"\n[{kind}]\nr = {r}\n");
+        toml::from_str(&text).unwrap()
+    }
+
+    /// A first-order joint, h = (g/τ)·e^{−t/τ} > 0: LQG holds [0, g], HA reaches [0, g].
+    #[test]
+    fn a_first_order_joint_reaches_zero_to_its_static_gain() {
+        let m = models::joint::LinearModel::new(
+            nalgebra::DMatrix::from_element(1, 1, -50.0),
+            nalgebra::DVector::from_element(1, 100.0),
+            nalgebra::RowDVector::from_element(1, 1.0),
+        )
+        .unwrap();
+        let (lo, hi) = reachable_outputs(&m, &shipped("ha", 0.5)).unwrap();
+        assert_eq!(lo, 0.0);
+        assert!((hi - 2.0).abs() < 1e-3, "{hi}");
+        assert_eq!(
+            reachable_outputs(&m, &shipped("lqg", 0.5)),
+            Some((0.0, 2.0))
+        );
+    }
+
+    /// Issue 17: `controller.saa.r = -5` passed validation on the mems-leg joint; 0.3 rad,
+    /// the shipped target, must pass.
+    #[test]
+    fn saa_targets_the_mems_leg_cannot_reach_are_refused() {
+        let p = models::joint::preset("mems-leg").unwrap();
+        assert_eq!(reachable_target(&p, &shipped("saa", 0.3)), Ok(()));
+        let e = reachable_target(&p, &shipped("saa", -5.0)).unwrap_err();
+        assert!(
+            e.starts_with("controller.saa.r = -5.0 rad: allowed ["),
+            "{e}"
+        );
+    }
 }
