@@ -55,7 +55,7 @@ enum Cmd {
     /// Benchmarks (reported, never asserted in tests).
     #[command(subcommand, after_help = bench::AFTER_HELP)]
     Bench(bench::BenchCmd),
-    /// List the shipped scenarios, or print one with every key explained.
+    /// List the shipped scenarios, or print one.
     Scenarios(command::ScenariosArgs),
     /// Check a scenario (and overrides) without running it.
     Validate(command::ValidateArgs),

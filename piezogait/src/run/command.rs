@@ -96,11 +96,11 @@ pub struct ValidateArgs {
 /// `piezogait scenarios`.
 #[derive(Debug, Args)]
 #[command(after_help = "Examples:\n  piezogait scenarios\n  \
-piezogait scenarios --show saa-mems > my-scenario.toml   # a commented copy to edit\n  \
+piezogait scenarios --show saa-mems > my-scenario.toml   # a copy to edit\n  \
 piezogait run my-scenario.toml")]
 pub struct ScenariosArgs {
-    /// Print the shipped scenario NAME as TOML, every key commented with its unit, default
-    /// and allowed range (a valid scenario file: `piezogait run` reads it back unchanged).
+    /// Print the shipped scenario NAME as TOML, with its comments: a valid scenario file to
+    /// copy and edit (`piezogait run` reads it back unchanged).
     #[arg(long, value_name = "NAME")]
     pub show: Option<String>,
 }
