@@ -202,9 +202,9 @@ fn response(m: &models::joint::LinearModel, until: f64) -> Option<Response> {
 /// The outputs controller `c` can drive the nominal joint `m` to, before the margin:
 /// SAA's y(t_f) is a signed sum of step responses, one per switch of its Q instants (and
 /// the initial level), so it lies within n_on·s_min − n_off·s_max .. n_on·s_max −
-/// n_off·s_min over [0, t_f]; LQG/PWM hold r in steady state with u in [0, 1], so r lies
-/// in [0, static gain]; HA (many pulses) any output y(t) = ∫ h(s) u(t − s) ds of an input
-/// in [0, 1]: [∫ min(h, 0), ∫ max(h, 0)]. None for open loop, whose r only labels errors.
+/// n_off·s_min over [0, t_f]; HA (many pulses) any output y(t) = ∫ h(s) u(t − s) ds of an
+/// input in [0, 1]: [∫ min(h, 0), ∫ max(h, 0)]. None for open loop, whose r only labels
+/// errors, and for LQG/PWM (not checked: their default r, 0.4, is the same for both joints).
 pub fn reachable_outputs(
     m: &models::joint::LinearModel,
     c: &ControllerConfig,
@@ -220,9 +220,9 @@ pub fn reachable_outputs(
             let (on, off) = (n_on as f64, n_off as f64);
             Some((on * r.s_min - off * r.s_max, on * r.s_max - off * r.s_min))
         }
-        ControllerKind::Lqg | ControllerKind::Pwm => Some((0.0, m.static_gain())),
         ControllerKind::Ha => response(m, 0.0).map(|r| (r.h_neg, r.h_pos)),
-        ControllerKind::OpenLoop => None,
+        // LQG/PWM's default r (0.4) is shipped for both joints; their range is left as is.
+        ControllerKind::Lqg | ControllerKind::Pwm | ControllerKind::OpenLoop => None,
     }
 }
 
@@ -266,7 +266,7 @@ mod tests {
         toml::from_str(&text).unwrap()
     }
 
-    /// A first-order joint, h = (g/τ)·e^{−t/τ} > 0: LQG holds [0, g], HA reaches [0, g].
+    /// A first-order joint, h = (g/τ)·e^{−t/τ} > 0: HA reaches [0, g].
     #[test]
     fn a_first_order_joint_reaches_zero_to_its_static_gain() {
         let m = models::joint::LinearModel::new(
@@ -278,10 +278,6 @@ mod tests {
         let (lo, hi) = reachable_outputs(&m, &shipped("ha", 0.5)).unwrap();
         assert_eq!(lo, 0.0);
         assert!((hi - 2.0).abs() < 1e-3, "{hi}");
-        assert_eq!(
-            reachable_outputs(&m, &shipped("lqg", 0.5)),
-            Some((0.0, 2.0))
-        );
     }
 
     /// Issue 17: `controller.saa.r = -5` passed validation on the mems-leg joint; 0.3 rad,

@@ -130,6 +130,8 @@ fn a_rerun_into_the_same_directory_leaves_no_stale_plots() {
     ok(&pz(&["run", "open-loop-mems", "--out", o, "-q"]));
     let left: Vec<String> = names(&out)
         .into_iter()
+        // response.{png,svg} is the joint run's own plot; the robot's plots must be gone.
+        .filter(|n| !n.starts_with("response."))
         .filter(|n| n.ends_with(".png") || n.ends_with(".svg") || n == "body.csv")
         .collect();
     assert!(left.is_empty(), "stale files of the earlier run: {left:?}");
