@@ -20,7 +20,7 @@ use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 use serde::Serialize;
 
-use crate::plot::{Area, Figure, pe};
+use crate::plot::{Area, FONT, Figure, pe};
 use crate::run::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::overrides::refuse_owned;
@@ -42,13 +42,15 @@ pub enum Case {
 #[command(
     after_help = "Writes compare-<case>.json, .csv, .md, and a bar chart (.png, .svg) \
 into --out. Sensing power counts only while a controller samples: LQG and PWM replay their \
-first iteration open-loop afterwards, HA and SAA stop sampling once converged (§5.1)."
+first iteration open-loop afterwards, HA and SAA stop sampling once converged (§5.1).\n\n\
+Examples:\n  piezogait compare mems-leg\n  piezogait compare macro-testbed --set run.seed=3 --out out/compare-seed3"
 )]
 pub struct CompareArgs {
+    /// Which table to reproduce: macro-testbed (Table 5.1) or mems-leg (Table 5.2).
     #[arg(value_enum)]
     pub case: Case,
     /// Output directory (default out/compare).
-    #[arg(long, default_value = "out/compare")]
+    #[arg(long, value_name = "DIR", default_value = "out/compare")]
     pub out: PathBuf,
     /// Scenario overrides applied to all three runs (e.g. run.seed=3).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -323,7 +325,7 @@ impl Figure for Bars<'_> {
         let mut chart = ChartBuilder::on(root)
             .caption(
                 format!("{name}: average power per component (µW, log scale)"),
-                ("sans-serif", 22),
+                (FONT, 22),
             )
             .margin(20)
             .x_label_area_size(40)
@@ -333,6 +335,8 @@ impl Figure for Bars<'_> {
         let labels: Vec<String> = rows.iter().map(|r| r.controller.clone()).collect();
         chart
             .configure_mesh()
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
             .disable_x_mesh()
             .x_labels(rows.len() * 2 + 1)
             .x_label_formatter(&|x| {
@@ -365,6 +369,7 @@ impl Figure for Bars<'_> {
         }
         chart
             .configure_series_labels()
+            .label_font((FONT, 13))
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()

@@ -39,6 +39,13 @@ pub struct RunOptions {
     pub preview: bool,
     /// Robot runs: stream the frames to a rerun viewer while the run goes (`--view`).
     pub view: bool,
+    /// Say on stderr, when a run that allows injection starts, how to inject into it: only
+    /// `piezogait run` without `-q` does (a benchmark's or replay's runs cannot be reached
+    /// by hand in time, and a script asked for quiet).
+    pub inject_hint: bool,
+    /// Draw a joint run's response plot (`response.png/.svg`): `piezogait run` does; the
+    /// hundreds of runs of a sweep or an analysis do not spend the time.
+    pub response_plot: bool,
 }
 
 impl RunOptions {
@@ -51,6 +58,8 @@ impl RunOptions {
             realtime: None,
             preview: true,
             view: false,
+            inject_hint: false,
+            response_plot: false,
         }
     }
 

@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 
 use crate::run::hosts::{OutDir, RunOptions, hosts};
 use crate::run::scenario::Scenario;
-use crate::run::{inproc, iterations, procs, reconverge, robot_plots, summary};
+use crate::run::{inproc, iterations, joint_plots, procs, reconverge, robot_plots, summary};
 use crate::staging::Staging;
 
 /// A finished run: where its results are and the summary written there.
@@ -141,6 +141,12 @@ fn run_staged(
     write(&dir.join("scenario.toml"), s.resolved_toml.as_bytes())?;
     let forwarder = live_view(s, opts, run_id, dir)?;
     let started = Instant::now();
+    if opts.inject_hint && h.run.allow_inject {
+        crate::say::tellln!(
+            "piezogait: run {run_id} started; disturb it while it runs with e.g. `piezogait \
+             inject --run {run_id} friction 0.3` (see `piezogait inject --help`)"
+        );
+    }
     let processes = if opts.in_process {
         inproc::run(&h, dir)
     } else {
@@ -151,6 +157,7 @@ fn run_staged(
         f.finish(crate::view::live::FINISH_WITHIN);
     }
     let processes = processes?;
+    remove_empty_logs(dir)?;
     // Per-iteration records feed the robot's convergence report and plots; joint runs
     // (sweeps of hundreds of runs) need neither, so they skip the read.
     let records = if h.plant.plant.is_robot() {
@@ -165,10 +172,13 @@ fn run_staged(
     )?;
     iterations::merge_csv(dir, h.run.controller_procs())?;
     if h.plant.plant.is_robot() {
-        robot_plots::write(dir, &summary, &records)?;
+        robot_plots::write(dir, &summary, &records, s.joint_tolerances())?;
         if opts.preview {
             crate::view::preview::write_for_run(dir)?;
         }
+    } else if let Some(Err(e)) = opts.response_plot.then(|| joint_plots::write(dir, s)) {
+        // A figure the run could not draw (a custom preset) does not fail the run.
+        crate::say::tellln!("warning: response plot not written: {e:#}");
     }
     Ok(summary)
 }
@@ -190,6 +200,20 @@ fn live_view(
         );
     }
     crate::view::live::start(run_id, dir).map(Some)
+}
+
+/// Removes the `<role>.stderr` logs of processes that wrote nothing on stderr: an empty
+/// file tells a reader nothing and hides the ones that matter.
+fn remove_empty_logs(dir: &Path) -> Result<()> {
+    for e in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let e = e?;
+        let empty = e.metadata().is_ok_and(|m| m.is_file() && m.len() == 0);
+        if empty && e.file_name().to_string_lossy().ends_with(".stderr") {
+            std::fs::remove_file(e.path())
+                .with_context(|| format!("removing {}", e.path().display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// Writes a file, the error naming its path (a full disk says which file it could not write).
