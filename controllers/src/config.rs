@@ -100,6 +100,8 @@ impl ControllerConfig {
             ControllerKind::Saa => Some(self.saa.r),
             ControllerKind::Lqg | ControllerKind::Pwm => Some(self.lqg.r),
             ControllerKind::OpenLoop => self.open_loop.r,
+            // Its program's own business: the scenario's params may hold anything.
+            ControllerKind::External => None,
         }
     }
 

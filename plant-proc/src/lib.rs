@@ -87,8 +87,8 @@ pub fn serve_with_tap(
     out_dir: &Path,
     tap: Option<Box<dyn robot::frames::FrameTap>>,
 ) -> Result<PlantSummary, ServeError> {
-    let lockstep = host::build_lockstep(&host.plant, &host.run)?
-        .with_latency(host.run.seed, &host.latency);
+    let lockstep =
+        host::build_lockstep(&host.plant, &host.run)?.with_latency(host.run.seed, &host.latency);
     let records = output::CsvRecords::create(out_dir)?
         .with_frames(out_dir, lockstep.frame_header())?
         .with_tap(tap);

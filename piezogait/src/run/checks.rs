@@ -247,6 +247,7 @@ pub fn reachable_outputs(
         ControllerKind::Ha => response(m, 0.0).map(|r| (r.h_neg, r.h_pos)),
         // LQG/PWM's default r (0.4) is shipped for both joints; their range is left as is.
         ControllerKind::Lqg | ControllerKind::Pwm | ControllerKind::OpenLoop => None,
+        ControllerKind::External => None,
     }
 }
 
