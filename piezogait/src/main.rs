@@ -51,7 +51,12 @@ enum Cmd {
     /// Merge the shards of a sharded sweep into the sweep.json one machine would write.
     Merge(merge::MergeArgs),
     /// Run a sweep on a Slurm cluster: a job array of shards and a merge job.
-    #[command(subcommand)]
+    #[command(
+        subcommand,
+        after_help = "Examples:\n  \
+piezogait slurm sweep saa-mems --seeds 1000 --array 50 --time 00:30:00 --dry-run\n  \
+piezogait slurm energy --controller saa --seeds 40 --array 8 --out /shared/e"
+    )]
     Slurm(slurm::SlurmCmd),
     /// Shards of a sharded run: done, running, failed, pending.
     Status(status::StatusArgs),
@@ -70,6 +75,10 @@ enum Cmd {
     Validate(command::ValidateArgs),
     /// Write a rerun recording (.rrd) of a finished run: the robot in 3D, joints, power,
     /// errors and events over simulation time (needs `cargo build --release -p viewer`).
+    #[command(after_help = "Examples:\n  \
+piezogait view out/hexapod-rough/latest            # writes out/hexapod-rough/latest.rrd\n  \
+piezogait view out/saa-mems/latest --out saa.rrd --screenshot saa.png\n  \
+rerun out/hexapod-rough/latest.rrd                 # open it in the viewer (rerun-sdk 0.36.3)")]
     View(view::ViewArgs),
 }
 
