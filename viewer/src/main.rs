@@ -13,6 +13,8 @@ use anyhow::{Context, bail};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    // iceoryx2's own warnings (no config file) are noise on the run's stderr.
+    ipc_types::transport::iox::quiet_logs();
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

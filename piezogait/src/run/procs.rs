@@ -236,7 +236,13 @@ pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     view.finish();
     supervised?;
     let infos = children.iter().map(Child::info).collect();
-    let left = iox::services_of_run::<ipc::Service>(&h.run.run_id);
+    // The live view's `frames` service is the forwarder's too: checked when it is stopped
+    // (`view::live::Forwarder::finish`), after the run's own processes.
+    let frames = format!("piezogait/{}/frames", h.run.run_id);
+    let left: Vec<String> = iox::services_of_run::<ipc::Service>(&h.run.run_id)
+        .into_iter()
+        .filter(|s| *s != frames)
+        .collect();
     if !left.is_empty() {
         iox::cleanup_dead_nodes::<ipc::Service>();
         bail!("the run left iceoryx2 services behind: {left:?}");

@@ -52,5 +52,8 @@ impl Forwarder {
         }
         let _ = self.child.kill();
         let _ = self.child.wait();
+        // A forwarder stopped mid-flush (a viewer that never reads) leaves its node and the
+        // run's `frames` service behind: remove them, as for any dead process.
+        ipc_types::transport::iox::cleanup_dead_nodes::<iceoryx2::prelude::ipc::Service>();
     }
 }
