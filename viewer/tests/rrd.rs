@@ -27,7 +27,10 @@ fn recording(path: &Path) -> ChunkStore {
 
 /// Every row of every entity as text, sorted: what the recording holds, without ids.
 fn content(store: &ChunkStore) -> Vec<String> {
-    let (sim, frame) = (TimelineName::new("sim_time"), TimelineName::new("frame"));
+    let (sim, frame) = (
+        TimelineName::from_static_str("sim_time"),
+        TimelineName::from_static_str("frame"),
+    );
     let mut rows = Vec::new();
     for chunk in store.iter_physical_chunks() {
         let t = |name: &TimelineName, i: usize| {
@@ -62,10 +65,17 @@ fn a_hexapod_recording_has_every_frame_and_replays_identically() {
     let text = std::fs::read_to_string(run.join("frames.csv")).unwrap();
     let frames = Frames::parse(&text).unwrap();
     assert_eq!(frames.layout.legs, 6);
-    // 0.2 s at 1 kHz.
+    // 1 kHz over the run (10 steps of 20 ms after the robot's settling time): one frame
+    // per simulated millisecond.
+    let (t0, t1) = (
+        frames.rows().next().unwrap()[0],
+        frames.rows().last().unwrap()[0],
+    );
+    assert!(t1 - t0 >= 0.19, "frames over {t0}..{t1} s");
+    let expected = ((t1 - t0) * 1000.0).round() as usize + 1;
     assert!(
-        (190..=201).contains(&frames.len()),
-        "{} frames",
+        frames.len().abs_diff(expected) <= 1,
+        "{} frames over {t0}..{t1} s",
         frames.len()
     );
 
@@ -94,7 +104,7 @@ fn a_hexapod_recording_has_every_frame_and_replays_identically() {
         assert!(entities.contains(e), "{e} missing from {entities:?}");
     }
     let body = EntityPath::from("world/body");
-    let frame = TimelineName::new("frame");
+    let frame = TimelineName::from_static_str("frame");
     let r = store.entity_time_range(&frame, &body).unwrap();
     assert_eq!(
         (r.min.as_i64(), r.max.as_i64()),
@@ -107,7 +117,7 @@ fn a_hexapod_recording_has_every_frame_and_replays_identically() {
         .sum();
     assert_eq!(poses, frames.len());
     let sim = store
-        .entity_time_range(&TimelineName::new("sim_time"), &body)
+        .entity_time_range(&TimelineName::from_static_str("sim_time"), &body)
         .unwrap();
     let first = frames.rows().next().unwrap()[0];
     let last = frames.rows().last().unwrap()[0];
