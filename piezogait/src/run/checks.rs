@@ -237,8 +237,9 @@ pub fn reachable_outputs(
         ControllerKind::Saa => {
             let r = response(m, c.saa.t_f_s)?;
             let q = c.saa.tau_init_s.len();
-            // Switches to on: the initial level if on, then every other instant.
-            let first_on = usize::from(!c.saa.initial_on);
+            // Switches to on: the initial level if on, then every other instant, starting
+            // with the first if the joint starts off (instant 0 turns it on).
+            let first_on = usize::from(c.saa.initial_on);
             let n_on = usize::from(c.saa.initial_on) + (first_on..q).step_by(2).count();
             let n_off = q + usize::from(c.saa.initial_on) - n_on;
             let (on, off) = (n_on as f64, n_off as f64);
@@ -311,6 +312,11 @@ mod tests {
     fn saa_targets_the_mems_leg_cannot_reach_are_refused() {
         let p = models::joint::preset("mems-leg").unwrap();
         assert_eq!(reachable_target(&p, &shipped("saa", 0.3)), Ok(()));
+        // One switch, on at τ₁ from rest (analyze energy's Q = 1): y(t_f) is one step
+        // response, up to its overshoot peak, so 0.3 rad is reachable.
+        let mut one = shipped("saa", 0.3);
+        one.saa.tau_init_s = vec![0.0005];
+        assert_eq!(reachable_target(&p, &one), Ok(()));
         let e = reachable_target(&p, &shipped("saa", -5.0)).unwrap_err();
         assert!(
             e.starts_with("controller.saa.r = -5.0 rad: allowed ["),
