@@ -222,8 +222,12 @@ mod tests {
             }
         }
         s.drain(&mut |r| times.push((r[0] * 1e9).round() as u64));
-        // 4 ms of 40 µs steps: frames at the first step end past 0, 1, 2, 3 ms.
-        assert_eq!(times, vec![40_007, 1_000_007, 2_000_007, 3_000_007]);
+        // 100 steps of 40 µs, the last ending at 4.000007 ms: frames at the first step end
+        // at or past 0, 1, 2, 3 and 4 ms.
+        assert_eq!(
+            times,
+            vec![40_007, 1_000_007, 2_000_007, 3_000_007, 4_000_007]
+        );
         let mut none = 0;
         s.drain(&mut |_| none += 1);
         assert_eq!(none, 0);
