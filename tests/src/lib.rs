@@ -2,8 +2,9 @@
 //! starts real processes over real iceoryx2 services.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output};
 use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 /// The workspace root.
 pub fn root() -> PathBuf {
@@ -90,4 +91,35 @@ pub fn hash(s: &serde_json::Value) -> String {
         .as_str()
         .expect("trajectory_hash")
         .to_owned()
+}
+
+/// Waits for a spawned launcher (stderr piped) at most `limit` — a hang guard, not a timing
+/// check: past it the launcher is killed and the test fails. Returns its success and stderr.
+pub fn finish(mut child: Child, limit: Duration) -> (bool, String) {
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the launcher did not finish within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let mut err = String::new();
+    use std::io::Read;
+    if let Some(mut e) = child.stderr.take() {
+        e.read_to_string(&mut err).unwrap();
+    }
+    (child.wait().unwrap().success(), err)
+}
+
+/// `piezogait ARGS` must succeed; returns its stdout.
+pub fn ok_stdout(args: &[&str]) -> String {
+    let o = piezogait_cmd(args);
+    assert!(
+        o.status.success(),
+        "piezogait {args:?} failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
 }

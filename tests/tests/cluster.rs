@@ -12,13 +12,7 @@ use piezogait_tests::{piezogait_cmd, root, scratch};
 const PLAN: [&str; 5] = ["saa-mems", "--seeds", "8", "--set", "plant.iterations=30"];
 
 fn ok(args: &[&str]) -> String {
-    let o = piezogait_cmd(args);
-    assert!(
-        o.status.success(),
-        "piezogait {args:?} failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    piezogait_tests::ok_stdout(args)
 }
 
 /// `piezogait ARGS` must fail; returns its stderr.

@@ -5,13 +5,7 @@
 use piezogait_tests::{piezogait_cmd, scratch};
 
 fn stdout_of(args: &[&str]) -> String {
-    let o = piezogait_cmd(args);
-    assert!(
-        o.status.success(),
-        "piezogait {args:?} failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    piezogait_tests::ok_stdout(args)
 }
 
 #[test]
