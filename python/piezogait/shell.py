@@ -275,7 +275,9 @@ class _Ports:
             waited = time.monotonic() - start
             if waited >= timeout_s:
                 raise TimeoutError("timed out waiting for the monitor's confirmation that it read every message")
-            if self.monitor_done.timed_wait(self.iox.Duration.from_secs_f64(timeout_s - waited)):
+            # iceoryx2 takes a wait under 1 µs as "no timeout": never ask for less than 1 ms.
+            left = max(timeout_s - waited, 1e-3)
+            if self.monitor_done.timed_wait(self.iox.Duration.from_secs_f64(left)):
                 return
 
 

@@ -39,10 +39,18 @@ impl IoxDoorbell {
 
 impl Doorbell for IoxDoorbell {
     fn wait(&mut self, timeout: Duration) -> Result<bool, String> {
-        // Returns at once with what is pending (also after a swallowed datagram: see the
-        // module doc), else sleeps in the kernel until a notifier rings or `timeout` passes.
-        self.listener
-            .timed_wait(|_| {}, timeout)
+        // iceoryx2 0.10 sleeps in `recvfrom` with SO_RCVTIMEO set to the timeout cut to whole
+        // microseconds, and a zero SO_RCVTIMEO means "no timeout": a wait of less than 1 µs
+        // (`Duration::ZERO`, or a deadline's last remainder) would sleep until the next ring,
+        // for ever if none comes. Those only look.
+        let waited = if timeout < Duration::from_micros(1) {
+            self.listener.try_wait(|_| {})
+        } else {
+            // Returns at once with what is pending (also after a swallowed datagram: see the
+            // module doc), else sleeps in the kernel until a notifier rings or `timeout` passes.
+            self.listener.timed_wait(|_| {}, timeout)
+        };
+        waited
             .map(|n| n > 0)
             .map_err(|e| format!("wait failed: {e:?}"))
     }
@@ -90,5 +98,34 @@ mod tests {
         }
         // Healthy again: nothing pending, a wait times out without a ring.
         assert!(!door.wait(Duration::from_millis(20)).unwrap());
+    }
+
+    /// A wait shorter than iceoryx2's microsecond timeout (zero, or a deadline's last
+    /// nanoseconds) only looks: with nothing pending it reports no ring instead of sleeping
+    /// until one comes (`piezogait inject` hung here for good when its ack came late).
+    #[test]
+    fn a_wait_of_less_than_a_microsecond_never_sleeps_for_ever() {
+        crate::transport::iox::quiet_logs();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let name = format!("piezogait/doorbell-unit-{}/zero", std::process::id());
+            let node = create_node::<ipc::Service>("doorbell-zero").unwrap();
+            let event = open_event(&node, &name).unwrap();
+            let mut door = IoxDoorbell::new(&event, &name).unwrap();
+            let mut bell = IoxBell::new(&event, &name).unwrap();
+            let idle = [Duration::ZERO, Duration::from_nanos(999)].map(|t| door.wait(t).unwrap());
+            bell.ring().unwrap();
+            let rung = door.wait(Duration::ZERO).unwrap();
+            tx.send((idle, rung)).unwrap();
+        });
+        // A hang guard, not a timing: the waits either return or never do.
+        let (idle, rung) = rx
+            .recv_timeout(Duration::from_secs(30))
+            .expect("a zero-length wait slept until a ring that never came");
+        assert_eq!(idle, [false, false]);
+        assert!(
+            rung,
+            "a pending ring was not reported by a zero-length wait"
+        );
     }
 }
