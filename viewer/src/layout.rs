@@ -1,9 +1,10 @@
-//! The blueprint a recording opens on: the robot in 3D beside the joints' time series, power
+//! The blueprint a recording opens on: the robot in 3D beside leg 0's joint time series, power
 //! and errors below them, and the event log; a single-joint run gets the time series only.
 
+use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{
-    Blueprint, ContainerLike, Horizontal, Spatial3DView, TextLogView, TimePanel, TimeSeriesView,
-    Vertical,
+    Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView,
+    TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
 use crate::frame::SIM_TIME;
@@ -11,8 +12,10 @@ use crate::frame::SIM_TIME;
 /// The layout for a robot run (`robot`) or a single-joint run.
 pub fn blueprint(robot: bool) -> Blueprint {
     let series: Vec<ContainerLike> = vec![
-        TimeSeriesView::new("joints: angle, input, edges, samples (rad, 0..1)")
-            .with_origin("joints")
+        // All 12 joints' four series in one plot are unreadable: open on leg 0 (the others
+        // are one click away in the blueprint panel, under `joints/`).
+        TimeSeriesView::new("leg 0 joints: angle vs target, input, edges, samples (rad, 0..1)")
+            .with_origin("joints/leg0")
             .into(),
         Horizontal::new([
             TimeSeriesView::new("power (µW)")
@@ -39,6 +42,13 @@ pub fn blueprint(robot: bool) -> Blueprint {
         right.into()
     };
     Blueprint::new(root)
-        .with_time_panel(TimePanel::new().with_timeline(SIM_TIME))
+        .with_time_panel(
+            TimePanel::new()
+                .with_timeline(SIM_TIME)
+                .with_state(PanelState::Collapsed),
+        )
+        // The views get the room; both side panels open with one click.
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
         .with_auto_views(false)
 }

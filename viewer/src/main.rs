@@ -75,6 +75,10 @@ fn screenshot(rrd: &Path, png: &Path) -> anyhow::Result<()> {
     let status = Command::new("rerun")
         .args([
             "--headless",
+            // Its own port: with the default one, a viewer already running there (a `run --view`
+            // in another shell) is handed the file instead and no PNG is written.
+            "--port",
+            "auto",
             "--window-size",
             "1600x1000",
             "--screenshot-to",

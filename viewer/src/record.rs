@@ -8,6 +8,7 @@
 //! | `joints/leg<i>/<joint>/edges` | `edges.csv` | the input level at each switching edge |
 //! | `joints/leg<i>/<joint>/samples` | `samples.csv` | each measurement the controller got |
 //! | `joints/leg<i>/<joint>/truth` | `truth.csv` | the noise-free probe (single-joint runs) |
+//! | `joints/leg<i>/<joint>/target` | `scenario.toml` | the joint controller's target output r, a line over the run |
 //! | `errors/leg<i>/<joint>` | `iterations.csv` | the controller's error per iteration, at the iteration's start |
 //! | `power/leg<i>/<component>` | `power.csv` | average power so far (µW) at each iteration end |
 //! | `events` | `events.csv` | each disturbance or injection as a text line at its simulation time |
@@ -66,6 +67,29 @@ pub fn log_run(rec: &RecordingStream, dir: &Path) -> anyhow::Result<()> {
         }
     }
     log_series(rec, dir, robot, scenario.plant.step_period_s)?;
+    log_targets(rec, &scenario, robot)?;
+    Ok(())
+}
+
+/// Each joint's target r as a line from the run's start to its end, so the angle (or the
+/// single joint's truth probe) is seen against what its controller steers it to: r is the
+/// output the controller wants at the motion's final instant t_f of every step.
+fn log_targets(
+    rec: &RecordingStream,
+    s: &piezogait::run::scenario::Scenario,
+    robot: bool,
+) -> anyhow::Result<()> {
+    let end_s = s.plant.iterations as f64 * s.plant.step_period_s;
+    for (j, (_, c)) in s.joint_controllers().into_iter().enumerate() {
+        let Some(r) = c.reference() else { continue };
+        for leg in 0..s.plant.legs {
+            let path = format!("joints/leg{leg}/{}/target", joint_name(robot, j));
+            for t in [0.0, end_s] {
+                set_sim_time(rec, t);
+                rec.log(path.as_str(), &Scalars::single(r))?;
+            }
+        }
+    }
     Ok(())
 }
 

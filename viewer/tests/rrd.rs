@@ -98,6 +98,7 @@ fn a_hexapod_recording_has_every_frame_and_replays_identically() {
         "/joints/leg5/swing/input",
         "/joints/leg3/lift/edges",
         "/joints/leg3/lift/samples",
+        "/joints/leg4/swing/target",
         "/errors/leg2/swing",
         "/power/leg1/sensing",
     ] {
