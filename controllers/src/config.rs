@@ -73,13 +73,9 @@ impl ControllerConfig {
     /// Validates the table of the selected kind (and `lqg` for PWM).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let f = crate::fields::Fields("controller");
-        f.closed("latency_s", self.latency_s, 0.0, MAX_LATENCY_S)?;
-        f.closed(
-            "latency_jitter_s",
-            self.latency_jitter_s,
-            0.0,
-            MAX_LATENCY_S,
-        )?;
+        let t = crate::keys::CONTROLLER;
+        f.fixed(t, "latency_s", self.latency_s)?;
+        f.fixed(t, "latency_jitter_s", self.latency_jitter_s)?;
         match self.kind {
             ControllerKind::Ha => self.ha.validate(),
             ControllerKind::Saa => self.saa.validate(),

@@ -3,6 +3,8 @@
 //! shown as Rust's `{:?}` shows them (shortest round trip, exponent form when very large or
 //! small), so 1e300 is "1e300", not three hundred digits.
 
+use models::keys::{KeyDef, Range};
+
 /// A configuration value outside its allowed range, or a configuration that cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
@@ -47,6 +49,32 @@ impl Fields<'_> {
         }
     }
 
+    /// `v` against the row `key` of `table` ([`crate::keys`]), the row's derived bounds from
+    /// `value_of` (the other keys of the same table): the error shows the row's range.
+    pub fn def(
+        &self,
+        table: &[KeyDef],
+        key: &str,
+        v: f64,
+        value_of: &dyn Fn(&str) -> f64,
+    ) -> Result<(), ConfigError> {
+        let d = models::keys::def(table, key);
+        d.check(v, value_of).map_err(|allowed| {
+            let shown = match d.range {
+                Range::Int(..) => format!("{}", v as u64),
+                _ => num(v),
+            };
+            self.out(key, shown, allowed)
+        })
+    }
+
+    /// [`Fields::def`] for a row whose bounds are all numbers.
+    pub fn fixed(&self, table: &[KeyDef], key: &str, v: f64) -> Result<(), ConfigError> {
+        self.def(table, key, v, &|k| {
+            panic!("{key}'s range names {k}: use Fields::def")
+        })
+    }
+
     /// `lo <= v <= hi`, finite.
     pub fn closed(&self, field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
         if v.is_finite() && v >= lo && v <= hi {
@@ -62,15 +90,6 @@ impl Fields<'_> {
             Ok(())
         } else {
             Err(self.out(field, num(v), format!("({}, {}]", num(lo), num(hi))))
-        }
-    }
-
-    /// Finite (any sign).
-    pub fn finite(&self, field: &str, v: f64) -> Result<(), ConfigError> {
-        if v.is_finite() {
-            Ok(())
-        } else {
-            Err(self.out(field, num(v), "a finite number".into()))
         }
     }
 

@@ -91,32 +91,32 @@ impl Default for HaParams {
 impl HaParams {
     pub fn validate(&self) -> Result<(), ConfigError> {
         let f = Fields("controller.ha");
-        f.finite("r", self.r)?;
-        f.open_closed("step_duration_s", self.step_duration_s, 0.0, 10.0)?;
-        let t_n = self.step_duration_s;
-        f.closed("tau_p_s", self.tau_p_s, 0.0, t_n)?;
-        f.closed("tau_s_s", self.tau_s_s, self.tau_p_s, t_n)?;
-        f.open_closed("f_d_hz", self.f_d_hz, 0.0, 1e6)?;
-        f.closed("tau_d_s", self.tau_d_s, 0.0, 1.0 / self.f_d_hz)?;
-        f.closed("gamma_p", self.gamma_p, 0.0, 1.0)?;
-        f.closed("gamma_s", self.gamma_s, 0.0, 1.0)?;
-        f.closed("gamma_d_eff_s", self.gamma_d_eff_s, 0.0, 1.0)?;
-        let max_ts = s_to_ns(t_n) / 3;
-        f.int(
-            "sample_period_ns",
-            self.sample_period_ns,
-            1000,
-            max_ts.max(1000),
-        )?;
+        let t = crate::keys::HA;
+        let at = |k: &str| match k {
+            "step_duration_s" => self.step_duration_s,
+            "tau_p_s" => self.tau_p_s,
+            "f_d_hz" => self.f_d_hz,
+            _ => f64::NAN,
+        };
+        f.def(t, "r", self.r, &at)?;
+        f.def(t, "step_duration_s", self.step_duration_s, &at)?;
+        f.def(t, "tau_p_s", self.tau_p_s, &at)?;
+        f.def(t, "tau_s_s", self.tau_s_s, &at)?;
+        f.def(t, "f_d_hz", self.f_d_hz, &at)?;
+        f.def(t, "tau_d_s", self.tau_d_s, &at)?;
+        f.def(t, "gamma_p", self.gamma_p, &at)?;
+        f.def(t, "gamma_s", self.gamma_s, &at)?;
+        f.def(t, "gamma_d_eff_s", self.gamma_d_eff_s, &at)?;
+        f.def(t, "sample_period_ns", self.sample_period_ns as f64, &at)?;
         if self.sample_count() < 3 {
             return Err(ConfigError::invalid(
                 f.name("sample_period_ns"),
                 "step_duration_s must hold at least 3 samples (y_p, y_s, y_d)",
             ));
         }
-        f.open_closed("max_change_p_s", self.max_change_p_s, 0.0, 10.0)?;
-        f.open_closed("max_change_s_s", self.max_change_s_s, 0.0, 10.0)?;
-        f.open_closed("max_change_d_s", self.max_change_d_s, 0.0, 10.0)?;
+        f.def(t, "max_change_p_s", self.max_change_p_s, &at)?;
+        f.def(t, "max_change_s_s", self.max_change_s_s, &at)?;
+        f.def(t, "max_change_d_s", self.max_change_d_s, &at)?;
         f.range("tau_p_range_s", self.tau_p_range_s, 0.0, 10.0)?;
         f.range("tau_s_range_s", self.tau_s_range_s, 0.0, 10.0)?;
         f.range("tau_d_range_s", self.tau_d_range_s, 0.0, 10.0)?;

@@ -17,6 +17,7 @@ pub mod api;
 pub mod config;
 pub mod fields;
 pub mod ha;
+pub mod keys;
 pub mod lqg;
 pub mod open_loop;
 pub mod pwm;

@@ -181,24 +181,21 @@ impl LqgParams {
         for &q in &w.q_x {
             f.closed("q_x", q, 0.0, 1e12)?;
         }
-        f.open_closed("r_u", w.r_u, 0.0, 1e12)?;
-        f.closed("q_k", w.q_k, 0.0, 1e12)?;
-        f.open_closed("r_k", w.r_k, 0.0, 1e12)?;
-        f.closed("q_dist", w.q_dist, 0.0, 1e12)?;
+        let t = crate::keys::LQG;
+        f.fixed(t, "r_u", w.r_u)?;
+        f.fixed(t, "q_k", w.q_k)?;
+        f.fixed(t, "r_k", w.r_k)?;
+        f.fixed(t, "q_dist", w.q_dist)?;
         Ok(w)
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
         let f = Fields("controller.lqg");
         self.weights()?;
-        f.finite("r", self.r)?;
-        f.int(
-            "sample_period_ns",
-            self.sample_period_ns,
-            1000,
-            1_000_000_000,
-        )?;
-        f.open_closed("window_s", self.window_s, 0.0, 10.0)?;
+        let t = crate::keys::LQG;
+        f.fixed(t, "r", self.r)?;
+        f.fixed(t, "sample_period_ns", self.sample_period_ns as f64)?;
+        f.fixed(t, "window_s", self.window_s)?;
         let ts = ns_to_s(self.sample_period_ns);
         if self.window_s <= ts {
             // The window holds at least one period; which of the two to change is the user's

@@ -130,12 +130,13 @@ impl OpenLoopParams {
             f.closed("toggles_s", t, prev, 10.0)?;
             prev = t;
         }
-        f.int("sample_count", u64::from(self.sample_count), 0, 100_000)?;
+        let t = crate::keys::OPEN_LOOP;
+        f.fixed(t, "sample_count", f64::from(self.sample_count))?;
         if self.sample_count > 1 {
-            f.int("sample_period_ns", self.sample_period_ns, 1, 10_000_000_000)?;
+            f.fixed(t, "sample_period_ns", self.sample_period_ns as f64)?;
         }
         if let Some(r) = self.r {
-            f.finite("r", r)?;
+            f.fixed(t, "r", r)?;
         }
         Ok(())
     }

@@ -31,7 +31,7 @@ impl PwmParams {
     pub const CARRIER_MEMS_HZ: f64 = 37_000.0;
 
     pub fn validate(&self) -> Result<(), ConfigError> {
-        Fields("controller.pwm").open_closed("carrier_hz", self.carrier_hz, 0.0, 1e8)
+        Fields("controller.pwm").fixed(crate::keys::PWM, "carrier_hz", self.carrier_hz)
     }
 }
 

@@ -165,10 +165,17 @@ impl Default for SaaParams {
 impl SaaParams {
     pub fn validate(&self) -> Result<(), ConfigError> {
         let f = Fields("controller.saa");
-        f.finite("r", self.r)?;
-        f.open_closed("t_f_s", self.t_f_s, 0.0, 10.0)?;
-        let tf = self.t_f_s;
+        let t = crate::keys::SAA;
         let q = self.tau_init_s.len();
+        let at = |k: &str| match k {
+            "t_f_s" => self.t_f_s,
+            "len(tau_init_s)" => q as f64,
+            "c" => self.c,
+            _ => f64::NAN,
+        };
+        f.def(t, "r", self.r, &at)?;
+        f.def(t, "t_f_s", self.t_f_s, &at)?;
+        let tf = self.t_f_s;
         f.int("tau_init_s (length)", q as u64, 1, 64)?;
         let mut prev = 0.0;
         for &t in &self.tau_init_s {
@@ -177,29 +184,32 @@ impl SaaParams {
         }
         self.validate_release()?;
         if let Some(a) = self.a {
-            f.open_closed("a", a, 0.0, 1.0)?;
+            f.def(t, "a", a, &at)?;
         }
-        f.open_closed("c", self.c, 0.0, tf)?;
-        f.closed("a_g", self.a_g, 0.0, 1e9)?;
-        f.open_closed("alpha", self.alpha, 0.0, 2.0)?;
-        f.closed("gamma", self.gamma, 0.0, 2.0)?;
-        f.open_closed("desired_change_s", self.desired_change_s, 0.0, tf)?;
-        f.int(
-            "calibration_motions",
-            u64::from(self.calibration_motions),
-            q as u64 + 1,
-            1000,
-        )?;
-        f.closed("step_bound_s", self.step_bound_s, 0.0, tf)?;
-        f.int("max_iterations", self.max_iterations, 1, 1_000_000_000)?;
-        f.open_closed("noise_std", self.noise_std, 0.0, 10.0)?;
+        for (key, v) in [
+            ("c", self.c),
+            ("a_g", self.a_g),
+            ("alpha", self.alpha),
+            ("gamma", self.gamma),
+            ("desired_change_s", self.desired_change_s),
+            ("calibration_motions", f64::from(self.calibration_motions)),
+            ("step_bound_s", self.step_bound_s),
+            ("max_iterations", self.max_iterations as f64),
+            ("noise_std", self.noise_std),
+        ] {
+            f.def(t, key, v, &at)?;
+        }
         if let Some(g) = self.gradient_prior {
-            f.open_closed("gradient_prior", g, 0.0, 1e12)?;
+            f.def(t, "gradient_prior", g, &at)?;
         }
-        f.open_closed("forgetting", self.forgetting, 0.0, 1.0)?;
-        f.open_closed("max_step_s", self.max_step_s, 0.0, tf)?;
-        f.open_closed("probe_snr", self.probe_snr, 0.0, 100.0)?;
-        f.open_closed("c_min_s", self.c_min_s, 0.0, self.c)?;
+        for (key, v) in [
+            ("forgetting", self.forgetting),
+            ("max_step_s", self.max_step_s),
+            ("probe_snr", self.probe_snr),
+            ("c_min_s", self.c_min_s),
+        ] {
+            f.def(t, key, v, &at)?;
+        }
         self.sensing_off.validate("controller.saa.sensing_off")
     }
 

@@ -47,14 +47,10 @@ impl SensingOffParams {
     /// `prefix` is the dotted name of this table, e.g. `controller.ha.sensing_off`.
     pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         let f = Fields(prefix);
-        f.open_closed("tolerance", self.tolerance, 0.0, 10.0)?;
-        f.int(
-            "hold_iterations",
-            u64::from(self.hold_iterations),
-            0,
-            1_000_000,
-        )?;
-        f.int("recheck_every", u64::from(self.recheck_every), 0, 1_000_000)
+        let t = crate::keys::SENSING_OFF;
+        f.fixed(t, "tolerance", self.tolerance)?;
+        f.fixed(t, "hold_iterations", f64::from(self.hold_iterations))?;
+        f.fixed(t, "recheck_every", f64::from(self.recheck_every))
     }
 }
 

@@ -8,9 +8,11 @@
 //! - [`power`]: Chapter 2's power models, one file per component, SI units.
 //! - [`seed`]: the named, seeded ChaCha8 streams every random quantity comes from.
 //! - [`defaults`]: constants of the dissertation used in more than one place.
+//! - [`keys`]: the row type of the scenario key tables (unit, default, range, meaning).
 
 pub mod defaults;
 pub mod joint;
+pub mod keys;
 pub mod noise;
 pub mod power;
 pub mod seed;

@@ -5,6 +5,8 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use models::keys::{Bound, KeyDef, KeyDefault, Range};
+
 use models::power::actuator::{ActuatorSwitchingModel, AnalogActuatorModel};
 use models::power::analog_drive::AnalogDriveParams;
 use models::power::battery::{DEFAULT_BATTERY_J, DEFAULT_BUDGET_W};
@@ -76,50 +78,92 @@ pub struct ConfigError {
     pub field: String,
     /// The rejected value.
     pub value: f64,
-    /// Allowed range with unit, e.g. `(0, 1000] V`.
-    pub range: &'static str,
+    /// Allowed range with unit, e.g. `(0.0, 1000.0] V`, from the key's row of [`MONITOR`].
+    pub range: String,
 }
 
-/// `Ok` if `v` is finite and `lo (<|≤) v ≤ hi`; the error names `monitor.<field>`.
-fn check(
-    field: &'static str,
-    v: f64,
-    lo: f64,
-    lo_open: bool,
-    hi: f64,
-    range: &'static str,
-) -> Result<(), ConfigError> {
-    let above = if lo_open { v > lo } else { v >= lo };
-    if v.is_finite() && above && v <= hi {
-        Ok(())
-    } else {
-        Err(ConfigError {
-            field: format!("monitor.{field}"),
-            value: v,
-            range,
-        })
+const fn row(
+    key: &'static str,
+    unit: &'static str,
+    default: KeyDefault,
+    range: Range,
+    meaning: &'static str,
+    eq: &'static str,
+) -> KeyDef {
+    KeyDef {
+        key,
+        unit,
+        default,
+        range,
+        meaning,
+        eq,
     }
 }
+const fn n(v: f64) -> Bound {
+    Bound::Num(v)
+}
+const fn v(s: &'static str) -> KeyDefault {
+    KeyDefault::Value(s)
+}
+
+/// `[monitor]`'s keys (see [`models::keys`]): [`PowerConfig::validate`] checks these ranges,
+/// `piezogait scenarios` prints them as the scenario reference.
+#[rustfmt::skip]
+pub const MONITOR: &[KeyDef] = &[
+    row("actuator_capacitance_f", "F", v("1e-9"), Range::OpenClosed(n(0.0), n(1e-3)), "actuator capacitance C_act", "§2.4"),
+    row("drive_voltage_v", "V", v("20.0"), Range::OpenClosed(n(0.0), n(1e3)), "switching drive 'on' voltage", "§2.4"),
+    row("e_switch_j", "J", v("1.5e-7"), Range::Closed(n(0.0), n(1.0)), "switching drive energy per switch", "§2.2.2, (2.17)"),
+    row("actuator_model", "", v("\"half_cv2_per_switch\""), Range::Choice(&["half_cv2_per_switch", "eq2_1b"]),
+        "actuator energy per switch: ½·C·V² (Tables 5.1/5.2), or C·V² ((2.1b) with f_d counting every switch)", "(2.1b)"),
+    row("sensing", "", v("\"eq2_31\""), Range::Choice(&["eq2_31", "state_of_the_art"]), "sensing circuit model", "(2.31), §6.1.1"),
+    row("sensing_iq_a", "A", v("4.76e-5"), Range::Closed(n(0.0), n(1.0)), "sensing op-amp quiescent current I_q,op", "(2.31)"),
+    row("analog_actuator_model", "", v("\"eq2_1a\""), Range::Choice(&["eq2_1a", "step_charge"]),
+        "actuator energy of analog drive: from the voltage history, or ½·C·ΔV² per step", "(2.1a)"),
+    row("analog_motion_period_s", "s", v("1.0"), Range::OpenClosed(n(0.0), n(1e6)), "motion period T_act of (2.1a)", "(2.1a)"),
+    row("budget_w", "W", v("0.001"), Range::OpenClosed(n(0.0), n(1e3)), "power budget", "§1.1"),
+    row("battery_j", "J", v("2.88"), Range::OpenClosed(n(0.0), n(1e9)), "battery energy (0.8 mWh)", "§1.1"),
+];
+
+/// `[monitor.analog]`: the amplifier of Figure 2.3.
+#[rustfmt::skip]
+pub const ANALOG: &[KeyDef] = &[
+    row("supply_v", "V", v("20.0"), Range::Closed(n(0.0), n(1e3)), "supply V_s of the ±V_s rails", "(2.4)"),
+    row("iq_a", "A", v("1e-5"), Range::Closed(n(0.0), n(1.0)), "quiescent current I_q,op (§2.1.2's 400 µW)", "(2.4)"),
+];
 
 impl PowerConfig {
-    /// Rejects NaN, infinities, negatives and implausible magnitudes; the error names the field.
+    /// Rejects NaN, infinities, negatives and implausible magnitudes; the error names the field
+    /// and the range of its row in [`MONITOR`] or [`ANALOG`].
     pub fn validate(&self) -> Result<(), ConfigError> {
-        // (field under `monitor.`, value, lower bound, whether it is excluded, upper bound, the
-        // range as told)
-        #[rustfmt::skip]
-        let fields: [(&'static str, f64, f64, bool, f64, &'static str); 9] = [
-            ("actuator_capacitance_f", self.actuator_capacitance_f, 0.0, true, 1e-3, "(0, 1e-3] F"),
-            ("drive_voltage_v", self.drive_voltage_v, 0.0, true, 1e3, "(0, 1000] V"),
-            ("e_switch_j", self.e_switch_j, 0.0, false, 1.0, "[0, 1] J"),
-            ("sensing_iq_a", self.sensing_iq_a, 0.0, false, 1.0, "[0, 1] A"),
-            ("analog.supply_v", self.analog.supply_v, 0.0, false, 1e3, "[0, 1000] V"),
-            ("analog.iq_a", self.analog.iq_a, 0.0, false, 1.0, "[0, 1] A"),
-            ("analog_motion_period_s", self.analog_motion_period_s, 0.0, true, 1e6, "(0, 1e6] s"),
-            ("budget_w", self.budget_w, 0.0, true, 1e3, "(0, 1000] W"),
-            ("battery_j", self.battery_j, 0.0, true, 1e9, "(0, 1e9] J"),
+        let fields = [
+            (
+                "",
+                MONITOR,
+                "actuator_capacitance_f",
+                self.actuator_capacitance_f,
+            ),
+            ("", MONITOR, "drive_voltage_v", self.drive_voltage_v),
+            ("", MONITOR, "e_switch_j", self.e_switch_j),
+            ("", MONITOR, "sensing_iq_a", self.sensing_iq_a),
+            ("analog.", ANALOG, "supply_v", self.analog.supply_v),
+            ("analog.", ANALOG, "iq_a", self.analog.iq_a),
+            (
+                "",
+                MONITOR,
+                "analog_motion_period_s",
+                self.analog_motion_period_s,
+            ),
+            ("", MONITOR, "budget_w", self.budget_w),
+            ("", MONITOR, "battery_j", self.battery_j),
         ];
-        for (field, v, lo, lo_open, hi, range) in fields {
-            check(field, v, lo, lo_open, hi, range)?;
+        for (sub, table, key, v) in fields {
+            models::keys::def(table, key)
+                .check(v, &|_| f64::NAN)
+                .map_err(|range| ConfigError {
+                    field: format!("monitor.{sub}{key}"),
+                    value: v,
+                    range,
+                })?;
         }
         Ok(())
     }
@@ -163,7 +207,7 @@ mod tests {
             let err = c.validate().unwrap_err();
             assert_eq!(err.field, field);
             let msg = err.to_string();
-            assert!(msg.starts_with(field) && msg.contains(err.range), "{msg}");
+            assert!(msg.starts_with(field) && msg.contains(&err.range), "{msg}");
         }
     }
 

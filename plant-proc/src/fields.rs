@@ -28,3 +28,26 @@ pub fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<
         ))
     }
 }
+
+/// Errors unless `v` lies in the range of row `key` of `table` (`crate::config::keys`), its
+/// derived bounds from `value_of` (the other keys of the same table); the error names
+/// `prefix.key` and shows the row's range.
+pub fn check_def(
+    prefix: &str,
+    table: &[models::keys::KeyDef],
+    key: &str,
+    v: f64,
+    value_of: &dyn Fn(&str) -> f64,
+) -> Result<(), FieldError> {
+    let d = models::keys::def(table, key);
+    d.check(v, value_of).map_err(|allowed| {
+        let shown = match d.range {
+            models::keys::Range::Int(..) => format!("{}", v as u64),
+            _ => format!("{v:?}"),
+        };
+        field_error(
+            &format!("{prefix}.{key}"),
+            format!("is {shown}; allowed: {allowed}"),
+        )
+    })
+}

@@ -6,6 +6,7 @@ use controllers::api::SamplePlan;
 use controllers::config::{ControllerConfig, ControllerKind};
 use plant_proc::config::PlantConfig;
 
+use crate::run::reference::tables;
 use crate::run::scenario::RunSection;
 
 /// Builds the controller and plans its first iteration, so a schedule that cannot fit the
@@ -106,26 +107,22 @@ pub fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<Sam
     Ok(s)
 }
 
+/// The `[run]` ranges, from their rows of [`tables::RUN`], then the placement's CPUs.
 pub fn validate_run(r: &RunSection) -> Result<(), String> {
-    if !(r.timeout_s.is_finite() && (0.1..=3600.0).contains(&r.timeout_s)) {
-        return Err(format!(
-            "run.timeout_s: is {}; allowed: a finite number in [0.1, 3600] s",
-            r.timeout_s
-        ));
-    }
-    if !(r.frames_hz.is_finite() && (0.0..=100_000.0).contains(&r.frames_hz)) {
-        return Err(format!(
-            "run.frames_hz: is {}; allowed: a finite number in [0, 100000] frames per simulated \
-             second (0 = no frames)",
-            r.frames_hz
-        ));
-    }
-    if r.legs_per_process == 0 || r.legs_per_process > ipc_types::MAX_LEGS {
-        return Err(format!(
-            "run.legs_per_process: is {}; allowed: 1..={}",
-            r.legs_per_process,
-            ipc_types::MAX_LEGS
-        ));
+    for (key, v) in [
+        ("timeout_s", r.timeout_s),
+        ("frames_hz", r.frames_hz),
+        ("legs_per_process", r.legs_per_process as f64),
+        ("realtime_priority", f64::from(r.realtime_priority)),
+    ] {
+        let d = models::keys::def(tables::RUN, key);
+        d.check(v, &|_| f64::NAN).map_err(|allowed| {
+            let shown = match d.range {
+                models::keys::Range::Int(..) => format!("{}", v as u64),
+                _ => format!("{v:?}"),
+            };
+            format!("run.{key}: is {shown}; allowed: {allowed}")
+        })?;
     }
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
     placement(r).validate(cpus)
@@ -173,13 +170,10 @@ pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) ->
 /// family and its nonlinear terms, which the linear bounds do not cover.
 const REACH_MARGIN: f64 = 0.25;
 
-/// The nominal joint `m` from rest: the integral of its impulse response h = C e^{As} B
-/// split into its positive and negative parts, and the smallest and largest step response
-/// s(t) = ∫₀ᵗ h on [0, `until`] (every 0.02 / |λ|max, exact one-step transition e^{A·dt};
-/// the integrals over twenty of the slowest time constants).
+/// The nominal joint `m` from rest: the smallest and largest step response s(t) = ∫₀ᵗ h
+/// of its impulse response h = C e^{As} B on [0, `until`] (every 0.02 / |λ|max, exact
+/// one-step transition e^{A·dt}).
 struct Response {
-    h_neg: f64,
-    h_pos: f64,
     s_min: f64,
     s_max: f64,
 }
@@ -194,13 +188,10 @@ fn response(m: &models::joint::LinearModel, until: f64) -> Option<Response> {
         return None;
     }
     let dt = 0.02 / fastest;
-    let horizon = (20.0 / slowest).max(until);
-    let steps = (horizon / dt).ceil().min(4e6) as usize;
+    let steps = (until / dt).ceil().min(4e6) as usize;
     let phi = (&m.a * dt).exp();
     let mut x = m.b.clone();
     let mut r = Response {
-        h_neg: 0.0,
-        h_pos: 0.0,
         s_min: 0.0,
         s_max: 0.0,
     };
@@ -208,13 +199,7 @@ fn response(m: &models::joint::LinearModel, until: f64) -> Option<Response> {
     for k in 1..=steps {
         x = &phi * x;
         let h = (&m.c * &x)[(0, 0)];
-        let area = 0.5 * (h + h_prev) * dt;
-        if area > 0.0 {
-            r.h_pos += area;
-        } else {
-            r.h_neg += area;
-        }
-        s += area;
+        s += 0.5 * (h + h_prev) * dt;
         if k as f64 * dt <= until {
             (r.s_min, r.s_max) = (r.s_min.min(s), r.s_max.max(s));
         }
@@ -226,9 +211,12 @@ fn response(m: &models::joint::LinearModel, until: f64) -> Option<Response> {
 /// The outputs controller `c` can drive the nominal joint `m` to, before the margin:
 /// SAA's y(t_f) is a signed sum of step responses, one per switch of its Q instants (and
 /// the initial level), so it lies within n_on·s_min − n_off·s_max .. n_on·s_max −
-/// n_off·s_min over [0, t_f]; HA (many pulses) any output y(t) = ∫ h(s) u(t − s) ds of an
-/// input in [0, 1]: [∫ min(h, 0), ∫ max(h, 0)]. None for open loop, whose r only labels
-/// errors, and for LQG/PWM (not checked: their default r, 0.4, is the same for both joints).
+/// n_off·s_min over [0, t_f]. HA's duty phase (3.20) and LQG/PWM's held step regulate a
+/// steady output: with the input in [0, 1] (on level u_max folded into B) its mean is the
+/// duty (or the mean input) times the DC gain −C A⁻¹ B of (3.31)/(3.58), so the targets
+/// they can hold lie in [min(0, K), max(0, K)] (K = 0.2255 rad for (3.58): LQG's default
+/// r = 0.4 is out of reach on the mems-leg joint). None for open loop, whose r only labels
+/// errors, and for an external program.
 pub fn reachable_outputs(
     m: &models::joint::LinearModel,
     c: &ControllerConfig,
@@ -245,10 +233,11 @@ pub fn reachable_outputs(
             let (on, off) = (n_on as f64, n_off as f64);
             Some((on * r.s_min - off * r.s_max, on * r.s_max - off * r.s_min))
         }
-        ControllerKind::Ha => response(m, 0.0).map(|r| (r.h_neg, r.h_pos)),
-        // LQG/PWM's default r (0.4) is shipped for both joints; their range is left as is.
-        ControllerKind::Lqg | ControllerKind::Pwm | ControllerKind::OpenLoop => None,
-        ControllerKind::External => None,
+        ControllerKind::Ha | ControllerKind::Lqg | ControllerKind::Pwm => {
+            let k = m.static_gain();
+            k.is_finite().then(|| (k.min(0.0), k.max(0.0)))
+        }
+        ControllerKind::OpenLoop | ControllerKind::External => None,
     }
 }
 
@@ -264,10 +253,10 @@ fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Res
     if r >= lo && r <= hi {
         return Ok(());
     }
-    let unit = if p.output_unit == "1" {
-        ""
-    } else {
-        p.output_unit
+    // " rad", or nothing for a dimensionless output.
+    let unit = match p.output_unit {
+        "1" => String::new(),
+        u => format!(" {u}"),
     };
     let kind = match c.kind {
         ControllerKind::Ha => "ha",
@@ -275,10 +264,14 @@ fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Res
         _ => "lqg",
     };
     Err(format!(
-        "controller.{kind}.r = {r:?} {unit}: allowed [{lo:.4}, {hi:.4}] {unit}, the outputs \
-         the {} joint can reach from rest under this controller with its input in [0, u_max] \
-         (with a {}% margin for its uncertainty family)",
+        "controller.{kind}.r = {r:?}{unit}: allowed [{lo:.4}, {hi:.4}]{unit}, the outputs \
+         the {} joint can reach {} with its input in [0, u_max] (with a {}% margin for its \
+         uncertainty family)",
         p.name,
+        match c.kind {
+            ControllerKind::Saa => "at t_f from rest under this switching schedule",
+            _ => "and hold (DC gain −C A⁻¹ B, (3.31)/(3.58))",
+        },
         (REACH_MARGIN * 100.0) as u32
     ))
 }
@@ -322,5 +315,49 @@ mod tests {
             e.starts_with("controller.saa.r = -5.0 rad: allowed ["),
             "{e}"
         );
+    }
+
+    /// Issue 17: HA's reachable check was the impulse response's positive and negative areas
+    /// (±8 on the lightly damped (3.31)), so `validate ha-macro --set controller.ha.r=-5`
+    /// passed. HA's duty phase holds duty × DC gain: [0, K] with the 25 % margin.
+    #[test]
+    fn ha_targets_are_held_to_the_dc_gain() {
+        let p = models::joint::preset("macro-testbed").unwrap();
+        let k = p.model.static_gain();
+        assert!((k - 0.837).abs() < 5e-4, "(3.31)'s static gain {k}");
+        assert_eq!(reachable_target(&p, &shipped("ha", 0.5)), Ok(()));
+        assert_eq!(reachable_target(&p, &shipped("ha", 1.04)), Ok(()));
+        let e = reachable_target(&p, &shipped("ha", -5.0)).unwrap_err();
+        let range = format!("[{:.4}, {:.4}]", -0.25 * k, 1.25 * k);
+        assert!(
+            e.starts_with(&format!("controller.ha.r = -5.0: allowed {range}, ")),
+            "{e}"
+        );
+        assert!(reachable_target(&p, &shipped("ha", 1.05)).is_err());
+    }
+
+    /// LQG and PWM hold r with the input in [0, 1]: their shared default r = 0.4 is beyond
+    /// (3.58)'s DC gain, 0.2255 rad (0.2819 rad with the margin), but within (3.31)'s; the
+    /// shipped mems-leg scenarios' 0.15 rad passes.
+    #[test]
+    fn lqg_and_pwm_targets_are_held_to_the_dc_gain() {
+        let mems = models::joint::preset("mems-leg").unwrap();
+        let k = mems.model.static_gain();
+        assert!((k - 0.2255).abs() < 5e-4, "(3.58)'s static gain {k}");
+        let lqg = |kind: &str, r: f64| -> ControllerConfig {
+            toml::from_str(&format!("kind = \"{kind}\"\n[lqg]\nr = {r}\n")).unwrap()
+        };
+        for kind in ["lqg", "pwm"] {
+            let e = reachable_target(&mems, &lqg(kind, 0.4)).unwrap_err();
+            assert!(
+                e.starts_with("controller.lqg.r = 0.4 rad: allowed [-0.0564, 0.2819] rad, "),
+                "{e}"
+            );
+            assert_eq!(reachable_target(&mems, &lqg(kind, 0.15)), Ok(()));
+            assert_eq!(reachable_target(&mems, &lqg(kind, 0.28)), Ok(()));
+        }
+        let macro_testbed = models::joint::preset("macro-testbed").unwrap();
+        assert_eq!(reachable_target(&macro_testbed, &lqg("lqg", 0.4)), Ok(()));
+        assert!(reachable_target(&macro_testbed, &lqg("pwm", -0.3)).is_err());
     }
 }

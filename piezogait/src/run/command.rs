@@ -9,6 +9,7 @@ use crate::say::{sayln, tellln};
 
 use crate::run::hosts::{OutDir, RunOptions};
 use crate::run::launch::{RunResult, run, safe_component};
+use crate::run::reference;
 use crate::run::scenario::Scenario;
 use crate::run::shipped;
 use controllers::config::{ControllerConfig, ControllerKind};
@@ -108,10 +109,16 @@ pub struct ValidateArgs {
 piezogait scenarios --show saa-mems > my-scenario.toml   # a copy to edit\n  \
 piezogait run my-scenario.toml")]
 pub struct ScenariosArgs {
-    /// Print the shipped scenario NAME as TOML, with its comments: a valid scenario file to
-    /// copy and edit (`piezogait run` reads it back unchanged).
-    #[arg(long, value_name = "NAME")]
+    /// Print the shipped scenario NAME as TOML with every key commented (unit, default,
+    /// allowed range, meaning), keys it leaves at their default commented out with the
+    /// default: a valid scenario file to copy and edit (`piezogait run` reads it back as the
+    /// same scenario).
+    #[arg(long, value_name = "NAME", conflicts_with = "reference")]
     pub show: Option<String>,
+    /// Print every scenario key of every table, commented out with its default (the
+    /// README's "Scenario reference").
+    #[arg(long)]
+    pub reference: bool,
 }
 
 /// `--realtime` factor: finite, in [0.001, 1000].
@@ -180,6 +187,10 @@ pub fn validate(a: &ValidateArgs) -> Result<()> {
 pub fn scenarios(a: &ScenariosArgs) -> Result<()> {
     if let Some(name) = &a.show {
         return show(name);
+    }
+    if a.reference {
+        crate::say::say(&reference::reference());
+        return Ok(());
     }
     for (name, text) in shipped::ALL {
         let s = Scenario::from_str(text, name, name, &[])?;
@@ -373,6 +384,16 @@ fn show(name: &str) -> Result<()> {
             names.join(", ")
         );
     };
-    crate::say::say(text);
+    crate::say::say(&annotated(text)?);
     Ok(())
+}
+
+/// A shipped scenario's text with every key commented ([`reference::annotated`]).
+pub fn annotated(text: &str) -> Result<String> {
+    let table: toml::Table = toml::from_str(text)?;
+    Ok(format!(
+        "# Every key with its unit, default and allowed range; keys left at their default are\n\
+         # commented out. Edit and run: piezogait run FILE.toml\n\n{}",
+        reference::annotated(&table)
+    ))
 }

@@ -30,6 +30,7 @@ pub mod live;
 pub mod overrides;
 pub mod procs;
 pub mod reconverge;
+pub mod reference;
 pub mod replay;
 pub mod robot_plots;
 pub mod scenario;

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::PlantConfig;
-use crate::fields::{FieldError, check_range, field_error};
+use crate::fields::{FieldError, check_def, field_error};
 use models::joint::{self, Deviations, JointPreset, LinearModel, UncertaintySpec};
 
 /// Which plant family member each joint runs against.
@@ -158,7 +158,13 @@ fn custom_preset(c: &CustomModel) -> Result<JointPreset, FieldError> {
             format!("needs a square a (M×M), b of length M and c of length M; got b of length {m}"),
         ));
     }
-    check_range("plant.custom.u_max_v", c.u_max_v, 1e-3, 1e4, "V")?;
+    check_def(
+        "plant.custom",
+        super::keys::CUSTOM,
+        "u_max_v",
+        c.u_max_v,
+        &|_| f64::NAN,
+    )?;
     let a = DMatrix::from_row_iterator(m, m, c.a.iter().flatten().copied());
     let model = LinearModel::new(
         a,

@@ -5,10 +5,11 @@
 use serde::{Deserialize, Serialize};
 
 pub mod joint;
+pub mod keys;
 
 pub use joint::{CustomModel, ExplicitDeviations, Parametric, UncertaintyKind};
 
-use crate::fields::{FieldError, check_range, field_error};
+use crate::fields::{FieldError, check_def, field_error};
 use models::joint as joint_model;
 
 /// `plant.model`: what the plant simulates.
@@ -116,13 +117,7 @@ impl PlantConfig {
     pub fn validate(&self) -> Result<(), FieldError> {
         // In this order, so a scenario with several errors is told about the same one first.
         self.validate_shape()?;
-        check_range(
-            "plant.noise_sigma",
-            self.noise_sigma,
-            0.0,
-            1e3,
-            "output units",
-        )?;
+        self.check("noise_sigma", self.noise_sigma)?;
         self.validate_robot_legs()?;
         self.validate_disturbances()?;
         self.validate_sensing()?;
@@ -147,19 +142,18 @@ impl PlantConfig {
                 .map_err(|e| field_error("plant.robot", e.to_string()))?;
         }
         self.preset()?;
-        if self.legs == 0 || self.legs > ipc_types::MAX_LEGS {
-            return Err(field_error(
-                "plant.legs",
-                format!("is {}; allowed: 1..={}", self.legs, ipc_types::MAX_LEGS),
-            ));
-        }
-        if self.iterations == 0 || self.iterations > 1_000_000 {
-            return Err(field_error(
-                "plant.iterations",
-                format!("is {}; allowed: 1..=1000000", self.iterations),
-            ));
-        }
-        check_range("plant.step_period_s", self.step_period_s, 1e-6, 3600.0, "s")
+        self.check("legs", self.legs as f64)?;
+        self.check("iterations", self.iterations as f64)?;
+        self.check("step_period_s", self.step_period_s)
+    }
+
+    /// `plant.<key>` against its row of [`keys::PLANT`].
+    fn check(&self, key: &str, v: f64) -> Result<(), FieldError> {
+        let at = |k: &str| match k {
+            "step_period_s" => self.step_period_s,
+            _ => f64::NAN,
+        };
+        check_def("plant", keys::PLANT, key, v, &at)
     }
 
     /// `plant.robot.legs` must not contradict `plant.legs`.
@@ -202,13 +196,7 @@ impl PlantConfig {
     /// The ground-truth probe and the sensing circuit.
     fn validate_sensing(&self) -> Result<(), FieldError> {
         if let Some(p) = self.truth_probe_s {
-            check_range(
-                "plant.truth_probe_s",
-                p,
-                1e-9,
-                self.step_period_s * (1.0 - 1e-9),
-                "s",
-            )?;
+            self.check("truth_probe_s", p)?;
         }
         match (self.noise_model, &self.sensor_circuit) {
             (NoiseModel::Circuit, None) => Err(field_error(
@@ -216,19 +204,16 @@ impl PlantConfig {
                 "is missing; noise_model = \"circuit\" needs vn_op_v_per_rthz and sensitivity_v_per_unit",
             )),
             (_, Some(c)) => {
-                check_range(
-                    "plant.sensor_circuit.vn_op_v_per_rthz",
-                    c.vn_op_v_per_rthz,
-                    0.0,
-                    1e-3,
-                    "V/√Hz",
-                )?;
-                check_range(
-                    "plant.sensor_circuit.sensitivity_v_per_unit",
+                let (p, t, none) = ("plant.sensor_circuit", keys::SENSOR_CIRCUIT, &|_: &str| {
+                    f64::NAN
+                });
+                check_def(p, t, "vn_op_v_per_rthz", c.vn_op_v_per_rthz, none)?;
+                check_def(
+                    p,
+                    t,
+                    "sensitivity_v_per_unit",
                     c.sensitivity_v_per_unit,
-                    1e-9,
-                    1e9,
-                    "V per output unit",
+                    none,
                 )
             }
             _ => Ok(()),
@@ -237,23 +222,14 @@ impl PlantConfig {
 
     /// The plant-family member: corner, parametric sizes, explicit deviations.
     fn validate_uncertainty(&self) -> Result<(), FieldError> {
-        if self.corner >= joint_model::CORNER_COUNT {
-            return Err(field_error(
-                "plant.corner",
-                format!(
-                    "is {}; allowed: 0..={}",
-                    self.corner,
-                    joint_model::CORNER_COUNT - 1
-                ),
-            ));
-        }
+        self.check("corner", self.corner as f64)?;
         let q = &self.parametric;
-        for (field, v, hi) in [
-            ("plant.parametric.stiffness", q.stiffness, 0.5),
-            ("plant.parametric.gain", q.gain, 0.5),
-            ("plant.parametric.damping", q.damping, 0.9),
+        for (key, v) in [
+            ("stiffness", q.stiffness),
+            ("gain", q.gain),
+            ("damping", q.damping),
         ] {
-            check_range(field, v, 0.0, hi, "(relative)")?;
+            check_def("plant.parametric", keys::PARAMETRIC, key, v, &|_| f64::NAN)?;
         }
         if self.uncertainty == UncertaintyKind::Explicit && self.deviations.is_none() {
             return Err(field_error(

@@ -1,0 +1,266 @@
+//! The scenario reference: a scenario printed with every key commented (unit, default,
+//! allowed range, meaning, equation), keys it leaves at their default printed commented-out
+//! with the default (`piezogait scenarios --show NAME`), and the same for every key of every
+//! table (`piezogait scenarios --reference`, the README's "Scenario reference"). The rows come
+//! from the tables the validators check with ([`models::keys`]), so the printout cannot drift
+//! from what `validate` accepts.
+
+pub mod tables;
+#[cfg(test)]
+mod tests;
+
+use models::keys::{KeyDef, KeyDefault};
+use toml::{Table, Value};
+
+/// One table of the reference: its key in the parent, its rows, and the sub-tables the
+/// reference describes (others a scenario sets are printed as set).
+struct Node {
+    name: &'static str,
+    rows: &'static [KeyDef],
+    children: Vec<Node>,
+    /// Said after the header: what the table is for.
+    note: &'static str,
+}
+
+const fn leaf(name: &'static str, rows: &'static [KeyDef], note: &'static str) -> Node {
+    Node {
+        name,
+        rows,
+        children: Vec::new(),
+        note,
+    }
+}
+
+fn run_node() -> Node {
+    Node {
+        name: "run",
+        rows: tables::RUN,
+        children: vec![leaf("cpu_affinity", tables::CPU_AFFINITY, "CPUs per role")],
+        note: "how the processes run (never what they compute, except seed)",
+    }
+}
+
+fn plant_node() -> Node {
+    use plant_proc::config::keys as p;
+    Node {
+        name: "plant",
+        rows: p::PLANT,
+        children: vec![
+            leaf("custom", p::CUSTOM, "preset = \"custom\""),
+            leaf(
+                "parametric",
+                p::PARAMETRIC,
+                "uncertainty = \"parametric-corners\"",
+            ),
+            leaf("deviations", p::DEVIATIONS, "uncertainty = \"explicit\""),
+            leaf(
+                "sensor_circuit",
+                p::SENSOR_CIRCUIT,
+                "noise_model = \"circuit\"",
+            ),
+        ],
+        note: "the physics of a run",
+    }
+}
+
+/// The `[controller.<kind>]` tables kind `kind` reads (all of them for `None`).
+fn controller_node(name: &'static str, kind: Option<&str>) -> Node {
+    use controllers::keys as c;
+    let sensing_off = || {
+        leaf(
+            "sensing_off",
+            c::SENSING_OFF,
+            "sensing off after convergence (§5.1)",
+        )
+    };
+    let with_off = |name, rows, note| Node {
+        name,
+        rows,
+        children: vec![sensing_off()],
+        note,
+    };
+    let all = [
+        (
+            "ha",
+            with_off("ha", c::HA, "kind = \"ha\": the hybrid approach (§3.3)"),
+        ),
+        (
+            "saa",
+            with_off(
+                "saa",
+                c::SAA,
+                "kind = \"saa\": the SPSA-based approach (§3.4)",
+            ),
+        ),
+        (
+            "lqg",
+            leaf("lqg", c::LQG, "kind = \"lqg\", and PWM's voltage command"),
+        ),
+        (
+            "pwm",
+            leaf("pwm", c::PWM, "kind = \"pwm\" (with [controller.lqg])"),
+        ),
+        (
+            "open_loop",
+            leaf("open_loop", c::OPEN_LOOP, "kind = \"open-loop\""),
+        ),
+        (
+            "external",
+            leaf(
+                "external",
+                c::EXTERNAL,
+                "kind = \"external\": a program of yours",
+            ),
+        ),
+    ];
+    let used: &[&str] = match kind {
+        Some("ha") => &["ha"],
+        Some("saa") => &["saa"],
+        Some("lqg") => &["lqg"],
+        Some("pwm") => &["lqg", "pwm"],
+        Some("open-loop") => &["open_loop"],
+        Some("external") => &["external"],
+        _ => &["ha", "saa", "lqg", "pwm", "open_loop", "external"],
+    };
+    Node {
+        name,
+        rows: controllers::keys::CONTROLLER,
+        children: all
+            .into_iter()
+            .filter(|(k, _)| used.contains(k))
+            .map(|(_, n)| n)
+            .collect(),
+        note: if name == "controller" {
+            "the joints' controller; only the selected kind's table is read"
+        } else {
+            "robot: joint 0 = lift, 1 = swing; the same keys as [controller]"
+        },
+    }
+}
+
+fn monitor_node() -> Node {
+    Node {
+        name: "monitor",
+        rows: monitor::config::MONITOR,
+        children: vec![leaf(
+            "analog",
+            monitor::config::ANALOG,
+            "the analog drive (2.4)",
+        )],
+        note: "power models (Chapter 2); all SI",
+    }
+}
+
+/// The scenario `table` with every key commented: what `scenarios --show` prints. Parsed
+/// back, it is `table` again (commented lines are defaults or descriptions only).
+pub fn annotated(table: &Table) -> String {
+    let mut out = String::new();
+    emit_rows(&mut out, tables::TOP, Some(table), &["joint_controller"]);
+    let get = |k: &str| table.get(k).and_then(Value::as_table);
+    for node in [run_node(), plant_node()] {
+        out.push('\n');
+        emit(&mut out, node.name, &node, get(node.name));
+    }
+    let kind = |t: Option<&Table>| t.and_then(|t| t.get("kind")?.as_str().map(str::to_owned));
+    out.push('\n');
+    let c = controller_node("controller", kind(get("controller")).as_deref());
+    emit(&mut out, "controller", &c, get("controller"));
+    let joints = table.get("joint_controller").and_then(Value::as_array);
+    for j in joints.into_iter().flatten().filter_map(Value::as_table) {
+        out.push('\n');
+        let n = controller_node("joint_controller", kind(Some(j)).as_deref());
+        emit_as(
+            &mut out,
+            "joint_controller",
+            "[[joint_controller]]",
+            &n,
+            Some(j),
+        );
+    }
+    out.push('\n');
+    emit(&mut out, "monitor", &monitor_node(), get("monitor"));
+    out
+}
+
+/// Every key of every table, commented out with its default: the README's reference.
+pub fn reference() -> String {
+    let mut out = String::new();
+    emit_rows(&mut out, tables::TOP, None, &[]);
+    for node in [
+        run_node(),
+        plant_node(),
+        controller_node("controller", None),
+    ] {
+        out.push('\n');
+        emit(&mut out, node.name, &node, None);
+    }
+    out.push('\n');
+    out.push_str(&line(
+        "# [[joint_controller]]",
+        "robot: one per joint (0 = lift, 1 = swing), the same keys as [controller]",
+    ));
+    out.push('\n');
+    emit(&mut out, "monitor", &monitor_node(), None);
+    out
+}
+
+fn emit(out: &mut String, path: &str, node: &Node, t: Option<&Table>) {
+    emit_as(out, path, &format!("[{path}]"), node, t);
+}
+
+/// The table at `path` under `header`: its rows, then what it sets beyond them, then its
+/// sub-tables (described ones, commented out when absent, and any others as set).
+fn emit_as(out: &mut String, path: &str, header: &str, node: &Node, t: Option<&Table>) {
+    let c = if t.is_some() { "" } else { "# " };
+    out.push_str(&line(&format!("{c}{header}"), node.note));
+    let described: Vec<&str> = node.children.iter().map(|n| n.name).collect();
+    emit_rows(out, node.rows, t, &described);
+    for child in &node.children {
+        let ct = t.and_then(|t| t.get(child.name)).and_then(Value::as_table);
+        emit(out, &format!("{path}.{}", child.name), child, ct);
+    }
+    for (k, v) in t.into_iter().flatten() {
+        let known = described.contains(&k.as_str()) || node.rows.iter().any(|r| r.key == k);
+        if let (Some(sub), false) = (v.as_table(), known) {
+            let n = leaf(
+                "",
+                &[],
+                "as set (validated by its own model, see the README)",
+            );
+            emit(out, &format!("{path}.{k}"), &n, Some(sub));
+        }
+    }
+}
+
+/// The rows of one table (set: `key = value`, else commented out with the default) and the
+/// values it sets beyond them, except the sub-tables `skip` and any other table.
+fn emit_rows(out: &mut String, rows: &[KeyDef], t: Option<&Table>, skip: &[&str]) {
+    for r in rows {
+        let text = match (t.and_then(|t| t.get(r.key)), r.default) {
+            (Some(v), _) => format!("{} = {}", r.key, inline(v)),
+            (None, KeyDefault::Value(d)) => format!("# {} = {d}", r.key),
+            (None, KeyDefault::Omitted(_)) => format!("# {} = <unset>", r.key),
+            (None, KeyDefault::Required) => format!("# {} = <required>", r.key),
+        };
+        out.push_str(&line(&text, &format!("{}", r.comment())));
+    }
+    for (k, v) in t.into_iter().flatten() {
+        let known = rows.iter().any(|r| r.key == k) || skip.contains(&k.as_str());
+        if !known && !v.is_table() {
+            out.push_str(&format!("{k} = {}\n", inline(v)));
+        }
+    }
+}
+
+/// A value as TOML writes it inline (arrays of tables as arrays of inline tables).
+fn inline(v: &Value) -> String {
+    v.to_string()
+}
+
+/// `text`, padded, then `# comment`.
+fn line(text: &str, comment: &str) -> String {
+    if comment.is_empty() {
+        return format!("{text}\n");
+    }
+    format!("{text:<32} # {comment}\n")
+}
