@@ -316,7 +316,7 @@ mod tests {
         assert_eq!(n.check(5.0, &at), Ok(()));
         assert_eq!(
             n.check(6.0, &at),
-            Err("integers 1..=5 (5.0·t_n)".to_owned())
+            Err("integers 1..=5 (100.0·t_n)".to_owned())
         );
         assert_eq!(
             def(T, "t_n").check(0.0, &at),
