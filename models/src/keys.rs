@@ -52,9 +52,11 @@ impl Bound {
             Bound::Num(v) if int => format!("{}", v as u64),
             Bound::Num(v) => format!("{v:?}"),
             Bound::Key { label, .. } if !label.is_empty() => label.to_owned(),
-            Bound::Key { key, scale, .. } if scale == 1.0 => key.to_owned(),
+            Bound::Key {
+                key, scale: 1.0, ..
+            } => key.to_owned(),
             Bound::Key { key, scale, .. } => format!("{scale:?}·{key}"),
-            Bound::Inv { key, scale } if scale == 1.0 => format!("1/{key}"),
+            Bound::Inv { key, scale: 1.0 } => format!("1/{key}"),
             Bound::Inv { key, scale } => format!("{scale:?}/{key}"),
             Bound::Plus { key, add } => format!("{key} + {add}"),
         }

@@ -242,7 +242,7 @@ fn emit_rows(out: &mut String, rows: &[KeyDef], t: Option<&Table>, skip: &[&str]
             (None, KeyDefault::Omitted(_)) => format!("# {} = <unset>", r.key),
             (None, KeyDefault::Required) => format!("# {} = <required>", r.key),
         };
-        out.push_str(&line(&text, &format!("{}", r.comment())));
+        out.push_str(&line(&text, &r.comment()));
     }
     for (k, v) in t.into_iter().flatten() {
         let known = rows.iter().any(|r| r.key == k) || skip.contains(&k.as_str());
