@@ -1,16 +1,15 @@
 //! What a controller process is started with, how it builds its joint controllers, and what
 //! it writes.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use ipc_types::record::{CsvFile, WriteError};
+use ipc_types::record::WriteError;
 
 use ipc_types::run::RunParams;
 use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::{Deserialize, Serialize};
 
-use crate::shell::{IterationRecord, LegOutcome};
+use crate::shell::LegOutcome;
 use controllers::api::JointController;
 use controllers::config::ControllerConfig;
 use controllers::lqg::NominalModel;
@@ -186,102 +185,4 @@ pub fn write_results(dir: &Path, p: usize, outcomes: &[LegOutcome]) -> Result<()
     let json = serde_json::to_vec_pretty(&report).map_err(std::io::Error::other);
     json.and_then(|j| std::fs::write(&path, j))
         .map_err(|source| WriteError { path, source })
-}
-
-/// The header of `iterations.csv`.
-pub const ITERATIONS_HEADER: &str = "leg,joint,controller,iteration,cost,error,sensing_on,converged,measurements,switching_instants_s,measured,estimate_instants_s";
-
-/// `iterations-<p>.csv`, written row by row as iterations close: rows grouped by leg in leg
-/// order, each leg's in iteration order (a process hosting several legs writes one part file
-/// per leg and joins them at the end), the header only in process 0's file.
-pub struct IterationsCsv {
-    path: PathBuf,
-    /// Per hosted leg (in leg order): the leg and its part file (the final file itself for a
-    /// single leg).
-    parts: Vec<(usize, PathBuf, CsvFile)>,
-}
-
-impl IterationsCsv {
-    /// For controller process `p` of `dir` hosting `legs` (in leg order).
-    pub fn create(dir: &Path, p: usize, legs: &[usize]) -> Result<Self, WriteError> {
-        let path = dir.join(format!("iterations-{p}.csv"));
-        let mut parts = Vec::with_capacity(legs.len());
-        for (i, &leg) in legs.iter().enumerate() {
-            let part = if legs.len() == 1 {
-                path.clone()
-            } else {
-                dir.join(format!("iterations-{p}.leg-{leg}.part"))
-            };
-            let header = if p == 0 && i == 0 {
-                ITERATIONS_HEADER
-            } else {
-                ""
-            };
-            let f = CsvFile::create(part.clone(), header)?;
-            parts.push((leg, part, f));
-        }
-        Ok(IterationsCsv { path, parts })
-    }
-
-    /// Writes one record's row.
-    pub fn row(&mut self, r: &IterationRecord) -> Result<(), WriteError> {
-        let Some((_, _, f)) = self.parts.iter_mut().find(|(leg, _, _)| *leg == r.leg) else {
-            return Ok(());
-        };
-        f.row(|w| write_iteration(w, r))
-    }
-
-    /// Flushes, and joins the part files into `iterations-<p>.csv`.
-    pub fn finish(mut self) -> Result<(), WriteError> {
-        for (_, _, f) in &mut self.parts {
-            f.finish()?;
-        }
-        if self.parts.len() <= 1 {
-            return Ok(());
-        }
-        let fail = |path: &Path| {
-            let path = path.to_owned();
-            move |source| WriteError { path, source }
-        };
-        let mut out = std::fs::File::create(&self.path).map_err(fail(&self.path))?;
-        for (_, part, _) in &self.parts {
-            let mut inp = std::fs::File::open(part).map_err(fail(part))?;
-            std::io::copy(&mut inp, &mut out).map_err(fail(&self.path))?;
-            std::fs::remove_file(part).map_err(fail(part))?;
-        }
-        out.flush().map_err(fail(&self.path))
-    }
-}
-
-/// One `iterations.csv` row: leg, joint, controller, iteration, cost, error, sensing_on,
-/// converged, measurements, switching instants (s, ';'-separated), measured values.
-pub fn write_iteration(f: &mut impl Write, r: &IterationRecord) -> std::io::Result<()> {
-    let p = &r.report;
-    write!(
-        f,
-        "{},{},{},{},{:.9e},{:.9e},{},{},{},",
-        r.leg,
-        r.joint,
-        r.controller,
-        p.iteration,
-        p.cost,
-        p.error,
-        u8::from(p.sensing_on),
-        u8::from(p.converged),
-        p.measurements,
-    )?;
-    join(f, &r.schedule_s)?;
-    write!(f, ",")?;
-    join(f, &r.measurements)?;
-    write!(f, ",")?;
-    join(f, &r.estimate_s)?;
-    writeln!(f)
-}
-
-fn join(f: &mut impl Write, v: &[f64]) -> std::io::Result<()> {
-    for (i, x) in v.iter().enumerate() {
-        let sep = if i == 0 { "" } else { ";" };
-        write!(f, "{sep}{x:.9e}")?;
-    }
-    Ok(())
 }

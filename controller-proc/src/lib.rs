@@ -4,8 +4,9 @@
 //! `piezogait --in-process` the crossbeam ones.
 //!
 //! - [`host`]: what a controller process is started with ([`host::ControllerHost`]), how it
-//!   builds its joint controllers, and what it writes (`controller-<p>.json`,
-//!   `iterations-<p>.csv`).
+//!   builds its joint controllers, and `controller-<p>.json`.
+//! - [`records`]: the per-iteration CSVs (`iterations-<p>.csv`, `instants-<p>.csv`,
+//!   `measured-<p>.csv`).
 //! - [`shell`]: the lockstep answerer over the hosted legs' streams ([`shell::run`]).
 //! - [`process`]: the iceoryx2 ports of a controller process and its readiness handshake.
 //! - [`external`]: the public API for a controller written outside this workspace: implement
@@ -14,13 +15,15 @@
 pub mod external;
 pub mod host;
 pub mod process;
+pub mod records;
 pub mod shell;
 
 use std::path::Path;
 use std::time::Duration;
 
-use host::{BuildError, ControllerHost, IterationsCsv, LegResult};
+use host::{BuildError, ControllerHost, LegResult};
 use ipc_types::record::WriteError;
+use records::IterationsCsv;
 use shell::{HostPorts, Jitter, ShellError};
 
 /// Why [`serve`] failed.
@@ -69,7 +72,13 @@ pub fn serve_with(
     let run = &host.run;
     let jitter = (run.jitter_us > 0).then(|| Jitter::new(Duration::from_micros(run.jitter_us)));
     let hosted: Vec<usize> = ports.legs.iter().map(|l| l.leg).collect();
-    let mut csv = IterationsCsv::create(out_dir, host.proc_index, &hosted)?;
+    let mut csv = IterationsCsv::create(
+        out_dir,
+        host.proc_index,
+        &hosted,
+        run.robot,
+        run.output_unit,
+    )?;
     let mut rows = |r: &shell::IterationRecord| csv.row(r);
     let timeout = run.follower_timeout();
     let outcomes = shell::run(joints, ports, run.wait, timeout, jitter, &mut rows)?;

@@ -74,6 +74,8 @@ pub struct IterationRecord {
     pub leg: usize,
     pub joint: usize,
     pub controller: &'static str,
+    /// What `report.cost` measures (its unit).
+    pub cost_measure: controllers::api::CostMeasure,
     pub report: IterationReport,
     pub schedule_s: Vec<f64>,
     pub measurements: Vec<f64>,
@@ -359,6 +361,7 @@ impl LegState {
                 leg: self.leg,
                 joint: j,
                 controller: c.kind(),
+                cost_measure: c.cost_measure(),
                 report: r,
                 schedule_s: std::mem::take(&mut self.schedules[j]),
                 measurements: std::mem::take(&mut self.measurements[j]),

@@ -90,6 +90,18 @@ pub struct IterationReport {
     pub measurements: u32,
 }
 
+/// What a controller's [`IterationReport::cost`] measures, hence its unit (issue 17: CSV
+/// column names carry it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CostMeasure {
+    /// A squared output error (SAA's (3.41), LQG/PWM's mean squared error, open loop): in the
+    /// output unit squared.
+    #[default]
+    Squared,
+    /// A mean of absolute output errors (HA's (3.19)): in the output unit.
+    Absolute,
+}
+
 /// One on-off adaptive (or baseline) controller of one leg joint.
 pub trait JointController: Send {
     /// Short name for reports: "ha", "saa", "lqg", "pwm", "open-loop".
@@ -110,6 +122,10 @@ pub trait JointController: Send {
     /// default the applied schedule.
     fn estimate_s(&self) -> Vec<f64> {
         self.schedule_s()
+    }
+    /// What [`IterationReport::cost`] measures (by default a squared error).
+    fn cost_measure(&self) -> CostMeasure {
+        CostMeasure::Squared
     }
     /// The feedback gains of a model-based baseline (LQG, PWM), for reports.
     fn gains(&self) -> Option<Gains> {

@@ -280,6 +280,10 @@ impl JointController for HaController {
         "ha"
     }
 
+    fn cost_measure(&self) -> crate::api::CostMeasure {
+        crate::api::CostMeasure::Absolute
+    }
+
     fn begin_iteration(&mut self, k: u64) -> IterationPlan {
         let mode = self.sensing.begin();
         let measure = mode != Mode::Replay;

@@ -19,6 +19,7 @@
 //!   and `transport::channel` (crossbeam) implement them.
 
 pub mod capacity;
+pub mod columns;
 pub mod frames;
 pub mod hash;
 pub mod messages;

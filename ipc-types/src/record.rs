@@ -64,15 +64,15 @@ impl CsvFile {
 /// A CSV file created at its first row: runs without such rows leave no file.
 pub struct LazyCsv {
     path: PathBuf,
-    header: &'static str,
+    header: String,
     file: Option<CsvFile>,
 }
 
 impl LazyCsv {
-    pub fn new(path: PathBuf, header: &'static str) -> Self {
+    pub fn new(path: PathBuf, header: impl Into<String>) -> Self {
         LazyCsv {
             path,
-            header,
+            header: header.into(),
             file: None,
         }
     }
@@ -85,7 +85,7 @@ impl LazyCsv {
             Some(f) => f,
             None => self
                 .file
-                .insert(CsvFile::create(self.path.clone(), self.header)?),
+                .insert(CsvFile::create(self.path.clone(), &self.header)?),
         };
         file.row(write)
     }

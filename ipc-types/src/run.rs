@@ -47,6 +47,12 @@ pub struct RunParams {
     /// the process itself at start ([`role_main`]).
     #[serde(default)]
     pub placement: crate::placement::Placement,
+    /// Whether the plant is the robot (CSV `joint` cells say `lift`/`swing`, else `joint0`).
+    #[serde(default)]
+    pub robot: bool,
+    /// The unit of the joints' output, for CSV column names (`error_rad`, `error_1`).
+    #[serde(default)]
+    pub output_unit: crate::columns::OutputUnit,
 }
 
 impl RunParams {
@@ -267,6 +273,8 @@ mod tests {
             frames_hz: 0.0,
             view: false,
             placement: Default::default(),
+            robot: false,
+            output_unit: Default::default(),
         };
         let text = serde_json::to_string(&run).unwrap();
         assert!(text.contains(r#""wait":"spin""#), "{text}");

@@ -68,6 +68,7 @@
 pub mod analyze;
 pub mod bench;
 pub mod cluster;
+pub mod csv_columns;
 pub mod input;
 pub mod plot;
 pub mod pool;

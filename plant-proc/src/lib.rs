@@ -89,7 +89,7 @@ pub fn serve_with_tap(
 ) -> Result<PlantSummary, ServeError> {
     let lockstep =
         host::build_lockstep(&host.plant, &host.run)?.with_latency(host.run.seed, &host.latency);
-    let records = output::CsvRecords::create(out_dir)?
+    let records = output::CsvRecords::create(out_dir, host.run.robot, host.run.output_unit)?
         .with_frames(out_dir, lockstep.frame_header())?
         .with_tap(tap);
     let lockstep = lockstep.with_records(Box::new(records));

@@ -8,6 +8,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use ipc_types::columns::{JointName, OutputUnit};
 use ipc_types::record::{CsvFile, LazyCsv, WriteError};
 
 use crate::disturbance::Disturbance;
@@ -26,29 +27,49 @@ pub struct CsvRecords {
     truth: LazyCsv,
     frames: Option<CsvFile>,
     tap: Option<Box<dyn FrameTap>>,
+    /// Whether `joint` cells take the robot's names.
+    robot: bool,
     error: Option<WriteError>,
 }
 
+/// The header of `edges.csv` (`level`: 1 on, 0 off).
+pub const EDGES_HEADER: &str = "time_s,leg,joint,joint_index,level";
+/// The header of `analog.csv`.
+pub const ANALOG_HEADER: &str = "time_s,leg,joint,joint_index,voltage_v";
+
 impl CsvRecords {
-    /// Creates the files in `dir` (the lazy ones at their first row).
-    pub fn create(dir: &Path) -> Result<CsvRecords, WriteError> {
+    /// Creates the files in `dir` (the lazy ones at their first row), their `joint` cells
+    /// named and output columns in `unit` ([`ipc_types::columns`]).
+    pub fn create(dir: &Path, robot: bool, unit: OutputUnit) -> Result<CsvRecords, WriteError> {
+        let u = unit.suffix();
         Ok(CsvRecords {
-            edges: CsvFile::create(dir.join("edges.csv"), "time_s,leg,joint,level")?,
-            analog: LazyCsv::new(dir.join("analog.csv"), "time_s,leg,joint,volts"),
+            edges: CsvFile::create(dir.join("edges.csv"), EDGES_HEADER)?,
+            analog: LazyCsv::new(dir.join("analog.csv"), ANALOG_HEADER),
             samples: CsvFile::create(
                 dir.join("samples.csv"),
-                "time_s,leg,joint,period_s,truth,measured",
+                &format!("time_s,leg,joint,joint_index,period_s,truth_{u},measured_{u}"),
             )?,
             events: LazyCsv::new(dir.join("events.csv"), events::HEADER),
             body: LazyCsv::new(
                 dir.join("body.csv"),
                 "time_s,x_m,y_m,z_m,qx,qy,qz,qw,vx_m_s,vy_m_s,vz_m_s",
             ),
-            truth: LazyCsv::new(dir.join("truth.csv"), "time_s,leg,iteration,joint,truth"),
+            truth: LazyCsv::new(
+                dir.join("truth.csv"),
+                format!("time_s,leg,iteration,joint,joint_index,truth_{u}"),
+            ),
             frames: None,
             tap: None,
+            robot,
             error: None,
         })
+    }
+
+    fn joint(&self, index: usize) -> JointName {
+        JointName {
+            robot: self.robot,
+            index,
+        }
     }
 
     /// Also writes `frames.csv` in `dir`, under `header` (the body's frame layout).
@@ -77,19 +98,20 @@ impl TruthRecords for CsvRecords {
     fn edge(&mut self, e: &EdgeRecord) {
         if self.error.is_none() {
             let level = u8::from(e.on);
-            let r = self
-                .edges
-                .row(|f| writeln!(f, "{:.12e},{},{},{level}", e.time_s, e.leg, e.joint));
+            let (t, leg, j) = (e.time_s, e.leg, e.joint);
+            let name = self.joint(j as usize);
+            let r = (self.edges).row(|f| writeln!(f, "{t:.12e},{leg},{name},{j},{level}"));
             self.keep(r);
         }
     }
 
     fn analog(&mut self, a: &AnalogRecord) {
         if self.error.is_none() {
+            let name = self.joint(a.joint as usize);
             let r = self.analog.row(|f| {
                 writeln!(
                     f,
-                    "{:.12e},{},{},{:.12e}",
+                    "{:.12e},{},{name},{},{:.12e}",
                     a.time_s, a.leg, a.joint, a.volts
                 )
             });
@@ -100,10 +122,11 @@ impl TruthRecords for CsvRecords {
     fn sample(&mut self, s: &SampleRecord) {
         if self.error.is_none() {
             let t_s = s.t_ns as f64 * 1e-9;
+            let name = self.joint(s.joint as usize);
             let r = self.samples.row(|f| {
                 writeln!(
                     f,
-                    "{t_s:.12e},{},{},{:.12e},{:.12e},{:.12e}",
+                    "{t_s:.12e},{},{name},{},{:.12e},{:.12e},{:.12e}",
                     s.leg, s.joint, s.period_s, s.truth, s.measured
                 )
             });
@@ -114,9 +137,12 @@ impl TruthRecords for CsvRecords {
     fn probe(&mut self, p: &ProbeRecord) {
         if self.error.is_none() {
             let t_s = p.t_ns as f64 * 1e-9;
+            let robot = self.robot;
             let r = self.truth.row(|f| {
                 for (j, y) in p.outputs().iter().enumerate() {
-                    writeln!(f, "{t_s:.12e},{},{},{j},{y:.12e}", p.leg, p.iteration)?;
+                    let name = JointName { robot, index: j };
+                    let (leg, k) = (p.leg, p.iteration);
+                    writeln!(f, "{t_s:.12e},{leg},{k},{name},{j},{y:.12e}")?;
                 }
                 Ok(())
             });

@@ -121,7 +121,7 @@ fn allocations(iterations: u64) -> (u64, u64) {
         std::process::id()
     ));
     std::fs::create_dir_all(&dir).unwrap();
-    let records = CsvRecords::create(&dir).unwrap();
+    let records = CsvRecords::create(&dir, false, Default::default()).unwrap();
     let ls = Lockstep::new(body, noise, timeline, WaitMode::Blocking, timeout)
         .with_records(Box::new(records));
     let mut rig = common::rig(LEGS, common::saa_like);

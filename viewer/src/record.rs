@@ -140,7 +140,7 @@ fn log_series(
         Ok(())
     };
     let joint_path = |t: &Table, what: &'static str| {
-        let (l, j) = (t.col("leg"), t.col("joint"));
+        let (l, j) = (t.col("leg"), t.joint_col());
         move |row: &[String]| -> Option<String> {
             let leg = row.get(l?)?;
             let j: usize = row.get(j?)?.parse().ok()?;
@@ -162,7 +162,7 @@ fn log_series(
     if let Some(t) = Table::read(dir, "samples.csv")? {
         scalar(
             &t,
-            "measured",
+            &t.output_name("measured"),
             &time_col(&t, "time_s"),
             &joint_path(&t, "samples"),
         )?;
@@ -170,7 +170,7 @@ fn log_series(
     if let Some(t) = Table::read(dir, "truth.csv")? {
         scalar(
             &t,
-            "truth",
+            &t.output_name("truth"),
             &time_col(&t, "time_s"),
             &joint_path(&t, "truth"),
         )?;
@@ -179,7 +179,7 @@ fn log_series(
         let it = t.col("iteration");
         let start =
             move |row: &[String]| it.map_or(f64::NAN, |c| Table::num(row, c)) * step_period_s;
-        let (l, j) = (t.col("leg"), t.col("joint"));
+        let (l, j) = (t.col("leg"), t.joint_col());
         let path = move |row: &[String]| -> Option<String> {
             let j: usize = row.get(j?)?.parse().ok()?;
             Some(format!(
@@ -188,7 +188,7 @@ fn log_series(
                 joint_name(robot, j)
             ))
         };
-        scalar(&t, "error", &start, &path)?;
+        scalar(&t, &t.output_name("error"), &start, &path)?;
     }
     if let Some(t) = Table::read(dir, "power.csv")? {
         let (l, c) = (t.col("leg"), t.col("component"));

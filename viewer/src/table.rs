@@ -36,6 +36,21 @@ impl Table {
         self.header.iter().position(|h| h == name)
     }
 
+    /// The joint's number: `joint_index` (`joint` holds its name since issue 17), or `joint`
+    /// in runs written before.
+    pub fn joint_col(&self) -> Option<usize> {
+        self.col("joint_index").or_else(|| self.col("joint"))
+    }
+
+    /// The name of output column `<stem>_<unit>` (`measured_rad`, `measured_1`), or the bare
+    /// `stem` of runs written before units were in the names.
+    pub fn output_name(&self, stem: &str) -> String {
+        (["rad", "1"].iter())
+            .map(|u| format!("{stem}_{u}"))
+            .find(|n| self.col(n).is_some())
+            .unwrap_or_else(|| stem.to_owned())
+    }
+
     /// Field `c` of `row` as a number (NaN if absent or not a number).
     pub fn num(row: &[String], c: usize) -> f64 {
         row.get(c).and_then(|v| v.parse().ok()).unwrap_or(f64::NAN)

@@ -103,10 +103,10 @@ pub struct Row {
 }
 
 fn first_sample_period_ms(dir: &Path) -> f64 {
-    std::fs::read_to_string(dir.join("samples.csv"))
-        .ok()
-        .and_then(|t| t.lines().nth(1).map(str::to_owned))
-        .and_then(|l| l.split(',').nth(3).and_then(|v| v.parse::<f64>().ok()))
+    let text = std::fs::read_to_string(dir.join("samples.csv")).unwrap_or_default();
+    let col = crate::csv_columns::Header::of(&text).at("period_s");
+    (text.lines().nth(1).zip(col))
+        .and_then(|(l, c)| l.split(',').nth(c).and_then(|v| v.parse::<f64>().ok()))
         .map_or(f64::NAN, |s| s * 1e3)
 }
 

@@ -211,7 +211,8 @@ fn frames_off_us_per_step(sets: &[String], a: &RobotArgs) -> Result<f64> {
     Ok(wall * 1e6 / steps as f64)
 }
 
-/// (time s, leg, joint, level) from a run's `edges.csv`.
+/// (time s, leg, joint index, level) from a run's `edges.csv`
+/// (`time_s,leg,joint,joint_index,level`).
 fn read_edges(path: &std::path::Path) -> Result<Vec<(f64, usize, usize, f64)>> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {path:?}"))?;
     text.lines()
@@ -219,14 +220,14 @@ fn read_edges(path: &std::path::Path) -> Result<Vec<(f64, usize, usize, f64)>> {
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
             let bad = || anyhow::anyhow!("{path:?}: bad line {l:?}");
-            if f.len() < 4 {
+            if f.len() < 5 {
                 return Err(bad());
             }
             Ok((
                 f[0].parse().map_err(|_| bad())?,
                 f[1].parse().map_err(|_| bad())?,
-                f[2].parse().map_err(|_| bad())?,
                 f[3].parse().map_err(|_| bad())?,
+                f[4].parse().map_err(|_| bad())?,
             ))
         })
         .collect()

@@ -138,6 +138,9 @@ fn iteration_series(s: &Scenario, it: &Iteration, horizon: f64) -> Result<Vec<Se
 }
 
 /// The numeric cells of every data row of a small CSV.
+/// The numeric cells of each row: the `joint` name is not a number, so `samples.csv` reads as
+/// (time_s, leg, joint_index, period_s, truth, measured) and `edges.csv` as (time_s, leg,
+/// joint_index, level).
 fn rows(path: &Path) -> Result<Vec<Vec<f64>>> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {path:?}"))?;
     Ok(text

@@ -61,18 +61,20 @@ pub fn read_records(dir: &Path, procs: usize) -> Result<Records> {
 }
 
 fn parse_row(line: &str) -> Result<((usize, usize), IterationRow)> {
-    // leg,joint,controller,iteration,cost,error,sensing_on,converged,measurements,...
-    let f: Vec<&str> = line.splitn(10, ',').collect();
-    if f.len() < 9 {
-        bail!("expected at least 9 fields, found {}", f.len());
+    // The columns of `controller_proc::records::iterations_header` (part files of processes
+    // after the first have no header): leg,joint,joint_index,controller,iteration,
+    // cost_abs_<u>,cost_sq_<u²>,error_<u>,sensing_on,converged,measurements.
+    let f: Vec<&str> = line.split(',').collect();
+    if f.len() != 11 {
+        bail!("expected 11 fields, found {}", f.len());
     }
     Ok((
-        (f[0].parse()?, f[1].parse()?),
+        (f[0].parse()?, f[2].parse()?),
         IterationRow {
-            iteration: f[3].parse()?,
-            error: f[5].parse()?,
-            converged: f[7] == "1",
-            measurements: f[8].parse()?,
+            iteration: f[4].parse()?,
+            error: f[7].parse()?,
+            converged: f[9] == "1",
+            measurements: f[10].parse()?,
         },
     ))
 }

@@ -162,12 +162,10 @@ fn read_events(dir: &Path) -> Result<Vec<ScheduledDisturbance>> {
         let text = read_text(&log, MAX_RUN_FILE_BYTES)?;
         let mut lines = text.lines();
         let header = lines.next().unwrap_or("");
-        let old_header = csv::HEADER
-            .split(',')
-            .take(10)
-            .collect::<Vec<_>>()
-            .join(",");
-        if header != csv::HEADER && header != old_header {
+        // Logs of earlier versions: before `time_s` (14 columns), before terrain patches (10).
+        let old = csv::HEADER_BEFORE_TIME_S;
+        let oldest = old.split(',').take(10).collect::<Vec<_>>().join(",");
+        if header != csv::HEADER && header != old && header != oldest {
             bail!(
                 "{} line 1: {header:?} is not the events.csv header ({})",
                 log.display(),
@@ -218,4 +216,37 @@ fn resolve(p: &Path) -> PathBuf {
     let mut out = std::fs::canonicalize(existing).unwrap_or_else(|_| existing.to_owned());
     out.extend(rest.iter().rev());
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run directory written before `time_s` (issue 17) replays the same schedule as one
+    /// written now.
+    #[test]
+    fn old_and_new_event_logs_read_the_same() {
+        let dir = std::env::temp_dir().join(format!("replay-logs-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("plant.json"), r#"{"disturbances": [1, 2]}"#).unwrap();
+        let rows = "2000000001,friction,0.3,0,0,0,0,0,1,1,0,0,0,0\n\
+                    3000000000,joint,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n";
+        let old = format!("{}\n{rows}", csv::HEADER_BEFORE_TIME_S);
+        std::fs::write(dir.join("events.csv"), old).unwrap();
+        let from_old = read_events(&dir).unwrap();
+        let mut new = format!("{}\n", csv::HEADER).into_bytes();
+        for e in &from_old {
+            let t_ns = (e.t_s * 1e9).round() as u64;
+            csv::write_row(&mut new, t_ns, &e.what).unwrap();
+        }
+        let new = String::from_utf8(new).unwrap();
+        assert!(new.contains("\n2.000000001,2000000001,friction,"), "{new}");
+        std::fs::write(dir.join("events.csv"), new).unwrap();
+        let from_new = read_events(&dir).unwrap();
+        assert_eq!(from_old.len(), 2);
+        for (a, b) in from_old.iter().zip(&from_new) {
+            assert_eq!((a.t_s.to_bits(), &a.what), (b.t_s.to_bits(), &b.what));
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -2,15 +2,24 @@
 //! the rows ([`write_row`]), `piezogait replay` reads them back ([`parse_row`]).
 //!
 //! Every row has every kind's columns; those a kind does not have hold their neutral values
-//! (value 0, impulse 0, leg and joint 0, stiffness and gain 1, rectangle 0). Logs written
-//! before terrain patches existed have 10 columns (no rectangle); they still parse.
+//! (value 0, impulse 0, leg and joint 0, stiffness and gain 1, rectangle 0). `value` is the
+//! friction coefficient μ (friction, terrain-patch; dimensionless) or the payload in kg.
+//! `time_s` is `t_ns` in seconds for readers; `t_ns` (exact) is what replay reads.
+//!
+//! Older logs still parse: 14 columns from before `time_s` (issue 17; `t_ns` first, the
+//! impulse columns then named `impulse_x`…, `joint_index` then `joint`), and 10 from before
+//! terrain patches (no rectangle).
 
 use std::io::Write;
 
 use super::{Disturbance, Flat};
 
 /// The header line of `events.csv`.
-pub const HEADER: &str =
+pub const HEADER: &str = "time_s,t_ns,kind,value,impulse_x_n_s,impulse_y_n_s,impulse_z_n_s,\
+leg,joint_index,stiffness,gain,x0_m,z0_m,x1_m,z1_m";
+
+/// The header of logs written before `time_s` (14 columns; 10 before terrain patches).
+pub const HEADER_BEFORE_TIME_S: &str =
     "t_ns,kind,value,impulse_x,impulse_y,impulse_z,leg,joint,stiffness,gain,x0_m,z0_m,x1_m,z1_m";
 
 /// Writes the row (and its newline) of `d`, applied at the rendezvous `t_ns`.
@@ -19,7 +28,8 @@ pub fn write_row(w: &mut impl Write, t_ns: u64, d: &Disturbance) -> std::io::Res
     let (p, r) = (f.impulse_n_s, f.rect_m);
     writeln!(
         w,
-        "{t_ns},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{t_ns},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        ipc_types::columns::seconds(t_ns),
         d.kind(),
         f.value,
         p[0],
@@ -50,10 +60,12 @@ pub fn parse_row(line: &str) -> Result<(u64, Disturbance), CsvError> {
         line: line.to_owned(),
         problem,
     };
-    let c: Vec<&str> = line.split(',').collect();
-    if c.len() != 10 && c.len() != 14 {
+    let mut c: Vec<&str> = line.split(',').collect();
+    let time_s = (c.len() == 15).then(|| c.remove(0));
+    if time_s.is_none() && c.len() != 10 && c.len() != 14 {
         return Err(bad(format!(
-            "{} columns; allowed: 14 ({HEADER}), or 10 (before terrain patches)",
+            "{} columns; allowed: 15 ({HEADER}), 14 (before time_s) or 10 (before terrain \
+             patches)",
             c.len()
         )));
     }
@@ -68,6 +80,13 @@ pub fn parse_row(line: &str) -> Result<(u64, Disturbance), CsvError> {
     let t_ns = c[0]
         .parse::<u64>()
         .map_err(|e| bad(format!("t_ns {:?}: {e}", c[0])))?;
+    // `time_s` is for people; the exact `t_ns` is the one read, and the two must agree.
+    let exact = ipc_types::columns::seconds(t_ns).to_string();
+    if let Some(t) = time_s.filter(|t| *t != exact) {
+        return Err(bad(format!(
+            "time_s {t:?} is not t_ns {t_ns} in seconds ({exact})"
+        )));
+    }
     let rect_m = if c.len() == 14 {
         [f64_at(10)?, f64_at(11)?, f64_at(12)?, f64_at(13)?]
     } else if c[1] == "terrain-patch" {
@@ -112,17 +131,17 @@ mod tests {
         let cases = [
             (
                 Disturbance::Friction { value: 0.3 },
-                "1000000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0\n",
+                "1.000000000,1000000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0\n",
             ),
             (
                 Disturbance::Payload { value: 2e-5 },
-                "1000000000,payload,0.00002,0,0,0,0,0,1,1,0,0,0,0\n",
+                "1.000000000,1000000000,payload,0.00002,0,0,0,0,0,1,1,0,0,0,0\n",
             ),
             (
                 Disturbance::Push {
                     impulse_n_s: [0.0, -1e-7, 2e-7],
                 },
-                "1000000000,push,0,0,-0.0000001,0.0000002,0,0,1,1,0,0,0,0\n",
+                "1.000000000,1000000000,push,0,0,-0.0000001,0.0000002,0,0,1,1,0,0,0,0\n",
             ),
             (
                 Disturbance::Joint {
@@ -131,25 +150,33 @@ mod tests {
                     stiffness: 0.9,
                     gain: 0.95,
                 },
-                "1000000000,joint,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n",
+                "1.000000000,1000000000,joint,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n",
             ),
             (
                 Disturbance::TerrainPatch {
                     value: 0.9,
                     rect_m: [-0.01, -0.02, 0.05, 0.02],
                 },
-                "1000000000,terrain-patch,0.9,0,0,0,0,0,1,1,-0.01,-0.02,0.05,0.02\n",
+                "1.000000000,1000000000,terrain-patch,0.9,0,0,0,0,0,1,1,-0.01,-0.02,0.05,0.02\n",
             ),
         ];
         for (d, text) in cases {
             assert_eq!(row(1_000_000_000, &d), text);
             assert_eq!(parse_row(text.trim_end()), Ok((1_000_000_000, d)));
         }
-        assert_eq!(HEADER.split(',').count(), 14);
+        assert_eq!(HEADER.split(',').count(), 15);
+        assert_eq!(HEADER_BEFORE_TIME_S.split(',').count(), 14);
     }
 
     #[test]
     fn old_and_bad_rows() {
+        let before_time_s = "20000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0";
+        assert_eq!(
+            parse_row(before_time_s),
+            Ok((20_000_000, Disturbance::Friction { value: 0.3 }))
+        );
+        let e = parse_row("1.5,1000000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0").unwrap_err();
+        assert!(e.problem.contains("time_s"), "{e}");
         let old = "20000000,friction,0.3,0,0,0,0,0,1,1";
         assert_eq!(
             parse_row(old),

@@ -256,13 +256,16 @@ fn rms_first_iteration(dir: &Path, s: &Scenario) -> Result<Option<f64>> {
     let text = std::fs::read_to_string(&path).with_context(|| format!("reading {path:?}"))?;
     let end = s.plant.step_period_s;
     let (mut sum, mut n) = (0.0, 0usize);
-    // time_s,leg,joint,period_s,truth,measured
+    let h = crate::csv_columns::Header::of(&text);
+    let (Some(c_leg), Some(c_y)) = (h.at("leg"), h.output("truth_")) else {
+        bail!("{path:?}: no leg and truth_<unit> columns");
+    };
     for line in text.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         let (Some(t), Some(leg), Some(y)) = (
             f.first().and_then(|v| v.parse::<f64>().ok()),
-            f.get(1),
-            f.get(4).and_then(|v| v.parse::<f64>().ok()),
+            f.get(c_leg),
+            f.get(c_y).and_then(|v| v.parse::<f64>().ok()),
         ) else {
             bail!("{path:?}: unreadable row {line:?}");
         };

@@ -6,7 +6,7 @@
 //! noise-free output y(t) of the motion the controller would apply without a probe, at the
 //! truth probe's instant, on the run's own true plant (drawn again from the run seed exactly as
 //! the plant drew it, `plant_proc::host::build_plants`), with (3.40)'s schedule of τ̂ from
-//! `iterations.csv`'s `estimate_instants_s` (τ̂ at the start of each iteration). It is computed
+//! `instants.csv`'s `estimate` rows (τ̂ at the start of each iteration). It is computed
 //! offline, so it takes no measurement and costs no sensing energy.
 
 use anyhow::{Context, Result};
@@ -14,6 +14,7 @@ use controllers::config::ControllerKind;
 use models::joint::{TruePlant, simulate_on_off};
 use plant_proc::config::PlantModel;
 
+use crate::csv_columns::{Header, cells};
 use crate::run::hosts::{RunOptions, hosts};
 use crate::run::scenario::Scenario;
 
@@ -67,57 +68,47 @@ impl EstimateProbe {
     }
 
     /// Per iteration of `leg` (joint 0), in file order: the iteration and its estimate's
-    /// error, from the text of `iterations.csv`.
-    pub fn errors(&self, iterations_csv: &str, leg: u64) -> Vec<(u64, f64)> {
-        let cols = Columns::of(iterations_csv);
-        iterations_csv
-            .lines()
-            .skip(1)
-            .filter_map(|l| {
-                let f: Vec<&str> = l.split(',').collect();
-                let (lg, joint, it) = (
-                    f.get(cols.leg)?.parse::<u64>().ok()?,
-                    f.get(cols.joint)?.parse::<u64>().ok()?,
-                    f.get(cols.iteration)?.parse::<u64>().ok()?,
-                );
-                if lg != leg || joint != 0 {
-                    return None;
-                }
-                let tau = instants(f.get(cols.estimate?)?)?;
-                Some((it, self.error(leg as usize, &tau)?))
-            })
+    /// error, from the text of `instants.csv`.
+    pub fn errors(&self, instants_csv: &str, leg: u64) -> Vec<(u64, f64)> {
+        instants_of(instants_csv, leg, "estimate")
+            .into_iter()
+            .filter_map(|(it, tau)| Some((it, self.error(leg as usize, &tau)?)))
             .collect()
     }
 }
 
-/// Column indices of `iterations.csv`, by header name (so columns added later do not move
-/// what is read).
-struct Columns {
-    leg: usize,
-    joint: usize,
-    iteration: usize,
-    estimate: Option<usize>,
-}
-
-impl Columns {
-    fn of(csv: &str) -> Self {
-        let head: Vec<&str> = csv.lines().next().unwrap_or("").split(',').collect();
-        let at = |name: &str| head.iter().position(|h| *h == name);
-        Columns {
-            leg: at("leg").unwrap_or(0),
-            joint: at("joint").unwrap_or(1),
-            iteration: at("iteration").unwrap_or(3),
-            estimate: at("estimate_instants_s"),
+/// Per iteration of `leg`'s joint 0 (in file order), its instants of `kind` (`applied`,
+/// `estimate`) from the text of `instants.csv` (columns found by name). Iterations with
+/// none of that kind are absent.
+pub fn instants_of(instants_csv: &str, leg: u64, kind: &str) -> Vec<(u64, Vec<f64>)> {
+    let h = Header::of(instants_csv);
+    let cols = (
+        h.at("leg"),
+        h.at("joint_index"),
+        h.at("iteration"),
+        h.at("kind"),
+        h.at("instant_s"),
+    );
+    let (Some(c_leg), Some(c_joint), Some(c_it), Some(c_kind), Some(c_t)) = cols else {
+        return Vec::new();
+    };
+    let mut out: Vec<(u64, Vec<f64>)> = Vec::new();
+    for l in instants_csv.lines().skip(1) {
+        let f = cells(l);
+        let row = || {
+            let lg = f.get(c_leg)?.parse::<u64>().ok()?;
+            let joint = f.get(c_joint)?.parse::<u64>().ok()?;
+            let it = f.get(c_it)?.parse::<u64>().ok()?;
+            let t = f.get(c_t)?.parse::<f64>().ok()?;
+            (lg == leg && joint == 0 && *f.get(c_kind)? == kind).then_some((it, t))
+        };
+        let Some((it, t)) = row() else { continue };
+        match out.last_mut() {
+            Some((last, v)) if *last == it => v.push(t),
+            _ => out.push((it, vec![t])),
         }
     }
-}
-
-/// A `;`-separated list of seconds (empty: none).
-fn instants(cell: &str) -> Option<Vec<f64>> {
-    if cell.is_empty() {
-        return Some(Vec::new());
-    }
-    cell.split(';').map(|x| x.parse::<f64>().ok()).collect()
+    out
 }
 
 /// The first iteration whose error is within `tol`.
@@ -130,10 +121,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn instant_lists_parse_or_refuse() {
-        assert_eq!(instants(""), Some(vec![]));
-        assert_eq!(instants("1.0e-3;2.5e-3"), Some(vec![1e-3, 2.5e-3]));
-        assert_eq!(instants("1.0e-3;x"), None);
+    fn instants_group_by_iteration_for_one_leg_joint_and_kind() {
+        let csv = "leg,joint,joint_index,iteration,kind,k,instant_s\n\
+                   0,joint0,0,1,applied,1,1e-3\n0,joint0,0,1,applied,2,2e-3\n\
+                   0,joint0,0,1,estimate,1,1.5e-3\n1,joint0,0,1,applied,1,9e-3\n\
+                   0,joint0,0,2,applied,1,3e-3\n";
+        assert_eq!(
+            instants_of(csv, 0, "applied"),
+            [(1, vec![1e-3, 2e-3]), (2, vec![3e-3])]
+        );
+        assert_eq!(instants_of(csv, 0, "estimate"), [(1, vec![1.5e-3])]);
+        assert_eq!(instants_of(csv, 1, "applied"), [(1, vec![9e-3])]);
+        assert!(instants_of("leg,joint\n0,0\n", 0, "applied").is_empty());
     }
 
     #[test]
@@ -145,7 +144,7 @@ mod tests {
     }
 
     /// The offline evaluation is the plant's own: evaluated on the applied instants
-    /// (`switching_instants_s`) it reproduces the plant's truth probe of every iteration, and
+    /// (`applied` rows of `instants.csv`) it reproduces the plant's truth probe of every iteration, and
     /// the estimate it is used on differs from the applied probe while SAA adapts.
     #[test]
     fn offline_evaluation_reproduces_the_plants_truth_probe() {
@@ -163,23 +162,24 @@ mod tests {
         let probe = EstimateProbe::for_run(&s)
             .unwrap()
             .expect("SAA on a joint with a probe");
-        let iters = std::fs::read_to_string(dir.join("iterations.csv")).unwrap();
+        let instants = std::fs::read_to_string(dir.join("instants.csv")).unwrap();
         let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
+        let col = Header::of(&truth).at("truth_rad").unwrap();
         let truth: Vec<f64> = truth
             .lines()
             .skip(1)
-            .map(|l| l.split(',').nth(4).unwrap().parse().unwrap())
+            .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
             .collect();
+        let applied = instants_of(&instants, 0, "applied");
+        let estimate = instants_of(&instants, 0, "estimate");
         let (mut checked, mut differ) = (0, 0);
-        for (row, y) in iters.lines().skip(1).zip(&truth) {
-            let f: Vec<&str> = row.split(',').collect();
-            let applied = instants(f[9]).unwrap();
-            let e = probe.error(0, &applied).unwrap();
+        for (((it, applied), (_, tau)), y) in applied.iter().zip(&estimate).zip(&truth) {
+            let e = probe.error(0, applied).unwrap();
             assert!(
                 (e - (y - 0.3).abs()).abs() < 1e-9,
-                "{row}: {e} vs truth {y}"
+                "iteration {it}: {e} vs truth {y}"
             );
-            differ += usize::from(f[11] != f[9]);
+            differ += usize::from(tau != applied);
             checked += 1;
         }
         assert_eq!(checked, 12);

@@ -30,6 +30,7 @@ use clap::Args;
 use serde::{Deserialize, Serialize};
 
 use crate::cluster::shard::{self, Binary, ShardFile, ShardRun, ShardSpec};
+use crate::csv_columns::{Header, cells};
 use crate::run::hosts::RunOptions;
 use crate::run::launch::{run, safe_component};
 use crate::run::overrides::refuse_owned;
@@ -204,23 +205,27 @@ pub struct SeedResult {
 /// iterations.csv (measured).
 fn first_within_applied(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Option<u64> {
     if let (Ok(text), Some(r)) = (std::fs::read_to_string(dir.join("truth.csv")), r) {
+        let h = Header::of(&text);
+        let (c_leg, c_it, c_y) = (h.at("leg")?, h.at("iteration")?, h.output("truth_")?);
         return text.lines().skip(1).find_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
+            let f = cells(l);
             let (lg, it, y) = (
-                f[1].parse::<u64>().ok()?,
-                f[2].parse::<u64>().ok()?,
-                f[4].parse::<f64>().ok()?,
+                f.get(c_leg)?.parse::<u64>().ok()?,
+                f.get(c_it)?.parse::<u64>().ok()?,
+                f.get(c_y)?.parse::<f64>().ok()?,
             );
             (lg == leg && (y - r).abs() <= tol).then_some(it)
         });
     }
     let text = std::fs::read_to_string(dir.join("iterations.csv")).ok()?;
+    let h = Header::of(&text);
+    let (c_leg, c_it, c_e) = (h.at("leg")?, h.at("iteration")?, h.output("error_")?);
     text.lines().skip(1).find_map(|l| {
-        let f: Vec<&str> = l.split(',').collect();
+        let f = cells(l);
         let (lg, it, e) = (
-            f[0].parse::<u64>().ok()?,
-            f[3].parse::<u64>().ok()?,
-            f[5].parse::<f64>().ok()?,
+            f.get(c_leg)?.parse::<u64>().ok()?,
+            f.get(c_it)?.parse::<u64>().ok()?,
+            f.get(c_e)?.parse::<f64>().ok()?,
         );
         (lg == leg && e <= tol).then_some(it)
     })
@@ -447,9 +452,9 @@ fn one_seed(a: &SweepArgs, seed: u64, p: &Prepared, scratch: &Path) -> Result<Ve
         &RunOptions::into_dir(dir.clone()).with_in_process(a.in_process),
     )?;
     let probe = EstimateProbe::for_run(&s)?;
-    let iterations = match &probe {
-        Some(_) => std::fs::read_to_string(dir.join("iterations.csv"))
-            .with_context(|| format!("seed {seed}: reading iterations.csv"))?,
+    let instants = match &probe {
+        Some(_) => std::fs::read_to_string(dir.join("instants.csv"))
+            .with_context(|| format!("seed {seed}: reading instants.csv"))?,
         None => String::new(),
     };
     let legs = res.summary["legs"].as_array().context("summary has legs")?;
@@ -461,7 +466,7 @@ fn one_seed(a: &SweepArgs, seed: u64, p: &Prepared, scratch: &Path) -> Result<Ve
                 .as_f64()
                 .or_else(|| l["final_error"].as_f64());
             let applied = first_within_applied(&dir, leg, r, tol);
-            let errors = probe.as_ref().map(|pr| pr.errors(&iterations, leg));
+            let errors = probe.as_ref().map(|pr| pr.errors(&instants, leg));
             SeedResult {
                 seed,
                 leg,
