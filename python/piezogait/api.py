@@ -74,6 +74,10 @@ class JointController:
 
     #: Short name for reports (``legs[].controller`` in summary.json).
     kind = "python"
+    #: What ``IterationReport.cost`` measures: ``"squared"`` (an output error squared) or
+    #: ``"absolute"`` (a mean of absolute errors, HA's (3.19)); it picks the CSV column with
+    #: the cost's unit (``cost_sq_rad2`` or ``cost_abs_rad``).
+    cost_measure = "squared"
 
     def begin_iteration(self, k: int):
         """Start iteration ``k`` (1-based): return ``(program, SamplePlan)``."""

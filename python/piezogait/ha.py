@@ -72,6 +72,7 @@ class Ha(JointController):
     """HA for one joint; ``params`` as ``[controller.ha]`` (missing keys: the defaults)."""
 
     kind = "python-ha"
+    cost_measure = "absolute"
 
     def __init__(self, params):
         unknown = set(params) - set(DEFAULTS)

@@ -1,15 +1,32 @@
 """What a controller process writes, in the Rust controller host's formats
-(``controller-proc/src/host.rs``): ``iterations-<p>.csv`` row by row and
-``controller-<p>.json`` at the end."""
+(``controller-proc/src/records.rs``, ``host.rs``): ``iterations-<p>.csv``,
+``instants-<p>.csv`` and ``measured-<p>.csv`` row by row and ``controller-<p>.json`` at the
+end."""
 
 import json
 import math
 import os
 
-ITERATIONS_HEADER = (
-    "leg,joint,controller,iteration,cost,error,sensing_on,converged,measurements,"
-    "switching_instants_s,measured"
-)
+# The column conventions of ``ipc-types/src/columns.rs``: output units by ``run.output_unit``.
+SUFFIX = {"rad": ("rad", "rad2"), "normalised": ("1", "1")}
+ROBOT_JOINTS = ("lift", "swing")
+STEMS = ("iterations", "instants", "measured")
+
+
+def headers(unit):
+    """The headers of ``iterations``, ``instants`` and ``measured`` (``records.rs``)."""
+    u, u2 = SUFFIX[unit]
+    return (
+        f"leg,joint,joint_index,controller,iteration,cost_abs_{u},cost_sq_{u2},error_{u},"
+        "sensing_on,converged,measurements",
+        "leg,joint,joint_index,iteration,kind,k,instant_s",
+        f"leg,joint,joint_index,iteration,k,measured_{u}",
+    )
+
+
+def joint_name(robot, j):
+    """A ``joint`` cell: the robot's names, else ``joint<j>``."""
+    return ROBOT_JOINTS[j] if robot and j < len(ROBOT_JOINTS) else f"joint{j}"
 
 
 def rust_e9(x):
@@ -22,31 +39,23 @@ def rust_e9(x):
     return f"{mantissa}e{int(exp)}"
 
 
-class IterationsCsv:
-    """``iterations-<p>.csv``: rows grouped by leg in leg order (one part file per leg when
-    a process hosts several, joined at the end), the header only in process 0's file."""
+class _PartedCsv:
+    """``<stem>-<p>.csv``: rows grouped by leg in leg order (one part file per leg when a
+    process hosts several, joined at the end), the header only in process 0's file."""
 
-    def __init__(self, out, p, legs):
-        self.path = os.path.join(out, f"iterations-{p}.csv")
+    def __init__(self, out, stem, p, legs, header):
+        self.path = os.path.join(out, f"{stem}-{p}.csv")
         self.parts = {}
         for i, leg in enumerate(legs):
-            path = self.path if len(legs) == 1 else os.path.join(out, f"iterations-{p}.leg-{leg}.part")
+            path = self.path if len(legs) == 1 else os.path.join(out, f"{stem}-{p}.leg-{leg}.part")
             f = open(path, "w")
             if p == 0 and i == 0:
-                f.write(ITERATIONS_HEADER + "\n")
+                f.write(header + "\n")
             self.parts[leg] = (path, f)
         self.order = list(legs)
 
-    def row(self, leg, joint, kind, r, schedule_s, measured):
-        f = self.parts[leg][1]
-        f.write(
-            f"{leg},{joint},{kind},{r.iteration},{rust_e9(r.cost)},{rust_e9(r.error)},"
-            f"{int(r.sensing_on)},{int(r.converged)},{r.measurements},"
-            + ";".join(rust_e9(t) for t in schedule_s)
-            + ","
-            + ";".join(rust_e9(y) for y in measured)
-            + "\n"
-        )
+    def write(self, leg, text):
+        self.parts[leg][1].write(text)
 
     def finish(self):
         for _, f in self.parts.values():
@@ -59,6 +68,40 @@ class IterationsCsv:
                 with open(part) as f:
                     out.write(f.read())
                 os.remove(part)
+
+
+class IterationsCsv:
+    """``iterations-<p>.csv``, ``instants-<p>.csv`` and ``measured-<p>.csv`` byte for byte as
+    ``controller-proc/src/records.rs`` writes them: one value per cell."""
+
+    def __init__(self, out, p, legs, robot=False, unit="rad"):
+        self.robot = robot
+        self.files = [_PartedCsv(out, stem, p, legs, h) for stem, h in zip(STEMS, headers(unit))]
+
+    def row(self, leg, joint, controller, r, schedule_s, measured):
+        """One record; ``controller`` is the joint's :class:`JointController`. Its estimate is
+        what it applies (the Rust trait's default)."""
+        name = joint_name(self.robot, joint)
+        head = f"{leg},{name},{joint}"
+        cost = rust_e9(r.cost)
+        cells = f"{cost}," if controller.cost_measure == "absolute" else f",{cost}"
+        iterations, instants, meas = self.files
+        iterations.write(
+            leg,
+            f"{head},{controller.kind},{r.iteration},{cells},{rust_e9(r.error)},"
+            f"{int(r.sensing_on)},{int(r.converged)},{r.measurements}\n",
+        )
+        rows = [
+            f"{head},{r.iteration},{kind},{k},{rust_e9(t)}\n"
+            for kind in ("applied", "estimate")
+            for k, t in enumerate(schedule_s, 1)
+        ]
+        instants.write(leg, "".join(rows))
+        meas.write(leg, "".join(f"{head},{r.iteration},{k},{rust_e9(y)}\n" for k, y in enumerate(measured, 1)))
+
+    def finish(self):
+        for f in self.files:
+            f.finish()
 
 
 class Histogram:

@@ -110,7 +110,8 @@ def _serve_host(host, out, factory):
     p = host["proc_index"]
     legs = _build(host, factory)
     ports = _Ports(iox, run, p, [leg for leg, _ in legs])
-    csv = IterationsCsv(out, p, [leg for leg, _ in legs])
+    unit = run.get("output_unit", "rad")
+    csv = IterationsCsv(out, p, [leg for leg, _ in legs], bool(run.get("robot", False)), unit)
     states = [_LegState(leg, joints) for leg, joints in legs]
     blocking = run["wait"] == "blocking"
     jitter_ns = int(run.get("jitter_us", 0)) * 1000
@@ -388,7 +389,7 @@ class _LegState:
             s.sensing_on, s.converged = int(r.sensing_on), int(r.converged)
             s.measurements = r.measurements
             ports.send_status(s)
-            csv.row(self.leg, j, c.kind, r, self.schedules[j], self.measurements[j])
+            csv.row(self.leg, j, c, r, self.schedules[j], self.measurements[j])
             self.measurements_used += r.measurements
             if j == 0:
                 self.iterations += 1

@@ -123,3 +123,15 @@ pub fn ok_stdout(args: &[&str]) -> String {
     );
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
+
+/// The cells of column `name` of a CSV text, row by row (panics naming the column if the
+/// header lacks it: the file's layout is what the test checks).
+pub fn csv_column<'a>(text: &'a str, name: &str) -> Vec<&'a str> {
+    let header = text.lines().next().unwrap_or("");
+    let col = (header.split(',').position(|h| h == name))
+        .unwrap_or_else(|| panic!("no column {name:?} in {header:?}"));
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap_or(""))
+        .collect()
+}

@@ -2,16 +2,21 @@
 
 use piezogait_tests::{piezogait_cmd, run_ok, scratch};
 
-/// First iteration of each leg whose error (column 6 of iterations.csv) is below `tol`.
+/// First iteration of each leg whose error (`error_1` of iterations.csv: the macro testbed's
+/// output is normalised) is below `tol`.
 fn first_below(dir: &std::path::Path, legs: usize, tol: f64) -> Vec<Option<u64>> {
     let text = std::fs::read_to_string(dir.join("iterations.csv")).unwrap();
     let mut out = vec![None; legs];
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
+    let col = |name| piezogait_tests::csv_column(&text, name);
+    let rows = col("leg")
+        .into_iter()
+        .zip(col("iteration"))
+        .zip(col("error_1"));
+    for ((leg, it), err) in rows {
         let (leg, it, err): (usize, u64, f64) = (
-            f[0].parse().unwrap(),
-            f[3].parse().unwrap(),
-            f[5].parse().unwrap(),
+            leg.parse().unwrap(),
+            it.parse().unwrap(),
+            err.parse().unwrap(),
         );
         if err < tol && out[leg].is_none() {
             out[leg] = Some(it);

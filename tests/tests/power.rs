@@ -14,10 +14,9 @@ fn sensing_power_w(ts: f64) -> f64 {
     15.0 * 47.6e-6 + 1.6e-6 / ts + 1.06e-4
 }
 
-fn column(text: &str, col: usize) -> Vec<f64> {
-    text.lines()
-        .skip(1)
-        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+fn column(text: &str, name: &str) -> Vec<f64> {
+    (piezogait_tests::csv_column(text, name).iter())
+        .map(|v| v.parse().unwrap())
         .collect()
 }
 
@@ -26,8 +25,8 @@ fn check(scenario: &str) {
     let s = run_ok(scenario, &d, &[]);
     let edges = std::fs::read_to_string(d.join("edges.csv")).unwrap();
     let samples = std::fs::read_to_string(d.join("samples.csv")).unwrap();
-    let n_edges = column(&edges, 0).len() as f64;
-    let sensing_j: f64 = column(&samples, 3)
+    let n_edges = column(&edges, "time_s").len() as f64;
+    let sensing_j: f64 = column(&samples, "period_s")
         .iter()
         .map(|&ts| sensing_power_w(ts) * ts)
         .sum();
@@ -104,7 +103,7 @@ fn analog_ledger_matches_a_recomputation_from_the_published_truth() {
     let d = scratch("power-lqg");
     let s = run_ok("lqg-macro", &d, &[]);
     let text = std::fs::read_to_string(d.join("analog.csv")).unwrap();
-    let (t, v) = (column(&text, 0), column(&text, 3));
+    let (t, v) = (column(&text, "time_s"), column(&text, "voltage_v"));
     let end = s["sim_time_s"].as_f64().unwrap();
     let t_act = 0.2;
     let mut actuator_j = 0.0;

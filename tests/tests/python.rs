@@ -138,7 +138,17 @@ fn python_ha_on_ha_macro_is_the_built_in_ha() {
         ctl.len() == 1 && ctl[0]["pid"].as_u64().unwrap() > 0,
         "{procs:?}"
     );
-    let builtin = run_ok("ha-macro", &scratch("python-ha-builtin"), &[]);
+    let builtin_dir = scratch("python-ha-builtin");
+    let builtin = run_ok("ha-macro", &builtin_dir, &[]);
+    // The per-iteration CSVs are the Rust host's byte for byte (but the controller's name).
+    let py_dir =
+        std::env::temp_dir().join(format!("piezogait-test-{}-python-ha", std::process::id()));
+    for f in ["iterations.csv", "instants.csv", "measured.csv"] {
+        let read = |d: &std::path::Path| std::fs::read_to_string(d.join(f)).unwrap();
+        let (py_csv, rust_csv) = (read(&py_dir), read(&builtin_dir));
+        assert!(rust_csv.lines().count() > 1, "{f}: {rust_csv}");
+        assert_eq!(py_csv.replace(",python-ha,", ",ha,"), rust_csv, "{f}");
+    }
     let converged = &builtin["legs"][0]["iterations_to_converge"];
     assert!(converged.as_u64().is_some(), "the built-in HA converges");
     assert_eq!(&leg["iterations_to_converge"], converged);
