@@ -70,7 +70,8 @@ it wrote. Robot runs also print the path speed, heading drift, cost of transport
 re-convergence after each disturbance.\n\n\
 Writes into a new directory out/<scenario>/<run-id>/ (out/<scenario>/latest points at the \
 newest), or into --out DIR: summary.json (the result; fields in schemas/summary.schema.json), \
-iterations.csv (per iteration and joint: cost, error, measurements, switching instants), \
+iterations.csv (per iteration and joint: cost, error, measurements), instants.csv and \
+measured.csv (its switching instants and measurements, one row each), \
 edges.csv, analog.csv and samples.csv (what the plant applied and \
 measured), power.csv (energy per leg and component at each iteration end), truth.csv (with \
 plant.truth_probe_s), body.csv and events.csv (robot runs), scenario.toml (the resolved \
