@@ -162,7 +162,7 @@ fn log_series(
     if let Some(t) = Table::read(dir, "samples.csv")? {
         scalar(
             &t,
-            &t.output_name("measured"),
+            t.output_name("measured").as_str(),
             &time_col(&t, "time_s"),
             &joint_path(&t, "samples"),
         )?;
@@ -170,7 +170,7 @@ fn log_series(
     if let Some(t) = Table::read(dir, "truth.csv")? {
         scalar(
             &t,
-            &t.output_name("truth"),
+            t.output_name("truth").as_str(),
             &time_col(&t, "time_s"),
             &joint_path(&t, "truth"),
         )?;
@@ -188,7 +188,7 @@ fn log_series(
                 joint_name(robot, j)
             ))
         };
-        scalar(&t, &t.output_name("error"), &start, &path)?;
+        scalar(&t, t.output_name("error").as_str(), &start, &path)?;
     }
     if let Some(t) = Table::read(dir, "power.csv")? {
         let (l, c) = (t.col("leg"), t.col("component"));

@@ -229,7 +229,7 @@ mod tests {
 
     #[test]
     fn parses_the_csv_row_format() {
-        let line = "2,1,saa,14,1.0e-5,4.4e-3,1,1,1,0.0;5.99e-4,2.04e-1";
+        let line = "2,swing,1,saa,14,,1.0e-5,4.4e-3,1,1,1";
         let ((leg, joint), r) = parse_row(line).unwrap();
         assert_eq!(
             (leg, joint, r.iteration, r.converged, r.measurements),
@@ -237,5 +237,7 @@ mod tests {
         );
         assert!((r.error - 4.4e-3).abs() < 1e-15);
         assert!(parse_row("1,2,3").is_err());
+        // The layout before issue 17 (12 columns, `;`-lists) is refused, not misread.
+        assert!(parse_row("2,1,saa,14,1.0e-5,4.4e-3,1,1,1,0.0;5.99e-4,2.04e-1,0.0").is_err());
     }
 }
