@@ -33,6 +33,8 @@ const COMMANDS: &[&[&str]] = &[
     &["slurm"],
     &["slurm", "sweep"],
     &["slurm", "energy"],
+    &["slurm", "compare"],
+    &["slurm", "latency"],
     &["status"],
     &["view"],
     &["bench"],

@@ -48,14 +48,18 @@ enum Cmd {
     Replay(replay::ReplayArgs),
     /// Monte Carlo: N seeded co-simulations of one scenario, summarised in sweep.json.
     Sweep(sweep::SweepArgs),
-    /// Merge the shards of a sharded sweep into the sweep.json one machine would write.
+    /// Merge the shards of a sharded sweep, energy plan, compare or latency grid into the
+    /// files one machine would write.
     Merge(merge::MergeArgs),
-    /// Run a sweep on a Slurm cluster: a job array of shards and a merge job.
+    /// Run a sweep, energy plan, compare or latency grid on a Slurm cluster: a job array of
+    /// shards and a merge job.
     #[command(
         subcommand,
         after_help = "Examples:\n  \
 piezogait slurm sweep saa-mems --seeds 1000 --array 50 --time 00:30:00 --dry-run\n  \
-piezogait slurm energy --controller saa --seeds 40 --array 8 --out /shared/e"
+piezogait slurm energy --controller saa --seeds 40 --array 8 --out /shared/e\n  \
+piezogait slurm compare mems-leg --array 3 --out /shared/c\n  \
+piezogait slurm latency --controller ha,lqg --seeds 3 --array 10 --out /shared/l"
     )]
     Slurm(slurm::SlurmCmd),
     /// Shards of a sharded run: done, running, failed, pending.

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use plotters::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::plot::{Area, FONT, Figure, pe};
 use crate::run::hosts::RunOptions;
@@ -43,7 +43,11 @@ pub enum Case {
     after_help = "Writes compare-<case>.json, .csv, .md, and a bar chart (.png, .svg) \
 into --out. Sensing power counts only while a controller samples: LQG and PWM replay their \
 first iteration open-loop afterwards, HA and SAA stop sampling once converged (§5.1).\n\n\
-Examples:\n  piezogait compare mems-leg\n  piezogait compare macro-testbed --set run.seed=3 --out out/compare-seed3"
+With --shard K/M only the Kth of the three co-simulations (LQG, PWM, then HA or SAA) runs, \
+into OUT/shard-K-of-M/; `piezogait merge OUT` writes the same files.\n\n\
+Examples:\n  piezogait compare mems-leg\n  piezogait compare macro-testbed --set run.seed=3 --out out/compare-seed3\n  \
+The same in 3 shards, then merged:\n  for k in 0 1 2; do piezogait compare mems-leg --shard $k/3 \
+--out out/c; done; piezogait merge out/c"
 )]
 pub struct CompareArgs {
     /// Which table to reproduce: macro-testbed (Table 5.1) or mems-leg (Table 5.2).
@@ -55,6 +59,13 @@ pub struct CompareArgs {
     /// Scenario overrides applied to all three runs (e.g. run.seed=3).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Co-simulations at once (default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only shard K of M (0 <= K < M): the co-simulations K, K+M, … of LQG (0), PWM (1)
+    /// and the on-off controller (2), into OUT/shard-K-of-M/ (merge with `piezogait merge OUT`).
+    #[arg(long, value_name = "K/M")]
+    pub shard: Option<crate::cluster::shard::ShardSpec>,
 }
 
 impl CompareArgs {
@@ -64,6 +75,8 @@ impl CompareArgs {
             case,
             out: PathBuf::from("out/compare"),
             sets: Vec::new(),
+            jobs: None,
+            shard: None,
         }
     }
 }
@@ -81,25 +94,40 @@ pub struct CompareReport {
     pub rows: Vec<Row>,
 }
 
-/// One column of the table.
-#[derive(Debug, Clone, Serialize)]
+/// One column of the table. Its numbers may be NaN (a figure a run did not give), written
+/// as JSON null: read back (from a shard) as NaN, so a merge writes the same files.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Row {
     pub controller: String,
     pub scenario: String,
+    #[serde(deserialize_with = "nan_if_null")]
     pub sample_period_ms: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub switches_per_iteration: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub position_error: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub sensing_uw: f64,
     /// The sensing circuit's power while it runs at the controller's sample period (2.31):
     /// what Tables 5.1/5.2 list as sensing power.
+    #[serde(deserialize_with = "nan_if_null")]
     pub sensing_while_on_uw: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub driving_uw: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub actuator_uw: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub total_uw: f64,
     /// Energy through the last motion (the 20th or 100th), µJ.
+    #[serde(deserialize_with = "nan_if_null")]
     pub energy_uj: f64,
     pub iterations: u64,
     pub trajectory_hash: String,
+}
+
+/// A number, or NaN where JSON has null (how serde_json writes a NaN).
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 fn first_sample_period_ms(dir: &Path) -> f64 {
@@ -146,8 +174,21 @@ fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Resu
     })
 }
 
-/// Runs the three co-simulations of `a.case` (no file written).
-pub fn compare(a: &CompareArgs) -> Result<CompareReport> {
+/// What a case runs: its three scenarios and their horizon (what its shards carry).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComparePlan {
+    /// The preset: `macro-testbed` or `mems-leg`.
+    pub name: &'static str,
+    /// The dissertation's table (`5.1`, `5.2`).
+    pub table: &'static str,
+    /// LQG, PWM, then the on-off controller: the plan's items 0, 1, 2.
+    pub scenarios: [&'static str; 3],
+    /// Motions per run.
+    pub iterations: u64,
+}
+
+/// The plan of `a.case`, its overrides checked (nothing runs).
+pub fn plan(a: &CompareArgs) -> Result<ComparePlan> {
     refuse_owned(
         "compare",
         &a.sets,
@@ -156,30 +197,54 @@ pub fn compare(a: &CompareArgs) -> Result<CompareReport> {
             "20 motions for macro-testbed, 100 for mems-leg: the tables' horizons",
         )],
     )?;
-    let (name, scenarios, iterations, table) = match a.case {
-        Case::MacroTestbed => (
-            "macro-testbed",
-            ["lqg-macro", "pwm-macro", "ha-macro"],
-            20,
-            "5.1",
-        ),
-        Case::MemsLeg => ("mems-leg", ["lqg-mems", "pwm-mems", "saa-mems"], 100, "5.2"),
-    };
+    Ok(match a.case {
+        Case::MacroTestbed => ComparePlan {
+            name: "macro-testbed",
+            table: "5.1",
+            scenarios: ["lqg-macro", "pwm-macro", "ha-macro"],
+            iterations: 20,
+        },
+        Case::MemsLeg => ComparePlan {
+            name: "mems-leg",
+            table: "5.2",
+            scenarios: ["lqg-mems", "pwm-mems", "saa-mems"],
+            iterations: 100,
+        },
+    })
+}
+
+/// Runs the plan's co-simulations `items` (indices into [`ComparePlan::scenarios`]) on
+/// `--jobs` workers: their rows, in `items` order.
+pub fn run_items(a: &CompareArgs, p: &ComparePlan, items: &[u64]) -> Result<Vec<Row>> {
     let scratch = crate::staging::scratch_dir("compare");
-    let bar = crate::progress::bar(3, "runs");
-    let mut rows = Vec::new();
-    for s in scenarios {
-        rows.push(one(s, iterations, &a.sets, &scratch).with_context(|| format!("running {s}"))?);
-        bar.inc(1);
-    }
+    let bar = crate::progress::bar(items.len() as u64, "runs");
+    let jobs = crate::pool::jobs(a.jobs).min(items.len().max(1));
+    let rows = crate::pool::map(items, jobs, &bar, |&i| {
+        let s = p.scenarios[i as usize];
+        one(s, p.iterations, &a.sets, &scratch).with_context(|| format!("running {s}"))
+    });
     bar.finish_and_clear();
     let _ = std::fs::remove_dir_all(&scratch);
-    Ok(CompareReport {
-        name,
-        table,
-        iterations,
-        rows,
-    })
+    rows.into_iter().collect()
+}
+
+impl ComparePlan {
+    /// The table from the rows of all three items, in item order.
+    pub fn report(&self, rows: Vec<Row>) -> CompareReport {
+        CompareReport {
+            name: self.name,
+            table: self.table,
+            iterations: self.iterations,
+            rows,
+        }
+    }
+}
+
+/// Runs the three co-simulations of `a.case` (no file written).
+pub fn compare(a: &CompareArgs) -> Result<CompareReport> {
+    let p = plan(a)?;
+    let rows = run_items(a, &p, &[0, 1, 2])?;
+    Ok(p.report(rows))
 }
 
 impl CompareReport {
@@ -196,7 +261,7 @@ impl CompareReport {
         Ok(staging.commit()?.join(stem))
     }
 
-    fn write_staged(&self, staging: &Staging) -> Result<String> {
+    pub(crate) fn write_staged(&self, staging: &Staging) -> Result<String> {
         let stem = format!("compare-{}", self.name);
         staging.write(&format!("{stem}.md"), self.markdown().as_bytes())?;
         staging.write(&format!("{stem}.csv"), csv(&self.rows).as_bytes())?;
@@ -215,6 +280,9 @@ impl CompareReport {
 
 /// `piezogait compare`: the table printed, and written into `--out`.
 pub fn command(a: &CompareArgs) -> Result<()> {
+    if let Some(spec) = a.shard {
+        return super::compare_shard::command(a, spec);
+    }
     // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&a.out)?;
     let report = compare(a)?;

@@ -1,7 +1,8 @@
 //! `piezogait merge DIR...`: shards back into what one machine writes. Every shard must carry
 //! the same fingerprint (plan and binary), every shard K of M must be there exactly once, and
-//! so must every item of the plan; then the kind's own writer (a sweep's
-//! [`SweepReport::write`]) writes the same files a one-machine run of the plan writes.
+//! so must every item of the plan; then the kind's own writer ([`PlanKind`]: a sweep's
+//! [`SweepReport::write`], energy's, compare's or latency's merge) writes the same files a
+//! one-machine run of the plan writes.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -9,7 +10,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use super::shard::{self, ShardFile, ShardSpec};
+use super::shard::{self, PlanKind, ShardFile, ShardSpec};
 use crate::analyze::sweep::{SeedResult, SweepPlan, SweepReport};
 use crate::say::sayln;
 
@@ -17,9 +18,10 @@ use crate::say::sayln;
 #[derive(Debug, Clone, Args)]
 #[command(
     after_help = "Each DIR is a shard directory (holding shard.json) or a directory holding \
-shard-K-of-M/ directories (the --out of `sweep --shard` or `analyze energy --shard`). Fails, writing nothing, naming the cause \
-if the shards belong to different plans or binaries, if a shard or an item is missing or \
-given twice.\n\nExamples:\n  piezogait merge out/sweep-saa-mems\n  piezogait merge \
+shard-K-of-M/ directories (the --out of `sweep --shard`, `analyze energy --shard`, `compare \
+--shard` or `analyze latency --shard`); the kind of plan in shard.json says which files to \
+write. Fails, writing nothing, naming the cause if the shards belong to different plans, \
+kinds or binaries, if a shard or an item is missing or given twice.\n\nExamples:\n  piezogait merge out/sweep-saa-mems\n  piezogait merge \
 a/shard-0-of-2 b/shard-1-of-2 --out merged"
 )]
 pub struct MergeArgs {
@@ -163,9 +165,8 @@ pub fn sweep_report(shards: &[(PathBuf, ShardFile)]) -> Result<SweepReport> {
         serde_json::from_value(f0.plan.clone()).context("shard.json: not a sweep plan")?;
     let mut runs = Vec::new();
     for (d, f) in shards {
-        for (item, r) in f.items.iter().zip(&f.results) {
-            let legs: Vec<SeedResult> = serde_json::from_value(r.clone())
-                .with_context(|| format!("{}: item {item}: not a sweep result", d.display()))?;
+        for (pos, item) in f.items.iter().enumerate() {
+            let legs: Vec<SeedResult> = f.result(d, pos)?;
             if legs.iter().any(|l| l.seed != plan.first_seed + item) {
                 bail!(
                     "{}: item {item} holds results of another seed than {}",
@@ -183,7 +184,7 @@ pub fn sweep_report(shards: &[(PathBuf, ShardFile)]) -> Result<SweepReport> {
 pub fn command(a: &MergeArgs) -> Result<()> {
     let dirs = shard_dirs(&a.dirs)?;
     let shards = check(&dirs)?;
-    let kind = shards[0].1.kind.clone();
+    let kind = shards[0].1.kind;
     let out = match &a.out {
         Some(o) => o.clone(),
         None => match shards[0].0.parent() {
@@ -191,16 +192,17 @@ pub fn command(a: &MergeArgs) -> Result<()> {
             _ => PathBuf::from("."),
         },
     };
-    match kind.as_str() {
-        "sweep" => {
+    match kind {
+        PlanKind::Sweep => {
             let report = sweep_report(&shards)?;
             let path = report.write(&out)?;
             sayln!("merged {} shards of {} seeds", shards.len(), report.seeds);
             sayln!("{}", report.headline());
             sayln!("wrote {}", path.display());
         }
-        "energy" => crate::analyze::energy::shard::merge(&shards, &out)?,
-        other => bail!("shards of kind {other}: this piezogait merges sweep and energy shards"),
+        PlanKind::Energy => crate::analyze::energy::shard::merge(&shards, &out)?,
+        PlanKind::Compare => crate::analyze::compare_shard::merge(&shards, &out)?,
+        PlanKind::Latency => crate::analyze::latency::shard::merge(&shards, &out)?,
     }
     Ok(())
 }

@@ -89,9 +89,65 @@ impl Binary {
     }
 }
 
+/// What a plan is a plan of: the commands that shard (a closed set: `merge` writes each
+/// kind's own files). Spelled in `shard.json` as its command name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlanKind {
+    /// `piezogait sweep`: one item per seed.
+    Sweep,
+    /// `piezogait analyze energy`: one item per (setting, seed) run.
+    Energy,
+    /// `piezogait compare`: one item per controller's co-simulation.
+    Compare,
+    /// `piezogait analyze latency`: one item per (controller, latency, seed) run.
+    Latency,
+}
+
+impl PlanKind {
+    pub const ALL: [PlanKind; 4] = [
+        PlanKind::Sweep,
+        PlanKind::Energy,
+        PlanKind::Compare,
+        PlanKind::Latency,
+    ];
+
+    /// The name in `shard.json` (and in the fingerprint).
+    pub fn name(self) -> &'static str {
+        match self {
+            PlanKind::Sweep => "sweep",
+            PlanKind::Energy => "energy",
+            PlanKind::Compare => "compare",
+            PlanKind::Latency => "latency",
+        }
+    }
+
+    /// The command whose `--shard K/M` makes such shards (what a failed shard re-runs).
+    pub fn command(self) -> &'static str {
+        match self {
+            PlanKind::Sweep => "sweep",
+            PlanKind::Energy => "analyze energy",
+            PlanKind::Compare => "compare",
+            PlanKind::Latency => "analyze latency",
+        }
+    }
+
+    /// Every kind's name, for an error message.
+    pub fn names() -> String {
+        let n: Vec<&str> = Self::ALL.iter().map(|k| k.name()).collect();
+        n.join(", ")
+    }
+}
+
+impl std::fmt::Display for PlanKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The fingerprint of a plan: xxh3-64 (hex) over its kind, its plan and the binary.
-pub fn fingerprint(kind: &str, plan: &serde_json::Value, binary: &Binary) -> String {
-    let doc = serde_json::json!({ "kind": kind, "plan": plan, "binary": binary });
+pub fn fingerprint(kind: PlanKind, plan: &serde_json::Value, binary: &Binary) -> String {
+    let doc = serde_json::json!({ "kind": kind.name(), "plan": plan, "binary": binary });
     format!(
         "{:016x}",
         xxhash_rust::xxh3::xxh3_64(doc.to_string().as_bytes())
@@ -102,8 +158,8 @@ pub fn fingerprint(kind: &str, plan: &serde_json::Value, binary: &Binary) -> Str
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ShardFile {
     pub shard_format: u32,
-    /// What was sharded (`sweep`).
-    pub kind: String,
+    /// What was sharded.
+    pub kind: PlanKind,
     pub fingerprint: String,
     /// The whole plan (every flag that changes results), as the one-machine command has it.
     pub plan: serde_json::Value,
@@ -117,6 +173,43 @@ pub struct ShardFile {
     pub results: Vec<serde_json::Value>,
     /// Wall time of the shard (not part of any merged result).
     pub wall_time_s: f64,
+}
+
+impl ShardFile {
+    /// Shard `spec` of a `kind` plan of `total_items` items: the `items` it ran and their
+    /// `results` (in `items` order), fingerprinted with this binary.
+    pub fn new<R: Serialize>(
+        kind: PlanKind,
+        plan: serde_json::Value,
+        spec: ShardSpec,
+        total_items: u64,
+        items: Vec<u64>,
+        results: &[R],
+    ) -> Result<Self> {
+        let binary = Binary::current()?;
+        Ok(ShardFile {
+            shard_format: SHARD_FORMAT,
+            kind,
+            fingerprint: fingerprint(kind, &plan, &binary),
+            plan,
+            binary,
+            shard: spec,
+            total_items,
+            items,
+            results: results
+                .iter()
+                .map(serde_json::to_value)
+                .collect::<Result<_, _>>()?,
+            wall_time_s: 0.0,
+        })
+    }
+
+    /// Item `item`'s result (at `pos` in this shard) as `T`, or an error naming the shard.
+    pub fn result<T: serde::de::DeserializeOwned>(&self, dir: &Path, pos: usize) -> Result<T> {
+        let item = self.items[pos];
+        serde_json::from_value(self.results[pos].clone())
+            .with_context(|| format!("{}: item {item}: not a {} result", dir.display(), self.kind))
+    }
 }
 
 /// The marker files beside the shard directories.
@@ -232,16 +325,26 @@ impl ShardRun {
 pub fn read(dir: &Path) -> Result<ShardFile> {
     let path = dir.join("shard.json");
     let text = crate::input::read_text(&path, crate::input::MAX_RUN_FILE_BYTES)?;
-    let f: ShardFile =
+    let v: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{}: not a shard", path.display()))?;
-    if f.shard_format != SHARD_FORMAT {
+    // The format and the kind first, so a newer piezogait's shard is named as such.
+    let format = v["shard_format"].as_u64();
+    if format != Some(u64::from(SHARD_FORMAT)) {
         bail!(
             "{}: shard_format {} (this piezogait reads {SHARD_FORMAT})",
             path.display(),
-            f.shard_format
+            v["shard_format"]
         );
     }
-    Ok(f)
+    let kind = v["kind"].clone();
+    if serde_json::from_value::<PlanKind>(kind.clone()).is_err() {
+        bail!(
+            "{}: shards of kind {kind}: this piezogait merges {}",
+            path.display(),
+            PlanKind::names()
+        );
+    }
+    serde_json::from_value(v).with_context(|| format!("{}: not a shard", path.display()))
 }
 
 #[cfg(test)]
@@ -283,16 +386,27 @@ mod tests {
             build: "a".into(),
         };
         let p = serde_json::json!({"seeds": 8});
-        let f = fingerprint("sweep", &p, &b);
-        assert_eq!(f, fingerprint("sweep", &p, &b));
+        let f = fingerprint(PlanKind::Sweep, &p, &b);
+        assert_eq!(f, fingerprint(PlanKind::Sweep, &p, &b));
         assert_ne!(
             f,
-            fingerprint("sweep", &serde_json::json!({"seeds": 9}), &b)
+            fingerprint(PlanKind::Sweep, &serde_json::json!({"seeds": 9}), &b)
         );
+        assert_ne!(f, fingerprint(PlanKind::Compare, &p, &b));
         let b2 = Binary {
             build: "b".into(),
             ..b.clone()
         };
-        assert_ne!(f, fingerprint("sweep", &p, &b2));
+        assert_ne!(f, fingerprint(PlanKind::Sweep, &p, &b2));
+    }
+
+    #[test]
+    fn plan_kinds_are_spelled_as_their_names_in_shard_json() {
+        for k in PlanKind::ALL {
+            let v = serde_json::to_value(k).unwrap();
+            assert_eq!(v, serde_json::json!(k.name()));
+            assert_eq!(serde_json::from_value::<PlanKind>(v).unwrap(), k);
+        }
+        assert!(serde_json::from_value::<PlanKind>(serde_json::json!("bench")).is_err());
     }
 }

@@ -1,6 +1,7 @@
-//! `piezogait slurm sweep ...`: a sweep as a Slurm job array. Writes two sbatch scripts into
-//! `OUT/slurm/`: `shards.sbatch`, an array of M tasks where task K runs
-//! `piezogait sweep ... --shard K/M` (multi-process, `--jobs` = the task's CPUs), and
+//! `piezogait slurm sweep|energy|compare|latency ...`: a sharded command as a Slurm job
+//! array. Writes two sbatch scripts into `OUT/slurm/`: `shards.sbatch`, an array of M tasks
+//! where task K runs `piezogait sweep ... --shard K/M` (or `analyze energy`, `compare`,
+//! `analyze latency`; `--jobs` = the task's CPUs), and
 //! `merge.sbatch`, submitted after every task has ended (`afterany`, so a failed task makes
 //! the merge fail naming the missing shard instead of waiting forever), which runs
 //! `piezogait merge OUT`. Nothing here schedules anything: Slurm does.
@@ -37,6 +38,41 @@ piezogait slurm sweep saa-mems --seeds 100 --array 4 --out /shared/s --wait"
 Example:\n  piezogait slurm energy --controller saa --seeds 40 --array 8 --out /shared/e --dry-run"
     )]
     Energy(SlurmEnergyArgs),
+    /// `compare` as a job array of --array shards of its three co-simulations plus a merge
+    /// job.
+    #[command(
+        after_help = "As `slurm sweep`, for `piezogait compare`: task K runs `compare CASE ... \
+--shard K/M --out OUT` (the three co-simulations LQG, PWM, HA or SAA are the items, so \
+--array is at most 3), the merge job writes OUT/compare-CASE.{md,csv,json,svg,png}.\n\n\
+Example:\n  piezogait slurm compare mems-leg --array 3 --out /shared/c --dry-run"
+    )]
+    Compare(SlurmCompareArgs),
+    /// `analyze latency` as a job array of --array shards of its (controller, latency, seed)
+    /// runs plus a merge job.
+    #[command(
+        after_help = "As `slurm sweep`, for `piezogait analyze latency`: task K runs `analyze \
+latency ... --shard K/M --out OUT`, the merge job writes OUT/latency.{json,csv,png,svg}.\n\n\
+Example:\n  piezogait slurm latency --controller ha,saa --seeds 3 --array 10 --out /shared/l --dry-run"
+    )]
+    Latency(SlurmLatencyArgs),
+}
+
+/// The flags of `piezogait slurm compare`.
+#[derive(Debug, Args)]
+pub struct SlurmCompareArgs {
+    #[command(flatten)]
+    pub compare: crate::analyze::compare::CompareArgs,
+    #[command(flatten)]
+    pub slurm: SlurmOpts,
+}
+
+/// The flags of `piezogait slurm latency`.
+#[derive(Debug, Args)]
+pub struct SlurmLatencyArgs {
+    #[command(flatten)]
+    pub latency: crate::analyze::latency::LatencyArgs,
+    #[command(flatten)]
+    pub slurm: SlurmOpts,
 }
 
 /// The flags of `piezogait slurm energy`.
@@ -171,7 +207,7 @@ pub fn scripts(
         o,
     );
     merge += &format!(
-        "# piezogait: merges the {m} shards into {}/sweep.json once every task has ended.\n\
+        "# piezogait: merges the {m} shards into {} once every task has ended.\n\
          set -eu\nexec {} merge {}\n",
         out.display(),
         quote(&exe.display().to_string()),
@@ -231,15 +267,9 @@ struct Job {
 }
 
 fn sweep_job(s: &SweepArgs, cwd: &Path) -> Result<Job> {
-    if s.shard.is_some() {
-        bail!("--shard: not allowed with slurm (each array task sets its own)");
-    }
+    no_shard(s.shard)?;
     let plan = sweep::plan(s)?;
-    let scenario = if Path::new(&s.scenario).exists() {
-        cwd.join(&s.scenario).display().to_string()
-    } else {
-        s.scenario.clone()
-    };
+    let scenario = scenario_word(&s.scenario, cwd);
     let mut words = vec![
         "sweep".to_owned(),
         scenario,
@@ -266,9 +296,7 @@ fn sweep_job(s: &SweepArgs, cwd: &Path) -> Result<Job> {
 }
 
 fn energy_job(e: &crate::analyze::energy::EnergyArgs, cwd: &Path) -> Result<Job> {
-    if e.shard.is_some() {
-        bail!("--shard: not allowed with slurm (each array task sets its own)");
-    }
+    no_shard(e.shard)?;
     let plan = crate::analyze::energy::plan(e)?;
     let list = |v: Vec<String>| v.join(",");
     let mut words = vec![
@@ -282,12 +310,7 @@ fn energy_job(e: &crate::analyze::energy::EnergyArgs, cwd: &Path) -> Result<Job>
         e.iterations.to_string(),
     ];
     if let Some(sc) = &e.scenario {
-        let sc = if Path::new(sc).exists() {
-            cwd.join(sc).display().to_string()
-        } else {
-            sc.clone()
-        };
-        words.extend(["--scenario".to_owned(), sc]);
+        words.extend(["--scenario".to_owned(), scenario_word(sc, cwd)]);
     }
     if !e.rates_hz.is_empty() {
         let v = e.rates_hz.iter().map(f64::to_string).collect();
@@ -314,12 +337,79 @@ fn energy_job(e: &crate::analyze::energy::EnergyArgs, cwd: &Path) -> Result<Job>
     })
 }
 
+/// A scenario argument as the array's tasks must see it: a file absolute (tasks run from
+/// `--chdir`, but a merge may not), a shipped name as it is.
+fn scenario_word(sc: &str, cwd: &Path) -> String {
+    if Path::new(sc).exists() {
+        cwd.join(sc).display().to_string()
+    } else {
+        sc.to_owned()
+    }
+}
+
+fn no_shard(shard: Option<super::shard::ShardSpec>) -> Result<()> {
+    if shard.is_some() {
+        bail!("--shard: not allowed with slurm (each array task sets its own)");
+    }
+    Ok(())
+}
+
+fn compare_job(c: &crate::analyze::compare::CompareArgs, cwd: &Path) -> Result<Job> {
+    no_shard(c.shard)?;
+    let plan = crate::analyze::compare::plan(c)?;
+    let mut words = vec!["compare".to_owned(), plan.name.to_owned()];
+    for set in &c.sets {
+        words.extend(["--set".to_owned(), set.clone()]);
+    }
+    Ok(Job {
+        words,
+        items: plan.scenarios.len() as u64,
+        out: cwd.join(&c.out),
+        name: format!("piezogait-compare-{}", plan.name),
+    })
+}
+
+fn latency_job(l: &crate::analyze::latency::LatencyArgs, cwd: &Path) -> Result<Job> {
+    no_shard(l.shard)?;
+    let lines = crate::analyze::latency::lines(l)?;
+    let items = crate::analyze::latency::grid::work(&lines, l.seeds).len() as u64;
+    let mut words = vec!["analyze".to_owned(), "latency".to_owned()];
+    if !l.controller.is_empty() {
+        let names: Vec<&str> = l.controller.iter().map(|c| c.name()).collect();
+        words.extend(["--controller".to_owned(), names.join(",")]);
+    }
+    if let Some(sc) = &l.scenario {
+        words.extend(["--scenario".to_owned(), scenario_word(sc, cwd)]);
+    }
+    if !l.latencies_s.is_empty() {
+        // Rust prints an f64 in the shortest form that reads back to the same value.
+        let v: Vec<String> = l.latencies_s.iter().map(f64::to_string).collect();
+        words.extend(["--latencies-s".to_owned(), v.join(",")]);
+    }
+    words.extend(["--seeds".to_owned(), l.seeds.to_string()]);
+    if l.in_process {
+        words.push("--in-process".to_owned());
+    }
+    let name = match &l.scenario {
+        Some(s) => format!("piezogait-latency-{}", safe_component(s)),
+        None => "piezogait-latency".to_owned(),
+    };
+    Ok(Job {
+        words,
+        items,
+        out: cwd.join(l.out_dir()),
+        name,
+    })
+}
+
 /// `piezogait slurm ...`.
 pub fn command(cmd: &SlurmCmd) -> Result<()> {
     let cwd = std::env::current_dir().context("the current directory")?;
     let (job, opts) = match cmd {
         SlurmCmd::Sweep(a) => (sweep_job(&a.sweep, &cwd)?, &a.slurm),
         SlurmCmd::Energy(a) => (energy_job(&a.energy, &cwd)?, &a.slurm),
+        SlurmCmd::Compare(a) => (compare_job(&a.compare, &cwd)?, &a.slurm),
+        SlurmCmd::Latency(a) => (latency_job(&a.latency, &cwd)?, &a.slurm),
     };
     submit(&job, opts, &cwd)
 }

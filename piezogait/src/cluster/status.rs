@@ -10,14 +10,15 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::Serialize;
 
-use super::shard::{self, MarkerInfo, ShardSpec};
+use super::shard::{self, MarkerInfo, PlanKind, ShardSpec};
 use crate::say::sayln;
 
 /// The flags of `piezogait status`.
 #[derive(Debug, Clone, Args)]
 #[command(after_help = "Example:\n  piezogait status out/sweep-saa-mems")]
 pub struct StatusArgs {
-    /// A sharded run's output directory (`--out` of `sweep --shard` or `slurm sweep`).
+    /// A sharded run's output directory (`--out` of `sweep|compare|analyze energy|analyze
+    /// latency --shard`, or of `slurm ...`).
     pub dir: PathBuf,
     /// Print the status as JSON.
     #[arg(long)]
@@ -48,7 +49,8 @@ pub enum ShardState {
 pub struct Status {
     pub shards: u64,
     pub states: BTreeMap<u64, ShardState>,
-    /// Whether the merged result (`sweep.json`) is there.
+    /// Whether the merged result (`sweep.json`, `energy.json`, `compare-<case>.json` or
+    /// `latency.json`, by the kind of plan of its finished shards) is there.
     pub merged: bool,
 }
 
@@ -72,11 +74,23 @@ fn read_marker(p: &Path) -> Option<MarkerInfo> {
     serde_json::from_str(&text).ok()
 }
 
+/// The file a merge of `f`'s plan writes first among its results.
+fn result_file(f: &shard::ShardFile) -> Option<String> {
+    Some(match f.kind {
+        PlanKind::Sweep => "sweep.json".to_owned(),
+        PlanKind::Energy => "energy.json".to_owned(),
+        PlanKind::Compare => format!("{}.json", crate::analyze::compare_shard::stem(&f.plan)?),
+        PlanKind::Latency => "latency.json".to_owned(),
+    })
+}
+
 /// The status of `dir`.
 pub fn status(dir: &Path) -> Result<Status> {
     let entries = std::fs::read_dir(dir).with_context(|| format!("{}", dir.display()))?;
     let mut counts = std::collections::BTreeSet::new();
     let mut seen: Vec<(ShardSpec, ShardState)> = Vec::new();
+    // A finished shard's plan says which file its merge writes.
+    let mut merged_file: Option<PathBuf> = None;
     for e in entries.filter_map(|e| e.ok()) {
         let name = e.file_name().to_string_lossy().into_owned();
         let (stem, ext) = name.rsplit_once('.').unwrap_or((&name, ""));
@@ -85,9 +99,12 @@ pub fn status(dir: &Path) -> Result<Status> {
         };
         let state = match ext {
             "" if path.join("shard.json").is_file() => match shard::read(&path) {
-                Ok(f) => ShardState::Done {
-                    wall_time_s: f.wall_time_s,
-                },
+                Ok(f) => {
+                    merged_file = merged_file.or_else(|| result_file(&f).map(|n| dir.join(n)));
+                    ShardState::Done {
+                        wall_time_s: f.wall_time_s,
+                    }
+                }
                 Err(err) => ShardState::Failed {
                     host: String::new(),
                     error: format!("{err:#}"),
@@ -148,7 +165,7 @@ pub fn status(dir: &Path) -> Result<Status> {
     Ok(Status {
         shards: m,
         states,
-        merged: dir.join("sweep.json").is_file() || dir.join("energy.json").is_file(),
+        merged: merged_file.is_some_and(|f| f.is_file()),
     })
 }
 

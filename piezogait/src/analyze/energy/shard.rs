@@ -5,14 +5,14 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::ValueEnum;
 use serde_json::{Value, json};
 
 use super::grid::SeedRun;
 use super::{EnergyArgs, EnergyPlan, output, plan, report, run_items};
 use crate::analyze::args::{Planned, sayln};
-use crate::cluster::shard::{self, Binary, ShardFile, ShardRun, ShardSpec};
+use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec};
 use crate::staging::Staging;
 
 /// Every flag that changes the results, and the resolved scenario's hash.
@@ -62,23 +62,14 @@ pub fn run_shard(a: &EnergyArgs, spec: ShardSpec) -> Result<ShardFile> {
     let total = p.items(a.seeds);
     let items = spec.items(total);
     let runs = run_items(a, &p, &items)?;
-    let plan = plan_json(a, &p);
-    let binary = Binary::current()?;
-    Ok(ShardFile {
-        shard_format: shard::SHARD_FORMAT,
-        kind: "energy".to_owned(),
-        fingerprint: shard::fingerprint("energy", &plan, &binary),
-        plan,
-        binary,
-        shard: spec,
-        total_items: total,
+    ShardFile::new(
+        PlanKind::Energy,
+        plan_json(a, &p),
+        spec,
+        total,
         items,
-        results: runs
-            .iter()
-            .map(serde_json::to_value)
-            .collect::<Result<_, _>>()?,
-        wall_time_s: 0.0,
-    })
+        &runs,
+    )
 }
 
 /// `analyze energy --shard K/M`: one shard into `out/shard-K-of-M/`.
@@ -107,10 +98,8 @@ pub fn merge(shards: &[(PathBuf, ShardFile)], out: &Path) -> Result<()> {
     }
     let mut runs: Vec<(u64, SeedRun)> = Vec::new();
     for (d, f) in shards {
-        for (item, r) in f.items.iter().zip(&f.results) {
-            let run: SeedRun = serde_json::from_value(r.clone())
-                .with_context(|| format!("{}: item {item}: not an energy run", d.display()))?;
-            runs.push((*item, run));
+        for (pos, item) in f.items.iter().enumerate() {
+            runs.push((*item, f.result::<SeedRun>(d, pos)?));
         }
     }
     runs.sort_by_key(|(i, _)| *i);

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use controllers::config::ControllerConfig;
 
@@ -124,8 +124,8 @@ pub fn line(label: &str, name: &str, measure: Measure, latencies_s: &[f64]) -> R
     })
 }
 
-/// One seeded co-simulation.
-#[derive(Debug, Clone, Serialize)]
+/// One seeded co-simulation (also what a shard carries per item).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SeedRun {
     pub seed: u64,
     pub trajectory_hash: String,
@@ -141,40 +141,43 @@ pub struct SeedRun {
     pub round_trip_p999_ns: Option<u64>,
 }
 
-/// Runs every (line, latency, seed 1..=seeds) on `jobs` workers: results per line and latency,
-/// in seed order.
-pub fn run_all(
-    lines: &[Line],
-    seeds: u64,
-    jobs: usize,
-    in_process: bool,
-    scratch: &Path,
-    bar: &ProgressBar,
-) -> Result<Vec<Vec<Vec<SeedRun>>>> {
+/// One work item of the plan: (line, latency index, seed).
+pub type Item = (usize, usize, u64);
+
+/// Every (line, latency, seed 1..=seeds) in plan order: item `n` of the plan is `work[n]`
+/// (what `--shard K/M` splits).
+pub fn work(lines: &[Line], seeds: u64) -> Vec<Item> {
     let mut work = Vec::new();
     for (i, l) in lines.iter().enumerate() {
         for g in 0..l.scenarios.len() {
             work.extend((1..=seeds).map(|s| (i, g, s)));
         }
     }
-    let outcomes = crate::pool::map(&work, jobs, bar, |&(i, g, seed)| {
+    work
+}
+
+/// Runs `items` on `jobs` workers: their runs, in `items` order.
+pub fn run_items(
+    lines: &[Line],
+    items: &[Item],
+    jobs: usize,
+    in_process: bool,
+    scratch: &Path,
+    bar: &ProgressBar,
+) -> Result<Vec<SeedRun>> {
+    let outcomes = crate::pool::map(items, jobs, bar, |&(i, g, seed)| {
         let dir = scratch.join(format!("{i}-{g}-{seed}"));
         let line = &lines[i];
-        one_run(line, &line.scenarios[g], seed, &dir, in_process)
-            .map(|r| (i, g, r))
-            .map_err(|e| {
-                let l = line.latencies_s[g];
-                format!("{} latency {l} s seed {seed}: {e:#}", line.label)
-            })
+        one_run(line, &line.scenarios[g], seed, &dir, in_process).map_err(|e| {
+            let l = line.latencies_s[g];
+            format!("{} latency {l} s seed {seed}: {e:#}", line.label)
+        })
     });
-    let mut per: Vec<Vec<Vec<SeedRun>>> = lines
-        .iter()
-        .map(|l| vec![Vec::new(); l.scenarios.len()])
-        .collect();
+    let mut runs = Vec::new();
     let mut failed = Vec::new();
     for o in outcomes {
         match o {
-            Ok((i, g, r)) => per[i][g].push(r),
+            Ok(r) => runs.push(r),
             Err(e) => failed.push(e),
         }
     }
@@ -185,7 +188,19 @@ pub fn run_all(
             failed.join("\n")
         );
     }
-    Ok(per)
+    Ok(runs)
+}
+
+/// The runs of `items` (as [`run_items`] returns them) per line and latency, in item order.
+pub fn group(lines: &[Line], items: &[Item], runs: Vec<SeedRun>) -> Vec<Vec<Vec<SeedRun>>> {
+    let mut per: Vec<Vec<Vec<SeedRun>>> = lines
+        .iter()
+        .map(|l| vec![Vec::new(); l.scenarios.len()])
+        .collect();
+    for (&(i, g, _), r) in items.iter().zip(runs) {
+        per[i][g].push(r);
+    }
+    per
 }
 
 fn one_run(line: &Line, s: &Scenario, seed: u64, dir: &Path, in_process: bool) -> Result<SeedRun> {

@@ -24,6 +24,7 @@
 
 pub mod grid;
 pub mod output;
+pub mod shard;
 pub mod verdict;
 
 use std::path::PathBuf;
@@ -86,9 +87,13 @@ impl Timed {
 --in-process) with controller.latency_s set (every joint's, for a robot). Writes latency.json, \
 latency.csv (one row per controller, latency and seed) and latency.png/.svg (iterations or RMS \
 error relative to zero latency, and energy to converge, vs latency), and prints the budget \
-table: controller | compute p99.9 | round trip p99.9 | tolerated latency | fits?\n\nExamples:\n  \
+table: controller | compute p99.9 | round trip p99.9 | tolerated latency | fits?\n\nWith \
+--shard K/M only runs K, K+M, … of the (controller, latency, seed) grid run (in that order), \
+into OUT/shard-K-of-M/; `piezogait merge OUT` writes the same files.\n\nExamples:\n  \
 piezogait analyze latency\n  piezogait analyze latency --controller lqg,pwm --latencies-s \
-0,1e-4,2e-4,5e-4\n  piezogait analyze latency --scenario hexapod-tripod-flat --seeds 1"
+0,1e-4,2e-4,5e-4\n  piezogait analyze latency --scenario hexapod-tripod-flat --seeds 1\n  \
+The same grid in 4 shards, then merged:\n  for k in 0 1 2 3; do piezogait analyze latency \
+--controller lqg,pwm --shard $k/4 --out out/l; done; piezogait merge out/l"
 )]
 pub struct LatencyArgs {
     /// Controllers to measure (default: all four).
@@ -113,6 +118,10 @@ pub struct LatencyArgs {
     /// Output directory (default out/analyze-latency, or out/analyze-latency-<scenario>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Run only shard K of M (0 <= K < M) of the (controller, latency, seed) runs, into
+    /// OUT/shard-K-of-M/ (merge with `piezogait merge OUT`).
+    #[arg(long, value_name = "K/M")]
+    pub shard: Option<crate::cluster::shard::ShardSpec>,
 }
 
 impl LatencyArgs {
@@ -126,6 +135,7 @@ impl LatencyArgs {
             in_process: false,
             jobs: None,
             out: None,
+            shard: None,
         }
     }
 }
@@ -166,8 +176,8 @@ pub struct LatencyReport {
 /// The most runs one analysis starts (lines × latencies × seeds).
 pub const MAX_RUNS: usize = 10_000;
 
-/// Validates the flags, builds every line's scenarios and runs them.
-pub fn analyze(a: &LatencyArgs) -> Result<LatencyReport> {
+/// Validates the flags and builds every line's scenarios (nothing runs).
+pub fn lines(a: &LatencyArgs) -> Result<Vec<Line>> {
     validate(a)?;
     let lines: Vec<Line> = match &a.scenario {
         Some(name) => vec![grid::line(name, name, Measure::Iterations, &a.latencies_s)?],
@@ -183,14 +193,27 @@ pub fn analyze(a: &LatencyArgs) -> Result<LatencyReport> {
             a.seeds
         );
     }
-    let bar = crate::progress::bar(total as u64, "co-simulations");
+    Ok(lines)
+}
+
+/// Runs the plan's items `items` (indices into [`grid::work`]): their runs, in that order.
+pub fn run_items(a: &LatencyArgs, lines: &[Line], items: &[u64]) -> Result<Vec<SeedRun>> {
+    let work = grid::work(lines, a.seeds);
+    let items: Vec<grid::Item> = items.iter().map(|&n| work[n as usize]).collect();
+    let bar = crate::progress::bar(items.len() as u64, "co-simulations");
     let scratch = crate::staging::scratch_dir("latency");
     let jobs = crate::pool::jobs(a.jobs);
-    let runs = grid::run_all(&lines, a.seeds, jobs, a.in_process, &scratch, &bar);
+    let runs = grid::run_items(lines, &items, jobs, a.in_process, &scratch, &bar);
     bar.finish_and_clear();
     let _ = std::fs::remove_dir_all(&scratch);
-    let reports = lines.iter().zip(runs?).map(|(l, r)| report(l, r)).collect();
-    Ok(LatencyReport {
+    runs
+}
+
+/// The report from every item's run, in plan order (from one machine or merged shards).
+pub fn assemble(a: &LatencyArgs, lines: &[Line], runs: Vec<SeedRun>) -> LatencyReport {
+    let per = grid::group(lines, &grid::work(lines, a.seeds), runs);
+    let reports = lines.iter().zip(per).map(|(l, r)| report(l, r)).collect();
+    LatencyReport {
         seeds: a.seeds,
         mode: if a.in_process {
             "in-process"
@@ -199,7 +222,15 @@ pub fn analyze(a: &LatencyArgs) -> Result<LatencyReport> {
         },
         tolerated_ratio: verdict::TOLERATED_RATIO,
         lines: reports,
-    })
+    }
+}
+
+/// Validates the flags, builds every line's scenarios and runs them.
+pub fn analyze(a: &LatencyArgs) -> Result<LatencyReport> {
+    let lines = lines(a)?;
+    let all: Vec<u64> = (0..grid::work(&lines, a.seeds).len() as u64).collect();
+    let runs = run_items(a, &lines, &all)?;
+    Ok(assemble(a, &lines, runs))
 }
 
 fn report(l: &Line, runs: Vec<Vec<SeedRun>>) -> LineReport {
@@ -252,15 +283,26 @@ fn validate(a: &LatencyArgs) -> Result<()> {
     Ok(())
 }
 
-/// `piezogait analyze latency`: the grid run, the table printed, the files written.
+impl LatencyArgs {
+    /// `--out`, or its default.
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| {
+            PathBuf::from("out").join(match &self.scenario {
+                Some(s) => format!("analyze-latency-{}", crate::run::launch::safe_component(s)),
+                None => "analyze-latency".to_owned(),
+            })
+        })
+    }
+}
+
+/// `piezogait analyze latency`: the grid run, the table printed, the files written; with
+/// `--shard`, one shard into `OUT/shard-K-of-M/`.
 pub fn command(a: &LatencyArgs) -> Result<()> {
     validate(a)?;
-    let out = a.out.clone().unwrap_or_else(|| {
-        PathBuf::from("out").join(match &a.scenario {
-            Some(s) => format!("analyze-latency-{}", crate::run::launch::safe_component(s)),
-            None => "analyze-latency".to_owned(),
-        })
-    });
+    let out = a.out_dir();
+    if let Some(spec) = a.shard {
+        return shard::command(a, spec, &out);
+    }
     // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&out)?;
     let report = analyze(a)?;

@@ -29,7 +29,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::{Deserialize, Serialize};
 
-use crate::cluster::shard::{self, Binary, ShardFile, ShardRun, ShardSpec};
+use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec};
 use crate::run::hosts::RunOptions;
 use crate::run::launch::{run, safe_component};
 use crate::run::overrides::refuse_owned;
@@ -317,22 +317,7 @@ pub fn sweep_shard(a: &SweepArgs, spec: ShardSpec) -> Result<ShardFile> {
     let items = spec.items(a.seeds);
     let results = run_items(a, &p, &items)?;
     let plan = serde_json::to_value(&p.plan)?;
-    let binary = Binary::current()?;
-    Ok(ShardFile {
-        shard_format: shard::SHARD_FORMAT,
-        kind: "sweep".to_owned(),
-        fingerprint: shard::fingerprint("sweep", &plan, &binary),
-        plan,
-        binary,
-        shard: spec,
-        total_items: a.seeds,
-        items,
-        results: results
-            .iter()
-            .map(serde_json::to_value)
-            .collect::<Result<_, _>>()?,
-        wall_time_s: 0.0,
-    })
+    ShardFile::new(PlanKind::Sweep, plan, spec, a.seeds, items, &results)
 }
 
 /// The flags' ranges, checked before anything runs.

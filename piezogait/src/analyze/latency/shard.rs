@@ -1,0 +1,169 @@
+//! `analyze latency --shard K/M` and the merge of its shards (issue 18): the plan's items are
+//! its (controller, latency, seed) co-simulations in line, latency then seed order
+//! ([`grid::work`]); a shard runs items K, K+M, … and `piezogait merge` rebuilds the
+//! one-machine report from all of them, writing the same `latency.json`, `latency.csv` and
+//! plots.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+use clap::ValueEnum;
+use serde_json::{Value, json};
+
+use super::grid::{self, Line, SeedRun};
+use super::{LatencyArgs, Timed, assemble, lines, output, run_items};
+use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec};
+use crate::say::sayln;
+use crate::staging::Staging;
+
+/// Every flag that changes the results, and per line its resolved grid and the hash of its
+/// resolved scenarios (a scenario edited between shards is another plan).
+fn plan_json(a: &LatencyArgs, lines: &[Line]) -> Value {
+    let lines: Vec<Value> = lines
+        .iter()
+        .map(|l| {
+            let mut h = xxhash_rust::xxh3::Xxh3::new();
+            for s in &l.scenarios {
+                h.update(s.resolved_toml.as_bytes());
+            }
+            json!({
+                "label": l.label,
+                "scenario": l.scenario_name,
+                "latencies_s": l.latencies_s,
+                "scenarios_hash": format!("{:016x}", h.digest()),
+            })
+        })
+        .collect();
+    json!({
+        "controller": a.controller.iter().map(|c| c.name()).collect::<Vec<_>>(),
+        "scenario": a.scenario,
+        "latencies_s": a.latencies_s,
+        "seeds": a.seeds,
+        "in_process": a.in_process,
+        "lines": lines,
+    })
+}
+
+/// The flags a plan was made with (`--jobs`, `--out` do not change results).
+fn args_of(plan: &Value) -> Result<LatencyArgs> {
+    let bad = |k: &str| anyhow::anyhow!("shard.json: latency plan without a valid {k}");
+    let names: Vec<String> =
+        serde_json::from_value(plan["controller"].clone()).map_err(|_| bad("controller"))?;
+    let controller = (names.iter())
+        .map(|n| Timed::from_str(n, false).map_err(|_| bad("controller")))
+        .collect::<Result<_>>()?;
+    Ok(LatencyArgs {
+        controller,
+        scenario: serde_json::from_value(plan["scenario"].clone()).map_err(|_| bad("scenario"))?,
+        latencies_s: serde_json::from_value(plan["latencies_s"].clone())
+            .map_err(|_| bad("latencies_s"))?,
+        seeds: plan["seeds"].as_u64().ok_or_else(|| bad("seeds"))?,
+        in_process: plan["in_process"]
+            .as_bool()
+            .ok_or_else(|| bad("in_process"))?,
+        ..LatencyArgs::new()
+    })
+}
+
+/// Runs shard `spec` (no file written).
+pub fn run_shard(a: &LatencyArgs, spec: ShardSpec) -> Result<ShardFile> {
+    let lines = lines(a)?;
+    let total = grid::work(&lines, a.seeds).len() as u64;
+    let items = spec.items(total);
+    let runs = run_items(a, &lines, &items)?;
+    let plan = plan_json(a, &lines);
+    ShardFile::new(PlanKind::Latency, plan, spec, total, items, &runs)
+}
+
+/// `analyze latency --shard K/M`: one shard into `out/shard-K-of-M/`.
+pub fn command(a: &LatencyArgs, spec: ShardSpec, out: &Path) -> Result<()> {
+    let total = grid::work(&lines(a)?, a.seeds).len() as u64;
+    let run = ShardRun::start(out, spec)?;
+    let path = run.finish(run_shard(a, spec))?;
+    sayln!(
+        "shard {spec}: {} of {total} co-simulations; wrote {}",
+        spec.items(total).len(),
+        path.display()
+    );
+    sayln!(
+        "when every shard is there: piezogait merge {}",
+        out.display()
+    );
+    Ok(())
+}
+
+/// The merge of checked latency shards into `out`: the one-machine files.
+pub fn merge(shards: &[(PathBuf, ShardFile)], out: &Path) -> Result<()> {
+    let f0 = &shards[0].1;
+    let a = args_of(&f0.plan)?;
+    let lines = lines(&a)?;
+    if plan_json(&a, &lines) != f0.plan {
+        bail!(
+            "the latency grid's scenarios are not what the shards ran (their resolved text changed since)"
+        );
+    }
+    let work = grid::work(&lines, a.seeds);
+    let mut runs: Vec<(u64, SeedRun)> = Vec::new();
+    for (d, f) in shards {
+        for (pos, &item) in f.items.iter().enumerate() {
+            let run: SeedRun = f.result(d, pos)?;
+            let (i, g, seed) = work[item as usize];
+            if run.seed != seed {
+                bail!(
+                    "{}: item {item} ({} latency {} s) holds seed {}, not {seed}",
+                    d.display(),
+                    lines[i].label,
+                    lines[i].latencies_s[g],
+                    run.seed
+                );
+            }
+            runs.push((item, run));
+        }
+    }
+    runs.sort_by_key(|(i, _)| *i);
+    let report = assemble(&a, &lines, runs.into_iter().map(|(_, r)| r).collect());
+    let staging = Staging::beside(out)?;
+    output::write(&staging, &report)?;
+    staging.commit()?;
+    sayln!(
+        "merged {} shards of {} co-simulations",
+        shards.len(),
+        f0.total_items
+    );
+    output::print_table(&report);
+    sayln!("wrote {}", out.join("latency.json").display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plan_round_trips_through_its_json() {
+        let a = LatencyArgs {
+            controller: vec![Timed::Ha, Timed::Lqg],
+            latencies_s: vec![1e-4, 0.25],
+            seeds: 2,
+            in_process: true,
+            ..LatencyArgs::new()
+        };
+        let l = lines(&a).unwrap();
+        let j = plan_json(&a, &l);
+        let b = args_of(&j).unwrap();
+        assert_eq!(format!("{:?}", b.controller), format!("{:?}", a.controller));
+        assert_eq!(plan_json(&b, &lines(&b).unwrap()), j);
+        // 2 lines × 3 latencies (0 added) × 2 seeds, line then latency then seed.
+        let w = grid::work(&l, a.seeds);
+        assert_eq!(w.len(), 12);
+        assert_eq!(
+            (w[0], w[1], w[2], w[11]),
+            ((0, 0, 1), (0, 0, 2), (0, 1, 1), (1, 2, 2))
+        );
+        let c = LatencyArgs {
+            seeds: 3,
+            ..args_of(&j).unwrap()
+        };
+        assert_ne!(plan_json(&c, &lines(&c).unwrap()), j);
+    }
+}
