@@ -143,7 +143,7 @@ mod tests {
     fn a_plan_round_trips_through_its_json() {
         let a = LatencyArgs {
             controller: vec![Timed::Ha, Timed::Lqg],
-            latencies_s: vec![1e-4, 0.25],
+            latencies_s: vec![1e-4, 0.125],
             seeds: 2,
             in_process: true,
             ..LatencyArgs::new()
@@ -165,5 +165,120 @@ mod tests {
             ..args_of(&j).unwrap()
         };
         assert_ne!(plan_json(&c, &lines(&c).unwrap()), j);
+    }
+
+    /// Runs as a grid gives them: every field set, timings included (which two executions
+    /// never share, so only here can the merge be checked on them byte for byte).
+    fn made_up_runs(l: &[Line], seeds: u64) -> Vec<SeedRun> {
+        let w = grid::work(l, seeds);
+        (w.iter().enumerate())
+            .map(|(n, &(i, g, seed))| {
+                let iterative = l[i].measure == super::super::verdict::Measure::Iterations;
+                let n64 = n as u64;
+                SeedRun {
+                    seed,
+                    trajectory_hash: format!("{:016x}", n64 * 7919),
+                    iterations_to_converge: iterative.then_some(5 + g as u64 + seed % 2),
+                    rms_error: (!iterative).then_some(0.01 * (1.0 + g as f64) / 3.0),
+                    energy_to_converge_uj: Some(100.0 + n as f64 / 7.0),
+                    final_error: Some(1e-3 / (1.0 + n as f64)),
+                    speed_mm_s: None,
+                    compute_p999_ns: Some(1000 + 37 * n64),
+                    compute_max_ns: Some(2000 + 41 * n64),
+                    round_trip_p999_ns: Some(50_000 + 13 * n64),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn merged_shards_write_the_one_machine_files_byte_for_byte() {
+        let a = LatencyArgs {
+            controller: vec![Timed::Ha, Timed::Lqg],
+            latencies_s: vec![1e-4, 2e-3],
+            seeds: 2,
+            ..LatencyArgs::new()
+        };
+        let l = lines(&a).unwrap();
+        let runs = made_up_runs(&l, a.seeds);
+        let d = std::env::temp_dir().join(format!(
+            "piezogait-unit-latency-merge-{}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&d);
+        let (one, sharded) = (d.join("one"), d.join("sharded"));
+        let staging = Staging::beside(&one).unwrap();
+        output::write(&staging, &assemble(&a, &l, runs.clone())).unwrap();
+        staging.commit().unwrap();
+        let total = runs.len() as u64;
+        // Written as text and read back, as merge reads them.
+        for k in 0..3 {
+            let spec = ShardSpec { index: k, count: 3 };
+            let items = spec.items(total);
+            let mine: Vec<SeedRun> = items.iter().map(|&n| runs[n as usize].clone()).collect();
+            let f = ShardFile::new(
+                PlanKind::Latency,
+                plan_json(&a, &l),
+                spec,
+                total,
+                items,
+                &mine,
+            )
+            .unwrap();
+            let dir = sharded.join(spec.dir_name());
+            std::fs::create_dir_all(&dir).unwrap();
+            std::fs::write(
+                dir.join("shard.json"),
+                serde_json::to_vec_pretty(&f).unwrap(),
+            )
+            .unwrap();
+        }
+        let dirs = crate::cluster::merge::shard_dirs(std::slice::from_ref(&sharded)).unwrap();
+        let shards = crate::cluster::merge::check(&dirs).unwrap();
+        merge(&shards, &sharded).unwrap();
+        for f in ["latency.json", "latency.csv", "latency.png", "latency.svg"] {
+            let (x, y) = (
+                std::fs::read(one.join(f)).unwrap(),
+                std::fs::read(sharded.join(f)).unwrap(),
+            );
+            assert!(x == y, "{f} differs");
+        }
+        // The timings are in what was compared.
+        let csv = std::fs::read_to_string(one.join("latency.csv")).unwrap();
+        assert!(csv.contains(",1037,2041,50013,"), "{csv}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_shard_with_another_seed_in_an_item_is_refused() {
+        let a = LatencyArgs {
+            controller: vec![Timed::Lqg],
+            latencies_s: vec![1e-4],
+            seeds: 1,
+            ..LatencyArgs::new()
+        };
+        let l = lines(&a).unwrap();
+        let mut runs = made_up_runs(&l, a.seeds);
+        runs[1].seed = 9;
+        let spec = ShardSpec { index: 0, count: 1 };
+        let f = ShardFile::new(
+            PlanKind::Latency,
+            plan_json(&a, &l),
+            spec,
+            2,
+            vec![0, 1],
+            &runs,
+        )
+        .unwrap();
+        let d = std::env::temp_dir().join(format!(
+            "piezogait-unit-latency-seed-{}",
+            std::process::id()
+        ));
+        let e = merge(&[(d.clone(), f)], &d).unwrap_err().to_string();
+        assert!(
+            e.contains("item 1 (lqg latency 0.0001 s) holds seed 9, not 1"),
+            "{e}"
+        );
+        assert!(!d.exists(), "a refused merge writes nothing");
     }
 }
