@@ -1,7 +1,8 @@
 //! Issue 18: sweeps split into shards (`sweep --shard K/M`), merged (`piezogait merge`) into
 //! exactly the files one machine writes, refused when shards do not make one plan; the
 //! Slurm scripts (`piezogait slurm sweep`); `piezogait status`; and, where `sbatch` is on
-//! PATH, a real job array. Issue 17: `sweep.json` validates against its shipped schema.
+//! PATH, real job arrays (a sweep's and a compare's). Compare and latency shards:
+//! `cluster_kinds.rs`. Issue 17: `sweep.json` validates against its shipped schema.
 
 use std::io::Write as _;
 use std::path::Path;
@@ -291,14 +292,14 @@ fn on_path(cmd: &str) -> bool {
 }
 
 #[test]
-fn a_sweep_array_on_a_real_slurm_equals_the_one_machine_sweep() {
+fn a_sweep_and_a_compare_array_on_a_real_slurm_equal_the_one_machine_files() {
     if !on_path("sbatch") {
         assert!(
             std::env::var_os("PIEZOGAIT_REQUIRE_SLURM").is_none(),
             "PIEZOGAIT_REQUIRE_SLURM is set but sbatch is not on PATH"
         );
         announce(
-            "SKIPPED a_sweep_array_on_a_real_slurm...: sbatch is not on PATH (ci/slurm-up.sh starts one)",
+            "SKIPPED a_sweep_and_a_compare_array_on_a_real_slurm...: sbatch is not on PATH (ci/slurm-up.sh starts one)",
         );
         return;
     }
@@ -323,8 +324,33 @@ fn a_sweep_array_on_a_real_slurm_equals_the_one_machine_sweep() {
     for k in 0..4 {
         assert!(arr.join(format!("slurm/shard-{k}.log")).is_file());
     }
+    let sweep_s = started.elapsed().as_secs_f64();
+    // compare: its three co-simulations as a 2-task array (one task runs two of them).
+    let (cone, carr) = (d.join("compare-one"), d.join("compare-array"));
+    let started = std::time::Instant::now();
+    let out = ok(&[
+        "slurm",
+        "compare",
+        "macro-testbed",
+        "--array",
+        "2",
+        "--time",
+        "00:10:00",
+        "--wait",
+        "--out",
+        carr.to_str().unwrap(),
+    ]);
+    assert!(out.contains("submitted job array"), "{out}");
+    ok(&["compare", "macro-testbed", "--out", cone.to_str().unwrap()]);
+    for ext in ["md", "csv", "json", "svg", "png"] {
+        let f = format!("compare-macro-testbed.{ext}");
+        assert!(read(&cone.join(&f)) == read(&carr.join(&f)), "{f} differs");
+    }
+    let st = ok(&["status", carr.to_str().unwrap()]);
+    assert!(st.contains("2 done") && st.contains("merged: yes"), "{st}");
     announce(&format!(
-        "RAN a_sweep_array_on_a_real_slurm: 4-task array + merge job in {:.0} s, merged sweep.json equals the one-machine one",
+        "RAN a_sweep_and_a_compare_array_on_a_real_slurm: 4-task sweep array + merge job in {sweep_s:.0} s, \
+         2-task compare array + merge job in {:.0} s; the merged files equal the one-machine ones",
         started.elapsed().as_secs_f64()
     ));
     let _ = std::fs::remove_dir_all(&d);
