@@ -1,16 +1,33 @@
 //! The line chart most commands write (a robot run's plots, energy planning, convergence
-//! rate): one coloured line or set of markers per series, linear or log y axis.
+//! rate): one coloured line or set of markers per series, linear or log y axis (whole
+//! decades, every one labelled: [`ticks`]).
 
 use anyhow::{Result, bail};
+use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 
-use crate::plot::{Area, FONT, Figure, pe};
+use crate::plot::style::{self, DASHES, Dash, Entry, MARKERS, Marker};
+use crate::plot::{Area, FONT, Figure, pe, ticks};
 
-/// One line: label, points, and whether to draw markers instead of a line.
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mark {
+    /// Points joined by a line.
+    Line,
+    /// Points as markers.
+    Markers,
+    /// Markers on the top edge of the plot at the points' x (their y is ignored): settings
+    /// whose value is off the scale or absent ("never converges"), said so in the label.
+    AtTop,
+}
+
+/// One line: label, points, and how they are drawn.
 pub struct Series {
     pub label: String,
     pub points: Vec<(f64, f64)>,
-    pub markers: bool,
+    pub mark: Mark,
+    /// Drawn in the colour of series `k` (a companion of that series) instead of its own.
+    pub color_of: Option<usize>,
 }
 
 impl Series {
@@ -19,15 +36,32 @@ impl Series {
         Self {
             label: label.into(),
             points,
-            markers: false,
+            mark: Mark::Line,
+            color_of: None,
         }
     }
 
     /// Points drawn as markers.
     pub fn markers(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
         Self {
-            markers: true,
+            mark: Mark::Markers,
             ..Self::line(label, points)
+        }
+    }
+
+    /// Markers on the plot's top edge at `xs`.
+    pub fn at_top(label: impl Into<String>, xs: Vec<f64>) -> Self {
+        Self {
+            mark: Mark::AtTop,
+            ..Self::line(label, xs.into_iter().map(|x| (x, f64::NAN)).collect())
+        }
+    }
+
+    /// The same series in the colour of series `k`.
+    pub fn colored_as(self, k: usize) -> Self {
+        Self {
+            color_of: Some(k),
+            ..self
         }
     }
 }
@@ -47,6 +81,9 @@ pub struct LineChart {
     pub vlines: Vec<(String, f64)>,
     /// One unit of x as long as one unit of y on screen (a path seen from above).
     pub equal_aspect: bool,
+    /// Every line its own dash pattern and staggered markers, so that lines lying on top of
+    /// each other all stay visible (issue 17: two of four energy-evolution lines were hidden).
+    pub distinct: bool,
 }
 
 impl LineChart {
@@ -61,6 +98,7 @@ impl LineChart {
             hlines: Vec::new(),
             vlines: Vec::new(),
             equal_aspect: false,
+            distinct: false,
         }
     }
 
@@ -96,21 +134,39 @@ impl LineChart {
         }
     }
 
+    /// The same chart with a dash pattern and markers per line ([`LineChart::distinct`]).
+    pub fn distinct(self) -> Self {
+        Self {
+            distinct: true,
+            ..self
+        }
+    }
+
     fn plotted(&self, &(x, y): &(f64, f64)) -> bool {
         x.is_finite() && y.is_finite() && (!self.log_y || y > 0.0)
     }
 
-    fn bounds(&self) -> Option<(f64, f64, f64, f64)> {
-        let pts = self
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter())
-            .filter(|p| self.plotted(p));
+    /// The points of `s` that are drawn where they are (markers at the top keep only x).
+    pub fn drawn(&self, s: &Series) -> Vec<(f64, f64)> {
+        let keep = |p: &(f64, f64)| match s.mark {
+            Mark::AtTop => p.0.is_finite(),
+            _ => self.plotted(p),
+        };
+        s.points.iter().copied().filter(keep).collect()
+    }
+
+    /// The axes' ranges: the drawn points, the lines, and on a log axis whole decades.
+    pub fn bounds(&self) -> Option<(f64, f64, f64, f64)> {
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         let mut any = false;
-        for &(x, y) in pts {
-            any = true;
-            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        for s in &self.series {
+            for (x, y) in self.drawn(s) {
+                (x0, x1) = (x0.min(x), x1.max(x));
+                if s.mark != Mark::AtTop {
+                    any = true;
+                    (y0, y1) = (y0.min(y), y1.max(y));
+                }
+            }
         }
         if !any {
             return None;
@@ -126,13 +182,46 @@ impl LineChart {
         if x1 <= x0 {
             x1 = x0 + 1.0;
         }
+        if self.series.iter().any(|s| s.mark != Mark::Line) {
+            // A marker on the first or last x would be cut in half by the axis.
+            let pad = 0.03 * (x1 - x0);
+            (x0, x1) = (x0 - pad, x1 + pad);
+        }
         if self.log_y {
-            (y0, y1) = (y0 / 2.0, y1 * 2.0);
+            (y0, y1) = ticks::decade_span(y0, y1);
         } else {
             let pad = (y1 - y0).abs().max(1e-12) * 0.08;
             (y0, y1) = (y0.min(0.0), y1 + pad);
         }
         Some((x0, x1, y0, y1))
+    }
+
+    /// Series `i`'s colour, dash pattern and marker (markers only when drawn as markers or
+    /// when the chart is [`distinct`](LineChart::distinct)).
+    pub fn style(&self, i: usize) -> (RGBColor, Dash, Option<Marker>) {
+        let s = &self.series[i];
+        let color = COLORS[s.color_of.unwrap_or(i) % COLORS.len()];
+        match s.mark {
+            Mark::Line if self.distinct => (
+                color,
+                DASHES[i % DASHES.len()],
+                Some(MARKERS[i % MARKERS.len()]),
+            ),
+            Mark::Line => (color, Dash::Solid, None),
+            Mark::Markers => (color, Dash::Solid, Some(Marker::Circle)),
+            Mark::AtTop => (color, Dash::Solid, Some(Marker::Triangle)),
+        }
+    }
+
+    /// Indices of the points of line `i` (of `len`) that carry its markers on a distinct
+    /// chart: about eight per line, each line's shifted by a fraction of the spacing so that
+    /// coincident lines' markers sit side by side.
+    pub fn marker_points(&self, i: usize, len: usize) -> Vec<usize> {
+        let step = (len / 8).max(1);
+        let phase = i * step / self.series.len().max(1);
+        (phase.min(len.saturating_sub(1))..len)
+            .step_by(step)
+            .collect()
     }
 }
 
@@ -152,7 +241,9 @@ const COLORS: [RGBColor; 12] = [
 ];
 
 /// Width of the legend column right of the plot (px).
-const LEGEND_W: u32 = 230;
+pub const LEGEND_W: u32 = 250;
+/// Height of the title band across the whole figure (px).
+const TITLE_H: u32 = 34;
 /// Colours of the dashed horizontal lines (target first, then tolerances) and vertical lines.
 const HLINE_COLORS: [RGBColor; 3] = [
     RGBColor(0, 0, 0),
@@ -167,10 +258,10 @@ impl LineChart {
         if !self.equal_aspect || self.log_y {
             return (x0, x1, y0, y1);
         }
-        // The plot area inside margins, label areas, caption and legend column.
+        // The plot area inside title band, margins, label areas and legend column.
         let (w, h) = self.size();
         let pw = f64::from(w - LEGEND_W) - 2.0 * 18.0 - 80.0;
-        let ph = f64::from(h) - 2.0 * 18.0 - 42.0 - 30.0;
+        let ph = f64::from(h - TITLE_H) - 2.0 * 18.0 - 42.0;
         let u = ((x1 - x0) / pw).max((y1 - y0) / ph);
         let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
         (
@@ -181,42 +272,36 @@ impl LineChart {
         )
     }
 
-    /// The legend column: one swatch and label per series, then the dashed lines.
-    fn legend_column<DB: DrawingBackend>(&self, area: &Area<DB>) -> Result<()>
-    where
-        DB::ErrorType: 'static,
-    {
-        let mut y = 70;
-        let mut item = |label: &str, color: RGBColor, dashed: bool| -> Result<()> {
-            if label.is_empty() {
-                return Ok(()); // a second line of an entry already listed
-            }
-            let style = color.stroke_width(2);
-            if dashed {
-                for k in 0..3 {
-                    let x = 4 + 7 * k;
-                    area.draw(&PathElement::new(vec![(x, y + 7), (x + 4, y + 7)], style))
-                        .map_err(pe)?;
+    /// The legend: one entry per series, then the dashed lines.
+    fn entries(&self) -> Vec<Entry> {
+        // A series with nothing drawn (no setting "never converges") gets no entry.
+        let mut v: Vec<Entry> = (0..self.series.len())
+            .filter(|&i| !self.drawn(&self.series[i]).is_empty())
+            .map(|i| {
+                let (color, dash, marker) = self.style(i);
+                Entry {
+                    label: self.series[i].label.clone(),
+                    color,
+                    dash,
+                    marker,
+                    line: self.series[i].mark == Mark::Line,
                 }
-            } else {
-                area.draw(&Rectangle::new([(4, y + 3), (22, y + 11)], color.filled()))
-                    .map_err(pe)?;
-            }
-            area.draw(&Text::new(label.to_owned(), (28, y), (FONT, 12)))
-                .map_err(pe)?;
-            y += 20;
-            Ok(())
+            })
+            .collect();
+        let dashed = |label: &str, color| Entry {
+            label: label.to_owned(),
+            color,
+            dash: Dash::Dashed(4, 3),
+            marker: None,
+            line: true,
         };
-        for (i, s) in self.series.iter().enumerate() {
-            item(&s.label, COLORS[i % COLORS.len()], false)?;
-        }
         for (i, (label, _)) in self.hlines.iter().enumerate() {
-            item(label, HLINE_COLORS[i.min(HLINE_COLORS.len() - 1)], true)?;
+            v.push(dashed(label, HLINE_COLORS[i.min(HLINE_COLORS.len() - 1)]));
         }
         if let Some((label, _)) = self.vlines.first() {
-            item(label, VLINE_COLOR, true)?;
+            v.push(dashed(label, VLINE_COLOR));
         }
-        Ok(())
+        v
     }
 }
 
@@ -233,73 +318,120 @@ impl Figure for LineChart {
             bail!("{}: nothing finite to plot", self.title);
         };
         let (x0, x1, y0, y1) = self.scaled(bounds);
-        let (plot, side) = root.split_horizontally(self.size().0 - LEGEND_W);
-        self.legend_column(&side)?;
+        // The title across the whole width: a long one centred over the plot alone ran off
+        // the figure's left edge.
+        let (title, rest) = root.split_vertically(TITLE_H);
+        title.titled(&self.title, (FONT, 18)).map_err(pe)?;
+        let (plot, side) = rest.split_horizontally(self.size().0 - LEGEND_W);
+        style::legend_column(&side, &self.entries())?;
         let mut b = ChartBuilder::on(&plot);
-        b.caption(&self.title, (FONT, 18))
-            .margin(18)
-            .x_label_area_size(42)
-            .y_label_area_size(80);
-        // The two axis types give two chart types; the body is the same.
-        macro_rules! body {
-            ($chart:expr) => {{
-                let mut chart = $chart;
-                chart
-                    .configure_mesh()
-                    .label_style((FONT, 13))
-                    .axis_desc_style((FONT, 14))
-                    .x_desc(&self.x_desc)
-                    .y_desc(&self.y_desc)
-                    .draw()
-                    .map_err(pe)?;
-                for (i, s) in self.series.iter().enumerate() {
-                    let color = COLORS[i % COLORS.len()];
-                    let pts: Vec<(f64, f64)> = s
-                        .points
-                        .iter()
-                        .copied()
-                        .filter(|p| self.plotted(p))
-                        .collect();
-                    if s.markers {
-                        chart
-                            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                            .map_err(pe)?;
-                    } else {
-                        chart
-                            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                            .map_err(pe)?;
-                    }
-                }
-                for (i, &(_, y)) in self.hlines.iter().enumerate() {
-                    let color = HLINE_COLORS[i.min(HLINE_COLORS.len() - 1)];
-                    chart
-                        .draw_series(DashedLineSeries::new(
-                            [(x0, y), (x1, y)],
-                            8,
-                            6,
-                            color.stroke_width(1),
-                        ))
-                        .map_err(pe)?;
-                }
-                for &(_, x) in &self.vlines {
-                    chart
-                        .draw_series(DashedLineSeries::new(
-                            [(x, y0), (x, y1)],
-                            6,
-                            5,
-                            VLINE_COLOR.stroke_width(1),
-                        ))
-                        .map_err(pe)?;
-                }
-            }};
-        }
+        b.margin(18).x_label_area_size(42).y_label_area_size(80);
         if self.log_y {
-            body!(
-                b.build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-                    .map_err(pe)?
-            );
+            let major = ticks::log_ticks(y0, y1);
+            let y = (y0..y1)
+                .log_scale()
+                .with_key_points(major)
+                .with_light_points(ticks::log_minor(y0, y1));
+            let mut chart = b.build_cartesian_2d(x0..x1, y).map_err(pe)?;
+            chart
+                .configure_mesh()
+                .label_style((FONT, 13))
+                .axis_desc_style((FONT, 14))
+                .x_desc(&self.x_desc)
+                .y_desc(&self.y_desc)
+                .y_label_formatter(&|v| ticks::label(*v))
+                .draw()
+                .map_err(pe)?;
+            self.data(&mut chart, (x0, x1, y0, y1))
         } else {
-            body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(pe)?);
+            let mut chart = b.build_cartesian_2d(x0..x1, y0..y1).map_err(pe)?;
+            chart
+                .configure_mesh()
+                .label_style((FONT, 13))
+                .axis_desc_style((FONT, 14))
+                .x_desc(&self.x_desc)
+                .y_desc(&self.y_desc)
+                .draw()
+                .map_err(pe)?;
+            self.data(&mut chart, (x0, x1, y0, y1))
+        }
+    }
+}
+
+impl LineChart {
+    /// The series and the dashed lines, on either axis type.
+    fn data<'a, DB, CT>(
+        &self,
+        chart: &mut ChartContext<'a, DB, CT>,
+        (x0, x1, y0, y1): (f64, f64, f64, f64),
+    ) -> Result<()>
+    where
+        DB: DrawingBackend + 'a,
+        DB::ErrorType: 'static,
+        CT: CoordTranslate<From = (f64, f64)>,
+    {
+        for (i, s) in self.series.iter().enumerate() {
+            let (color, dash, marker) = self.style(i);
+            let pts = self.drawn(s);
+            let marked: Vec<(f64, f64)> = match s.mark {
+                Mark::Line => {
+                    let style = color.stroke_width(2);
+                    match dash {
+                        Dash::Solid => chart
+                            .draw_series(LineSeries::new(pts.clone(), style))
+                            .map(|_| ()),
+                        Dash::Dashed(d, g) => chart
+                            .draw_series(DashedLineSeries::new(pts.clone(), d, g, style))
+                            .map(|_| ()),
+                    }
+                    .map_err(pe)?;
+                    let idx = if marker.is_some() {
+                        self.marker_points(i, pts.len())
+                    } else {
+                        Vec::new()
+                    };
+                    idx.into_iter().map(|k| pts[k]).collect()
+                }
+                Mark::Markers => pts,
+                Mark::AtTop => pts.into_iter().map(|(x, _)| (x, y1)).collect(),
+            };
+            if let Some(m) = marker {
+                // Markers at the top sit just inside the plot, pointing up (off the scale),
+                // each such series in its own row so that one never hides another.
+                let row = self.series[..i]
+                    .iter()
+                    .filter(|s| s.mark == Mark::AtTop)
+                    .count() as i32;
+                let off = if s.mark == Mark::AtTop {
+                    (0, 8 + 14 * row)
+                } else {
+                    (0, 0)
+                };
+                style::with_marker!(m, off, color, |make| chart
+                    .draw_series(marked.iter().map(|&p| EmptyElement::at(p) + make())))
+                .map_err(pe)?;
+            }
+        }
+        for (i, &(_, y)) in self.hlines.iter().enumerate() {
+            let color = HLINE_COLORS[i.min(HLINE_COLORS.len() - 1)];
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(x0, y), (x1, y)],
+                    8,
+                    6,
+                    color.stroke_width(1),
+                ))
+                .map_err(pe)?;
+        }
+        for &(_, x) in &self.vlines {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(x, y0), (x, y1)],
+                    6,
+                    5,
+                    VLINE_COLOR.stroke_width(1),
+                ))
+                .map_err(pe)?;
         }
         Ok(())
     }

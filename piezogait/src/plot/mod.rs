@@ -2,10 +2,14 @@
 //! [`write`](fn@write) renders it to `<stem>.svg` (for papers) and `<stem>.png` (for a quick look).
 //!
 //! [`lines`] is the line chart most commands plot with; [`parts`] holds the pieces the
-//! analyses' own figures share (colour ramp, swatch legend, panel layout, series legend).
+//! analyses' own figures share (colour ramp, swatch legend, panel layout, series legend);
+//! [`style`] the dash patterns, markers and legend column of lines that must stay apart;
+//! [`ticks`] the log axes' decades and labels.
 
 pub mod lines;
 pub mod parts;
+pub mod style;
+pub mod ticks;
 
 use std::path::Path;
 
@@ -59,6 +63,20 @@ where
     fig.draw(&root)?;
     root.present().map_err(pe)?;
     Ok(())
+}
+
+/// `fig` rendered into an RGB buffer (3 bytes a pixel, rows top down): what the pixel
+/// tests of the figures look at.
+#[cfg(test)]
+pub(crate) fn bitmap(fig: &impl Figure) -> Vec<u8> {
+    let (w, h) = fig.size();
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    render(
+        BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
+        fig,
+    )
+    .expect("the figure draws");
+    buf
 }
 
 #[cfg(test)]
