@@ -15,12 +15,10 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use plotters::prelude::*;
 use serde::Serialize;
 
-use crate::plot::{Area, FONT, Figure, pe};
 use crate::run::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::overrides::refuse_owned;
@@ -204,8 +202,10 @@ impl CompareReport {
             &format!("{stem}.json"),
             &serde_json::to_vec_pretty(&self.rows)?,
         )?;
-        let bars = Bars {
+        let bars = crate::analyze::compare_bars::Bars {
             name: self.name,
+            table: self.table,
+            iterations: self.iterations,
             rows: &self.rows,
         };
         crate::plot::write(&bars, staging.dir(), &stem)?;
@@ -290,90 +290,4 @@ fn csv(rows: &[Row]) -> String {
         );
     }
     s
-}
-
-/// A bar series: label, value, colour.
-type Part = (&'static str, fn(&Row) -> f64, RGBColor);
-
-/// Grouped bars (log scale) of average power per component and controller.
-struct Bars<'a> {
-    name: &'a str,
-    rows: &'a [Row],
-}
-
-impl Figure for Bars<'_> {
-    fn size(&self) -> (u32, u32) {
-        (900, 540)
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &Area<DB>) -> Result<()>
-    where
-        DB::ErrorType: 'static,
-    {
-        let (name, rows) = (self.name, self.rows);
-        if rows.is_empty() {
-            bail!("nothing to plot");
-        }
-        let parts: [Part; 4] = [
-            ("sensing", |r| r.sensing_uw, RGBColor(0x1f, 0x77, 0xb4)),
-            ("driving", |r| r.driving_uw, RGBColor(0xff, 0x7f, 0x0e)),
-            ("actuator", |r| r.actuator_uw, RGBColor(0x2c, 0xa0, 0x2c)),
-            ("total", |r| r.total_uw, RGBColor(0x44, 0x44, 0x44)),
-        ];
-        // Headroom above the tallest bar for the legend.
-        let max = rows.iter().map(|r| r.total_uw).fold(1.0, f64::max) * 40.0;
-        let mut chart = ChartBuilder::on(root)
-            .caption(
-                format!("{name}: average power per component (µW, log scale)"),
-                (FONT, 22),
-            )
-            .margin(20)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0f64..rows.len() as f64, (0.01f64..max).log_scale())
-            .map_err(pe)?;
-        let labels: Vec<String> = rows.iter().map(|r| r.controller.clone()).collect();
-        chart
-            .configure_mesh()
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .disable_x_mesh()
-            .x_labels(rows.len() * 2 + 1)
-            .x_label_formatter(&|x| {
-                let i = x.floor() as usize;
-                if (x - x.floor() - 0.5).abs() < 0.26 && i < labels.len() {
-                    labels[i].clone()
-                } else {
-                    String::new()
-                }
-            })
-            .y_desc("µW")
-            .draw()
-            .map_err(pe)?;
-        let w = 0.8 / parts.len() as f64;
-        for (k, (label, get, color)) in parts.iter().enumerate() {
-            let color = *color;
-            chart
-                .draw_series(rows.iter().enumerate().map(|(i, r)| {
-                    let x0 = i as f64 + 0.1 + k as f64 * w;
-                    Rectangle::new(
-                        [(x0, 0.01), (x0 + w * 0.9, get(r).max(0.011))],
-                        color.filled(),
-                    )
-                }))
-                .map_err(pe)?
-                .label(*label)
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
-                });
-        }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(pe)?;
-        Ok(())
-    }
 }

@@ -18,6 +18,7 @@
 pub mod args;
 pub mod bounds;
 pub mod compare;
+pub mod compare_bars;
 pub mod comparison;
 pub mod energy;
 pub mod ha_region;
