@@ -159,6 +159,15 @@ struct LegState {
     /// off shares the leg's rendezvous but is not handed the measurements).
     sampled: Vec<bool>,
     done: bool,
+    /// Every answer starts as this one (`Command::keep` of the leg, time and sequence set
+    /// when answering), copied straight into the loaned message.
+    base: Command,
+    /// The records of the iteration the last answer closed, reported once that answer is
+    /// sent ([`LegState::report_closed`]): statuses, CSV rows and the monitor's wake-up are
+    /// not on the plant's round trip.
+    closed: Vec<IterationRecord>,
+    /// When the iteration in `closed` closed (the statuses' time).
+    closed_at_ns: u64,
 }
 
 /// Where a leg's iteration reports go: the monitor's status stream and its bell, and the
@@ -213,15 +222,20 @@ pub fn run(
                 continue;
             };
             progressed = true;
-            let cmd = st.answer(&obs, &mut reports)?;
-            if let Some(j) = jitter.as_mut() {
-                j.pause();
-            }
-            lp.commands.send(cmd)?;
+            let base = st.base;
+            // Answered in place, in the message that goes out (an iceoryx2 loan).
+            lp.commands.send_with(&base, |cmd| {
+                st.answer(&obs, cmd)?;
+                if let Some(j) = jitter.as_mut() {
+                    j.pause();
+                }
+                Ok::<_, ShellError>(())
+            })?;
             // A spinning plant polls; only a sleeping one needs the syscall of a ring.
             if wait == WaitMode::Blocking {
                 ring(plant_bell.as_mut(), "plant wake")?;
             }
+            st.report_closed(&mut reports)?;
         }
         let what = "the plant's next observation";
         patience.after_pass(progressed, doorbell.as_mut(), what, "controller wake")?;
@@ -248,6 +262,9 @@ impl LegState {
             samples: 0,
             sampled: vec![false; n],
             done: false,
+            base: Command::keep(leg as u32, n as u32, 0, 0),
+            closed: Vec::with_capacity(n),
+            closed_at_ns: 0,
         }
     }
 
@@ -270,8 +287,8 @@ impl LegState {
         }
     }
 
-    /// The command answering `obs`.
-    fn answer(&mut self, obs: &Observation, reports: &mut Reports) -> Result<Command, ShellError> {
+    /// Writes the command answering `obs` into `cmd`, which holds [`LegState::base`].
+    fn answer(&mut self, obs: &Observation, cmd: &mut Command) -> Result<(), ShellError> {
         let t = obs.header.t_ns;
         if obs.leg as usize != self.leg {
             return Err(ShellError::Protocol {
@@ -279,7 +296,9 @@ impl LegState {
                 detail: format!("observation names leg {}", obs.leg),
             });
         }
-        let mut cmd = Command::keep(obs.leg, self.joints.len() as u32, t, obs.header.seq);
+        // `base` with these two is `Command::keep(leg, joints, t, seq)`.
+        cmd.header.t_ns = t;
+        cmd.answers_seq = obs.header.seq;
         let kind = ObservationKind::from_u32(obs.kind).ok_or_else(|| ShellError::Protocol {
             leg: self.leg,
             detail: format!("unknown observation kind {}", obs.kind),
@@ -288,11 +307,11 @@ impl LegState {
         match kind {
             ObservationKind::IterationStart => {
                 if obs.iteration > 1 {
-                    self.close_iteration(reports, t)?;
-                    // Statuses are transport work, not controller compute.
+                    self.close_iteration(t);
+                    // Reports are transport work, not controller compute.
                     started = Instant::now();
                 }
-                self.begin_iteration(obs.iteration, &mut cmd)?;
+                self.begin_iteration(obs.iteration, cmd)?;
             }
             ObservationKind::Sample | ObservationKind::Tick => {
                 for (j, c) in self.joints.iter_mut().enumerate() {
@@ -312,13 +331,13 @@ impl LegState {
                 }
             }
             ObservationKind::Shutdown => {
-                self.close_iteration(reports, t)?;
+                self.close_iteration(t);
                 self.done = true;
             }
         }
         self.compute
             .saturating_record(started.elapsed().as_nanos().max(1) as u64);
-        Ok(cmd)
+        Ok(())
     }
 
     /// Every joint's program for iteration `iteration`, and the leg's shared sample plan.
@@ -351,22 +370,43 @@ impl LegState {
         Ok(())
     }
 
-    fn close_iteration(&mut self, reports: &mut Reports, t: u64) -> Result<(), ShellError> {
+    /// Closes the iteration at `t`: every joint's report, kept with its schedule and
+    /// measurements until [`LegState::report_closed`] (within capacity: no allocation).
+    fn close_iteration(&mut self, t: u64) {
+        self.closed_at_ns = t;
         for (j, c) in self.joints.iter().enumerate() {
-            let r = c.report();
-            reports.status.send(status_msg(self.leg, j, &r, t))?;
-            let record = IterationRecord {
+            self.closed.push(IterationRecord {
                 leg: self.leg,
                 joint: j,
                 controller: c.kind(),
-                report: r,
+                report: c.report(),
                 schedule_s: std::mem::take(&mut self.schedules[j]),
                 measurements: std::mem::take(&mut self.measurements[j]),
                 estimate_s: std::mem::take(&mut self.estimates[j]),
-            };
+            });
+        }
+    }
+
+    /// Reports the iteration the last answer closed, if it closed one: a status per joint to
+    /// the monitor (then its wake-up) and a record to `reports.rows`, in joint order. Each
+    /// measurement buffer goes back to its joint, emptied, so its capacity is reused.
+    fn report_closed(&mut self, reports: &mut Reports) -> Result<(), ShellError> {
+        if self.closed.is_empty() {
+            return Ok(());
+        }
+        let mut closed = std::mem::take(&mut self.closed);
+        for mut record in closed.drain(..) {
+            let status = status_msg(self.leg, record.joint, &record.report, self.closed_at_ns);
+            reports.status.send(status)?;
             self.tally.add(&record);
             (reports.rows)(&record)?;
+            let j = record.joint;
+            if self.measurements[j].is_empty() {
+                record.measurements.clear();
+                self.measurements[j] = std::mem::take(&mut record.measurements);
+            }
         }
+        self.closed = closed;
         let _ = reports.monitor_bell.ring();
         Ok(())
     }

@@ -23,6 +23,19 @@ impl<M: Copy> RawSender<M> for ChannelSender<M> {
             .send(*m)
             .map_err(|_| "the receiving thread has gone away".to_owned())
     }
+
+    /// A channel moves the message anyway: built on the stack, then sent.
+    fn send_with(
+        &mut self,
+        base: &M,
+        fill: &mut dyn FnMut(&mut M) -> bool,
+    ) -> Result<bool, String> {
+        let mut m = *base;
+        if !fill(&mut m) {
+            return Ok(false);
+        }
+        self.send(&m).map(|()| true)
+    }
 }
 
 impl<M> RawReceiver<M> for ChannelReceiver<M> {

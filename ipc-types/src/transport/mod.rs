@@ -82,11 +82,24 @@ pub enum TransportError {
 pub trait RawSender<M> {
     /// Deliver `m` to every connected receiver, waiting while a receiver's buffer is full.
     fn send(&mut self, m: &M) -> Result<(), String>;
+    /// Builds a message from `base` changed by `fill`, in place where the transport can (an
+    /// iceoryx2 loan: written once, straight into shared memory, no copy of a finished
+    /// message), and delivers it as [`RawSender::send`] does, unless `fill` returns `false`
+    /// (then nothing is sent; `Ok(false)`).
+    fn send_with(&mut self, base: &M, fill: &mut dyn FnMut(&mut M) -> bool)
+    -> Result<bool, String>;
 }
 
 /// The transport-specific half of a receiving stream.
 pub trait RawReceiver<M> {
     fn try_recv(&mut self) -> Result<Option<M>, String>;
+    /// The next message, if any, handed to `read` where it lies (an iceoryx2 sample in shared
+    /// memory) instead of copied out; `Ok(true)` if there was one. Polling an empty stream
+    /// copies nothing either way; a large message read where it lies is read only as far as
+    /// `read` looks (the plant reads a 3.2 KB command's few used lines).
+    fn try_recv_with(&mut self, read: &mut dyn FnMut(&M)) -> Result<bool, String> {
+        Ok(self.try_recv()?.map(|m| read(&m)).is_some())
+    }
     /// Completes the connection to senders that exist now, so a sender filling this
     /// receiver's buffer waits instead of finding "no connected receiver".
     fn connect(&mut self) -> Result<(), String> {
@@ -145,6 +158,48 @@ impl<M: Message> OutStream<M> {
         self.next_seq += 1;
         Ok(seq)
     }
+
+    /// Sends `base` changed by `fill`, built in place where the transport can (see
+    /// [`RawSender::send_with`]), returning the sequence number it was given; the header's
+    /// protocol and sequence are stamped after `fill`. When `fill` fails nothing is sent and
+    /// its error is returned.
+    pub fn send_with<E: From<TransportError>>(
+        &mut self,
+        base: &M,
+        fill: impl FnOnce(&mut M) -> Result<(), E>,
+    ) -> Result<u64, E> {
+        let seq = self.next_seq;
+        let (mut fill, mut failed) = (Some(fill), None);
+        let sent = self.raw.send_with(base, &mut |m| {
+            let Some(f) = fill.take() else {
+                return false;
+            };
+            if let Err(e) = f(m) {
+                failed = Some(e);
+                return false;
+            }
+            let h = m.header_mut();
+            h.protocol = PROTOCOL_VERSION;
+            h.seq = seq;
+            true
+        });
+        let sent = sent.map_err(|detail| TransportError::Io {
+            stream: self.name.clone(),
+            detail,
+        })?;
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        if !sent {
+            return Err(TransportError::Io {
+                stream: self.name.clone(),
+                detail: "the message was not built".to_owned(),
+            }
+            .into());
+        }
+        self.next_seq += 1;
+        Ok(seq)
+    }
 }
 
 /// A receiving stream: checks protocol version and sequence numbers.
@@ -188,35 +243,61 @@ impl<M: Message> InStream<M> {
         else {
             return Ok(None);
         };
-        self.check(m.header()).map(|()| Some(m))
+        check(&self.name, &mut self.expected, m.header()).map(|()| Some(m))
     }
 
-    fn check(&mut self, h: &crate::messages::Header) -> Result<(), TransportError> {
-        if h.protocol != PROTOCOL_VERSION {
-            return Err(TransportError::Protocol {
+    /// The next message, if any, checked like [`InStream::try_recv`] and handed to `read`
+    /// where it lies instead of copied out (see [`RawReceiver::try_recv_with`]): `read`'s
+    /// result, or `None` when nothing is there.
+    pub fn try_recv_with<R>(
+        &mut self,
+        read: impl FnOnce(&M) -> R,
+    ) -> Result<Option<R>, TransportError> {
+        let (name, expected) = (&self.name, &mut self.expected);
+        let (mut read, mut out) = (Some(read), None);
+        self.raw
+            .try_recv_with(&mut |m| {
+                out = Some(check(name, expected, m.header()).map(|()| read.take().map(|f| f(m))));
+            })
+            .map_err(|detail| TransportError::Io {
                 stream: self.name.clone(),
-                theirs: h.protocol,
-                ours: PROTOCOL_VERSION,
-            });
-        }
-        let (expected, got) = (self.expected, h.seq);
-        if got > expected {
-            return Err(TransportError::Gap {
-                stream: self.name.clone(),
-                expected,
-                got,
-            });
-        }
-        if got < expected {
-            return Err(TransportError::Duplicate {
-                stream: self.name.clone(),
-                expected,
-                got,
-            });
-        }
-        self.expected += 1;
-        Ok(())
+                detail,
+            })?;
+        out.transpose().map(Option::flatten)
     }
+}
+
+/// Checks a received header's protocol version and sequence number against the stream
+/// `name`'s `expected` one, counting it on success.
+fn check(
+    name: &str,
+    expected: &mut u64,
+    h: &crate::messages::Header,
+) -> Result<(), TransportError> {
+    if h.protocol != PROTOCOL_VERSION {
+        return Err(TransportError::Protocol {
+            stream: name.to_owned(),
+            theirs: h.protocol,
+            ours: PROTOCOL_VERSION,
+        });
+    }
+    let got = h.seq;
+    if got > *expected {
+        return Err(TransportError::Gap {
+            stream: name.to_owned(),
+            expected: *expected,
+            got,
+        });
+    }
+    if got < *expected {
+        return Err(TransportError::Duplicate {
+            stream: name.to_owned(),
+            expected: *expected,
+            got,
+        });
+    }
+    *expected += 1;
+    Ok(())
 }
 
 /// Waits for a message on `stream`, spinning or sleeping on `bell` per `mode`, until
@@ -227,20 +308,25 @@ pub fn recv_wait<M: Message>(
     mode: WaitMode,
     timeout: Duration,
 ) -> Result<M, TransportError> {
-    let patience = Patience::new(mode, timeout);
+    let mut patience = Patience::new(mode, timeout);
     loop {
         if let Some(m) = stream.try_recv()? {
             return Ok(m);
         }
-        if let Some(waited) = patience.expired() {
+        if let Some(waited) = patience.idle_or_expired(bell, stream.name())? {
             return Err(TransportError::Timeout {
                 what: format!("a message on {}", stream.name()),
                 waited,
             });
         }
-        patience.idle(bell, stream.name())?;
     }
 }
+
+/// Spinning passes of a wait loop between two looks at the wall clock for its timeout. A
+/// pass (poll the streams, a spin hint) takes about 0.1 µs, so the timeout (seconds) is still
+/// checked every few tens of µs, while a pass no longer pays two clock reads (they were 9 % of
+/// a spinning plant's time and lengthened the pass that notices an answer).
+pub const SPINS_PER_CLOCK_READ: u32 = 256;
 
 /// The liveness side of a wait loop: when the last progress was, and how long a peer may stay
 /// silent after it (wall clock: it never changes what is computed).
@@ -249,6 +335,8 @@ pub struct Patience {
     mode: WaitMode,
     timeout: Duration,
     since: Instant,
+    /// Idle passes so far (spin mode reads the clock every [`SPINS_PER_CLOCK_READ`]-th).
+    idle_passes: u32,
 }
 
 impl Patience {
@@ -258,6 +346,7 @@ impl Patience {
             mode,
             timeout,
             since: Instant::now(),
+            idle_passes: 0,
         }
     }
 
@@ -286,20 +375,36 @@ impl Patience {
             self.progressed();
             return Ok(());
         }
-        if let Some(waited) = self.expired() {
-            return Err(TransportError::Timeout {
+        match self.idle_or_expired(bell, wake)? {
+            Some(waited) => Err(TransportError::Timeout {
                 what: what.to_owned(),
                 waited,
-            });
+            }),
+            None => Ok(()),
         }
-        self.idle(bell, wake)
     }
 
-    /// One idle step: a spin hint, or a sleep on `bell` (named `wake` in errors) for at most
-    /// the time left.
-    pub fn idle(&self, bell: &mut dyn Doorbell, wake: &str) -> Result<(), TransportError> {
-        let left = self.timeout.saturating_sub(self.since.elapsed());
-        idle(bell, self.mode, left, wake)
+    /// One idle step of a pass that found nothing: a spin hint, or a sleep on `bell` (named
+    /// `wake` in errors) for at most the time left; `Some(silence)` instead once silent past
+    /// the timeout. Spinning, the clock is read only every [`SPINS_PER_CLOCK_READ`]-th pass.
+    pub fn idle_or_expired(
+        &mut self,
+        bell: &mut dyn Doorbell,
+        wake: &str,
+    ) -> Result<Option<Duration>, TransportError> {
+        if self.mode == WaitMode::Spin {
+            self.idle_passes = self.idle_passes.wrapping_add(1);
+            if !self.idle_passes.is_multiple_of(SPINS_PER_CLOCK_READ) {
+                std::hint::spin_loop();
+                return Ok(None);
+            }
+        }
+        let waited = self.since.elapsed();
+        if waited > self.timeout {
+            return Ok(Some(waited));
+        }
+        idle(bell, self.mode, self.timeout - waited, wake)?;
+        Ok(None)
     }
 }
 

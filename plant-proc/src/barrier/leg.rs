@@ -168,6 +168,31 @@ pub(super) fn hash_drive_event(h: &mut TrajectoryHasher, joint_index: usize, e: 
     }
 }
 
+/// Copies what the plant uses of the answer `src` into `dst`: every scalar field and, for each
+/// of the `jpl` joints, its program's scalars and its `n_toggles` used instants. The rest of
+/// `dst` keeps older values that nothing reads (`apply` takes `jpl` joints and
+/// [`JointProgram::toggles`]); a whole copy would pull all 3.2 KB of the command across
+/// cores at every rendezvous.
+pub(super) fn copy_answer(dst: &mut Command, src: &Command, jpl: usize) {
+    dst.header = src.header;
+    dst.leg = src.leg;
+    dst.n_joints = src.n_joints;
+    dst.answers_seq = src.answers_seq;
+    dst.sample_first_ns = src.sample_first_ns;
+    dst.sample_period_ns = src.sample_period_ns;
+    dst.sample_count = src.sample_count;
+    dst.sample_measure = src.sample_measure;
+    for (d, s) in dst.joints.iter_mut().zip(&src.joints).take(jpl) {
+        d.action = s.action;
+        d.initial_on = s.initial_on;
+        d.n_toggles = s.n_toggles;
+        d._reserved = s._reserved;
+        d.volts = s.volts;
+        let used = s.toggles();
+        d.toggles_s[..used.len()].copy_from_slice(used);
+    }
+}
+
 pub(super) fn check_answer(
     leg: usize,
     t: u64,

@@ -95,7 +95,14 @@ pub struct Lockstep<B: PlantBody + ?Sized> {
     /// Scratch, one slot per leg, reused at every rendezvous (see the module doc).
     horizons: Vec<u64>,
     pending: Vec<Pending>,
-    answers: Vec<Option<Command>>,
+    /// `answers[i]` answers `pending[i]` once `answered[i]`; only the parts a command uses are
+    /// copied in (`leg::copy_answer`).
+    answers: Vec<Command>,
+    answered: Vec<bool>,
+    /// Power batches went out at this rendezvous and the monitor is not rung yet: it is, once
+    /// every answer is in (its wake-up is a syscall, and on 2 cores the monitor then runs in
+    /// a spinning peer's place: off the round trip, not inside it).
+    monitor_unrung: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -156,7 +163,9 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
             latency: latency::LatencyRule::new(0, legs, jpl, &[]),
             horizons: vec![0; legs],
             pending: Vec::with_capacity(legs),
-            answers: vec![None; legs],
+            answers: vec![Command::keep(0, 0, 0, 0); legs],
+            answered: vec![false; legs],
+            monitor_unrung: false,
         }
     }
 
@@ -297,13 +306,16 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
                 }
             }
             self.collect(ports, t, &mut rtt)?;
-            for i in 0..self.pending.len() {
-                let p = self.pending[i];
-                let cmd = self.answers[i]
-                    .take()
-                    .expect("collect waits for every answer");
-                self.apply(p.leg, p.kind, t, &cmd)?;
+            if std::mem::take(&mut self.monitor_unrung) {
+                ring(ports.monitor_bell.as_mut(), "monitor wake")?;
             }
+            // Taken out (a move, no allocation) so `apply` can borrow `self`.
+            let answers = std::mem::take(&mut self.answers);
+            for (i, cmd) in answers.iter().enumerate().take(self.pending.len()) {
+                let p = self.pending[i];
+                self.apply(p.leg, p.kind, t, cmd)?;
+            }
+            self.answers = answers;
             if self.truth.failed() {
                 // A record could not be written (a full disk): stop, naming the file.
                 self.truth.finish()?;
@@ -359,36 +371,45 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
         rtt: &mut Histogram<u64>,
     ) -> Result<(), LockstepError> {
         let n = self.pending.len();
-        self.answers[..n].fill(None);
+        let jpl = self.body.joints_per_leg();
+        self.answered[..n].fill(false);
         let mut left = n;
-        let patience = Patience::new(self.wait, self.timeout);
+        let mut patience = Patience::new(self.wait, self.timeout);
         while left > 0 {
-            for (slot, p) in self.answers.iter_mut().zip(&self.pending) {
-                if slot.is_some() {
+            let slots = self.answers.iter_mut().zip(&mut self.answered);
+            for ((slot, answered), p) in slots.zip(&self.pending) {
+                if *answered {
                     continue;
                 }
-                if let Some(cmd) = ports.commands[p.leg].try_recv()? {
+                // Read where it lies: an empty poll copies nothing, an answer only its used
+                // parts (a few of its 3.2 KB).
+                let got = ports.commands[p.leg].try_recv_with(|cmd| {
+                    leg::check_answer(p.leg, t, p.seq, cmd)?;
+                    leg::copy_answer(slot, cmd, jpl);
+                    Ok::<_, LockstepError>(())
+                })?;
+                if let Some(checked) = got {
+                    checked?;
+                    // The answer is in the plant's hands: the round trip ends here.
                     rtt.saturating_record(p.sent_at.elapsed().as_nanos() as u64);
-                    leg::check_answer(p.leg, t, p.seq, &cmd)?;
-                    *slot = Some(cmd);
+                    *answered = true;
                     left -= 1;
                 }
             }
             if left == 0 {
                 break;
             }
-            if patience.expired().is_some() {
-                let silent = self.answers.iter().zip(&self.pending);
+            if patience
+                .idle_or_expired(ports.doorbell.as_mut(), "plant wake")?
+                .is_some()
+            {
+                let silent = self.answered.iter().zip(&self.pending);
                 return Err(LockstepError::NoAnswer {
-                    legs: silent
-                        .filter(|(a, _)| a.is_none())
-                        .map(|(_, p)| p.leg)
-                        .collect(),
+                    legs: silent.filter(|(a, _)| !**a).map(|(_, p)| p.leg).collect(),
                     t_ns: t,
                     timeout: self.timeout,
                 });
             }
-            patience.idle(ports.doorbell.as_mut(), "plant wake")?;
         }
         Ok(())
     }
@@ -399,7 +420,9 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
             ports.power.send(batch)?;
             sent = true;
         }
-        if sent {
+        // At the end the monitor is rung at once; at a rendezvous once the answers are in.
+        self.monitor_unrung |= sent;
+        if all && std::mem::take(&mut self.monitor_unrung) {
             ring(ports.monitor_bell.as_mut(), "monitor wake")?;
         }
         Ok(())

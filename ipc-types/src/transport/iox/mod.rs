@@ -168,9 +168,10 @@ fn refused(stream: &str, port: &str) -> TransportError {
     }
 }
 
-impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> RawSender<M> for IoxSender<S, M> {
-    fn send(&mut self, m: &M) -> Result<(), String> {
-        match self.publisher.send_copy(*m) {
+impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> IoxSender<S, M> {
+    /// What a send's outcome means to the lockstep.
+    fn delivered(&self, sent: Result<usize, SendError>) -> Result<(), String> {
+        match sent {
             Ok(0) => Err(format!("{}: the message would be lost", super::PEER_GONE)),
             Ok(_) => Ok(()),
             Err(SendError::UnableToDeliver) => Err(format!(
@@ -180,6 +181,32 @@ impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> RawSender<M> for IoxS
             )),
             Err(e) => Err(format!("send failed: {e:?}")),
         }
+    }
+}
+
+impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> RawSender<M> for IoxSender<S, M> {
+    fn send(&mut self, m: &M) -> Result<(), String> {
+        // `send_copy(*m)` would move the message through a temporary first.
+        self.send_with(m, &mut |_| true).map(|_| ())
+    }
+
+    /// A loan: `base` is copied once, straight into the shared-memory chunk, and `fill`
+    /// changes it there. A chunk not sent goes back to the pool when dropped.
+    fn send_with(
+        &mut self,
+        base: &M,
+        fill: &mut dyn FnMut(&mut M) -> bool,
+    ) -> Result<bool, String> {
+        let mut chunk = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| format!("loan failed: {e:?}"))?;
+        if !fill(chunk.payload_mut().write(*base)) {
+            return Ok(false);
+        }
+        // SAFETY: the payload was written whole from `base` just above.
+        let sample = unsafe { chunk.assume_init() };
+        self.delivered(sample.send()).map(|()| true)
     }
 }
 
@@ -209,6 +236,18 @@ impl<S: Service, M: Debug + ZeroCopySend + Copy + 'static> RawReceiver<M> for Io
         match self.subscriber.receive() {
             Ok(Some(sample)) => Ok(Some(*sample)),
             Ok(None) => Ok(None),
+            Err(e) => Err(format!("receive failed: {e:?}")),
+        }
+    }
+
+    /// The sample is read in shared memory and released when `read` returns.
+    fn try_recv_with(&mut self, read: &mut dyn FnMut(&M)) -> Result<bool, String> {
+        match self.subscriber.receive() {
+            Ok(Some(sample)) => {
+                read(&sample);
+                Ok(true)
+            }
+            Ok(None) => Ok(false),
             Err(e) => Err(format!("receive failed: {e:?}")),
         }
     }
