@@ -7,7 +7,8 @@ use std::time::{Duration, Instant};
 
 use hdrhistogram::Histogram;
 use ipc_types::transport::{
-    Bell, Doorbell, InStream, OutStream, Patience, TransportError, WaitMode, ring,
+    Bell, Doorbell, InStream, OutStream, Patience, TransportError, WaitMode, monitor_ring_due,
+    ring,
 };
 use ipc_types::{
     Command, ControllerStatus, Header, JointProgram, MAX_JOINTS_PER_LEG, Observation,
@@ -394,6 +395,7 @@ impl LegState {
         if self.closed.is_empty() {
             return Ok(());
         }
+        let before = reports.status.sent();
         let mut closed = std::mem::take(&mut self.closed);
         for mut record in closed.drain(..) {
             let status = status_msg(self.leg, record.joint, &record.report, self.closed_at_ns);
@@ -407,7 +409,9 @@ impl LegState {
             }
         }
         self.closed = closed;
-        let _ = reports.monitor_bell.ring();
+        if monitor_ring_due(before, reports.status.sent()) {
+            let _ = reports.monitor_bell.ring();
+        }
         Ok(())
     }
 }

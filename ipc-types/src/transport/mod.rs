@@ -431,6 +431,21 @@ pub fn idle(
     }
 }
 
+/// How often the monitor, the reader off the lockstep's critical path, is rung: once per this
+/// many messages on a stream (power batches, controller statuses), and at the end of the run.
+/// Each wake-up is a syscall for the ringer and, on 2 cores, a spinning peer pushed off its
+/// CPU for the monitor's turn: rung at every batch (every 64 samples) it put 1.6 % of round
+/// trips behind it, inside p99. The monitor also wakes by itself every wait slice (50 ms)
+/// and its streams hold 512 messages, so it never falls behind; its live view is drawn every
+/// 200 ms anyway.
+pub const MONITOR_RING_EVERY: u64 = 32;
+
+/// Whether sending messages `sent_before..sent_now` of a stream to the monitor crossed a
+/// multiple of [`MONITOR_RING_EVERY`], i.e. whether to ring it now.
+pub fn monitor_ring_due(sent_before: u64, sent_now: u64) -> bool {
+    sent_now / MONITOR_RING_EVERY > sent_before / MONITOR_RING_EVERY
+}
+
 /// Rings `bell`; an error names the bell as `what`.
 pub fn ring(bell: &mut dyn Bell, what: &str) -> Result<(), TransportError> {
     bell.ring().map_err(|detail| TransportError::Io {
@@ -505,6 +520,19 @@ mod tests {
 
     fn stream(msgs: Vec<Observation>) -> InStream<Observation> {
         InStream::new("test/obs", Box::new(Scripted(msgs)))
+    }
+
+    #[test]
+    fn the_monitor_is_rung_once_per_ring_every_messages() {
+        let every = MONITOR_RING_EVERY;
+        let mut rings = 0;
+        for n in 0..10 * every {
+            rings += u64::from(monitor_ring_due(n, n + 1));
+        }
+        assert_eq!(rings, 10);
+        assert!(!monitor_ring_due(1, every - 1));
+        assert!(monitor_ring_due(every - 1, every + 3), "a batch of sends crossing it");
+        assert!(!monitor_ring_due(5, 5), "nothing sent");
     }
 
     #[test]

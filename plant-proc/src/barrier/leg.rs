@@ -220,3 +220,48 @@ pub(super) fn check_answer(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What `apply` and the hash read of a copied answer equals the answer's own, whatever
+    /// older answer the slot held (a longer program, other joints, other sample plan).
+    #[test]
+    fn a_copied_answer_reads_as_the_answer() {
+        let mut older = Command::keep(1, 3, 5, 9);
+        older.sample_count = 7;
+        older.sample_measure = 0;
+        for j in 0..MAX_JOINTS_PER_LEG {
+            older.joints[j] = JointProgram::on_off(true, &[0.25; 40]).unwrap();
+        }
+        let mut src = Command::keep(0, 2, 1_000, 3);
+        src.sample_first_ns = 2_000_000;
+        src.sample_period_ns = 10;
+        src.sample_count = 1;
+        src.joints[0] = JointProgram::on_off(false, &[1e-3, 2e-3, 3e-3]).unwrap();
+        src.joints[1] = JointProgram::analog(4.5);
+        let mut dst = older;
+        copy_answer(&mut dst, &src, 2);
+        let scalars = |c: &Command| {
+            (
+                c.header,
+                c.leg,
+                c.n_joints,
+                c.answers_seq,
+                (c.sample_first_ns, c.sample_period_ns),
+                (c.sample_count, c.sample_measure),
+            )
+        };
+        assert_eq!(scalars(&dst), scalars(&src));
+        for j in 0..2 {
+            let (d, s) = (&dst.joints[j], &src.joints[j]);
+            assert_eq!((d.action, d.initial_on, d.n_toggles), (s.action, s.initial_on, s.n_toggles));
+            assert_eq!(d.volts.to_bits(), s.volts.to_bits());
+            assert_eq!(d.toggles(), s.toggles(), "joint {j}");
+        }
+        // Beyond the used parts the slot keeps what it had: nothing reads it.
+        assert_eq!(dst.joints[2], older.joints[2]);
+        assert_eq!(dst.joints[0].toggles_s[3], 0.25);
+    }
+}

@@ -52,7 +52,7 @@ use std::time::{Duration, Instant};
 
 use hdrhistogram::Histogram;
 use ipc_types::hash::TrajectoryHasher;
-use ipc_types::transport::{Patience, TransportError, WaitMode, ring};
+use ipc_types::transport::{Patience, TransportError, WaitMode, monitor_ring_due, ring};
 use ipc_types::{Command, EndOfRun, Header, MAX_JOINTS_PER_LEG, ObservationKind};
 
 use crate::bank::PlantBody;
@@ -99,9 +99,9 @@ pub struct Lockstep<B: PlantBody + ?Sized> {
     /// copied in (`leg::copy_answer`).
     answers: Vec<Command>,
     answered: Vec<bool>,
-    /// Power batches went out at this rendezvous and the monitor is not rung yet: it is, once
-    /// every answer is in (its wake-up is a syscall, and on 2 cores the monitor then runs in
-    /// a spinning peer's place: off the round trip, not inside it).
+    /// The monitor is due a ring for the power batches sent at this rendezvous: it gets it
+    /// once every answer is in (its wake-up is a syscall, and on 2 cores the monitor then
+    /// runs in a spinning peer's place: off the round trip, not inside it).
     monitor_unrung: bool,
 }
 
@@ -415,15 +415,16 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
     }
 
     fn flush_power(&mut self, ports: &mut PlantPorts, all: bool) -> Result<(), LockstepError> {
-        let mut sent = false;
+        let before = ports.power.sent();
         while let Some(batch) = self.truth.take_batch(self.now_ns, all) {
             ports.power.send(batch)?;
-            sent = true;
         }
-        // At the end the monitor is rung at once; at a rendezvous once the answers are in.
-        self.monitor_unrung |= sent;
-        if all && std::mem::take(&mut self.monitor_unrung) {
+        // Rung every few batches (`MONITOR_RING_EVERY`): at a rendezvous once the answers are
+        // in, at the end at once.
+        self.monitor_unrung |= monitor_ring_due(before, ports.power.sent());
+        if all {
             ring(ports.monitor_bell.as_mut(), "monitor wake")?;
+            self.monitor_unrung = false;
         }
         Ok(())
     }
