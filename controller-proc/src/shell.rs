@@ -7,8 +7,7 @@ use std::time::{Duration, Instant};
 
 use hdrhistogram::Histogram;
 use ipc_types::transport::{
-    Bell, Doorbell, InStream, OutStream, Patience, TransportError, WaitMode, monitor_ring_due,
-    ring,
+    Bell, Doorbell, InStream, OutStream, Patience, TransportError, WaitMode, monitor_ring_due, ring,
 };
 use ipc_types::{
     Command, ControllerStatus, Header, JointProgram, MAX_JOINTS_PER_LEG, Observation,

@@ -129,11 +129,21 @@ fn allocations(samples: u32) -> (u64, u64) {
     let timeout = Duration::from_secs(10);
     ALLOCATIONS.with(|n| n.set(0));
     COUNTING.with(|on| on.set(true));
-    let outcome = shell::run(vec![joints], &mut ports, WaitMode::Blocking, timeout, None, &mut rows);
+    let outcome = shell::run(
+        vec![joints],
+        &mut ports,
+        WaitMode::Blocking,
+        timeout,
+        None,
+        &mut rows,
+    );
     COUNTING.with(|on| on.set(false));
     let counted = ALLOCATIONS.with(Cell::get);
     let outcome = outcome.unwrap();
-    assert_eq!(outcome[0].tally.measurements, ITERATIONS * u64::from(samples));
+    assert_eq!(
+        outcome[0].tally.measurements,
+        ITERATIONS * u64::from(samples)
+    );
     drop(srx);
     (plant.join().unwrap(), counted)
 }

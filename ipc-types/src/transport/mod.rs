@@ -531,7 +531,10 @@ mod tests {
         }
         assert_eq!(rings, 10);
         assert!(!monitor_ring_due(1, every - 1));
-        assert!(monitor_ring_due(every - 1, every + 3), "a batch of sends crossing it");
+        assert!(
+            monitor_ring_due(every - 1, every + 3),
+            "a batch of sends crossing it"
+        );
         assert!(!monitor_ring_due(5, 5), "nothing sent");
     }
 

@@ -42,6 +42,17 @@ struct Quantiles {
     max: f64,
 }
 
+/// One side's measurement: its round-trip quantiles, the messages lost, and the wall time
+/// per round (µs: the round trip plus whatever the pinger does between rounds; the lockstep's
+/// plant integrates and records there). On a loaded host the tails are the host's
+/// preemptions, and a side that spends longer per round meets more of them per round.
+#[derive(Debug, Clone, Copy)]
+struct Measured {
+    q: Quantiles,
+    lost: u64,
+    wall_per_round_us: f64,
+}
+
 fn quantiles(h: &Histogram<u64>) -> Quantiles {
     let us = |v: u64| v as f64 / 1e3;
     Quantiles {
@@ -187,7 +198,7 @@ pub fn command(a: &IpcArgs) -> Result<()> {
 fn measure(layout: Layout, wait: &str, rounds: u64) -> Result<serde_json::Value> {
     let spin = wait == "spin";
     // The pinger places itself: on a thread of its own, so this process keeps its CPUs.
-    let (bare, bare_lost) = std::thread::scope(|s| {
+    let bare = std::thread::scope(|s| {
         s.spawn(|| {
             let (cpu, _, rt) = layout.cpus();
             Layout::place(cpu, rt)?;
@@ -196,37 +207,44 @@ fn measure(layout: Layout, wait: &str, rounds: u64) -> Result<serde_json::Value>
         .join()
         .map_err(|_| anyhow::anyhow!("the pinger thread panicked"))?
     })?;
-    let (lock, lost) = lockstep(wait, rounds, layout)?;
+    let lockstep = lockstep(wait, rounds, layout)?;
     let name = layout.name();
+    let (b, l) = (bare.q, lockstep.q);
     println!(
-        "{name:<12} {wait:<9} bare  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}",
-        bare.p50, bare.p99, bare.p999, bare.max
+        "{name:<12} {wait:<9} bare  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}  wall/round {:>7.2}",
+        b.p50, b.p99, b.p999, b.max, bare.wall_per_round_us
     );
     println!(
-        "{name:<12} {wait:<9} lock  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}   (ratio p50 {:.2}, p99 {:.2}; lost {lost}, bare {bare_lost})",
-        lock.p50,
-        lock.p99,
-        lock.p999,
-        lock.max,
-        lock.p50 / bare.p50,
-        lock.p99 / bare.p99
+        "{name:<12} {wait:<9} lock  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}  wall/round {:>7.2}   (ratio p50 {:.2}, p99 {:.2}, p99.9 {:.2}; lost {}, bare {})",
+        l.p50,
+        l.p99,
+        l.p999,
+        l.max,
+        lockstep.wall_per_round_us,
+        l.p50 / b.p50,
+        l.p99 / b.p99,
+        l.p999 / b.p999,
+        lockstep.lost,
+        bare.lost
     );
     Ok(json!({
         "layout": name,
         "wait": wait,
-        "bare_us": bare,
-        "lockstep_us": lock,
-        "ratio_p50": lock.p50 / bare.p50,
-        "ratio_p99": lock.p99 / bare.p99,
-        "ratio_p999": lock.p999 / bare.p999,
-        "lost_messages": lost,
-        "bare_lost_messages": bare_lost,
+        "bare_us": b,
+        "lockstep_us": l,
+        "ratio_p50": l.p50 / b.p50,
+        "ratio_p99": l.p99 / b.p99,
+        "ratio_p999": l.p999 / b.p999,
+        "lost_messages": lockstep.lost,
+        "bare_lost_messages": bare.lost,
+        "bare_wall_per_round_us": bare.wall_per_round_us,
+        "lockstep_wall_per_round_us": lockstep.wall_per_round_us,
     }))
 }
 
 /// The lockstep round trip of a real run: one leg, open loop, a sample every 20 µs of
 /// simulation time, so nearly every rendezvous is a sample; and the run's `lost_messages`.
-fn lockstep(wait: &str, rounds: u64, layout: Layout) -> Result<(Quantiles, u64)> {
+fn lockstep(wait: &str, rounds: u64, layout: Layout) -> Result<Measured> {
     let per_iter: u64 = 1000;
     let iterations = rounds.div_ceil(per_iter);
     let mut sets: Vec<String> = [
@@ -245,6 +263,8 @@ fn lockstep(wait: &str, rounds: u64, layout: Layout) -> Result<(Quantiles, u64)>
     let q = &r.summary["ipc_round_trip_us"];
     let get = |k: &str| q[k].as_f64().unwrap_or(f64::NAN);
     let lost = r.summary["lost_messages"].as_u64().unwrap_or(u64::MAX);
+    let loop_s = r.summary["plant_loop_wall_s"].as_f64().unwrap_or(f64::NAN);
+    let rendezvous = r.summary["rendezvous_count"].as_f64().unwrap_or(f64::NAN);
     let _ = std::fs::remove_dir_all(out);
     let q = Quantiles {
         p50: get("p50"),
@@ -252,7 +272,11 @@ fn lockstep(wait: &str, rounds: u64, layout: Layout) -> Result<(Quantiles, u64)>
         p999: get("p999"),
         max: get("max"),
     };
-    Ok((q, lost))
+    Ok(Measured {
+        q,
+        lost,
+        wall_per_round_us: loop_s * 1e6 / rendezvous,
+    })
 }
 
 type ObsFactory =
@@ -342,7 +366,7 @@ fn obs_msg(i: u64) -> Observation {
 
 /// The pinger: publishes an Observation-sized message, waits for a Command-sized echo; the
 /// quantiles and the echoes that never came or answered another message (lost).
-fn bare_ping_pong(spin: bool, rounds: u64, layout: Layout) -> Result<(Quantiles, u64)> {
+fn bare_ping_pong(spin: bool, rounds: u64, layout: Layout) -> Result<Measured> {
     iox::quiet_logs();
     let prefix = format!(
         "piezogait/bench-{}-{}-{}",
@@ -373,7 +397,11 @@ fn bare_ping_pong(spin: bool, rounds: u64, layout: Layout) -> Result<(Quantiles,
     }
     let mut h = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3)?;
     let mut lost = 0;
+    let mut measured_from = Instant::now();
     for i in 0..rounds + warm {
+        if i == warm {
+            measured_from = Instant::now();
+        }
         let start = Instant::now();
         e.obs
             .send_copy(obs_msg(i))
@@ -391,11 +419,16 @@ fn bare_ping_pong(spin: bool, rounds: u64, layout: Layout) -> Result<(Quantiles,
             h.saturating_record(start.elapsed().as_nanos() as u64);
         }
     }
+    let wall_per_round_us = measured_from.elapsed().as_secs_f64() * 1e6 / rounds as f64;
     let status = child.wait()?;
     if !status.success() {
         bail!("the pong process failed: {status}");
     }
-    Ok((quantiles(&h), lost))
+    Ok(Measured {
+        q: quantiles(&h),
+        lost,
+        wall_per_round_us,
+    })
 }
 
 /// The echo side: answers every Observation with a Command.

@@ -256,7 +256,10 @@ mod tests {
         assert_eq!(scalars(&dst), scalars(&src));
         for j in 0..2 {
             let (d, s) = (&dst.joints[j], &src.joints[j]);
-            assert_eq!((d.action, d.initial_on, d.n_toggles), (s.action, s.initial_on, s.n_toggles));
+            assert_eq!(
+                (d.action, d.initial_on, d.n_toggles),
+                (s.action, s.initial_on, s.n_toggles)
+            );
             assert_eq!(d.volts.to_bits(), s.volts.to_bits());
             assert_eq!(d.toggles(), s.toggles(), "joint {j}");
         }
