@@ -214,7 +214,16 @@ fn ignored_options_are_refused_or_warned() {
         refused(&r, &[needle]);
         assert!(!out.exists());
     }
-    let v = pz(&["validate", "saa-mems", "--set", "controller.kind=lqg"]);
+    // LQG's default r = 0.4 rad is beyond what the mems joint can hold (its DC gain is
+    // 0.2255 rad): take the shipped lqg-mems target, so only the unread table is at issue.
+    let v = pz(&[
+        "validate",
+        "saa-mems",
+        "--set",
+        "controller.kind=lqg",
+        "--set",
+        "controller.lqg.r=0.15",
+    ]);
     ok(&v);
     assert!(
         stderr(&v).contains("warning: controller.saa"),
