@@ -2,34 +2,8 @@
 //! validators in this crate check their ranges from these rows, and `piezogait scenarios`
 //! prints them as the scenario reference. A range changed here changes both.
 
+use models::keys::table::{key, n, row, v};
 use models::keys::{Bound, KeyDef, KeyDefault, Range};
-
-const fn n(v: f64) -> Bound {
-    Bound::Num(v)
-}
-const fn key(k: &'static str) -> Bound {
-    Bound::key(k)
-}
-const fn v(s: &'static str) -> KeyDefault {
-    KeyDefault::Value(s)
-}
-const fn row(
-    key: &'static str,
-    unit: &'static str,
-    default: KeyDefault,
-    range: Range,
-    meaning: &'static str,
-    eq: &'static str,
-) -> KeyDef {
-    KeyDef {
-        key,
-        unit,
-        default,
-        range,
-        meaning,
-        eq,
-    }
-}
 
 /// The kinds `controller.kind` accepts, as scenarios spell them.
 pub const KINDS: &[&str] = &["ha", "saa", "lqg", "pwm", "open-loop", "external"];

@@ -255,6 +255,43 @@ pub fn def<'a>(table: &'a [KeyDef], key: &str) -> &'a KeyDef {
         .unwrap_or_else(|| panic!("scenario key {key:?} has no row in its key table"))
 }
 
+/// Terse `const` constructors for writing key tables (`row(key, unit, v("1"), range, meaning,
+/// eq)`, `n(0.0)`, `key("tau_p_s")`): the tables next to their structs all use these.
+pub mod table {
+    use super::{Bound, KeyDef, KeyDefault, Range};
+
+    /// A number as a range end.
+    pub const fn n(v: f64) -> Bound {
+        Bound::Num(v)
+    }
+    /// Another key's value as a range end.
+    pub const fn key(k: &'static str) -> Bound {
+        Bound::key(k)
+    }
+    /// A default as the scenario spells it.
+    pub const fn v(s: &'static str) -> KeyDefault {
+        KeyDefault::Value(s)
+    }
+    /// One key's row.
+    pub const fn row(
+        key: &'static str,
+        unit: &'static str,
+        default: KeyDefault,
+        range: Range,
+        meaning: &'static str,
+        eq: &'static str,
+    ) -> KeyDef {
+        KeyDef {
+            key,
+            unit,
+            default,
+            range,
+            meaning,
+            eq,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,8 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use models::keys::{Bound, KeyDef, KeyDefault, Range};
+use models::keys::table::{n, row, v};
+use models::keys::{KeyDef, Range};
 
 use models::power::actuator::{ActuatorSwitchingModel, AnalogActuatorModel};
 use models::power::analog_drive::AnalogDriveParams;
@@ -80,30 +81,6 @@ pub struct ConfigError {
     pub value: f64,
     /// Allowed range with unit, e.g. `(0.0, 1000.0] V`, from the key's row of [`MONITOR`].
     pub range: String,
-}
-
-const fn row(
-    key: &'static str,
-    unit: &'static str,
-    default: KeyDefault,
-    range: Range,
-    meaning: &'static str,
-    eq: &'static str,
-) -> KeyDef {
-    KeyDef {
-        key,
-        unit,
-        default,
-        range,
-        meaning,
-        eq,
-    }
-}
-const fn n(v: f64) -> Bound {
-    Bound::Num(v)
-}
-const fn v(s: &'static str) -> KeyDefault {
-    KeyDefault::Value(s)
 }
 
 /// `[monitor]`'s keys (see [`models::keys`]): [`PowerConfig::validate`] checks these ranges,

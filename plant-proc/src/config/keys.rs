@@ -2,31 +2,8 @@
 //! validation checks its ranges from these rows, and `piezogait scenarios` prints them as the
 //! scenario reference. A range changed here changes both.
 
+use models::keys::table::{n, row, v};
 use models::keys::{Bound, KeyDef, KeyDefault, Range};
-
-const fn n(v: f64) -> Bound {
-    Bound::Num(v)
-}
-const fn v(s: &'static str) -> KeyDefault {
-    KeyDefault::Value(s)
-}
-const fn row(
-    key: &'static str,
-    unit: &'static str,
-    default: KeyDefault,
-    range: Range,
-    meaning: &'static str,
-    eq: &'static str,
-) -> KeyDef {
-    KeyDef {
-        key,
-        unit,
-        default,
-        range,
-        meaning,
-        eq,
-    }
-}
 
 /// The largest `plant.iterations`.
 pub const MAX_ITERATIONS: f64 = 1e6;

@@ -1,14 +1,10 @@
 //! The key tables of the scenario's top level and `[run]` (see [`models::keys`]):
 //! [`crate::run::checks::validate_run`] checks the `[run]` ranges from these rows.
 
-use models::keys::{Bound, KeyDef, KeyDefault, Range};
+use models::keys::table::{self, n, v};
+use models::keys::{KeyDef, KeyDefault, Range};
 
-const fn n(v: f64) -> Bound {
-    Bound::Num(v)
-}
-const fn v(s: &'static str) -> KeyDefault {
-    KeyDefault::Value(s)
-}
+/// A launcher key's row: none of them has a dissertation equation.
 const fn row(
     key: &'static str,
     unit: &'static str,
@@ -16,14 +12,7 @@ const fn row(
     range: Range,
     meaning: &'static str,
 ) -> KeyDef {
-    KeyDef {
-        key,
-        unit,
-        default,
-        range,
-        meaning,
-        eq: "",
-    }
+    table::row(key, unit, default, range, meaning, "")
 }
 
 /// The scenario's top-level keys.
