@@ -10,7 +10,7 @@ use clap::ValueEnum;
 use serde_json::{Value, json};
 
 use super::compare::{Case, CompareArgs, ComparePlan, Row, plan, run_items};
-use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec};
+use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec, results_in_item_order};
 use crate::run::shipped;
 use crate::say::{say, sayln};
 use crate::staging::Staging;
@@ -106,23 +106,18 @@ fn report(shards: &[(PathBuf, ShardFile)]) -> Result<super::compare::CompareRepo
             p.name
         );
     }
-    let mut rows: Vec<(u64, Row)> = Vec::new();
-    for (d, f) in shards {
-        for (pos, &item) in f.items.iter().enumerate() {
-            let row: Row = f.result(d, pos)?;
-            if row.scenario != p.scenarios[item as usize] {
-                bail!(
-                    "{}: item {item} holds a run of {}, not of {}",
-                    d.display(),
-                    row.scenario,
-                    p.scenarios[item as usize]
-                );
-            }
-            rows.push((item, row));
+    let rows = results_in_item_order(shards, |d, item, row: &Row| {
+        if row.scenario != p.scenarios[item as usize] {
+            bail!(
+                "{}: item {item} holds a run of {}, not of {}",
+                d.display(),
+                row.scenario,
+                p.scenarios[item as usize]
+            );
         }
-    }
-    rows.sort_by_key(|(i, _)| *i);
-    Ok(p.report(rows.into_iter().map(|(_, r)| r).collect()))
+        Ok(())
+    })?;
+    Ok(p.report(rows))
 }
 
 /// The merge of checked compare shards into `out`: the one-machine files.

@@ -207,9 +207,32 @@ impl ShardFile {
     /// Item `item`'s result (at `pos` in this shard) as `T`, or an error naming the shard.
     pub fn result<T: serde::de::DeserializeOwned>(&self, dir: &Path, pos: usize) -> Result<T> {
         let item = self.items[pos];
-        serde_json::from_value(self.results[pos].clone())
-            .with_context(|| format!("{}: item {item}: not a {} result", dir.display(), self.kind))
+        serde_json::from_value(self.results[pos].clone()).with_context(|| {
+            format!(
+                "{}: item {item}: not a result of a {} shard",
+                dir.display(),
+                self.kind
+            )
+        })
     }
+}
+
+/// Every item's result of checked `shards` as `T`, in item order (the order one machine runs
+/// them), each first passed to `check(shard dir, item, &result)`, which may refuse it.
+pub fn results_in_item_order<T: serde::de::DeserializeOwned>(
+    shards: &[(PathBuf, ShardFile)],
+    mut check: impl FnMut(&Path, u64, &T) -> Result<()>,
+) -> Result<Vec<T>> {
+    let mut all: Vec<(u64, T)> = Vec::new();
+    for (d, f) in shards {
+        for (pos, &item) in f.items.iter().enumerate() {
+            let r: T = f.result(d, pos)?;
+            check(d, item, &r)?;
+            all.push((item, r));
+        }
+    }
+    all.sort_by_key(|(i, _)| *i);
+    Ok(all.into_iter().map(|(_, r)| r).collect())
 }
 
 /// The marker files beside the shard directories.

@@ -12,7 +12,7 @@ use serde_json::{Value, json};
 use super::grid::SeedRun;
 use super::{EnergyArgs, EnergyPlan, output, plan, report, run_items};
 use crate::analyze::args::{Planned, sayln};
-use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec};
+use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec, results_in_item_order};
 use crate::staging::Staging;
 
 /// Every flag that changes the results, and the resolved scenario's hash.
@@ -96,14 +96,8 @@ pub fn merge(shards: &[(PathBuf, ShardFile)], out: &Path) -> Result<()> {
             p.name
         );
     }
-    let mut runs: Vec<(u64, SeedRun)> = Vec::new();
-    for (d, f) in shards {
-        for (pos, item) in f.items.iter().enumerate() {
-            runs.push((*item, f.result::<SeedRun>(d, pos)?));
-        }
-    }
-    runs.sort_by_key(|(i, _)| *i);
-    let report = report(&a, &p, runs.into_iter().map(|(_, r)| r).collect())?.json();
+    let runs = results_in_item_order::<SeedRun>(shards, |_, _, _| Ok(()))?;
+    let report = report(&a, &p, runs)?.json();
     let staging = Staging::beside(out)?;
     output::write(&staging, &report)?;
     staging.commit()?;

@@ -12,7 +12,7 @@ use serde_json::{Value, json};
 
 use super::grid::{self, Line, SeedRun};
 use super::{LatencyArgs, Timed, assemble, lines, output, run_items};
-use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec};
+use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec, results_in_item_order};
 use crate::say::sayln;
 use crate::staging::Staging;
 
@@ -103,25 +103,20 @@ pub fn merge(shards: &[(PathBuf, ShardFile)], out: &Path) -> Result<()> {
         );
     }
     let work = grid::work(&lines, a.seeds);
-    let mut runs: Vec<(u64, SeedRun)> = Vec::new();
-    for (d, f) in shards {
-        for (pos, &item) in f.items.iter().enumerate() {
-            let run: SeedRun = f.result(d, pos)?;
-            let (i, g, seed) = work[item as usize];
-            if run.seed != seed {
-                bail!(
-                    "{}: item {item} ({} latency {} s) holds seed {}, not {seed}",
-                    d.display(),
-                    lines[i].label,
-                    lines[i].latencies_s[g],
-                    run.seed
-                );
-            }
-            runs.push((item, run));
+    let runs = results_in_item_order(shards, |d, item, run: &SeedRun| {
+        let (i, g, seed) = work[item as usize];
+        if run.seed != seed {
+            bail!(
+                "{}: item {item} ({} latency {} s) holds seed {}, not {seed}",
+                d.display(),
+                lines[i].label,
+                lines[i].latencies_s[g],
+                run.seed
+            );
         }
-    }
-    runs.sort_by_key(|(i, _)| *i);
-    let report = assemble(&a, &lines, runs.into_iter().map(|(_, r)| r).collect());
+        Ok(())
+    })?;
+    let report = assemble(&a, &lines, runs);
     let staging = Staging::beside(out)?;
     output::write(&staging, &report)?;
     staging.commit()?;
