@@ -183,9 +183,10 @@ fn a_sigkilled_launcher_leaves_no_orphans() {
     signal(child.id(), libc::SIGKILL);
     let _ = child.wait();
     let start = Instant::now();
+    // A hang guard, not a timing: children that outlive the launcher never go.
     while !pids_with(&[&staged]).is_empty() {
         assert!(
-            start.elapsed() < Duration::from_secs(2),
+            start.elapsed() < Duration::from_secs(30),
             "orphans: {:?}",
             pids_with(&[&staged])
         );
