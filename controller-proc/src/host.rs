@@ -184,5 +184,5 @@ pub fn write_results(dir: &Path, p: usize, outcomes: &[LegOutcome]) -> Result<()
     let path = dir.join(format!("controller-{p}.json"));
     let json = serde_json::to_vec_pretty(&report).map_err(std::io::Error::other);
     json.and_then(|j| std::fs::write(&path, j))
-        .map_err(|source| WriteError { path, source })
+        .map_err(|cause| WriteError { path, cause })
 }

@@ -88,7 +88,7 @@ impl PartedCsv {
         }
         let fail = |path: &Path| {
             let path = path.to_owned();
-            move |source| WriteError { path, source }
+            move |cause| WriteError { path, cause }
         };
         let mut out = std::fs::File::create(&self.path).map_err(fail(&self.path))?;
         for (_, part, _) in &self.parts {

@@ -6,12 +6,13 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// A write into `path` failed.
+/// A write into `path` failed. The I/O error is part of the message and deliberately not a
+/// `source()`: a chain printer (`{:#}` of anyhow) would print it a second time.
 #[derive(Debug, thiserror::Error)]
-#[error("writing {path:?}: {source}")]
+#[error("writing {path:?}: {cause}")]
 pub struct WriteError {
     pub path: PathBuf,
-    pub source: std::io::Error,
+    pub cause: std::io::Error,
 }
 
 /// A buffered CSV file: a header line, then rows as they come.
@@ -29,7 +30,7 @@ impl CsvFile {
                 out: BufWriter::with_capacity(64 * 1024, f),
                 path,
             },
-            Err(source) => return Err(WriteError { path, source }),
+            Err(cause) => return Err(WriteError { path, cause }),
         };
         if !header.is_empty() {
             f.row(|w| writeln!(w, "{header}"))?;
@@ -46,17 +47,17 @@ impl CsvFile {
         &mut self,
         write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
     ) -> Result<(), WriteError> {
-        write(&mut self.out).map_err(|source| WriteError {
+        write(&mut self.out).map_err(|cause| WriteError {
             path: self.path.clone(),
-            source,
+            cause,
         })
     }
 
     /// Flushes what is buffered.
     pub fn finish(&mut self) -> Result<(), WriteError> {
-        self.out.flush().map_err(|source| WriteError {
+        self.out.flush().map_err(|cause| WriteError {
             path: self.path.clone(),
-            source,
+            cause,
         })
     }
 }
@@ -107,12 +108,29 @@ mod tests {
         let e = f.row(|w| writeln!(w, "{big}")).unwrap_err();
         let text = e.to_string();
         assert!(
-            text.contains("/dev/full") && e.source.raw_os_error() == Some(28),
+            text.contains("/dev/full") && e.cause.raw_os_error() == Some(28),
             "{text}"
         );
         let mut lazy = LazyCsv::new("/dev/full".into(), "h");
         lazy.row(|w| writeln!(w, "1")).unwrap();
         let e = lazy.finish().unwrap_err();
-        assert_eq!(e.source.raw_os_error(), Some(libc::ENOSPC), "{e}");
+        assert_eq!(e.cause.raw_os_error(), Some(libc::ENOSPC), "{e}");
+    }
+
+    /// The message with its `source()` chain, as `{:#}` of anyhow prints it: the cause of a
+    /// full disk must appear once (it appeared twice: in the message and as the source).
+    #[test]
+    fn a_write_error_with_its_chain_names_the_cause_once() {
+        let mut f = CsvFile::create("/dev/full".into(), "").unwrap();
+        let e = f
+            .row(|w| writeln!(w, "{}", "x".repeat(100_000)))
+            .unwrap_err();
+        let mut text = e.to_string();
+        let mut s = std::error::Error::source(&e);
+        while let Some(c) = s {
+            text += &format!(": {c}");
+            s = c.source();
+        }
+        assert_eq!(text.matches("No space left on device").count(), 1, "{text}");
     }
 }

@@ -87,20 +87,21 @@ impl RunParams {
     }
 }
 
-/// Why a role binary could not load its host file.
+/// Why a role binary could not load its host file. Causes are part of the message, not a
+/// `source()` (a chain printer would print them twice).
 #[derive(Debug, thiserror::Error)]
 pub enum HostError {
     #[error("missing {flag} (usage: --host HOST.json --out DIR)")]
     MissingFlag { flag: &'static str },
-    #[error("reading {path:?}: {source}")]
+    #[error("reading {path:?}: {cause}")]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
-    #[error("{path:?}: {source}")]
+    #[error("{path:?}: {cause}")]
     Parse {
         path: PathBuf,
-        source: serde_json::Error,
+        cause: serde_json::Error,
     },
 }
 
@@ -114,11 +115,11 @@ pub fn load_host<T: DeserializeOwned>(args: &[String]) -> Result<(T, PathBuf), H
             .ok_or(HostError::MissingFlag { flag })
     };
     let (path, out) = (arg("--host")?, arg("--out")?);
-    let text = std::fs::read_to_string(&path).map_err(|source| HostError::Read {
+    let text = std::fs::read_to_string(&path).map_err(|cause| HostError::Read {
         path: path.clone(),
-        source,
+        cause,
     })?;
-    let host = serde_json::from_str(&text).map_err(|source| HostError::Parse { path, source })?;
+    let host = serde_json::from_str(&text).map_err(|cause| HostError::Parse { path, cause })?;
     Ok((host, out))
 }
 

@@ -47,7 +47,7 @@ pub fn write_summary(dir: &Path, o: &MonitorOutcome) -> Result<(), WriteError> {
     let path = dir.join("monitor.json");
     let json = serde_json::to_vec_pretty(&summarize(o)).map_err(std::io::Error::other);
     json.and_then(|j| std::fs::write(&path, j))
-        .map_err(|source| WriteError { path, source })
+        .map_err(|cause| WriteError { path, cause })
 }
 
 /// `power.csv`, written as the rows are made: energy per leg and component at each iteration

@@ -12,16 +12,14 @@ pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 /// `summary.json` a few hundred kB for a long robot run).
 pub const MAX_RUN_FILE_BYTES: u64 = 64 << 20;
 
-/// Why a file was not read.
+/// Why a file was not read. An I/O cause is part of the message, not a `source()` (the
+/// launcher prints errors with their chain, which would repeat it).
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {
     #[error("{path}: no such file")]
     Missing { path: String },
-    #[error("{path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
     #[error("{path}: is {kind}; allowed: a regular file")]
     NotRegular { path: String, kind: &'static str },
     #[error("{path}: larger than {max} bytes; allowed: at most {max} bytes")]
@@ -50,11 +48,11 @@ fn kind_of(t: std::fs::FileType) -> &'static str {
 /// The text of the regular file `path` (symlinks followed), at most `max` bytes.
 pub fn read_text(path: &Path, max: u64) -> Result<String, InputError> {
     let p = path.display().to_string();
-    let meta = std::fs::metadata(path).map_err(|source| match source.kind() {
+    let meta = std::fs::metadata(path).map_err(|cause| match cause.kind() {
         std::io::ErrorKind::NotFound => InputError::Missing { path: p.clone() },
         _ => InputError::Io {
             path: p.clone(),
-            source,
+            cause,
         },
     })?;
     if !meta.is_file() {
@@ -66,9 +64,9 @@ pub fn read_text(path: &Path, max: u64) -> Result<String, InputError> {
     if meta.len() > max {
         return Err(InputError::TooLarge { path: p, max });
     }
-    let io = |source| InputError::Io {
+    let io = |cause| InputError::Io {
         path: p.clone(),
-        source,
+        cause,
     };
     let f = std::fs::File::open(path).map_err(io)?;
     // The file may grow between the check and the read: never read more than `max`.

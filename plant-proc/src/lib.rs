@@ -99,6 +99,6 @@ pub fn serve_with_tap(
     let path = out_dir.join("plant.json");
     let json = serde_json::to_vec_pretty(&summary).map_err(std::io::Error::other);
     json.and_then(|j| std::fs::write(&path, j))
-        .map_err(|source| WriteError { path, source })?;
+        .map_err(|cause| WriteError { path, cause })?;
     Ok(summary)
 }
