@@ -5,8 +5,6 @@
 //! per *iteration* (`schedule_s`, the program's instants) is the same in both runs: the
 //! iterations are the same.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::thread;
 use std::time::Duration;
 
@@ -18,43 +16,8 @@ use ipc_types::{
     Command, ControllerStatus, Header, MAX_JOINTS_PER_LEG, Observation, ObservationKind,
 };
 
-struct Counting;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    let _ = COUNTING.try_with(|on| {
-        if on.get() {
-            ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        }
-    });
-}
-
-// SAFETY: every call is forwarded to the system allocator unchanged; counting touches only
-// const-initialised thread-locals without destructors (no allocation, no reentry).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_count::Counting = alloc_count::Counting;
 
 const ITERATIONS: u64 = 3;
 
@@ -127,18 +90,16 @@ fn allocations(samples: u32) -> (u64, u64) {
     };
     let mut rows = |_: &shell::IterationRecord| Ok(());
     let timeout = Duration::from_secs(10);
-    ALLOCATIONS.with(|n| n.set(0));
-    COUNTING.with(|on| on.set(true));
-    let outcome = shell::run(
-        vec![joints],
-        &mut ports,
-        WaitMode::Blocking,
-        timeout,
-        None,
-        &mut rows,
-    );
-    COUNTING.with(|on| on.set(false));
-    let counted = ALLOCATIONS.with(Cell::get);
+    let (outcome, counted) = alloc_count::counted(|| {
+        shell::run(
+            vec![joints],
+            &mut ports,
+            WaitMode::Blocking,
+            timeout,
+            None,
+            &mut rows,
+        )
+    });
     let outcome = outcome.unwrap();
     assert_eq!(
         outcome[0].tally.measurements,

@@ -8,8 +8,6 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::time::Duration;
 
 use ipc_types::transport::WaitMode;
@@ -20,43 +18,8 @@ use plant_proc::drive::{DriveEvent, JointDrive};
 use plant_proc::output::CsvRecords;
 use plant_proc::timeline::Timeline;
 
-struct Counting;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    let _ = COUNTING.try_with(|on| {
-        if on.get() {
-            ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        }
-    });
-}
-
-// SAFETY: every call is forwarded to the system allocator unchanged; counting touches only
-// const-initialised thread-locals without destructors (no allocation, no reentry).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_count::Counting = alloc_count::Counting;
 
 /// Joints whose output is their input (y = u): physics that cannot allocate.
 struct Follower {
@@ -125,11 +88,7 @@ fn allocations(iterations: u64) -> (u64, u64) {
     let ls = Lockstep::new(body, noise, timeline, WaitMode::Blocking, timeout)
         .with_records(Box::new(records));
     let mut rig = common::rig(LEGS, common::saa_like);
-    ALLOCATIONS.with(|n| n.set(0));
-    COUNTING.with(|on| on.set(true));
-    let report = ls.run(&mut rig.ports);
-    COUNTING.with(|on| on.set(false));
-    let counted = ALLOCATIONS.with(Cell::get);
+    let (report, counted) = alloc_count::counted(|| ls.run(&mut rig.ports));
     rig.close();
     let report = report.unwrap();
     assert_eq!(report.tally.samples, LEGS as u64 * iterations);
