@@ -1,7 +1,7 @@
 //! Input that is bounded, checked before any work, and refused by name.
 
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use piezogait_tests::{root, scratch};
 
@@ -232,7 +232,10 @@ fn ignored_options_are_refused_or_warned() {
     );
 }
 
-/// Issue 16 (19): a command's `--out` that cannot be written is named before any work.
+/// Issue 16 (19): a command's `--out` that cannot be written is named before any work. Each
+/// command is given work that takes far longer than the hang guard (a million iterations per
+/// sweep run; compare's 100 motions each recording an hour of truth; ten million round trips):
+/// refused in time means refused before the work.
 #[test]
 fn unwritable_out_is_named_before_the_work() {
     let cases: [&[&str]; 3] = [
@@ -242,20 +245,26 @@ fn unwritable_out_is_named_before_the_work() {
             "--seeds",
             "2",
             "--set",
-            "plant.iterations=3",
+            "plant.iterations=1000000",
             "--out",
             "/proc/x",
         ],
-        &["compare", "mems-leg", "--out", "/proc/x"],
-        &["bench", "ipc", "--rounds", "1000", "--out", "/proc/x"],
+        &[
+            "compare",
+            "mems-leg",
+            "--set",
+            "plant.step_period_s=3600",
+            "--set",
+            "plant.truth_probe_s=3599",
+            "--out",
+            "/proc/x",
+        ],
+        &["bench", "ipc", "--rounds", "10000000", "--out", "/proc/x"],
     ];
     for args in cases {
-        let start = Instant::now();
-        refused(&pz(args), &["/proc/x"]);
-        assert!(
-            start.elapsed() < Duration::from_secs(3),
-            "{args:?}: refused only after the work"
-        );
+        let o = run_in(&root(), args, Duration::from_secs(60))
+            .unwrap_or_else(|| panic!("{args:?}: did the work before refusing --out"));
+        refused(&o, &["/proc/x"]);
     }
 }
 

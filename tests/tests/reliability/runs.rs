@@ -2,7 +2,7 @@
 
 use std::path::Path;
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use piezogait_tests::{hash, root, scratch, summary};
 
@@ -269,6 +269,16 @@ fn robot_run(out: &Path) {
     ]));
 }
 
+/// Makes the replay of the run in `dir` a 100 000-step one (hours of robot simulation): a
+/// replay refused within a hang guard was refused before it ran.
+fn long_replay(dir: &Path) {
+    let p = dir.join("scenario.toml");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let long = text.replace("\niterations = 10\n", "\niterations = 100000\n");
+    assert_ne!(long, text, "{}: no `iterations = 10` line", p.display());
+    std::fs::write(p, long).unwrap();
+}
+
 fn copy_run(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
     for n in names(from) {
@@ -352,20 +362,16 @@ fn replay_checks_everything_first_and_never_passes_falsely() {
     for (i, (needle, breakit)) in cases.iter().enumerate() {
         let r = d.join(format!("broken-{i}"));
         copy_run(&orig, &r);
+        long_replay(&r);
         breakit(&r);
         let before = names(&d);
-        let start = Instant::now();
         let o = run_in(
             &root(),
             &["replay", r.to_str().unwrap()],
             Duration::from_secs(20),
         )
-        .unwrap_or_else(|| panic!("case {i} ({needle}): replay hung"));
+        .unwrap_or_else(|| panic!("case {i} ({needle}): not refused before the replay ran"));
         refused(&o, &[needle]);
-        assert!(
-            start.elapsed() < Duration::from_secs(5),
-            "case {i}: not refused first"
-        );
         assert_eq!(names(&d), before, "case {i} left output");
     }
     // Issue 16 (19): an invalid summary.json is named.
