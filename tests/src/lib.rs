@@ -135,3 +135,20 @@ pub fn csv_column<'a>(text: &'a str, name: &str) -> Vec<&'a str> {
         .map(|l| l.split(',').nth(col).unwrap_or(""))
         .collect()
 }
+
+/// Pids of live processes whose command line contains every one of `needles` (how the tests
+/// find a run's children: by the staged run directory and the role in their arguments).
+pub fn pids_with(needles: &[&str]) -> Vec<u32> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let cmd = std::fs::read(e.path().join("cmdline")).unwrap_or_default();
+        let cmd = String::from_utf8_lossy(&cmd);
+        if needles.iter().all(|n| cmd.contains(n)) {
+            out.push(pid);
+        }
+    }
+    out
+}

@@ -3,7 +3,7 @@
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
-use piezogait_tests::{hash, piezogait_cmd, run_ok, scratch, summary};
+use piezogait_tests::{hash, pids_with, piezogait_cmd, run_ok, scratch, summary};
 
 const SCENARIO: &str = "open-loop-mems";
 
@@ -96,21 +96,6 @@ fn hash_is_identical_across_repeats_modes_wait_strategies_and_jitter() {
     );
 }
 
-/// Pids of live processes whose command line contains `needle`.
-fn pids_with(needle: &str) -> Vec<u32> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let cmd = std::fs::read(e.path().join("cmdline")).unwrap_or_default();
-        if String::from_utf8_lossy(&cmd).contains(needle) {
-            out.push(pid);
-        }
-    }
-    out
-}
-
 #[test]
 fn sigkill_of_a_controller_is_reported_by_name_and_the_next_run_is_clean() {
     let _cpu = CPU.lock().unwrap_or_else(|e| e.into_inner());
@@ -132,7 +117,7 @@ fn sigkill_of_a_controller_is_reported_by_name_and_the_next_run_is_clean() {
     let needle = format!("{}/.partial-", out.display());
     let start = Instant::now();
     let victim = loop {
-        let found: Vec<u32> = pids_with(&needle)
+        let found: Vec<u32> = pids_with(&[&needle])
             .into_iter()
             .filter(|p| {
                 let cmd = std::fs::read(format!("/proc/{p}/cmdline")).unwrap_or_default();
@@ -172,7 +157,7 @@ fn sigkill_of_a_controller_is_reported_by_name_and_the_next_run_is_clean() {
     );
     assert!(!out.exists(), "no half-written output directory");
     assert!(
-        pids_with(&needle).is_empty(),
+        pids_with(&[&needle]).is_empty(),
         "the other processes were stopped"
     );
     let d2 = scratch("after-sigkill");

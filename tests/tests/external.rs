@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use piezogait_tests::{finish, hash, piezogait, piezogait_cmd, run_ok, scratch};
+use piezogait_tests::{finish, hash, pids_with, piezogait, piezogait_cmd, run_ok, scratch};
 
 /// The tests here start runs on the 2 cores: one at a time.
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -160,22 +160,6 @@ fn a_crashing_program_is_named_with_its_stderr() {
         err.contains("controller-0") && err.contains("status 3") && err.contains("cannot start"),
         "{err}"
     );
-}
-
-/// Pids of live processes whose command line contains every one of `needles`.
-fn pids_with(needles: &[&str]) -> Vec<u32> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let cmd = std::fs::read(e.path().join("cmdline")).unwrap_or_default();
-        let cmd = String::from_utf8_lossy(&cmd);
-        if needles.iter().all(|n| cmd.contains(n)) {
-            out.push(pid);
-        }
-    }
-    out
 }
 
 /// The run's staging directory once its lockstep is going (the monitor's live view exists).

@@ -4,24 +4,9 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use piezogait_tests::scratch;
+use piezogait_tests::{pids_with, scratch};
 
 use crate::common::*;
-
-/// Pids of live processes whose command line contains `needle`.
-fn pids_with(needle: &str) -> Vec<u32> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let cmd = std::fs::read(e.path().join("cmdline")).unwrap_or_default();
-        if String::from_utf8_lossy(&cmd).contains(needle) {
-            out.push(pid);
-        }
-    }
-    out
-}
 
 /// Starts a paced hexapod run (about 10 s of wall time) into `out`; returns it and its run
 /// id, read from its plant's command line once the plant is up.
@@ -48,7 +33,7 @@ fn paced_run(out: &Path, extra: &[&str]) -> (std::process::Child, String) {
     let needle = format!("{}/.partial-", out.display());
     let start = Instant::now();
     loop {
-        for pid in pids_with(&needle) {
+        for pid in pids_with(&[&needle]) {
             let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
             let cmd = String::from_utf8_lossy(&cmd).into_owned();
             if cmd.contains("piezogait-plant") {
