@@ -120,7 +120,7 @@ impl PlantBody for JointBank {
     fn reset_leg(&mut self, leg: usize) {
         for j in 0..self.joints_per_leg {
             let i = leg * self.joints_per_leg + j;
-            self.states[i] = self.plants[i].rest_state();
+            self.states[i].reset_to_rest();
         }
     }
 }

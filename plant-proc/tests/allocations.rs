@@ -11,8 +11,9 @@ mod common;
 use std::time::Duration;
 
 use ipc_types::transport::WaitMode;
+use models::joint::TruePlant;
 use models::noise::{NoiseSpec, SensorNoise};
-use plant_proc::bank::PlantBody;
+use plant_proc::bank::{JointBank, PlantBody};
 use plant_proc::barrier::Lockstep;
 use plant_proc::drive::{DriveEvent, JointDrive};
 use plant_proc::output::CsvRecords;
@@ -62,7 +63,7 @@ const LEGS: usize = 2;
 /// Runs `iterations` iterations of [`common::saa_like`] (four switches and one measured
 /// sample at 2 ms, on both legs) with a truth probe at 3 ms; returns (rendezvous,
 /// allocations on the plant's thread during `Lockstep::run`).
-fn allocations(iterations: u64) -> (u64, u64) {
+fn allocations(iterations: u64, body: Box<dyn PlantBody>) -> (u64, u64) {
     let timeline = Timeline {
         iterations,
         period_ns: 5_000_000,
@@ -74,15 +75,11 @@ fn allocations(iterations: u64) -> (u64, u64) {
     let noise = (0..LEGS as u32)
         .map(|l| SensorNoise::new(7, l, 0, NoiseSpec::Sigma(0.01)))
         .collect();
-    let body = Box::new(Follower {
-        legs: LEGS,
-        y: vec![0.0; LEGS],
-    });
     let timeout = Duration::from_secs(10);
-    let dir = std::env::temp_dir().join(format!(
-        "plant-allocations-{}-{iterations}",
-        std::process::id()
-    ));
+    // Tests run in parallel: each call its own directory.
+    static CALL: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("plant-allocations-{}-{call}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let records = CsvRecords::create(&dir, false, Default::default()).unwrap();
     let ls = Lockstep::new(body, noise, timeline, WaitMode::Blocking, timeout)
@@ -105,18 +102,43 @@ fn allocations(iterations: u64) -> (u64, u64) {
     (report.rendezvous, counted)
 }
 
+fn follower() -> Box<dyn PlantBody> {
+    Box::new(Follower {
+        legs: LEGS,
+        y: vec![0.0; LEGS],
+    })
+}
+
+/// The plant's own joints: `mems-leg`'s nominal model (3.58), integrated exactly.
+fn mems_bank() -> Box<dyn PlantBody> {
+    let preset = models::joint::presets::preset("mems-leg").unwrap();
+    let plants = (0..LEGS).map(|_| TruePlant::nominal(&preset)).collect();
+    Box::new(JointBank::new(LEGS, 1, plants))
+}
+
 #[test]
 fn allocations_do_not_grow_with_the_rendezvous() {
-    let (few_r, few) = allocations(100);
-    let (many_r, many) = allocations(1000);
+    assert_no_growth("physics-free", follower);
+}
+
+/// With the joint models' integration and the per-iteration reset (which used to build a
+/// fresh state, two allocations per joint and iteration).
+#[test]
+fn the_joint_bank_allocates_nothing_per_rendezvous_either() {
+    assert_no_growth("mems-leg bank", mems_bank);
+}
+
+fn assert_no_growth(what: &str, body: fn() -> Box<dyn PlantBody>) {
+    let (few_r, few) = allocations(100, body());
+    let (many_r, many) = allocations(1000, body());
     assert!(many_r >= 10 * few_r - 10, "{few_r} → {many_r} rendezvous");
     // Nothing grows with the run: records go to their files. A little slack for the
     // transport's own amortised growth; one allocation per rendezvous would add about 1800,
     // and records kept in `Vec`s (before issue 16) grew 4 of them by ~3 doublings each.
     let bound = 4;
-    println!("{few_r} rendezvous: {few} allocations; {many_r}: {many}");
+    println!("{what}: {few_r} rendezvous: {few} allocations; {many_r}: {many}");
     assert!(
         many <= few + bound,
-        "{few_r} rendezvous: {few} allocations; {many_r}: {many} (more than {bound} extra)"
+        "{what}: {few_r} rendezvous: {few} allocations; {many_r}: {many} (more than {bound} extra)"
     );
 }

@@ -36,6 +36,14 @@ impl JointState {
             work: RkWork::new(n),
         }
     }
+
+    /// Back to the rest state x_b = 0 of (3.8), in place: equal to the plant's
+    /// [`TruePlant::rest_state`] (the scratch carries nothing between calls), without
+    /// allocating — the plant resets every leg at every iteration start.
+    pub fn reset_to_rest(&mut self) {
+        self.x.fill(0.0);
+        self.h_hint = 0.0;
+    }
 }
 
 /// One joint's true plant: the nominal model (3.1) plus, when drawn, the unknown terms of

@@ -40,10 +40,11 @@
 //! probe and body pose) go to their CSV files as they happen, through buffered writers, and
 //! only running aggregates stay ([`crate::truth::TruthTally`]), so memory does not grow with
 //! the run's length either. What does allocate, outside this claim: a disturbance's entry in
-//! the tally; the body's physics may allocate per step: [`JointBank`](crate::bank::JointBank)
-//! integrates with the joint models' heap-backed nalgebra vectors (measured: about one
-//! allocation per joint and rendezvous for `mems-leg`), which the allocation test therefore
-//! replaces by a physics-free body; a runtime injection reconnects now and then.
+//! the tally; a runtime injection reconnects now and then; the rapier robot body's own step
+//! (rapier's solver sizes its buffers as contacts come and go). The
+//! [`JointBank`](crate::bank::JointBank) allocates nothing per rendezvous or iteration (its
+//! states are reset in place), which the allocation test counts too, beside a physics-free
+//! body.
 
 pub mod latency;
 mod leg;

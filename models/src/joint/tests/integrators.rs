@@ -169,3 +169,36 @@ fn cloned_state_replays_bit_for_bit() {
             .all(|(a, b)| a.to_bits() == b.to_bits())
     );
 }
+
+/// A state reset in place behaves as a fresh rest state, bit for bit, on the adaptive path
+/// (whose step-size hint the reset must forget) and on the exact one.
+#[test]
+fn a_state_reset_to_rest_replays_a_fresh_one() {
+    let smooth = Deviations {
+        hardening: 0.5,
+        hysteresis: 0.5,
+        ..Deviations::ZERO
+    };
+    for plant in [
+        explicit("mems-leg", smooth),
+        explicit("mems-leg", Deviations::ZERO),
+    ] {
+        let mut used = plant.rest_state();
+        plant.advance(&mut used, 1.0, 0.9e-3);
+        plant.advance(&mut used, 0.0, 0.4e-3);
+        used.reset_to_rest();
+        assert_eq!(used.x, plant.rest_state().x);
+        let mut fresh = plant.rest_state();
+        for (u, dt) in [(1.0, 0.7e-3), (0.0, 0.6e-3), (1.0, 1.3e-3)] {
+            plant.advance(&mut used, u, dt);
+            plant.advance(&mut fresh, u, dt);
+        }
+        assert_eq!(used, fresh);
+        assert!(
+            used.x
+                .iter()
+                .zip(fresh.x.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+    }
+}
