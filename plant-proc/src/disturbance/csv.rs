@@ -2,36 +2,101 @@
 //! the rows ([`write_row`]), `piezogait replay` reads them back ([`parse_row`]).
 //!
 //! Every row has every kind's columns; those a kind does not have hold their neutral values
-//! (value 0, impulse 0, leg and joint 0, stiffness and gain 1, rectangle 0). `value` is the
-//! friction coefficient μ (friction, terrain-patch; dimensionless) or the payload in kg.
-//! `time_s` is `t_ns` in seconds for readers; `t_ns` (exact) is what replay reads.
+//! (μ and payload 0, impulse 0, leg and joint 0, stiffness and gain 1, rectangle 0).
+//! `friction_mu` is the friction coefficient μ (friction, terrain-patch; dimensionless),
+//! `payload_kg` the payload mass (payload): one unit per column. `time_s` is `t_ns` in
+//! seconds for readers; `t_ns` (exact) is what replay reads.
 //!
-//! Older logs still parse: 14 columns from before `time_s` (issue 17; `t_ns` first, the
-//! impulse columns then named `impulse_x`…, `joint_index` then `joint`), and 10 from before
-//! terrain patches (no rectangle).
+//! Older logs still parse ([`Layout`]; each has its own column count, so a row alone says
+//! which it is): 15 columns with one `value` column for μ or kg (issue 17's first pass), 14
+//! from before `time_s` (`t_ns` first, the impulse columns then named `impulse_x`…,
+//! `joint_index` then `joint`), and 10 from before terrain patches (no rectangle).
 
 use std::io::Write;
 
 use super::{Disturbance, Flat};
 
 /// The header line of `events.csv`.
-pub const HEADER: &str = "time_s,t_ns,kind,value,impulse_x_n_s,impulse_y_n_s,impulse_z_n_s,\
-leg,joint_index,stiffness,gain,x0_m,z0_m,x1_m,z1_m";
+pub const HEADER: &str = "time_s,t_ns,kind,friction_mu,payload_kg,impulse_x_n_s,impulse_y_n_s,\
+impulse_z_n_s,leg,joint_index,stiffness,gain,x0_m,z0_m,x1_m,z1_m";
+
+/// The header of logs written with one `value` column (μ or kg) for both (15 columns).
+pub const HEADER_WITH_VALUE: &str = "time_s,t_ns,kind,value,impulse_x_n_s,impulse_y_n_s,\
+impulse_z_n_s,leg,joint_index,stiffness,gain,x0_m,z0_m,x1_m,z1_m";
 
 /// The header of logs written before `time_s` (14 columns; 10 before terrain patches).
 pub const HEADER_BEFORE_TIME_S: &str =
     "t_ns,kind,value,impulse_x,impulse_y,impulse_z,leg,joint,stiffness,gain,x0_m,z0_m,x1_m,z1_m";
 
+/// The layouts `events.csv` has had, newest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// [`HEADER`]: `friction_mu` and `payload_kg` apart (16 columns).
+    Current,
+    /// [`HEADER_WITH_VALUE`]: one `value` column (15).
+    WithValue,
+    /// [`HEADER_BEFORE_TIME_S`]: no `time_s` (14).
+    BeforeTimeS,
+    /// The first 10 columns of [`HEADER_BEFORE_TIME_S`]: no terrain patches (10).
+    BeforeTerrainPatches,
+}
+
+impl Layout {
+    pub const ALL: [Layout; 4] = [
+        Layout::Current,
+        Layout::WithValue,
+        Layout::BeforeTimeS,
+        Layout::BeforeTerrainPatches,
+    ];
+
+    /// The columns of a row.
+    pub fn columns(self) -> usize {
+        match self {
+            Layout::Current => 16,
+            Layout::WithValue => 15,
+            Layout::BeforeTimeS => 14,
+            Layout::BeforeTerrainPatches => 10,
+        }
+    }
+
+    /// The header line.
+    pub fn header(self) -> String {
+        match self {
+            Layout::Current => HEADER.to_owned(),
+            Layout::WithValue => HEADER_WITH_VALUE.to_owned(),
+            Layout::BeforeTimeS => HEADER_BEFORE_TIME_S.to_owned(),
+            Layout::BeforeTerrainPatches => HEADER_BEFORE_TIME_S
+                .split(',')
+                .take(10)
+                .collect::<Vec<_>>()
+                .join(","),
+        }
+    }
+
+    /// The layout whose header is `line`, if any.
+    pub fn of_header(line: &str) -> Option<Layout> {
+        Layout::ALL.into_iter().find(|l| l.header() == line)
+    }
+
+    fn of_columns(n: usize) -> Option<Layout> {
+        Layout::ALL.into_iter().find(|l| l.columns() == n)
+    }
+}
+
 /// Writes the row (and its newline) of `d`, applied at the rendezvous `t_ns`.
 pub fn write_row(w: &mut impl Write, t_ns: u64, d: &Disturbance) -> std::io::Result<()> {
     let f = d.flat();
     let (p, r) = (f.impulse_n_s, f.rect_m);
+    // The one `value` of the flat form goes to the column of its unit.
+    let (mu, kg) = match d {
+        Disturbance::Payload { .. } => (0.0, f.value),
+        _ => (f.value, 0.0),
+    };
     writeln!(
         w,
-        "{},{t_ns},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{t_ns},{},{mu},{kg},{},{},{},{},{},{},{},{},{},{},{}",
         ipc_types::columns::seconds(t_ns),
         d.kind(),
-        f.value,
         p[0],
         p[1],
         p[2],
@@ -61,21 +126,45 @@ pub fn parse_row(line: &str) -> Result<(u64, Disturbance), CsvError> {
         problem,
     };
     let mut c: Vec<&str> = line.split(',').collect();
-    let time_s = (c.len() == 15).then(|| c.remove(0));
-    if time_s.is_none() && c.len() != 10 && c.len() != 14 {
+    let Some(layout) = Layout::of_columns(c.len()) else {
         return Err(bad(format!(
-            "{} columns; allowed: 15 ({HEADER}), 14 (before time_s) or 10 (before terrain \
-             patches)",
+            "{} columns; allowed: 16 ({HEADER}), 15 (one value column), 14 (before time_s) \
+             or 10 (before terrain patches)",
             c.len()
         )));
+    };
+    let time_s = matches!(layout, Layout::Current | Layout::WithValue).then(|| c.remove(0));
+    // From here on the 14-column layout: t_ns, kind, value (μ or kg), …, named as now.
+    let mut names = [
+        "t_ns",
+        "kind",
+        "value",
+        "impulse_x_n_s",
+        "impulse_y_n_s",
+        "impulse_z_n_s",
+        "leg",
+        "joint_index",
+        "stiffness",
+        "gain",
+        "x0_m",
+        "z0_m",
+        "x1_m",
+        "z1_m",
+    ];
+    if layout == Layout::Current {
+        let kg = c.remove(3);
+        names[2] = "friction_mu";
+        if c[1] == "payload" {
+            (c[2], names[2]) = (kg, "payload_kg");
+        }
     }
     let f64_at = |i: usize| {
         c[i].parse::<f64>()
-            .map_err(|e| bad(format!("column {i} ({:?}): {e}", c[i])))
+            .map_err(|e| bad(format!("{} ({:?}): {e}", names[i], c[i])))
     };
     let usize_at = |i: usize| {
         c[i].parse::<usize>()
-            .map_err(|e| bad(format!("column {i} ({:?}): {e}", c[i])))
+            .map_err(|e| bad(format!("{} ({:?}): {e}", names[i], c[i])))
     };
     let t_ns = c[0]
         .parse::<u64>()
@@ -87,7 +176,7 @@ pub fn parse_row(line: &str) -> Result<(u64, Disturbance), CsvError> {
             "time_s {t:?} is not t_ns {t_ns} in seconds ({exact})"
         )));
     }
-    let rect_m = if c.len() == 14 {
+    let rect_m = if layout != Layout::BeforeTerrainPatches {
         [f64_at(10)?, f64_at(11)?, f64_at(12)?, f64_at(13)?]
     } else if c[1] == "terrain-patch" {
         return Err(bad(
@@ -125,23 +214,23 @@ mod tests {
         String::from_utf8(v).unwrap()
     }
 
-    /// The rows the plant has always written (byte for byte) and what replay reads from them.
+    /// The rows the plant writes (byte for byte) and what replay reads from them.
     #[test]
     fn rows_are_the_recorded_ones_and_read_back() {
         let cases = [
             (
                 Disturbance::Friction { value: 0.3 },
-                "1.000000000,1000000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0\n",
+                "1.000000000,1000000000,friction,0.3,0,0,0,0,0,0,1,1,0,0,0,0\n",
             ),
             (
                 Disturbance::Payload { value: 2e-5 },
-                "1.000000000,1000000000,payload,0.00002,0,0,0,0,0,1,1,0,0,0,0\n",
+                "1.000000000,1000000000,payload,0,0.00002,0,0,0,0,0,1,1,0,0,0,0\n",
             ),
             (
                 Disturbance::Push {
                     impulse_n_s: [0.0, -1e-7, 2e-7],
                 },
-                "1.000000000,1000000000,push,0,0,-0.0000001,0.0000002,0,0,1,1,0,0,0,0\n",
+                "1.000000000,1000000000,push,0,0,0,-0.0000001,0.0000002,0,0,1,1,0,0,0,0\n",
             ),
             (
                 Disturbance::Joint {
@@ -150,22 +239,78 @@ mod tests {
                     stiffness: 0.9,
                     gain: 0.95,
                 },
-                "1.000000000,1000000000,joint,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n",
+                "1.000000000,1000000000,joint,0,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n",
             ),
             (
                 Disturbance::TerrainPatch {
                     value: 0.9,
                     rect_m: [-0.01, -0.02, 0.05, 0.02],
                 },
-                "1.000000000,1000000000,terrain-patch,0.9,0,0,0,0,0,1,1,-0.01,-0.02,0.05,0.02\n",
+                "1.000000000,1000000000,terrain-patch,0.9,0,0,0,0,0,0,1,1,-0.01,-0.02,0.05,0.02\n",
             ),
         ];
         for (d, text) in cases {
             assert_eq!(row(1_000_000_000, &d), text);
             assert_eq!(parse_row(text.trim_end()), Ok((1_000_000_000, d)));
         }
-        assert_eq!(HEADER.split(',').count(), 15);
-        assert_eq!(HEADER_BEFORE_TIME_S.split(',').count(), 14);
+        for l in Layout::ALL {
+            assert_eq!(l.header().split(',').count(), l.columns(), "{l:?}");
+            assert_eq!(Layout::of_header(&l.header()), Some(l));
+        }
+        assert_eq!(Layout::of_header("time_s,t_ns,kind"), None);
+    }
+
+    /// Rows as the plant wrote them with one `value` column (15 columns, issue 17's first
+    /// pass): the payload's kg and the friction's μ both read from it.
+    #[test]
+    fn rows_with_one_value_column() {
+        let payload = "1.000000000,1000000000,payload,0.00002,0,0,0,0,0,1,1,0,0,0,0";
+        let friction = "2.500000000,2500000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0";
+        let patch = "1.000000000,1000000000,terrain-patch,0.9,0,0,0,0,0,1,1,-0.01,-0.02,0.05,0.02";
+        assert_eq!(
+            parse_row(payload),
+            Ok((1_000_000_000, Disturbance::Payload { value: 2e-5 }))
+        );
+        assert_eq!(
+            parse_row(friction),
+            Ok((2_500_000_000, Disturbance::Friction { value: 0.3 }))
+        );
+        let (_, d) = parse_row(patch).unwrap();
+        assert_eq!(
+            d,
+            Disturbance::TerrainPatch {
+                value: 0.9,
+                rect_m: [-0.01, -0.02, 0.05, 0.02]
+            }
+        );
+    }
+
+    /// Rows from before `time_s` (14 columns) and before terrain patches (10).
+    #[test]
+    fn rows_before_time_s_and_before_terrain_patches() {
+        let push = "20000000,push,0,0,-0.0000001,0.0000002,0,0,1,1,0,0,0,0";
+        assert_eq!(
+            parse_row(push),
+            Ok((
+                20_000_000,
+                Disturbance::Push {
+                    impulse_n_s: [0.0, -1e-7, 2e-7]
+                }
+            ))
+        );
+        let payload = "20000000,payload,0.00002,0,0,0,0,0,1,1,0,0,0,0";
+        assert_eq!(
+            parse_row(payload),
+            Ok((20_000_000, Disturbance::Payload { value: 2e-5 }))
+        );
+        let joint = "3000000000,joint,0,0,0,0,2,1,0.9,0.95";
+        let want = Disturbance::Joint {
+            leg: 2,
+            joint: 1,
+            stiffness: 0.9,
+            gain: 0.95,
+        };
+        assert_eq!(parse_row(joint), Ok((3_000_000_000, want)));
     }
 
     #[test]
@@ -175,8 +320,10 @@ mod tests {
             parse_row(before_time_s),
             Ok((20_000_000, Disturbance::Friction { value: 0.3 }))
         );
-        let e = parse_row("1.5,1000000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0").unwrap_err();
+        let e = parse_row("1.5,1000000000,friction,0.3,0,0,0,0,0,0,1,1,0,0,0,0").unwrap_err();
         assert!(e.problem.contains("time_s"), "{e}");
+        let e = parse_row("1.000000000,1000000000,payload,0,x,0,0,0,0,0,1,1,0,0,0,0").unwrap_err();
+        assert!(e.problem.contains("payload_kg"), "{e}");
         let old = "20000000,friction,0.3,0,0,0,0,0,1,1";
         assert_eq!(
             parse_row(old),
@@ -190,7 +337,8 @@ mod tests {
             "{e}"
         );
         let e = parse_row("20000000,joint,0,0,0,0,x,1,1,1").unwrap_err();
-        assert!(e.problem.contains("column 6"), "{e}");
-        assert!(parse_row("1,2,3").is_err());
+        assert!(e.problem.contains("leg (\"x\")"), "{e}");
+        let e = parse_row("1,2,3").unwrap_err();
+        assert!(e.problem.contains("3 columns; allowed: 16"), "{e}");
     }
 }
