@@ -336,10 +336,8 @@ fn saa_cosim(s: &Scenario, runs: u32, bar: &ProgressBar) -> Result<Vec<f64>> {
         let text = std::fs::read_to_string(dir.join("truth.csv")).context("truth.csv")?;
         let _ = std::fs::remove_dir_all(&dir);
         let h = crate::csv_columns::Header::of(&text);
-        let cols = (h.at("iteration"), h.output("truth_"));
-        let (Some(c_k), Some(c_y)) = cols else {
-            bail!("truth.csv: no iteration and truth_<unit> columns");
-        };
+        let c_k = h.require("truth.csv", "iteration")?;
+        let c_y = h.require_output("truth.csv", "truth_")?;
         for line in text.lines().skip(1) {
             let f: Vec<&str> = line.split(',').collect();
             let (Some(k), Some(y)) = (f.get(c_k), f.get(c_y)) else {

@@ -211,24 +211,17 @@ fn frames_off_us_per_step(sets: &[String], a: &RobotArgs) -> Result<f64> {
     Ok(wall * 1e6 / steps as f64)
 }
 
-/// (time s, leg, joint index, level) from a run's `edges.csv`
-/// (`time_s,leg,joint,joint_index,level`).
+/// (time s, leg, joint index, level) from a run's `edges.csv` (columns found by name).
 fn read_edges(path: &std::path::Path) -> Result<Vec<(f64, usize, usize, f64)>> {
+    use crate::csv_columns::{Header, numbers};
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {path:?}"))?;
-    text.lines()
-        .skip(1)
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            let bad = || anyhow::anyhow!("{path:?}: bad line {l:?}");
-            if f.len() < 5 {
-                return Err(bad());
-            }
-            Ok((
-                f[0].parse().map_err(|_| bad())?,
-                f[1].parse().map_err(|_| bad())?,
-                f[3].parse().map_err(|_| bad())?,
-                f[4].parse().map_err(|_| bad())?,
-            ))
+    let file = path.display().to_string();
+    let cols = Header::of(&text).require_all(&file, ["time_s", "leg", "joint_index", "level"])?;
+    (text.lines().enumerate().skip(1))
+        .map(|(n, l)| {
+            let [t, leg, joint, level] =
+                numbers(l, cols).with_context(|| format!("{file} line {}", n + 1))?;
+            Ok((t, leg as usize, joint as usize, level))
         })
         .collect()
 }

@@ -11,6 +11,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use models::joint::UncertaintySpec;
 
+use crate::csv_columns::{Header, numbers};
 use crate::plot::lines::{LineChart, Series};
 use crate::run::scenario::Scenario;
 
@@ -28,10 +29,24 @@ struct Iteration {
 pub fn write(dir: &Path, s: &Scenario) -> Result<()> {
     let period = s.plant.step_period_s;
     let iteration_of = |t: f64| (t / period).floor().max(0.0) as u64;
-    let samples = rows(&dir.join("samples.csv"))?;
-    let leg0 = |r: &&Vec<f64>| r.len() >= 6 && r[1] == 0.0 && r[2] == 0.0;
-    let measured: Vec<&Vec<f64>> = samples.iter().filter(leg0).collect();
-    let Some(last) = measured.last().map(|r| iteration_of(r[0])) else {
+    // (time s, truth, measured) of leg 0, joint 0 at every sample.
+    let text = std::fs::read_to_string(dir.join("samples.csv")).context("reading samples.csv")?;
+    let h = Header::of(&text);
+    let file = "samples.csv";
+    let [c_t, c_leg, c_joint] = h.require_all(file, ["time_s", "leg", "joint_index"])?;
+    let (c_truth, c_meas) = (
+        h.require_output(file, "truth_")?,
+        h.require_output(file, "measured_")?,
+    );
+    let mut measured = Vec::new();
+    for (n, line) in text.lines().enumerate().skip(1) {
+        let r = numbers(line, [c_t, c_leg, c_joint, c_truth, c_meas])
+            .with_context(|| format!("{file} line {}", n + 1))?;
+        if r[1] == 0.0 && r[2] == 0.0 {
+            measured.push((r[0], r[3], r[4]));
+        }
+    }
+    let Some(last) = measured.last().map(|r| iteration_of(r.0)) else {
         return Ok(());
     };
     let mut its = vec![Iteration::default()];
@@ -41,17 +56,21 @@ pub fn write(dir: &Path, s: &Scenario) -> Result<()> {
             ..Default::default()
         });
     }
-    for r in &measured {
-        let k = iteration_of(r[0]);
+    for &(t, truth, meas) in &measured {
+        let k = iteration_of(t);
         if let Some(it) = its.iter_mut().find(|it| it.k == k) {
-            it.samples.push((r[0] - k as f64 * period, r[4], r[5]));
+            it.samples.push((t - k as f64 * period, truth, meas));
         }
     }
     // edges.csv can be long (PWM): streamed, keeping only the two iterations.
-    let f = std::fs::File::open(dir.join("edges.csv")).context("edges.csv")?;
-    for line in std::io::BufReader::new(f).lines().skip(1) {
-        let r: Vec<f64> = line?.split(',').filter_map(|x| x.parse().ok()).collect();
-        if r.len() < 4 || r[1] != 0.0 || r[2] != 0.0 {
+    let file = "edges.csv";
+    let f = std::fs::File::open(dir.join(file)).context("edges.csv")?;
+    let mut lines = std::io::BufReader::new(f).lines();
+    let first = lines.next().transpose()?.unwrap_or_default();
+    let cols = Header::of(&first).require_all(file, ["time_s", "leg", "joint_index", "level"])?;
+    for (n, line) in lines.enumerate() {
+        let r = numbers(&line?, cols).with_context(|| format!("{file} line {}", n + 2))?;
+        if r[1] != 0.0 || r[2] != 0.0 {
             continue;
         }
         let k = iteration_of(r[0]);
@@ -135,17 +154,4 @@ fn iteration_series(s: &Scenario, it: &Iteration, horizon: f64) -> Result<Vec<Se
             it.samples.iter().map(|p| (ms(p.0), p.2)).collect(),
         ),
     ])
-}
-
-/// The numeric cells of every data row of a small CSV.
-/// The numeric cells of each row: the `joint` name is not a number, so `samples.csv` reads as
-/// (time_s, leg, joint_index, period_s, truth, measured) and `edges.csv` as (time_s, leg,
-/// joint_index, level).
-fn rows(path: &Path) -> Result<Vec<Vec<f64>>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {path:?}"))?;
-    Ok(text
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect())
-        .collect())
 }

@@ -16,8 +16,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use serde::Serialize;
+
+use crate::csv_columns::{Header, cells};
 
 /// One row of `iterations.csv`, the fields this needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,13 +46,24 @@ pub fn read_records(dir: &Path, procs: usize) -> Result<Records> {
     } else {
         vec![merged]
     };
+    // Only the first process's file has the header (the others continue it).
+    let mut cols: Option<Columns> = None;
     for path in files {
         let text = std::fs::read_to_string(&path).with_context(|| format!("reading {path:?}"))?;
+        let name = path.display().to_string();
         for (n, line) in text.lines().enumerate() {
-            if line.starts_with("leg,") || line.is_empty() {
+            if line.starts_with("leg,") {
+                cols = Some(Columns::of(line, &name)?);
                 continue;
             }
-            let (key, row) = parse_row(line).with_context(|| format!("{path:?} line {}", n + 1))?;
+            if line.is_empty() {
+                continue;
+            }
+            let c = cols
+                .as_ref()
+                .with_context(|| format!("{name}: rows before a header"))?;
+            let (key, row) =
+                parse_row(line, c).with_context(|| format!("{name} line {}", n + 1))?;
             out.entry(key).or_default().push(row);
         }
     }
@@ -60,21 +73,49 @@ pub fn read_records(dir: &Path, procs: usize) -> Result<Records> {
     Ok(out)
 }
 
-fn parse_row(line: &str) -> Result<((usize, usize), IterationRow)> {
-    // The columns of `controller_proc::records::iterations_header` (part files of processes
-    // after the first have no header): leg,joint,joint_index,controller,iteration,
-    // cost_abs_<u>,cost_sq_<u²>,error_<u>,sensing_on,converged,measurements.
-    let f: Vec<&str> = line.split(',').collect();
-    if f.len() != 11 {
-        bail!("expected 11 fields, found {}", f.len());
+/// Where the fields this needs are in `iterations.csv`
+/// (`controller_proc::records::iterations_header`), found by name.
+pub struct Columns([usize; 6]);
+
+impl Columns {
+    /// The columns of `header` (the first line of `file`).
+    pub fn of(header: &str, file: &str) -> Result<Self> {
+        let h = Header::of(header);
+        let [leg, joint, it, conv, meas] = h.require_all(
+            file,
+            [
+                "leg",
+                "joint_index",
+                "iteration",
+                "converged",
+                "measurements",
+            ],
+        )?;
+        Ok(Columns([
+            leg,
+            joint,
+            it,
+            h.require_output(file, "error_")?,
+            conv,
+            meas,
+        ]))
     }
+}
+
+fn parse_row(line: &str, c: &Columns) -> Result<((usize, usize), IterationRow)> {
+    let f = cells(line);
+    let [leg, joint, it, error, conv, meas] = c.0.map(|i| f.get(i).copied().unwrap_or(""));
+    let num = |what: &str, v: &str| format!("{what} {v:?} is not a number");
     Ok((
-        (f[0].parse()?, f[2].parse()?),
+        (
+            leg.parse().with_context(|| num("leg", leg))?,
+            joint.parse().with_context(|| num("joint_index", joint))?,
+        ),
         IterationRow {
-            iteration: f[4].parse()?,
-            error: f[7].parse()?,
-            converged: f[9] == "1",
-            measurements: f[10].parse()?,
+            iteration: it.parse().with_context(|| num("iteration", it))?,
+            error: error.parse().with_context(|| num("error", error))?,
+            converged: conv == "1",
+            measurements: meas.parse().with_context(|| num("measurements", meas))?,
         },
     ))
 }
@@ -163,6 +204,7 @@ pub fn slowest(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ipc_types::columns::OutputUnit;
 
     fn rows(spec: &[(f64, bool, u64)]) -> Vec<IterationRow> {
         spec.iter()
@@ -229,15 +271,30 @@ mod tests {
 
     #[test]
     fn parses_the_csv_row_format() {
+        let header = controller_proc::records::iterations_header(OutputUnit::Rad);
+        let c = Columns::of(&header, "iterations.csv").unwrap();
         let line = "2,swing,1,saa,14,,1.0e-5,4.4e-3,1,1,1";
-        let ((leg, joint), r) = parse_row(line).unwrap();
+        let ((leg, joint), r) = parse_row(line, &c).unwrap();
         assert_eq!(
             (leg, joint, r.iteration, r.converged, r.measurements),
             (2, 1, 14, true, 1)
         );
         assert!((r.error - 4.4e-3).abs() < 1e-15);
-        assert!(parse_row("1,2,3").is_err());
-        // The layout before issue 17 (12 columns, `;`-lists) is refused, not misread.
-        assert!(parse_row("2,1,saa,14,1.0e-5,4.4e-3,1,1,1,0.0;5.99e-4,2.04e-1,0.0").is_err());
+        assert!(parse_row("1,2,3", &c).is_err());
+        // The layout before issue 17 (`error` without a unit, `;`-lists) is refused, not
+        // misread.
+        let old = "leg,joint,controller,iteration,cost,error,sensing_on,converged,measurements,\
+                   switching_instants_s";
+        let e = Columns::of(old, "iterations.csv")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("no column joint_index"), "{e}");
+        let old = old.replace("joint,", "joint,joint_index,");
+        let e = Columns::of(&old, "iterations.csv")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("error_rad or error_1"), "{e}");
     }
 }

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
+use crate::csv_columns::{Header, numbers};
 use crate::plot::lines::{LineChart, Series};
 use crate::run::reconverge::Records;
 
@@ -42,15 +43,13 @@ pub fn write(
 
 fn trajectory(dir: &Path, note: &str, times: &[(String, f64)]) -> Result<()> {
     let text = std::fs::read_to_string(dir.join("body.csv")).context("body.csv")?;
+    let cols = Header::of(&text).require_all("body.csv", ["time_s", "x_m", "z_m"])?;
     // (t s, x mm, z mm) of every rendezvous.
-    let rows: Vec<(f64, f64, f64)> = text
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let f: Vec<f64> = l.split(',').filter_map(|x| x.parse().ok()).collect();
-            (f.len() >= 4).then(|| (f[0], f[1] * 1e3, f[3] * 1e3))
-        })
-        .collect();
+    let mut rows: Vec<(f64, f64, f64)> = Vec::new();
+    for (n, l) in text.lines().enumerate().skip(1) {
+        let [t, x, z] = numbers(l, cols).with_context(|| format!("body.csv line {}", n + 1))?;
+        rows.push((t, x * 1e3, z * 1e3));
+    }
     let at = |t: f64| {
         rows.iter()
             .find(|r| r.0 >= t)

@@ -10,6 +10,7 @@
 
 use std::path::Path;
 
+use crate::csv_columns::{Header, numbers};
 use crate::run::reconverge;
 use anyhow::{Context, Result, bail};
 use controller_proc::host::{ControllerReport, LegResult};
@@ -260,16 +261,20 @@ pub fn energy_series(dir: &Path) -> Result<std::collections::BTreeMap<usize, Vec
     let path = dir.join("power.csv");
     let file = std::fs::File::open(&path).with_context(|| format!("reading {path:?}"))?;
     let mut series: std::collections::BTreeMap<usize, Vec<(f64, f64)>> = Default::default();
-    for (n, line) in std::io::BufReader::new(file).lines().enumerate().skip(1) {
+    let mut lines = std::io::BufReader::new(file).lines();
+    let first = lines.next().transpose()?.unwrap_or_default();
+    let h = Header::of(&first);
+    let file = "power.csv";
+    let c_part = h.require(file, "component")?;
+    let cols = h.require_all(file, ["time_s", "leg", "energy_j"])?;
+    for (n, line) in lines.enumerate() {
         let line = line.with_context(|| format!("reading {path:?}"))?;
-        // time_s,leg,component,energy_j,avg_power_w
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 5 || f[2] != "total" {
+        if line.split(',').nth(c_part) != Some("total") {
             continue;
         }
-        let parsed = (|| Some((f[0].parse().ok()?, f[1].parse().ok()?, f[3].parse().ok()?)))();
-        let (t, leg, e): (f64, usize, f64) =
-            parsed.with_context(|| format!("{path:?} line {}: {line:?}", n + 1))?;
+        let [t, leg, e] =
+            numbers(&line, cols).with_context(|| format!("{path:?} line {}: {line:?}", n + 2))?;
+        let leg = leg as usize;
         let points = series.entry(leg).or_default();
         if points.last().is_none_or(|p| p.0 != t) {
             points.push((t, e * 1e6));
@@ -295,13 +300,13 @@ mod tests {
         assert_eq!(leg0.len(), 2, "{leg0:?}");
         assert!((leg0[0].1 - 2.5).abs() < 1e-9 && (leg0[1].1 - 4.0).abs() < 1e-9);
         assert_eq!(s[&1].len(), 1);
-        std::fs::write(dir.join("power.csv"), "h\nx,0,total,1,0\n").unwrap();
-        assert!(
-            energy_series(&dir)
-                .unwrap_err()
-                .to_string()
-                .contains("line 2")
-        );
+        let bad_row = "time_s,leg,component,energy_j,avg_power_w\nx,0,total,1,0\n";
+        std::fs::write(dir.join("power.csv"), bad_row).unwrap();
+        let e = format!("{:#}", energy_series(&dir).unwrap_err());
+        assert!(e.contains("line 2") && e.contains("column 1"), "{e}");
+        std::fs::write(dir.join("power.csv"), "time_s,leg,component,avg_power_w\n").unwrap();
+        let e = energy_series(&dir).unwrap_err().to_string();
+        assert!(e.contains("power.csv: no column energy_j"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -272,19 +272,12 @@ fn rms_first_iteration(dir: &Path, s: &Scenario) -> Result<Option<f64>> {
     let end = s.plant.step_period_s;
     let (mut sum, mut n) = (0.0, 0usize);
     let h = crate::csv_columns::Header::of(&text);
-    let (Some(c_leg), Some(c_y)) = (h.at("leg"), h.output("truth_")) else {
-        bail!("{path:?}: no leg and truth_<unit> columns");
-    };
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let (Some(t), Some(leg), Some(y)) = (
-            f.first().and_then(|v| v.parse::<f64>().ok()),
-            f.get(c_leg),
-            f.get(c_y).and_then(|v| v.parse::<f64>().ok()),
-        ) else {
-            bail!("{path:?}: unreadable row {line:?}");
-        };
-        if t < end && *leg == "0" {
+    let [c_t, c_leg] = h.require_all("samples.csv", ["time_s", "leg"])?;
+    let c_y = h.require_output("samples.csv", "truth_")?;
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let [t, leg, y] = crate::csv_columns::numbers(line, [c_t, c_leg, c_y])
+            .with_context(|| format!("{path:?} line {}", i + 1))?;
+        if t < end && leg == 0.0 {
             sum += (y - r) * (y - r);
             n += 1;
         }

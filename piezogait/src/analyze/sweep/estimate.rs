@@ -14,7 +14,7 @@ use controllers::config::ControllerKind;
 use models::joint::{TruePlant, simulate_on_off};
 use plant_proc::config::PlantModel;
 
-use crate::csv_columns::{Header, cells};
+use crate::csv_columns::{Header, MissingColumn, cells};
 use crate::run::hosts::{RunOptions, hosts};
 use crate::run::scenario::Scenario;
 
@@ -69,29 +69,26 @@ impl EstimateProbe {
 
     /// Per iteration of `leg` (joint 0), in file order: the iteration and its estimate's
     /// error, from the text of `instants.csv`.
-    pub fn errors(&self, instants_csv: &str, leg: u64) -> Vec<(u64, f64)> {
-        instants_of(instants_csv, leg, "estimate")
+    pub fn errors(&self, instants_csv: &str, leg: u64) -> Result<Vec<(u64, f64)>, MissingColumn> {
+        Ok(instants_of(instants_csv, leg, "estimate")?
             .into_iter()
             .filter_map(|(it, tau)| Some((it, self.error(leg as usize, &tau)?)))
-            .collect()
+            .collect())
     }
 }
 
 /// Per iteration of `leg`'s joint 0 (in file order), its instants of `kind` (`applied`,
 /// `estimate`) from the text of `instants.csv` (columns found by name). Iterations with
 /// none of that kind are absent.
-pub fn instants_of(instants_csv: &str, leg: u64, kind: &str) -> Vec<(u64, Vec<f64>)> {
-    let h = Header::of(instants_csv);
-    let cols = (
-        h.at("leg"),
-        h.at("joint_index"),
-        h.at("iteration"),
-        h.at("kind"),
-        h.at("instant_s"),
-    );
-    let (Some(c_leg), Some(c_joint), Some(c_it), Some(c_kind), Some(c_t)) = cols else {
-        return Vec::new();
-    };
+pub fn instants_of(
+    instants_csv: &str,
+    leg: u64,
+    kind: &str,
+) -> Result<Vec<(u64, Vec<f64>)>, MissingColumn> {
+    let [c_leg, c_joint, c_it, c_kind, c_t] = Header::of(instants_csv).require_all(
+        "instants.csv",
+        ["leg", "joint_index", "iteration", "kind", "instant_s"],
+    )?;
     let mut out: Vec<(u64, Vec<f64>)> = Vec::new();
     for l in instants_csv.lines().skip(1) {
         let f = cells(l);
@@ -108,7 +105,7 @@ pub fn instants_of(instants_csv: &str, leg: u64, kind: &str) -> Vec<(u64, Vec<f6
             _ => out.push((it, vec![t])),
         }
     }
-    out
+    Ok(out)
 }
 
 /// The first iteration whose error is within `tol`.
@@ -127,12 +124,19 @@ mod tests {
                    0,joint0,0,1,estimate,1,1.5e-3\n1,joint0,0,1,applied,1,9e-3\n\
                    0,joint0,0,2,applied,1,3e-3\n";
         assert_eq!(
-            instants_of(csv, 0, "applied"),
+            instants_of(csv, 0, "applied").unwrap(),
             [(1, vec![1e-3, 2e-3]), (2, vec![3e-3])]
         );
-        assert_eq!(instants_of(csv, 0, "estimate"), [(1, vec![1.5e-3])]);
-        assert_eq!(instants_of(csv, 1, "applied"), [(1, vec![9e-3])]);
-        assert!(instants_of("leg,joint\n0,0\n", 0, "applied").is_empty());
+        assert_eq!(
+            instants_of(csv, 0, "estimate").unwrap(),
+            [(1, vec![1.5e-3])]
+        );
+        assert_eq!(instants_of(csv, 1, "applied").unwrap(), [(1, vec![9e-3])]);
+        let e = instants_of("leg,joint\n0,0\n", 0, "applied").unwrap_err();
+        assert_eq!(
+            (e.file.as_str(), e.column.as_str()),
+            ("instants.csv", "joint_index")
+        );
     }
 
     #[test]
@@ -170,8 +174,8 @@ mod tests {
             .skip(1)
             .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
             .collect();
-        let applied = instants_of(&instants, 0, "applied");
-        let estimate = instants_of(&instants, 0, "estimate");
+        let applied = instants_of(&instants, 0, "applied").unwrap();
+        let estimate = instants_of(&instants, 0, "estimate").unwrap();
         let (mut checked, mut differ) = (0, 0);
         for (((it, applied), (_, tau)), y) in applied.iter().zip(&estimate).zip(&truth) {
             let e = probe.error(0, applied).unwrap();
