@@ -238,6 +238,9 @@ fn set_overrides_never_panic() {
 /// A real `events.csv` row with some columns replaced.
 fn event_row() -> impl Strategy<Value = String> {
     let base = prop::sample::select(vec![
+        "1.000000000,1000000000,friction,0.3,0,0,0,0,0,0,1,1,0,0,0,0",
+        "1.000000000,1000000000,payload,0,0.00002,0,0,0,0,0,1,1,0,0,0,0",
+        "0.020000000,20000000,push,0,0,0,-0.0000001,0.0000002,0,0,1,1,0,0,0,0",
         "1.000000000,1000000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0",
         "0.020000000,20000000,push,0,0,-0.0000001,0.0000002,0,0,1,1,0,0,0,0",
         "1000000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0",
@@ -354,6 +357,7 @@ fn replay_reader_never_panics() {
     let rows = prop::collection::vec(prop_oneof![4 => event_row(), 1 => "\\PC{0,40}"], 0..5);
     let header = prop_oneof![
         Just(csv::HEADER.to_owned()),
+        Just(csv::HEADER_WITH_VALUE.to_owned()),
         Just(csv::HEADER_BEFORE_TIME_S.to_owned()),
         Just(String::new()),
         "\\PC{0,30}"

@@ -162,10 +162,9 @@ fn read_events(dir: &Path) -> Result<Vec<ScheduledDisturbance>> {
         let text = read_text(&log, MAX_RUN_FILE_BYTES)?;
         let mut lines = text.lines();
         let header = lines.next().unwrap_or("");
-        // Logs of earlier versions: before `time_s` (14 columns), before terrain patches (10).
-        let old = csv::HEADER_BEFORE_TIME_S;
-        let oldest = old.split(',').take(10).collect::<Vec<_>>().join(",");
-        if header != csv::HEADER && header != old && header != oldest {
+        // Logs of earlier versions too: one `value` column, before `time_s`, before terrain
+        // patches (`csv::Layout`).
+        if csv::Layout::of_header(header).is_none() {
             bail!(
                 "{} line 1: {header:?} is not the events.csv header ({})",
                 log.display(),
@@ -222,31 +221,68 @@ fn resolve(p: &Path) -> PathBuf {
 mod tests {
     use super::*;
 
-    /// A run directory written before `time_s` (issue 17) replays the same schedule as one
-    /// written now.
+    /// A run directory of every earlier layout (one `value` column; before `time_s`, issue
+    /// 17; before terrain patches) replays the same schedule as one written now.
     #[test]
     fn old_and_new_event_logs_read_the_same() {
         let dir = std::env::temp_dir().join(format!("replay-logs-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(dir.join("plant.json"), r#"{"disturbances": [1, 2]}"#).unwrap();
-        let rows = "2000000001,friction,0.3,0,0,0,0,0,1,1,0,0,0,0\n\
-                    3000000000,joint,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n";
-        let old = format!("{}\n{rows}", csv::HEADER_BEFORE_TIME_S);
-        std::fs::write(dir.join("events.csv"), old).unwrap();
-        let from_old = read_events(&dir).unwrap();
-        let mut new = format!("{}\n", csv::HEADER).into_bytes();
-        for e in &from_old {
-            let t_ns = (e.t_s * 1e9).round() as u64;
-            csv::write_row(&mut new, t_ns, &e.what).unwrap();
+        std::fs::write(dir.join("plant.json"), r#"{"disturbances": [1, 2, 3]}"#).unwrap();
+        let logs = [
+            (
+                csv::Layout::WithValue,
+                "2.000000001,2000000001,friction,0.3,0,0,0,0,0,1,1,0,0,0,0\n\
+                 2.500000000,2500000000,payload,0.00002,0,0,0,0,0,1,1,0,0,0,0\n\
+                 3.000000000,3000000000,joint,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n",
+            ),
+            (
+                csv::Layout::BeforeTimeS,
+                "2000000001,friction,0.3,0,0,0,0,0,1,1,0,0,0,0\n\
+                 2500000000,payload,0.00002,0,0,0,0,0,1,1,0,0,0,0\n\
+                 3000000000,joint,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n",
+            ),
+            (
+                csv::Layout::BeforeTerrainPatches,
+                "2000000001,friction,0.3,0,0,0,0,0,1,1\n\
+                 2500000000,payload,0.00002,0,0,0,0,0,1,1\n\
+                 3000000000,joint,0,0,0,0,2,1,0.9,0.95\n",
+            ),
+        ];
+        let mut first = None;
+        for (layout, rows) in logs {
+            let old = format!("{}\n{rows}", layout.header());
+            std::fs::write(dir.join("events.csv"), old).unwrap();
+            let from_old = read_events(&dir).unwrap();
+            let mut new = format!("{}\n", csv::HEADER).into_bytes();
+            for e in &from_old {
+                let t_ns = (e.t_s * 1e9).round() as u64;
+                csv::write_row(&mut new, t_ns, &e.what).unwrap();
+            }
+            let new = String::from_utf8(new).unwrap();
+            assert!(
+                new.contains("\n2.000000001,2000000001,friction,0.3,0,"),
+                "{new}"
+            );
+            assert!(
+                new.contains("\n2.500000000,2500000000,payload,0,0.00002,"),
+                "{new}"
+            );
+            std::fs::write(dir.join("events.csv"), new).unwrap();
+            let from_new = read_events(&dir).unwrap();
+            assert_eq!(from_old.len(), 3, "{layout:?}");
+            for (a, b) in from_old.iter().zip(&from_new) {
+                assert_eq!((a.t_s.to_bits(), &a.what), (b.t_s.to_bits(), &b.what));
+            }
+            let what: Vec<_> = from_new.iter().map(|e| e.what.clone()).collect();
+            assert_eq!(
+                first.get_or_insert_with(|| what.clone()),
+                &what,
+                "{layout:?}"
+            );
         }
-        let new = String::from_utf8(new).unwrap();
-        assert!(new.contains("\n2.000000001,2000000001,friction,"), "{new}");
-        std::fs::write(dir.join("events.csv"), new).unwrap();
-        let from_new = read_events(&dir).unwrap();
-        assert_eq!(from_old.len(), 2);
-        for (a, b) in from_old.iter().zip(&from_new) {
-            assert_eq!((a.t_s.to_bits(), &a.what), (b.t_s.to_bits(), &b.what));
-        }
+        std::fs::write(dir.join("events.csv"), "t_ns,kind,mu\n").unwrap();
+        let e = read_events(&dir).unwrap_err().to_string();
+        assert!(e.contains("is not the events.csv header"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
