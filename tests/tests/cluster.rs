@@ -209,6 +209,8 @@ fn sweep_json_matches_its_schema_and_first_within_is_on_the_estimate() {
         .collect();
     assert!(errors.is_empty(), "{errors:#?}");
     assert_eq!(s["first_within_on"], "estimate");
+    assert_eq!(s["output_unit"], "rad", "saa-mems runs on mems-leg");
+    every_number_states_its_unit(&schema, &schema);
     // The schema is strict: an undescribed field fails it.
     let mut extra = s.clone();
     extra["runs"][0]["surprise"] = serde_json::json!(1);
@@ -218,8 +220,42 @@ fn sweep_json_matches_its_schema_and_first_within_is_on_the_estimate() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 4);
     assert!(lines[0].starts_with("seed,leg,iterations_to_converge,first_within,"));
+    assert!(
+        lines[0].contains(",final_error_rad,final_error_estimate_rad,"),
+        "{}",
+        lines[0]
+    );
     assert!(lines.iter().all(|l| l.split(',').count() == 10));
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Every numeric property of the schema (directly or through a `$defs` entry) says its unit
+/// in its description: `output_unit`, or that it is a count, an index or dimensionless.
+fn every_number_states_its_unit(schema: &serde_json::Value, node: &serde_json::Value) {
+    let Some(props) = node["properties"].as_object() else {
+        return;
+    };
+    for (name, p) in props {
+        let def = (p["$ref"].as_str())
+            .and_then(|r| r.strip_prefix("#/$defs/"))
+            .map(|d| &schema["$defs"][d]);
+        let ty = def.unwrap_or(p)["type"].to_string();
+        if ty.contains("number") || ty.contains("integer") {
+            let text = format!(
+                "{} {}",
+                p["description"],
+                def.map_or("".into(), |d| d["description"].to_string())
+            );
+            assert!(
+                ["output_unit", "count", "no unit", "dimensionless"]
+                    .iter()
+                    .any(|w| text.contains(w)),
+                "{name}: {text}"
+            );
+        }
+        every_number_states_its_unit(schema, p);
+        every_number_states_its_unit(schema, &p["items"]);
+    }
 }
 
 #[test]

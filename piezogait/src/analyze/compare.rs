@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
+use ipc_types::columns::OutputUnit;
 use serde::{Deserialize, Serialize};
 
 use crate::run::hosts::RunOptions;
@@ -128,12 +129,13 @@ fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> 
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
-fn first_sample_period_ms(dir: &Path) -> f64 {
-    let text = std::fs::read_to_string(dir.join("samples.csv")).unwrap_or_default();
-    let col = crate::csv_columns::Header::of(&text).at("period_s");
-    (text.lines().nth(1).zip(col))
-        .and_then(|(l, c)| l.split(',').nth(c).and_then(|v| v.parse::<f64>().ok()))
-        .map_or(f64::NAN, |s| s * 1e3)
+/// The first sample's period (ms) from `samples.csv`, NaN if the run took no sample.
+fn first_sample_period_ms(dir: &Path) -> Result<f64> {
+    let text = std::fs::read_to_string(dir.join("samples.csv")).context("reading samples.csv")?;
+    let col = crate::csv_columns::Header::of(&text).require("samples.csv", "period_s")?;
+    Ok((text.lines().nth(1))
+        .and_then(|l| l.split(',').nth(col).and_then(|v| v.parse::<f64>().ok()))
+        .map_or(f64::NAN, |s| s * 1e3))
 }
 
 fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Result<Row> {
@@ -151,7 +153,7 @@ fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Resu
         .map(|e| e.1)
         .context("energy through the last iteration (power.csv)")?;
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-    let ts_ms = first_sample_period_ms(&dir);
+    let ts_ms = first_sample_period_ms(&dir)?;
     Ok(Row {
         sensing_while_on_uw: s.monitor.sensing_model().power_w(ts_ms * 1e-3) * 1e6,
         controller: s.controller_kind().to_owned(),
@@ -259,10 +261,18 @@ impl CompareReport {
         Ok(staging.commit()?.join(stem))
     }
 
+    /// The unit of `position_error`: the preset's output unit (each case is one plant).
+    pub fn output_unit(&self) -> OutputUnit {
+        (models::joint::preset(self.name))
+            .and_then(|p| OutputUnit::from_preset(p.output_unit))
+            .unwrap_or_default()
+    }
+
     pub(crate) fn write_staged(&self, staging: &Staging) -> Result<String> {
         let stem = format!("compare-{}", self.name);
         staging.write(&format!("{stem}.md"), self.markdown().as_bytes())?;
-        staging.write(&format!("{stem}.csv"), csv(&self.rows).as_bytes())?;
+        let table = csv(&self.rows, self.output_unit());
+        staging.write(&format!("{stem}.csv"), table.as_bytes())?;
         staging.write(
             &format!("{stem}.json"),
             &serde_json::to_vec_pretty(&self.rows)?,
@@ -334,9 +344,14 @@ fn markdown(name: &str, table: &str, n: u64, rows: &[Row]) -> String {
     s
 }
 
-fn csv(rows: &[Row]) -> String {
-    let mut s = String::from(
-        "controller,scenario,sample_period_ms,switches_per_iteration,position_error,sensing_uw,sensing_while_on_uw,driving_uw,actuator_uw,total_uw,energy_uj,iterations,trajectory_hash\n",
+/// `compare-<case>.csv`: the JSON rows' fields by the same names, `position_error` with its
+/// unit `u` (`position_error_rad`, `position_error_1`).
+fn csv(rows: &[Row], u: OutputUnit) -> String {
+    let mut s = format!(
+        "controller,scenario,sample_period_ms,switches_per_iteration,position_error_{},\
+         sensing_uw,sensing_while_on_uw,driving_uw,actuator_uw,total_uw,energy_uj,iterations,\
+         trajectory_hash\n",
+        u.suffix()
     );
     for r in rows {
         let _ = writeln!(

@@ -3,7 +3,6 @@
 //! monitor ([`Hosts`]). Both ways of running them, processes ([`crate::run::procs`]) and
 //! threads ([`crate::run::inproc`]), start from the same [`Hosts`].
 
-use ipc_types::columns::OutputUnit;
 use std::path::PathBuf;
 
 use controller_proc::host::ControllerHost;
@@ -102,12 +101,7 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
         view: opts.view,
         placement: crate::run::checks::placement(&s.run),
         robot: s.plant.is_robot(),
-        output_unit: s
-            .plant
-            .preset()
-            .ok()
-            .and_then(|p| OutputUnit::from_preset(p.output_unit))
-            .unwrap_or_default(),
+        output_unit: s.output_unit(),
     };
     let nominal = s.nominal();
     let controllers = (0..run.controller_procs())

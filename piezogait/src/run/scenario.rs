@@ -332,6 +332,14 @@ impl Scenario {
             .collect()
     }
 
+    /// The unit of the joints' output (the preset's `output_unit`), which the output
+    /// columns of the run's CSVs carry (`truth_rad`, `error_1`: [`ipc_types::columns`]).
+    pub fn output_unit(&self) -> ipc_types::columns::OutputUnit {
+        (self.plant.preset().ok())
+            .and_then(|p| ipc_types::columns::OutputUnit::from_preset(p.output_unit))
+            .unwrap_or_default()
+    }
+
     /// "tolerance <joint> (unit)" and its value for each joint whose controller has one.
     pub fn joint_tolerances(&self) -> Vec<(String, f64)> {
         let unit = self.plant.preset().map_or("", |p| p.output_unit);

@@ -35,6 +35,7 @@ use serde::Serialize;
 
 use crate::analyze::latency::grid::{Line, SeedRun};
 use crate::analyze::latency::verdict::{Budget, Cell, Measure, Tolerated};
+use crate::run::scenario::Scenario;
 use crate::say::sayln;
 use crate::staging::Staging;
 
@@ -155,6 +156,9 @@ pub struct LineReport {
     /// The rest between the last sample and the next iteration (iterative controllers) or
     /// the sample period (per-sample feedback), s: the plot's latency unit.
     pub slack_s: f64,
+    /// The unit of `rms_error` and `final_error`: the scenario's output unit (`rad`, `1`).
+    #[serde(serialize_with = "crate::csv_columns::unit_suffix")]
+    pub output_unit: ipc_types::columns::OutputUnit,
     pub cells: Vec<Cell>,
     pub tolerated: Tolerated,
     /// Whether the effort never decreases with latency over the grid.
@@ -252,6 +256,11 @@ fn report(l: &Line, runs: Vec<Vec<SeedRun>>) -> LineReport {
         scenario: l.scenario_name.clone(),
         measure: l.measure,
         slack_s: l.slack_s,
+        output_unit: l
+            .scenarios
+            .first()
+            .map(Scenario::output_unit)
+            .unwrap_or_default(),
         effort_non_decreasing: verdict::non_decreasing(&cells, l.measure),
         cells,
         tolerated,

@@ -5,6 +5,7 @@
 use std::fmt::Write as _;
 
 use anyhow::Result;
+use ipc_types::columns::OutputUnit;
 use plotters::prelude::*;
 
 use crate::analyze::latency::verdict::{Budget, Measure, TOLERATED_RATIO};
@@ -21,10 +22,12 @@ pub fn write(staging: &Staging, r: &LatencyReport) -> Result<()> {
     crate::plot::write(&Panels(charts(r)), staging.dir(), "latency")
 }
 
-/// The CSV header: every column is one number (or an empty cell for none).
+/// The CSV header: every column is one number (or an empty cell for none). The lines mix
+/// output units (`ha-macro`'s normalised output, the mems-leg's rad), so each error has a
+/// column per unit and a row fills the one of its line's `output_unit`.
 pub const CSV_HEADER: &str = "controller,scenario,measure,latency_s,seed,iterations_to_converge,\
-rms_error,energy_to_converge_uj,final_error,speed_mm_s,compute_p999_ns,compute_max_ns,\
-round_trip_p999_ns,trajectory_hash";
+rms_error_rad,rms_error_1,energy_to_converge_uj,final_error_rad,final_error_1,speed_mm_s,\
+compute_p999_ns,compute_max_ns,round_trip_p999_ns,trajectory_hash";
 
 /// One row per line, latency and seed.
 pub fn csv(r: &LatencyReport) -> String {
@@ -37,6 +40,11 @@ pub fn csv(r: &LatencyReport) -> String {
             Measure::Iterations => "iterations",
             Measure::RmsError => "rms-error",
         };
+        // The error in the column of the line's unit, the other column empty.
+        let in_unit = |v: Option<f64>| match l.output_unit {
+            OutputUnit::Rad => format!("{},", opt(v)),
+            OutputUnit::Normalised => format!(",{}", opt(v)),
+        };
         for (c, runs) in l.cells.iter().zip(&l.runs) {
             for s in runs {
                 let _ = writeln!(
@@ -47,9 +55,9 @@ pub fn csv(r: &LatencyReport) -> String {
                     c.latency_s,
                     s.seed,
                     opt(s.iterations_to_converge),
-                    opt(s.rms_error),
+                    in_unit(s.rms_error),
                     opt(s.energy_to_converge_uj),
-                    opt(s.final_error),
+                    in_unit(s.final_error),
                     opt(s.speed_mm_s),
                     opt(s.compute_p999_ns),
                     opt(s.compute_max_ns),

@@ -27,6 +27,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use ipc_types::columns::OutputUnit;
 use serde::{Deserialize, Serialize};
 
 use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec};
@@ -140,6 +141,8 @@ pub struct SweepPlan {
     pub mode: String,
     /// What `first_within` is judged on: `estimate`, `truth-probe` or `measured`.
     pub first_within_on: String,
+    /// The unit of the errors and the tolerance (the scenario's output unit).
+    pub output_unit: OutputUnit,
 }
 
 /// What `sweep.json` holds: the runs and their aggregate.
@@ -157,6 +160,10 @@ pub struct SweepReport {
     /// What `first_within` is judged on: `estimate` (the noise-free motion at the controller's
     /// estimate), `truth-probe` (the applied motion's noise-free output) or `measured`.
     pub first_within_on: String,
+    /// The unit of `tolerance` and the errors: `rad` or `1` (a normalised output), as the
+    /// `sweep.csv` columns say (`final_error_rad`).
+    #[serde(serialize_with = "crate::csv_columns::unit_suffix")]
+    pub output_unit: OutputUnit,
     /// One per seed and leg, in that order.
     pub runs: Vec<SeedResult>,
     pub aggregate: Aggregate,
@@ -202,12 +209,13 @@ pub struct SeedResult {
 }
 
 /// First iteration whose applied motion is within `tol`, from truth.csv (probe) or
-/// iterations.csv (measured).
-fn first_within_applied(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Option<u64> {
+/// iterations.csv (measured); a file without the columns is an error naming them.
+fn first_within_applied(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Result<Option<u64>> {
     if let (Ok(text), Some(r)) = (std::fs::read_to_string(dir.join("truth.csv")), r) {
         let h = Header::of(&text);
-        let (c_leg, c_it, c_y) = (h.at("leg")?, h.at("iteration")?, h.output("truth_")?);
-        return text.lines().skip(1).find_map(|l| {
+        let [c_leg, c_it] = h.require_all("truth.csv", ["leg", "iteration"])?;
+        let c_y = h.require_output("truth.csv", "truth_")?;
+        return Ok(text.lines().skip(1).find_map(|l| {
             let f = cells(l);
             let (lg, it, y) = (
                 f.get(c_leg)?.parse::<u64>().ok()?,
@@ -215,12 +223,14 @@ fn first_within_applied(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Optio
                 f.get(c_y)?.parse::<f64>().ok()?,
             );
             (lg == leg && (y - r).abs() <= tol).then_some(it)
-        });
+        }));
     }
-    let text = std::fs::read_to_string(dir.join("iterations.csv")).ok()?;
+    let text =
+        std::fs::read_to_string(dir.join("iterations.csv")).context("reading iterations.csv")?;
     let h = Header::of(&text);
-    let (c_leg, c_it, c_e) = (h.at("leg")?, h.at("iteration")?, h.output("error_")?);
-    text.lines().skip(1).find_map(|l| {
+    let [c_leg, c_it] = h.require_all("iterations.csv", ["leg", "iteration"])?;
+    let c_e = h.require_output("iterations.csv", "error_")?;
+    Ok(text.lines().skip(1).find_map(|l| {
         let f = cells(l);
         let (lg, it, e) = (
             f.get(c_leg)?.parse::<u64>().ok()?,
@@ -228,7 +238,7 @@ fn first_within_applied(dir: &Path, leg: u64, r: Option<f64>, tol: f64) -> Optio
             f.get(c_e)?.parse::<f64>().ok()?,
         );
         (lg == leg && e <= tol).then_some(it)
-    })
+    }))
 }
 
 /// A checked sweep before it runs: its scenario, tolerance and plan.
@@ -268,6 +278,7 @@ fn prepare(a: &SweepArgs) -> Result<Prepared> {
         }
         .to_owned(),
         first_within_on: first_within_on.to_owned(),
+        output_unit: base.output_unit(),
     };
     Ok(Prepared {
         plan,
@@ -359,6 +370,7 @@ impl SweepReport {
             tolerance: plan.tolerance,
             mode: plan.mode.clone(),
             first_within_on: plan.first_within_on.clone(),
+            output_unit: plan.output_unit,
             aggregate: aggregate(&runs),
             runs,
         }
@@ -445,14 +457,16 @@ fn one_seed(a: &SweepArgs, seed: u64, p: &Prepared, scratch: &Path) -> Result<Ve
     let legs = res.summary["legs"].as_array().context("summary has legs")?;
     let out = legs
         .iter()
-        .map(|l| {
+        .map(|l| -> Result<SeedResult> {
             let leg = l["leg"].as_u64().unwrap_or(0);
             let final_error = l["final_error_true"]
                 .as_f64()
                 .or_else(|| l["final_error"].as_f64());
-            let applied = first_within_applied(&dir, leg, r, tol);
-            let errors = probe.as_ref().map(|pr| pr.errors(&instants, leg));
-            SeedResult {
+            let applied = first_within_applied(&dir, leg, r, tol)?;
+            let errors = (probe.as_ref())
+                .map(|pr| pr.errors(&instants, leg))
+                .transpose()?;
+            Ok(SeedResult {
                 seed,
                 leg,
                 iterations_to_converge: l["iterations_to_converge"].as_u64(),
@@ -466,9 +480,9 @@ fn one_seed(a: &SweepArgs, seed: u64, p: &Prepared, scratch: &Path) -> Result<Ve
                 end_within: final_error.is_some_and(|e| e <= tol),
                 measurements_used: l["measurements_used"].as_u64().unwrap_or(0),
                 trajectory_hash: res.trajectory_hash().to_owned(),
-            }
+            })
         })
-        .collect();
+        .collect::<Result<Vec<_>>>();
     let _ = std::fs::remove_dir_all(&dir);
-    Ok(out)
+    out.with_context(|| format!("seed {seed}"))
 }

@@ -6,6 +6,7 @@
 use std::fmt::Write as _;
 
 use anyhow::Result;
+use ipc_types::columns::OutputUnit;
 
 use super::SweepReport;
 use crate::plot::lines::{LineChart, Series};
@@ -14,8 +15,15 @@ use crate::staging::Staging;
 /// The files written, in the order the command lists them.
 pub const FILES: [&str; 4] = ["sweep.json", "sweep.csv", "sweep-cdf.png", "sweep-cdf.svg"];
 
-/// The header of `sweep.csv`.
-pub const CSV_HEADER: &str = "seed,leg,iterations_to_converge,first_within,first_within_applied,final_error,final_error_estimate,end_within,measurements_used,trajectory_hash";
+/// The header of `sweep.csv` for errors in `u`: `sweep.json`'s `runs[]` fields by the same
+/// names, the errors with their unit (`final_error_rad`, `final_error_1`).
+pub fn csv_header(u: OutputUnit) -> String {
+    let u = u.suffix();
+    format!(
+        "seed,leg,iterations_to_converge,first_within,first_within_applied,final_error_{u},\
+         final_error_estimate_{u},end_within,measurements_used,trajectory_hash"
+    )
+}
 
 fn cell<T: std::fmt::Display>(v: Option<T>) -> String {
     v.map_or_else(String::new, |x| x.to_string())
@@ -24,7 +32,7 @@ fn cell<T: std::fmt::Display>(v: Option<T>) -> String {
 impl SweepReport {
     /// `sweep.csv`.
     pub fn csv(&self) -> String {
-        let mut s = format!("{CSV_HEADER}\n");
+        let mut s = csv_header(self.output_unit) + "\n";
         for r in &self.runs {
             let _ = writeln!(
                 s,
