@@ -333,24 +333,32 @@ impl Figure for LineChart {
                 .with_key_points(major)
                 .with_light_points(ticks::log_minor(y0, y1));
             let mut chart = b.build_cartesian_2d(x0..x1, y).map_err(pe)?;
+            let fx = ticks::linear(chart.x_range());
             chart
                 .configure_mesh()
                 .label_style((FONT, 13))
                 .axis_desc_style((FONT, 14))
                 .x_desc(&self.x_desc)
                 .y_desc(&self.y_desc)
+                .x_label_formatter(&fx)
                 .y_label_formatter(&|v| ticks::label(*v))
                 .draw()
                 .map_err(pe)?;
             self.data(&mut chart, (x0, x1, y0, y1))
         } else {
             let mut chart = b.build_cartesian_2d(x0..x1, y0..y1).map_err(pe)?;
+            let (fx, fy) = (
+                ticks::linear(chart.x_range()),
+                ticks::linear(chart.y_range()),
+            );
             chart
                 .configure_mesh()
                 .label_style((FONT, 13))
                 .axis_desc_style((FONT, 14))
                 .x_desc(&self.x_desc)
                 .y_desc(&self.y_desc)
+                .x_label_formatter(&fx)
+                .y_label_formatter(&fy)
                 .draw()
                 .map_err(pe)?;
             self.data(&mut chart, (x0, x1, y0, y1))

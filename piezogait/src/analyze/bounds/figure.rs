@@ -7,7 +7,7 @@ use plotters::prelude::*;
 
 use crate::analyze::bounds::compute::Computed;
 use crate::plot::parts::legend;
-use crate::plot::{Area, FONT, Figure, pe};
+use crate::plot::{Area, FONT, Figure, pe, ticks};
 
 /// The two panels of one computation.
 pub struct BoundsFig<'a> {
@@ -82,7 +82,10 @@ impl BoundsFig<'_> {
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..x_max, (lo - pad)..(hi + pad))
             .map_err(pe)?;
+        let (fx, fy) = (ticks::linear(ch.x_range()), ticks::linear(ch.y_range()));
         ch.configure_mesh()
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .light_line_style(WHITE)
@@ -163,7 +166,10 @@ impl BoundsFig<'_> {
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..x_max, 0.0..bmax * 1.08)
             .map_err(pe)?;
+        let (fx, fy) = (ticks::linear(cb.x_range()), ticks::linear(cb.y_range()));
         cb.configure_mesh()
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .light_line_style(WHITE)

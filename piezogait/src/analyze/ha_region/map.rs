@@ -7,7 +7,7 @@ use anyhow::Result;
 use plotters::prelude::*;
 
 use crate::plot::parts::{columns, pick, swatches};
-use crate::plot::{Area, FONT, Figure, pe};
+use crate::plot::{Area, FONT, Figure, pe, ticks};
 
 /// Figure 3.6-like map: one panel per τp, (τs, τd) cells coloured by the rows of (3.28).
 pub struct RegionMap<'a> {
@@ -107,7 +107,10 @@ impl Figure for RegionMap<'_> {
                 .y_label_area_size(36)
                 .build_cartesian_2d(x_range.clone(), y_range.clone())
                 .map_err(pe)?;
+            let (fx, fy) = (ticks::linear(ch.x_range()), ticks::linear(ch.y_range()));
             ch.configure_mesh()
+                .x_label_formatter(&fx)
+                .y_label_formatter(&fy)
                 .label_style((FONT, 13))
                 .axis_desc_style((FONT, 14))
                 .disable_mesh()

@@ -9,7 +9,7 @@ use models::defaults::SAA_REPORTED_OPTIMUM_S;
 use plotters::prelude::*;
 
 use crate::plot::parts::{legend, ramp};
-use crate::plot::{Area, FONT, Figure, pe};
+use crate::plot::{Area, FONT, Figure, pe, ticks};
 
 /// τ1 of Figure 3.11's slice: the reported optimum's τ1, 0.5 ms.
 pub const FIGURE_3_11_TAU1_S: f64 = SAA_REPORTED_OPTIMUM_S[0];
@@ -95,7 +95,10 @@ impl Figure for Slice<'_> {
             .y_label_area_size(50)
             .build_cartesian_2d((x0 - h)..(x1 + h), (y0 - h)..(y1 + h))
             .map_err(pe)?;
+        let (fx, fy) = (ticks::linear(ch.x_range()), ticks::linear(ch.y_range()));
         ch.configure_mesh()
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .disable_mesh()
@@ -146,7 +149,10 @@ where
         .y_label_area_size(75)
         .build_cartesian_2d(0.0..1.0, lo..hi.max(lo + 1e-9))
         .map_err(pe)?;
+    let (fx, fy) = (ticks::linear(cb.x_range()), ticks::linear(cb.y_range()));
     cb.configure_mesh()
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 14))
         .disable_mesh()
@@ -198,7 +204,10 @@ impl Figure for Outputs<'_> {
             .y_label_area_size(60)
             .build_cartesian_2d(x.clone(), (reach.lo - pad)..(reach.hi + pad))
             .map_err(pe)?;
+        let (fx, fy) = (ticks::linear(ch.x_range()), ticks::linear(ch.y_range()));
         ch.configure_mesh()
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .light_line_style(WHITE)
