@@ -63,7 +63,10 @@ def figure(frames, summary, runs, report, png):
     right.set_ylim(0, 1)
     right.set_xlabel("first iteration within tolerance")
     right.set_ylabel("share of seeds and legs")
-    right.set_title(f"sweep of {report['scenario']}: {len(runs)} runs, tol {report['tolerance']}")
+    unit = report.get("output_unit", "")  # rad or 1; absent before issue 17's second pass
+    right.set_title(
+        f"sweep of {report['scenario']}: {len(runs)} runs, tol {report['tolerance']} {unit}"
+    )
     fig.tight_layout()
     fig.savefig(png, dpi=100)
     plt.close(fig)
