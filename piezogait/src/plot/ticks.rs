@@ -78,7 +78,7 @@ pub fn linear(range: std::ops::Range<f64>) -> impl Fn(&f64) -> String {
 /// otherwise, for every tick of the axis alike.
 pub fn linear_label(v: f64, lo: f64, hi: f64) -> String {
     let span = (hi - lo).abs();
-    if !v.is_finite() || !(span.is_finite() && span > 0.0) {
+    if !(v.is_finite() && span.is_finite() && span > 0.0) {
         return label(v);
     }
     let res_exp = span.log10().floor() as i32 - 3;

@@ -273,7 +273,7 @@ mod tests {
             for (a, b) in from_old.iter().zip(&from_new) {
                 assert_eq!((a.t_s.to_bits(), &a.what), (b.t_s.to_bits(), &b.what));
             }
-            let what: Vec<_> = from_new.iter().map(|e| e.what.clone()).collect();
+            let what: Vec<_> = from_new.iter().map(|e| e.what).collect();
             assert_eq!(
                 first.get_or_insert_with(|| what.clone()),
                 &what,
