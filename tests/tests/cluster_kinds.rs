@@ -113,10 +113,12 @@ fn csv_without_timings(p: &Path) -> Vec<String> {
     let text = String::from_utf8(read(p)).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let timed: Vec<usize> = ["compute_p999_ns", "compute_max_ns", "round_trip_p999_ns"]
-        .iter()
-        .map(|c| head.iter().position(|h| h == c).expect(c))
-        .collect();
+    let timed = piezogait::csv_columns::Header::of(&text)
+        .require_all(
+            "latency.csv",
+            ["compute_p999_ns", "compute_max_ns", "round_trip_p999_ns"],
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
     let mut out = vec![head.join(",")];
     for l in lines {
         let mut f: Vec<&str> = l.split(',').collect();

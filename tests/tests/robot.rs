@@ -128,21 +128,22 @@ fn runtime_injection_is_logged_and_replay_is_bit_identical() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no-such-run"));
 }
 
-/// Path speed (mm/s) of the body between two times, from `body.csv`.
+/// Path speed (mm/s) of the body between two times, from `body.csv` (columns by name).
 fn speed_between(dir: &std::path::Path, t0: f64, t1: f64) -> f64 {
     let text = std::fs::read_to_string(dir.join("body.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    let at = |t: f64| {
-        rows.iter()
-            .min_by(|a, b| (a[0] - t).abs().total_cmp(&(b[0] - t).abs()))
+    let col = |name| -> Vec<f64> {
+        (piezogait_tests::csv_column(&text, name).iter())
+            .map(|x| x.parse().unwrap())
+            .collect()
+    };
+    let (t, x, z) = (col("time_s"), col("x_m"), col("z_m"));
+    let at = |t1: f64| {
+        (0..t.len())
+            .min_by(|&a, &b| (t[a] - t1).abs().total_cmp(&(t[b] - t1).abs()))
             .unwrap()
     };
     let (a, b) = (at(t0), at(t1));
-    ((b[1] - a[1]).hypot(b[3] - a[3])) / (b[0] - a[0]) * 1e3
+    ((x[b] - x[a]).hypot(z[b] - z[a])) / (t[b] - t[a]) * 1e3
 }
 
 #[test]
