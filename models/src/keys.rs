@@ -58,6 +58,7 @@ impl Bound {
             Bound::Key { key, scale, .. } => format!("{scale:?}·{key}"),
             Bound::Inv { key, scale: 1.0 } => format!("1/{key}"),
             Bound::Inv { key, scale } => format!("{scale:?}/{key}"),
+            Bound::Plus { key, add } if add < 0.0 => format!("{key} − {}", -add),
             Bound::Plus { key, add } => format!("{key} + {add}"),
         }
     }
@@ -74,6 +75,9 @@ pub enum Range {
     OpenClosed(Bound, Bound),
     /// An integer with `lo <= v <= hi`.
     Int(Bound, Bound),
+    /// A list of this many numbers, each `lo <= v <= hi`, finite (an impulse's x y z): the
+    /// validator checks each element with [`KeyDef::check`].
+    Each(usize, Bound, Bound),
     /// Any finite number.
     Finite,
     Bool,
@@ -115,7 +119,7 @@ impl KeyDef {
     /// accept every number (their checks are elsewhere).
     pub fn check(&self, v: f64, value_of: &dyn Fn(&str) -> f64) -> Result<(), String> {
         let ok = match self.range {
-            Range::Closed(lo, hi) | Range::Int(lo, hi) => {
+            Range::Closed(lo, hi) | Range::Int(lo, hi) | Range::Each(_, lo, hi) => {
                 v.is_finite() && v >= lo.at(value_of) && v <= hi.at(value_of)
             }
             Range::OpenClosed(lo, hi) => {
@@ -171,6 +175,12 @@ impl KeyDef {
                 eval(hi, true),
                 derived(lo, hi)
             ),
+            Range::Each(len, lo, hi) => format!(
+                "{len} numbers, each in [{}, {}]{unit}{}",
+                eval(lo, false),
+                eval(hi, false),
+                derived(lo, hi)
+            ),
             _ => self.allowed(),
         }
     }
@@ -184,6 +194,11 @@ impl KeyDef {
                 format!("({}, {}]{unit}", lo.symbol(false), hi.symbol(false))
             }
             Range::Int(lo, hi) => format!("{}..={}{unit}", lo.symbol(true), hi.symbol(true)),
+            Range::Each(len, lo, hi) => format!(
+                "{len} numbers, each in [{}, {}]{unit}",
+                lo.symbol(false),
+                hi.symbol(false)
+            ),
             Range::Finite => format!("a finite number{unit}"),
             Range::Bool => "true | false".into(),
             Range::Choice(c) => c
@@ -228,7 +243,7 @@ impl KeyDef {
     pub fn just_outside(&self, value_of: &dyn Fn(&str) -> f64) -> Vec<f64> {
         let nudge = |v: f64, dir: f64| v + dir * 1e-6 * v.abs().max(1e-3);
         match self.range {
-            Range::Closed(lo, hi) => {
+            Range::Closed(lo, hi) | Range::Each(_, lo, hi) => {
                 vec![nudge(lo.at(value_of), -1.0), nudge(hi.at(value_of), 1.0)]
             }
             Range::OpenClosed(lo, hi) => vec![lo.at(value_of), nudge(hi.at(value_of), 1.0)],
@@ -371,5 +386,30 @@ mod tests {
             }
         }
         assert_eq!(def(T, "n").just_outside(&at), vec![0.0, 6.0]);
+    }
+
+    #[test]
+    fn lists_and_bounds_below_another_key_read_as_written() {
+        let each = KeyDef {
+            range: Range::Each(3, Bound::Num(-1.0), Bound::key("t_n")),
+            ..T[0]
+        };
+        assert_eq!(each.allowed(), "3 numbers, each in [-1.0, t_n] s");
+        assert_eq!(
+            each.check(0.06, &at),
+            Err("3 numbers, each in [-1.0, 0.05] s (t_n)".to_owned())
+        );
+        assert_eq!(each.check(-1.0, &at), Ok(()));
+        let below = KeyDef {
+            range: Range::Int(
+                Bound::Num(0.0),
+                Bound::Plus {
+                    key: "t_n",
+                    add: -1.0,
+                },
+            ),
+            ..T[2]
+        };
+        assert_eq!(below.allowed(), "0..=t_n − 1");
     }
 }

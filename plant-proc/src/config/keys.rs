@@ -1,8 +1,9 @@
 //! The key tables of `[plant]` and its sub-tables (see [`models::keys`]): [`super::PlantConfig`]'s
-//! validation checks its ranges from these rows, and `piezogait scenarios` prints them as the
-//! scenario reference. A range changed here changes both.
+//! validation checks its ranges from these rows (the robot's in [`crate::robot::params`] and
+//! [`crate::robot::terrain`], the disturbances' in [`crate::disturbance`]), and `piezogait
+//! scenarios` prints them as the scenario reference. A range changed here changes both.
 
-use models::keys::table::{n, row, v};
+use models::keys::table::{key, n, row, v};
 use models::keys::{Bound, KeyDef, KeyDefault, Range};
 
 /// The largest `plant.iterations`.
@@ -70,14 +71,175 @@ pub const CUSTOM: &[KeyDef] = &[
     row("u_max_v", "V", KeyDefault::Required, Range::Closed(n(1e-3), n(1e4)), "the 'on' voltage", ""),
 ];
 
-/// The table of `[plant.<sub>]`, where the reference has one (`robot` and `disturbances`
-/// are the robot's own, validated in `crate::robot` and `crate::disturbance`).
+/// Coulomb friction, wherever a scenario sets it (`plant.robot.friction`, a patch, a friction
+/// disturbance): 0 (ice-like) up to 10, far above any dry pair (rubber on glass is ~2-3); the
+/// contact solver takes any value, so the cap only catches typos.
+const FRICTION: Range = Range::Closed(n(0.0), n(10.0));
+
+/// Payload (kg), in `plant.robot.payload_kg` and a payload disturbance (which replaces it):
+/// up to 100 mg, about twice the default robot's 45 mg.
+const PAYLOAD: Range = Range::Closed(n(0.0), n(1e-4));
+
+/// `[plant.robot]` (model = "robot"): the robot's geometry, masses, contact and solver
+/// ([`crate::robot::RobotParams`], SI units; defaults at the dissertation's scale, ~45 mg).
+#[rustfmt::skip]
+pub const ROBOT: &[KeyDef] = &[
+    row("legs", "", KeyDefault::Omitted("plant.legs sets it"), Range::Rule("plant.legs (or leave it out)"),
+        "legs; plant.legs sets the count", ""),
+    row("body_length_m", "m", v("6e-3"), Range::Closed(n(1e-4), n(0.1)), "body box length along x (forward); 0.1 mm to 10 cm", ""),
+    row("body_width_m", "m", v("3e-3"), Range::Closed(n(1e-4), n(0.1)), "body box width along z (sideways)", ""),
+    row("body_height_m", "m", v("1e-3"), Range::Closed(n(1e-5), n(0.1)), "body box height along y (up)", ""),
+    row("density_kg_m3", "kg/m³", v("2330.0"), Range::Closed(n(10.0), n(30_000.0)),
+        "density of body, hips and legs (2330 = silicon); foams to the densest metals", ""),
+    row("payload_kg", "kg", v("0.0"), PAYLOAD, "payload at the body's centre; at most ~2× the default robot's 45 mg", ""),
+    row("hip_size_m", "m", v("0.4e-3"), Range::Closed(n(1e-6), n(1e-2)), "edge of the cubic hip block at each leg pivot, rigid with the body", ""),
+    row("leg_length_m", "m", v("2e-3"), Range::Closed(n(1e-5), n(0.1)), "leg link length, pivot to foot centre", ""),
+    row("leg_width_m", "m", v("0.35e-3"), Range::Closed(n(1e-6), key("leg_length_m")),
+        "leg link's square cross-section edge; a leg thicker than long is no link", ""),
+    row("leg_down_deg", "deg", v("45.0"), Range::Closed(n(5.0), n(85.0)),
+        "leg angle below the horizontal at rest; near 0 or 90 the feet leave no room to lift or swing", ""),
+    row("foot_radius_m", "m", v("0.1e-3"), Range::Closed(n(1e-6), key("leg_length_m")),
+        "foot sphere radius; only the feet and the body touch the ground", ""),
+    row("joint_range_deg", "deg", v("24.0"), Range::Closed(n(1.0), n(90.0)),
+        "joint end stops at ± this; 24 is the leg's travel (a full step peaks at ≈ 0.44 rad)", ""),
+    row("friction", "", v("0.8"), FRICTION, "Coulomb friction of every ground contact outside patches (the ground's rules the pair)", ""),
+    row("gravity_m_s2", "m/s²", v("9.81"), Range::Closed(n(0.0), n(100.0)), "gravity, pointing −y; 0 = none, up to ~10 g", ""),
+    row("dt_ns", "ns", v("40000"), Range::Int(n(100.0), n(1e6)),
+        "physics step (integer ns); ≤ 1 ms as the mems-leg joint's 3.6 ms period (3.58) needs several steps, below 100 ns a run is only slower", ""),
+    row("solver_substeps", "", v("2"), Range::Int(n(1.0), n(16.0)),
+        "rapier solver substeps per step (1-4 measured, README); each costs a solver pass", ""),
+    row("pgs_iterations", "", v("1"), Range::Int(n(1.0), n(16.0)),
+        "PGS iterations inside each substep; each costs ~40 % per step", ""),
+    row("contact_frequency_hz", "Hz", v("3000.0"), Range::Closed(n(1.0), n(1e6)),
+        "contact natural frequency; ≥ 3 kHz keeps mm feet from sinking (the static contact gets twice this)", ""),
+    row("coupling", "", v("\"exact\""), Range::Choice(&["exact", "averaged"]),
+        "how the joint models drive their motors: exact per step, or the step-averaged input (before issue 12)", ""),
+    row("spawn_clearance_m", "m", v("0.0"), Range::Closed(n(0.0), n(0.1)), "gap between feet and ground at the start", ""),
+];
+
+/// `[plant.robot.terrain]`: the ground ([`crate::robot::TerrainParams`]). A key of another
+/// kind (`slope_deg` on flat ground) must stay at its default.
+#[rustfmt::skip]
+pub const TERRAIN: &[KeyDef] = &[
+    row("kind", "", v("\"flat\""), Range::Choice(&["flat", "slope", "rough"]),
+        "a horizontal plane, a uniform slope, or a seeded rough height field (stream \"terrain\")", ""),
+    row("slope_deg", "deg", v("0.0"), Range::Closed(n(-30.0), n(30.0)),
+        "kind = \"slope\": tilt about z, rising towards +x; steeper than 30° a 0.8 friction stance slides", ""),
+    row("half_extent_m", "m", v("0.5"), Range::Closed(n(0.01), n(100.0)), "half side of the ground in x and z", ""),
+    row("roughness_amplitude_m", "m", v("0.05e-3"), Range::Closed(n(0.0), n(1e-3)),
+        "kind = \"rough\": RMS height of the field (peaks reach ~3.5×); 1 mm buries a mm robot", ""),
+    row("roughness_wavelength_m", "m", v("3e-3"),
+        Range::Closed(Bound::Key { key: "roughness_cell_m", scale: 4.0, label: "4·roughness_cell_m" }, n(0.1)),
+        "kind = \"rough\": typical wavelength (components spread over λ/√2..λ·√2); ≥ 4 cells to be resolved", ""),
+    row("roughness_cell_m", "m", v("0.2e-3"),
+        Range::Closed(Bound::Key { key: "roughness_half_extent_m", scale: 1e-3, label: "roughness_half_extent_m/1000" },
+                      Bound::Key { key: "roughness_half_extent_m", scale: 0.2, label: "roughness_half_extent_m/5" }),
+        "kind = \"rough\": grid spacing of the height field; at most 2000 cells per side", ""),
+    row("roughness_half_extent_m", "m", v("0.1"), Range::Closed(n(1e-3), key("half_extent_m")),
+        "kind = \"rough\": half side of the rough square (it fades to flat over its outer wavelength)", ""),
+];
+
+/// The ground's half extent as a bound of a patch's or step's corner.
+const EDGE: Bound = Bound::Key {
+    key: "half_extent_m",
+    scale: 1.0,
+    label: "terrain.half_extent_m",
+};
+const NEG_EDGE: Bound = Bound::Key {
+    key: "half_extent_m",
+    scale: -1.0,
+    label: "−terrain.half_extent_m",
+};
+
+/// Smallest side of a patch or step (m): a degenerate box would make a degenerate collider.
+pub const MIN_SIDE_M: f64 = 1e-6;
+
+/// `[[plant.robot.terrain.patches]]`: a ground-frame rectangle with its own friction.
+#[rustfmt::skip]
+pub const PATCH: &[KeyDef] = &[
+    row("x0_m", "m", KeyDefault::Required, Range::Closed(NEG_EDGE, EDGE), "rear edge (ground frame)", ""),
+    row("z0_m", "m", KeyDefault::Required, Range::Closed(NEG_EDGE, EDGE), "right edge", ""),
+    row("x1_m", "m", KeyDefault::Required, Range::Closed(Bound::Plus { key: "x0_m", add: MIN_SIDE_M }, EDGE), "front edge", ""),
+    row("z1_m", "m", KeyDefault::Required, Range::Closed(Bound::Plus { key: "z0_m", add: MIN_SIDE_M }, EDGE), "left edge", ""),
+    row("friction", "", KeyDefault::Required, FRICTION, "the effective friction of every contact inside", ""),
+];
+
+/// `[[plant.robot.terrain.steps]]`: a box on the ground, its top `height_m` above y = 0.
+#[rustfmt::skip]
+pub const STEP: &[KeyDef] = &[
+    row("x0_m", "m", KeyDefault::Required, Range::Closed(NEG_EDGE, EDGE), "rear edge (ground frame)", ""),
+    row("x1_m", "m", KeyDefault::Required, Range::Closed(Bound::Plus { key: "x0_m", add: MIN_SIDE_M }, EDGE), "front edge", ""),
+    row("z0_m", "m", KeyDefault::Omitted("the ground's edge −terrain.half_extent_m"), Range::Closed(NEG_EDGE, EDGE), "right edge", ""),
+    row("z1_m", "m", KeyDefault::Omitted("the ground's edge terrain.half_extent_m"),
+        Range::Closed(Bound::Plus { key: "z0_m", add: MIN_SIDE_M }, EDGE), "left edge", ""),
+    row("height_m", "m", KeyDefault::Required, Range::Closed(n(1e-6), n(1e-2)), "height of the top above y = 0; a mm robot cannot climb 10 mm", ""),
+];
+
+/// `[[plant.disturbances]]`: the keys every kind has.
+#[rustfmt::skip]
+pub const DISTURBANCE: &[KeyDef] = &[
+    row("t_s", "s", KeyDefault::Required, Range::Closed(n(0.0), n(1e6)),
+        "simulation time from which it applies (at the first rendezvous at or after it); entries in time order", ""),
+    row("kind", "", KeyDefault::Required, Range::Choice(&crate::disturbance::Disturbance::KINDS),
+        "what changes; the kind's own keys sit beside it", ""),
+];
+
+/// The keys of each disturbance kind, in [`crate::disturbance::Disturbance::KINDS`] order: the
+/// kind, its rows, and what it does.
+#[rustfmt::skip]
+pub const DISTURBANCE_KINDS: [(&str, &[KeyDef], &str); 5] = [
+    ("friction", &[
+        row("value", "", KeyDefault::Required, FRICTION, "the friction of every ground contact from now on (it removes the patches)", ""),
+    ], "the ground's friction changes"),
+    ("payload", &[
+        row("value", "kg", KeyDefault::Required, PAYLOAD, "the payload on the body from now on, replacing plant.robot.payload_kg", ""),
+    ], "the payload changes"),
+    ("push", &[
+        row("impulse_n_s", "N·s", KeyDefault::Required, Range::Each(3, n(-1e-3), n(1e-3)),
+            "impulse on the body, [x, y, z] (y up); 1 mN·s moves a 45 mg robot at 22 m/s", ""),
+    ], "an impulse on the body"),
+    ("joint", &[
+        row("leg", "", KeyDefault::Required, Range::Int(n(0.0), Bound::Plus { key: "plant.legs", add: -1.0 }), "the leg", ""),
+        row("joint", "", KeyDefault::Required, Range::Int(n(0.0), n(1.0)), "the joint: 0 = lift, 1 = swing", ""),
+        row("stiffness", "(factor)", KeyDefault::Required, Range::Closed(n(0.1), n(10.0)), "multiplies the joint's stiffness a1 (e.g. actuator ageing)", "(3.1)"),
+        row("gain", "(factor)", KeyDefault::Required, Range::Closed(n(0.1), n(10.0)), "multiplies the joint's gain b", "(3.1)"),
+    ], "a joint's stiffness and gain change"),
+    ("terrain-patch", &[
+        row("value", "", KeyDefault::Required, FRICTION, "the patch's friction", ""),
+        row("rect_m", "m", KeyDefault::Required, Range::Each(4, n(-100.0), n(100.0)),
+            "the ground-frame rectangle [x0, z0, x1, z1], x1 ≥ x0 and z1 ≥ z0", ""),
+    ], "a friction patch appears"),
+];
+
+/// The rows and description of disturbance kind `kind`.
+pub fn disturbance_kind(kind: &str) -> Option<(&'static [KeyDef], &'static str)> {
+    DISTURBANCE_KINDS
+        .iter()
+        .find(|(k, _, _)| *k == kind)
+        .map(|&(_, rows, note)| (rows, note))
+}
+
+/// The table of `[plant.<sub>]` (the robot's and the disturbances' are above, in their own
+/// shapes: a table with a sub-table, an array of tables by kind).
 pub fn table_of(sub: &str) -> Option<&'static [KeyDef]> {
     Some(match sub {
         "parametric" => PARAMETRIC,
         "deviations" => DEVIATIONS,
         "sensor_circuit" => SENSOR_CIRCUIT,
         "custom" => CUSTOM,
+        "robot" => ROBOT,
         _ => return None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_disturbance_kind_has_its_table() {
+        let kinds: Vec<&str> = DISTURBANCE_KINDS.iter().map(|(k, _, _)| *k).collect();
+        assert_eq!(kinds, crate::disturbance::Disturbance::KINDS);
+        assert!(disturbance_kind("gust").is_none());
+    }
 }

@@ -14,7 +14,27 @@ pub mod wire;
 
 use serde::{Deserialize, Serialize};
 
-use crate::fields::{FieldError, check_range, field_error};
+use models::keys::{KeyDef, def};
+
+use crate::config::keys::{DISTURBANCE, disturbance_kind};
+use crate::fields::{FieldError, field_error};
+
+/// `v` against row `key` of `rows` ([`crate::config::keys::DISTURBANCE_KINDS`]), the bound
+/// `plant.legs` being `legs`; the error names `<field>` and the row's range.
+fn check(rows: &[KeyDef], key: &str, field: &str, v: f64, legs: usize) -> Result<(), FieldError> {
+    let at = |k: &str| match k {
+        "plant.legs" => legs as f64,
+        _ => f64::NAN,
+    };
+    let d = def(rows, key);
+    d.check(v, &at).map_err(|allowed| {
+        let shown = match d.range {
+            models::keys::Range::Int(..) => format!("{}", v as u64),
+            _ => format!("{v:?}"),
+        };
+        field_error(field, format!("is {shown}; allowed: {allowed}"))
+    })
+}
 
 /// What a disturbance changes. In a scenario, `kind` names the variant (`kind = "friction"`)
 /// and the variant's fields sit beside it; another kind, a missing field or a field of another
@@ -56,7 +76,7 @@ impl ScheduledDisturbance {
     /// `plant.disturbances[i].<field>`.
     pub fn validate(&self, i: usize, legs: usize) -> Result<(), FieldError> {
         let prefix = format!("plant.disturbances[{i}].");
-        check_range(&format!("{prefix}t_s"), self.t_s, 0.0, 1e6, "s")?;
+        check(DISTURBANCE, "t_s", &format!("{prefix}t_s"), self.t_s, legs)?;
         self.what.validate(&prefix, legs)
     }
 }
@@ -80,13 +100,15 @@ impl Disturbance {
     /// is `plant.disturbances[i].` in a scenario, empty for a command line).
     pub fn validate(&self, prefix: &str, legs: usize) -> Result<(), FieldError> {
         let f = |k: &str| format!("{prefix}{k}");
+        let (rows, _) = disturbance_kind(self.kind()).expect("every kind has its table");
+        let check = |key: &str, field: &str, v: f64| check(rows, key, field, v, legs);
         match *self {
-            Disturbance::Friction { value } => check_range(&f("value"), value, 0.0, 10.0, ""),
-            // The same range as plant.robot.payload_kg: the disturbance replaces it.
-            Disturbance::Payload { value } => check_range(&f("value"), value, 0.0, 1e-4, "kg"),
+            Disturbance::Friction { value } | Disturbance::Payload { value } => {
+                check("value", &f("value"), value)
+            }
             Disturbance::Push { impulse_n_s } => {
-                for v in impulse_n_s {
-                    check_range(&f("impulse_n_s"), v, -1e-3, 1e-3, "N·s")?;
+                for (i, v) in impulse_n_s.into_iter().enumerate() {
+                    check("impulse_n_s", &format!("{}[{i}]", f("impulse_n_s")), v)?;
                 }
                 Ok(())
             }
@@ -96,29 +118,31 @@ impl Disturbance {
                 stiffness,
                 gain,
             } => {
-                if leg >= legs {
-                    return Err(field_error(
-                        &f("leg"),
-                        format!("is {leg}; allowed: 0..{legs}"),
-                    ));
-                }
-                if joint >= 2 {
-                    return Err(field_error(
-                        &f("joint"),
-                        format!("is {joint}; allowed: 0 (lift) or 1 (swing)"),
-                    ));
-                }
-                check_range(&f("stiffness"), stiffness, 0.1, 10.0, "(factor)")?;
-                check_range(&f("gain"), gain, 0.1, 10.0, "(factor)")
+                check("leg", &f("leg"), leg as f64)?;
+                check("joint", &f("joint"), joint as f64)?;
+                check("stiffness", &f("stiffness"), stiffness)?;
+                check("gain", &f("gain"), gain)
             }
             Disturbance::TerrainPatch { value, rect_m } => {
-                check_range(&f("value"), value, 0.0, 10.0, "")?;
-                let [x0, z0, x1, z1] = rect_m;
+                check("value", &f("value"), value)?;
                 let r = f("rect_m");
-                check_range(&format!("{r}[0] (x0)"), x0, -100.0, 100.0, "m")?;
-                check_range(&format!("{r}[1] (z0)"), z0, -100.0, 100.0, "m")?;
-                check_range(&format!("{r}[2] (x1)"), x1, x0, 100.0, "m")?;
-                check_range(&format!("{r}[3] (z1)"), z1, z0, 100.0, "m")
+                let names = ["x0", "z0", "x1", "z1"];
+                for (i, (v, name)) in rect_m.into_iter().zip(names).enumerate() {
+                    check("rect_m", &format!("{r}[{i}] ({name})"), v)?;
+                }
+                // The rule the row states in words: a rectangle, not an inverted one.
+                for (i, lo) in [(2, 0), (3, 1)] {
+                    if rect_m[i] < rect_m[lo] {
+                        return Err(field_error(
+                            &format!("{r}[{i}] ({})", names[i]),
+                            format!(
+                                "is {:?}; allowed: at least {} = {:?}",
+                                rect_m[i], names[lo], rect_m[lo]
+                            ),
+                        ));
+                    }
+                }
+                Ok(())
             }
         }
     }
@@ -319,7 +343,14 @@ mod tests {
         };
         assert_eq!(
             leg.validate("", 6).unwrap_err().to_string(),
-            "leg: is 6; allowed: 0..6"
+            "leg: is 6; allowed: integers 0..=5 (plant.legs − 1)"
+        );
+        let push = Disturbance::Push {
+            impulse_n_s: [0.0, 2e-3, 0.0],
+        };
+        assert_eq!(
+            push.validate("", 6).unwrap_err().to_string(),
+            "impulse_n_s[1]: is 0.002; allowed: 3 numbers, each in [-0.001, 0.001] N·s"
         );
         for d in one_of_each() {
             d.validate("", 6).unwrap();

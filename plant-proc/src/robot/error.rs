@@ -1,5 +1,5 @@
 //! Why a robot cannot be built: [`RobotError`], and the range check that names the
-//! `plant.robot.*` key.
+//! `plant.robot.*` key and takes its range from the key's row.
 
 use thiserror::Error;
 
@@ -27,15 +27,21 @@ pub enum RobotError {
     UnsupportedPreset(String),
 }
 
-/// Checks `lo <= value <= hi` (and finite).
-pub(crate) fn check(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), RobotError> {
-    if value.is_finite() && (lo..=hi).contains(&value) {
-        Ok(())
-    } else {
-        Err(RobotError::OutOfRange {
-            field: field.to_owned(),
+/// `value` against row `key` of `table` (one of the key tables in [`crate::config::keys`]),
+/// the row's derived bounds from `value_of`: the error names `plant.robot.<name><key>` and
+/// the row's range, so the reference and the check cannot differ.
+pub(crate) fn check(
+    table: &[models::keys::KeyDef],
+    name: &str,
+    key: &str,
+    value: f64,
+    value_of: &dyn Fn(&str) -> f64,
+) -> Result<(), RobotError> {
+    models::keys::def(table, key)
+        .check(value, value_of)
+        .map_err(|range| RobotError::OutOfRange {
+            field: format!("{name}{key}"),
             value,
-            range: format!("[{lo}, {hi}]"),
+            range,
         })
-    }
 }

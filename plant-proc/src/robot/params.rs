@@ -1,12 +1,14 @@
 //! `[plant.robot]`: the robot's immutable geometry, masses and solver settings (SI units).
 //! Defaults are at the dissertation's scale: a 6×3×1 mm silicon body (~42 mg) with six 2 mm
-//! legs, ~45 mg in all.
+//! legs, ~45 mg in all. Ranges, units and meanings are the rows of
+//! [`crate::config::keys::ROBOT`], which validation checks and the reference prints.
 
 use serde::Deserialize;
 
 use super::coupling::CouplingKind;
 use super::error::{RobotError, check};
 use super::terrain::TerrainParams;
+use crate::config::keys::ROBOT;
 
 /// The most legs a robot may have: the run's leg cap ([`ipc_types::MAX_LEGS`]); the cost is
 /// linear in legs (`piezogait bench robot`).
@@ -114,25 +116,39 @@ impl RobotParams {
                 range: format!("an even number in [2, {MAX_ROBOT_LEGS}]"),
             });
         }
-        check("body_length_m", self.body_length_m, 1e-4, 0.1)?;
-        check("body_width_m", self.body_width_m, 1e-4, 0.1)?;
-        check("body_height_m", self.body_height_m, 1e-5, 0.1)?;
-        check("density_kg_m3", self.density_kg_m3, 10.0, 30_000.0)?;
-        check("payload_kg", self.payload_kg, 0.0, 1e-4)?;
-        check("hip_size_m", self.hip_size_m, 1e-6, 1e-2)?;
-        check("leg_length_m", self.leg_length_m, 1e-5, 0.1)?;
-        check("leg_width_m", self.leg_width_m, 1e-6, self.leg_length_m)?;
-        check("leg_down_deg", self.leg_down_deg, 5.0, 85.0)?;
-        check("foot_radius_m", self.foot_radius_m, 1e-6, self.leg_length_m)?;
-        check("joint_range_deg", self.joint_range_deg, 1.0, 90.0)?;
-        check("friction", self.friction, 0.0, 10.0)?;
-        check("gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)?;
-        check("dt_ns", self.dt_ns as f64, 100.0, 1e6)?;
-        check("solver_substeps", self.solver_substeps as f64, 1.0, 16.0)?;
-        check("pgs_iterations", self.pgs_iterations as f64, 1.0, 16.0)?;
-        check("contact_frequency_hz", self.contact_frequency_hz, 1.0, 1e6)?;
-        check("spawn_clearance_m", self.spawn_clearance_m, 0.0, 0.1)?;
+        let at = |k: &str| match k {
+            "leg_length_m" => self.leg_length_m,
+            _ => f64::NAN,
+        };
+        for (key, v) in self.numbers() {
+            check(ROBOT, "", key, v, &at)?;
+        }
         self.terrain.validate()
+    }
+
+    /// Every numeric key with its value, in the table's order ([`ROBOT`]; `legs` and the
+    /// enum `coupling` are checked by their own rules).
+    fn numbers(&self) -> [(&'static str, f64); 18] {
+        [
+            ("body_length_m", self.body_length_m),
+            ("body_width_m", self.body_width_m),
+            ("body_height_m", self.body_height_m),
+            ("density_kg_m3", self.density_kg_m3),
+            ("payload_kg", self.payload_kg),
+            ("hip_size_m", self.hip_size_m),
+            ("leg_length_m", self.leg_length_m),
+            ("leg_width_m", self.leg_width_m),
+            ("leg_down_deg", self.leg_down_deg),
+            ("foot_radius_m", self.foot_radius_m),
+            ("joint_range_deg", self.joint_range_deg),
+            ("friction", self.friction),
+            ("gravity_m_s2", self.gravity_m_s2),
+            ("dt_ns", self.dt_ns as f64),
+            ("solver_substeps", self.solver_substeps as f64),
+            ("pgs_iterations", self.pgs_iterations as f64),
+            ("contact_frequency_hz", self.contact_frequency_hz),
+            ("spawn_clearance_m", self.spawn_clearance_m),
+        ]
     }
 
     /// Leg pairs (legs per side).
@@ -193,8 +209,35 @@ mod tests {
         };
         let e = p.validate().unwrap_err().to_string();
         assert!(
-            e.contains("plant.robot.friction") && e.contains("[0, 10]"),
+            e.contains("plant.robot.friction") && e.contains("[0.0, 10.0]"),
             "{e}"
         );
+        let p = RobotParams {
+            foot_radius_m: 3e-3,
+            ..RobotParams::default()
+        };
+        let e = p.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("plant.robot.foot_radius_m = 0.003")
+                && e.contains("[1e-6, 0.002] m (leg_length_m)"),
+            "{e}"
+        );
+    }
+
+    /// The table has a row for every key serde reads and nothing else.
+    #[test]
+    fn the_table_has_every_key() {
+        let toml = serde_json::to_value(RobotParams::default()).unwrap();
+        let mut keys: Vec<&str> = toml
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(|k| k.as_str())
+            .collect();
+        keys.retain(|k| *k != "terrain");
+        keys.sort_unstable();
+        let mut rows: Vec<&str> = ROBOT.iter().map(|r| r.key).collect();
+        rows.sort_unstable();
+        assert_eq!(keys, rows);
     }
 }

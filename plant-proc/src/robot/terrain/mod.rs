@@ -15,6 +15,7 @@ pub mod rough;
 use serde::Deserialize;
 
 use super::error::{RobotError, check};
+use crate::config::keys::{PATCH, STEP, TERRAIN};
 
 pub use ground::{FrictionMap, Ground};
 pub use rough::RoughField;
@@ -57,8 +58,14 @@ impl FrictionPatch {
     /// Checks the rectangle lies on a ground of half extent `e` and the friction's range;
     /// `name` is the dotted key of this patch, e.g. `terrain.patches[0]`.
     pub fn validate(&self, name: &str, e: f64) -> Result<(), RobotError> {
-        check_rect(name, [self.x0_m, self.z0_m, self.x1_m, self.z1_m], e)?;
-        check(&format!("{name}.friction"), self.friction, 0.0, 10.0)
+        check_rect(PATCH, name, [self.x0_m, self.z0_m, self.x1_m, self.z1_m], e)?;
+        check(
+            PATCH,
+            &format!("{name}."),
+            "friction",
+            self.friction,
+            &|_| f64::NAN,
+        )
     }
 }
 
@@ -90,20 +97,37 @@ impl StepObstacle {
     }
 
     pub fn validate(&self, name: &str, e: f64) -> Result<(), RobotError> {
-        check_rect(name, self.rect(e), e)?;
-        check(&format!("{name}.height_m"), self.height_m, 1e-6, 1e-2)
+        check_rect(STEP, name, self.rect(e), e)?;
+        check(
+            STEP,
+            &format!("{name}."),
+            "height_m",
+            self.height_m,
+            &|_| f64::NAN,
+        )
     }
 }
 
-/// Smallest side of a patch or step (m): a degenerate box would make a degenerate collider.
-const MIN_SIDE_M: f64 = 1e-6;
-
-/// x0 and z0 in [−e, e], x1 and z1 at least [`MIN_SIDE_M`] above them and at most e.
-fn check_rect(name: &str, [x0, z0, x1, z1]: [f64; 4], e: f64) -> Result<(), RobotError> {
-    check(&format!("{name}.x0_m"), x0, -e, e)?;
-    check(&format!("{name}.z0_m"), z0, -e, e)?;
-    check(&format!("{name}.x1_m"), x1, x0 + MIN_SIDE_M, e)?;
-    check(&format!("{name}.z1_m"), z1, z0 + MIN_SIDE_M, e)
+/// x0 and z0 in [−e, e], x1 and z1 at least [`crate::config::keys::MIN_SIDE_M`] above them
+/// and at most e: the rows of `table` ([`PATCH`] or [`STEP`]) with the ground's half extent
+/// `e`.
+fn check_rect(
+    table: &[models::keys::KeyDef],
+    name: &str,
+    [x0, z0, x1, z1]: [f64; 4],
+    e: f64,
+) -> Result<(), RobotError> {
+    let at = |k: &str| match k {
+        "half_extent_m" => e,
+        "x0_m" => x0,
+        "z0_m" => z0,
+        _ => f64::NAN,
+    };
+    let name = format!("{name}.");
+    for (key, v) in [("x0_m", x0), ("z0_m", z0), ("x1_m", x1), ("z1_m", z1)] {
+        check(table, &name, key, v, &at)?;
+    }
+    Ok(())
 }
 
 /// `[plant.robot.terrain]`.
@@ -154,26 +178,24 @@ impl Default for TerrainParams {
 impl TerrainParams {
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), RobotError> {
-        check("terrain.slope_deg", self.slope_deg, -30.0, 30.0)?;
         let e = self.half_extent_m;
-        check("terrain.half_extent_m", e, 0.01, 100.0)?;
-        check(
-            "terrain.roughness_amplitude_m",
-            self.roughness_amplitude_m,
-            0.0,
-            1e-3,
-        )?;
-        let r = self.roughness_half_extent_m;
-        check("terrain.roughness_half_extent_m", r, 1e-3, e)?;
-        let cell = self.roughness_cell_m;
-        check(
-            "terrain.roughness_cell_m",
-            cell,
-            (2.0 * r / 2000.0).max(1e-6),
-            r / 5.0,
-        )?;
-        let w = self.roughness_wavelength_m;
-        check("terrain.roughness_wavelength_m", w, 4.0 * cell, 0.1)?;
+        let at = |k: &str| match k {
+            "half_extent_m" => e,
+            "roughness_cell_m" => self.roughness_cell_m,
+            "roughness_half_extent_m" => self.roughness_half_extent_m,
+            _ => f64::NAN,
+        };
+        // In this order so that a bound is checked before what it bounds.
+        for (key, v) in [
+            ("slope_deg", self.slope_deg),
+            ("half_extent_m", e),
+            ("roughness_amplitude_m", self.roughness_amplitude_m),
+            ("roughness_half_extent_m", self.roughness_half_extent_m),
+            ("roughness_cell_m", self.roughness_cell_m),
+            ("roughness_wavelength_m", self.roughness_wavelength_m),
+        ] {
+            check(TERRAIN, "terrain.", key, v, &at)?;
+        }
         for (what, n) in [("patches", self.patches.len()), ("steps", self.steps.len())] {
             if n > MAX_FEATURES {
                 return Err(RobotError::TooMany {
@@ -298,7 +320,7 @@ mod tests {
             ..TerrainParams::default()
         });
         assert!(
-            e.contains("terrain.roughness_wavelength_m") && e.contains("[0.0008, 0.1]"),
+            e.contains("terrain.roughness_wavelength_m") && e.contains("[0.0008, 0.1] m"),
             "{e}"
         );
         let e = err(TerrainParams {
