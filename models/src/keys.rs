@@ -141,7 +141,7 @@ impl KeyDef {
         let eval = |b: Bound, int: bool| match b {
             Bound::Num(_) => b.symbol(int),
             _ if int => format!("{}", b.at(value_of).floor() as u64),
-            _ => format!("{:?}", b.at(value_of)),
+            _ => shown(b.at(value_of)),
         };
         let derived = |lo: Bound, hi: Bound| {
             let d: Vec<String> = [lo, hi]
@@ -259,6 +259,13 @@ impl KeyDef {
             _ => Vec::new(),
         }
     }
+}
+
+/// A derived bound as errors show it: to 15 significant digits, so that 0.2 × 0.1 reads
+/// 0.02, not 0.020000000000000004 (the check itself uses the exact product).
+fn shown(v: f64) -> String {
+    let r: f64 = format!("{v:.14e}").parse().unwrap_or(v);
+    format!("{r:?}")
 }
 
 /// The row of `key` in `table`. Each validator names its own table's keys, so a missing row
@@ -411,5 +418,18 @@ mod tests {
             ..T[2]
         };
         assert_eq!(below.allowed(), "0..=t_n − 1");
+        let fifth = KeyDef {
+            range: Range::Closed(
+                Bound::Num(0.0),
+                Bound::Key {
+                    key: "t_n",
+                    scale: 0.2,
+                    label: "t_n/5",
+                },
+            ),
+            ..T[0]
+        };
+        let tenth = |_: &str| 0.1;
+        assert_eq!(fifth.allowed_at(&tenth), "[0.0, 0.02] s (t_n/5)");
     }
 }

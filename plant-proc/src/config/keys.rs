@@ -86,7 +86,7 @@ const PAYLOAD: Range = Range::Closed(n(0.0), n(1e-4));
 pub const ROBOT: &[KeyDef] = &[
     row("legs", "", KeyDefault::Omitted("plant.legs sets it"), Range::Rule("plant.legs (or leave it out)"),
         "legs; plant.legs sets the count", ""),
-    row("body_length_m", "m", v("6e-3"), Range::Closed(n(1e-4), n(0.1)), "body box length along x (forward); 0.1 mm to 10 cm", ""),
+    row("body_length_m", "m", v("6e-3"), Range::Closed(n(1e-4), n(0.1)), "body box length along x (forward)", ""),
     row("body_width_m", "m", v("3e-3"), Range::Closed(n(1e-4), n(0.1)), "body box width along z (sideways)", ""),
     row("body_height_m", "m", v("1e-3"), Range::Closed(n(1e-5), n(0.1)), "body box height along y (up)", ""),
     row("density_kg_m3", "kg/m³", v("2330.0"), Range::Closed(n(10.0), n(30_000.0)),

@@ -20,6 +20,19 @@ struct Node {
     children: Vec<Node>,
     /// Said after the header: what the table is for.
     note: &'static str,
+    shape: Shape,
+}
+
+/// How a described table appears in a scenario.
+#[derive(Clone, Copy)]
+enum Shape {
+    /// `[path]`, once.
+    Table,
+    /// `[[path]]`, any number of entries with the same keys.
+    Array,
+    /// `[[path]]`, each entry's keys the node's rows (`kind`, …) and those of its `kind`:
+    /// (kind, rows, what it does).
+    ByKind(&'static [(&'static str, &'static [KeyDef], &'static str)]),
 }
 
 const fn leaf(name: &'static str, rows: &'static [KeyDef], note: &'static str) -> Node {
@@ -28,6 +41,7 @@ const fn leaf(name: &'static str, rows: &'static [KeyDef], note: &'static str) -
         rows,
         children: Vec::new(),
         note,
+        shape: Shape::Table,
     }
 }
 
@@ -37,30 +51,83 @@ fn run_node() -> Node {
         rows: tables::RUN,
         children: vec![leaf("cpu_affinity", tables::CPU_AFFINITY, "CPUs per role")],
         note: "how the processes run (never what they compute, except seed)",
+        shape: Shape::Table,
     }
 }
 
-fn plant_node() -> Node {
+/// `[plant]`, with the robot's tables when `robot` (a robot scenario, or the reference).
+fn plant_node(robot: bool) -> Node {
     use plant_proc::config::keys as p;
+    let mut children = vec![
+        leaf("custom", p::CUSTOM, "preset = \"custom\""),
+        leaf(
+            "parametric",
+            p::PARAMETRIC,
+            "uncertainty = \"parametric-corners\"",
+        ),
+        leaf("deviations", p::DEVIATIONS, "uncertainty = \"explicit\""),
+        leaf(
+            "sensor_circuit",
+            p::SENSOR_CIRCUIT,
+            "noise_model = \"circuit\"",
+        ),
+    ];
+    if robot {
+        children.extend(robot_nodes());
+    }
     Node {
         name: "plant",
         rows: p::PLANT,
+        children,
+        note: "the physics of a run",
+        shape: Shape::Table,
+    }
+}
+
+/// `[plant.robot]` with its terrain, and `[[plant.disturbances]]`.
+fn robot_nodes() -> [Node; 2] {
+    use plant_proc::config::keys as p;
+    let array = |name, rows, note| Node {
+        shape: Shape::Array,
+        ..leaf(name, rows, note)
+    };
+    let terrain = Node {
         children: vec![
-            leaf("custom", p::CUSTOM, "preset = \"custom\""),
-            leaf(
-                "parametric",
-                p::PARAMETRIC,
-                "uncertainty = \"parametric-corners\"",
+            array(
+                "patches",
+                p::PATCH,
+                "a friction patch; at most 64, where they overlap the later one wins",
             ),
-            leaf("deviations", p::DEVIATIONS, "uncertainty = \"explicit\""),
-            leaf(
-                "sensor_circuit",
-                p::SENSOR_CIRCUIT,
-                "noise_model = \"circuit\"",
+            array(
+                "steps",
+                p::STEP,
+                "a step obstacle (its top and sides have the ground's friction); at most 64",
             ),
         ],
-        note: "the physics of a run",
-    }
+        ..leaf(
+            "terrain",
+            p::TERRAIN,
+            "the ground; patches and steps in its frame (x forward, z sideways, y up)",
+        )
+    };
+    [
+        Node {
+            children: vec![terrain],
+            ..leaf(
+                "robot",
+                p::ROBOT,
+                "model = \"robot\": geometry, masses, contact and solver (SI units)",
+            )
+        },
+        Node {
+            shape: Shape::ByKind(&p::DISTURBANCE_KINDS),
+            ..leaf(
+                "disturbances",
+                p::DISTURBANCE,
+                "robot: a change while it runs, logged and hashed; one entry each, in time order",
+            )
+        },
+    ]
 }
 
 /// The `[controller.<kind>]` tables kind `kind` reads (all of them for `None`).
@@ -74,10 +141,8 @@ fn controller_node(name: &'static str, kind: Option<&str>) -> Node {
         )
     };
     let with_off = |name, rows, note| Node {
-        name,
-        rows,
         children: vec![sensing_off()],
-        note,
+        ..leaf(name, rows, note)
     };
     let all = [
         (
@@ -135,6 +200,7 @@ fn controller_node(name: &'static str, kind: Option<&str>) -> Node {
         } else {
             "robot: joint 0 = lift, 1 = swing; the same keys as [controller]"
         },
+        shape: Shape::Table,
     }
 }
 
@@ -148,6 +214,7 @@ fn monitor_node() -> Node {
             "the analog drive (2.4)",
         )],
         note: "power models (Chapter 2); all SI",
+        shape: Shape::Table,
     }
 }
 
@@ -157,7 +224,8 @@ pub fn annotated(table: &Table) -> String {
     let mut out = String::new();
     emit_rows(&mut out, tables::TOP, Some(table), &["joint_controller"]);
     let get = |k: &str| table.get(k).and_then(Value::as_table);
-    for node in [run_node(), plant_node()] {
+    let model = get("plant").and_then(|p| p.get("model")?.as_str());
+    for node in [run_node(), plant_node(model == Some("robot"))] {
         out.push('\n');
         emit(&mut out, node.name, &node, get(node.name));
     }
@@ -188,7 +256,7 @@ pub fn reference() -> String {
     emit_rows(&mut out, tables::TOP, None, &[]);
     for node in [
         run_node(),
-        plant_node(),
+        plant_node(true),
         controller_node("controller", None),
     ] {
         out.push('\n');
@@ -208,19 +276,37 @@ fn emit(out: &mut String, path: &str, node: &Node, t: Option<&Table>) {
     emit_as(out, path, &format!("[{path}]"), node, t);
 }
 
+fn emit_as(out: &mut String, path: &str, header: &str, node: &Node, t: Option<&Table>) {
+    emit_table(out, path, header, node.note, node.rows, &node.children, t);
+}
+
 /// The table at `path` under `header`: its rows, then what it sets beyond them, then its
 /// sub-tables (described ones, commented out when absent, and any others as set).
-fn emit_as(out: &mut String, path: &str, header: &str, node: &Node, t: Option<&Table>) {
+fn emit_table(
+    out: &mut String,
+    path: &str,
+    header: &str,
+    note: &str,
+    rows: &[KeyDef],
+    children: &[Node],
+    t: Option<&Table>,
+) {
     let c = if t.is_some() { "" } else { "# " };
-    out.push_str(&line(&format!("{c}{header}"), node.note));
-    let described: Vec<&str> = node.children.iter().map(|n| n.name).collect();
-    emit_rows(out, node.rows, t, &described);
-    for child in &node.children {
-        let ct = t.and_then(|t| t.get(child.name)).and_then(Value::as_table);
-        emit(out, &format!("{path}.{}", child.name), child, ct);
+    out.push_str(&line(&format!("{c}{header}"), note));
+    let described: Vec<&str> = children.iter().map(|n| n.name).collect();
+    emit_rows(out, rows, t, &described);
+    for child in children {
+        let sub = t.and_then(|t| t.get(child.name));
+        let path = format!("{path}.{}", child.name);
+        match child.shape {
+            Shape::Table => emit(out, &path, child, sub.and_then(Value::as_table)),
+            Shape::Array | Shape::ByKind(_) => {
+                emit_array(out, &path, child, sub.and_then(Value::as_array));
+            }
+        }
     }
     for (k, v) in t.into_iter().flatten() {
-        let known = described.contains(&k.as_str()) || node.rows.iter().any(|r| r.key == k);
+        let known = described.contains(&k.as_str()) || rows.iter().any(|r| r.key == k);
         if let (Some(sub), false) = (v.as_table(), known) {
             let n = leaf(
                 "",
@@ -229,6 +315,53 @@ fn emit_as(out: &mut String, path: &str, header: &str, node: &Node, t: Option<&T
             );
             emit(out, &format!("{path}.{k}"), &n, Some(sub));
         }
+    }
+}
+
+/// An array of tables at `path`: each entry a scenario sets, by its kind's rows for
+/// [`Shape::ByKind`]; without entries, one commented-out entry (one per kind).
+fn emit_array(out: &mut String, path: &str, node: &Node, entries: Option<&Vec<Value>>) {
+    let header = format!("[[{path}]]");
+    let Shape::ByKind(kinds) = node.shape else {
+        match entries {
+            Some(list) => list
+                .iter()
+                .filter_map(Value::as_table)
+                .for_each(|e| emit_as(out, path, &header, node, Some(e))),
+            None => emit_as(out, path, &header, node, None),
+        }
+        return;
+    };
+    let of_kind = |kind: &str| {
+        let (rows, note) = kinds
+            .iter()
+            .find(|(k, _, _)| *k == kind)
+            .map_or((&[][..], ""), |&(_, rows, note)| (rows, note));
+        let all: Vec<KeyDef> = node.rows.iter().chain(rows).copied().collect();
+        (all, note)
+    };
+    let Some(list) = entries else {
+        // An example entry per kind: the kind set, so its keys are shown; all commented out.
+        for (kind, _, _) in kinds {
+            let (rows, note) = of_kind(kind);
+            let example: Table = [("kind".to_owned(), Value::from(*kind))]
+                .into_iter()
+                .collect();
+            let mut entry = String::new();
+            emit_table(&mut entry, path, &header, note, &rows, &[], Some(&example));
+            for l in entry.lines() {
+                match l.strip_prefix("# ") {
+                    Some(commented) => out.push_str(&format!("# {commented}\n")),
+                    // Two of the padding's spaces make room for the "# ".
+                    None => out.push_str(&format!("# {}\n", l.replacen("   # ", " # ", 1))),
+                }
+            }
+        }
+        return;
+    };
+    for e in list.iter().filter_map(Value::as_table) {
+        let (rows, note) = of_kind(e.get("kind").and_then(Value::as_str).unwrap_or(""));
+        emit_table(out, path, &header, note, &rows, &[], Some(e));
     }
 }
 
