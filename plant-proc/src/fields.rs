@@ -16,24 +16,23 @@ pub fn field_error(field: &str, problem: impl Into<String>) -> FieldError {
     }
 }
 
-/// Errors unless `v` is finite and in `[lo, hi]`. Numbers show as `{:?}` shows them (1e300,
-/// not three hundred digits).
-pub fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), FieldError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(field_error(
-            field,
-            format!("is {v:?}; allowed: a finite number in [{lo:?}, {hi:?}] {unit}"),
-        ))
-    }
-}
-
 /// Errors unless `v` lies in the range of row `key` of `table` (`crate::config::keys`), its
 /// derived bounds from `value_of` (the other keys of the same table); the error names
 /// `prefix.key` and shows the row's range.
 pub fn check_def(
     prefix: &str,
+    table: &[models::keys::KeyDef],
+    key: &str,
+    v: f64,
+    value_of: &dyn Fn(&str) -> f64,
+) -> Result<(), FieldError> {
+    check_field(&format!("{prefix}.{key}"), table, key, v, value_of)
+}
+
+/// [`check_def`] for a field not spelled `prefix.key` (an entry of an array of tables, an
+/// element of a list, a command-line flag): the error names `field`.
+pub fn check_field(
+    field: &str,
     table: &[models::keys::KeyDef],
     key: &str,
     v: f64,
@@ -45,9 +44,6 @@ pub fn check_def(
             models::keys::Range::Int(..) => format!("{}", v as u64),
             _ => format!("{v:?}"),
         };
-        field_error(
-            &format!("{prefix}.{key}"),
-            format!("is {shown}; allowed: {allowed}"),
-        )
+        field_error(field, format!("is {shown}; allowed: {allowed}"))
     })
 }

@@ -14,26 +14,19 @@ pub mod wire;
 
 use serde::{Deserialize, Serialize};
 
-use models::keys::{KeyDef, def};
+use models::keys::KeyDef;
 
 use crate::config::keys::{DISTURBANCE, disturbance_kind};
-use crate::fields::{FieldError, field_error};
+use crate::fields::{FieldError, check_field};
 
 /// `v` against row `key` of `rows` ([`crate::config::keys::DISTURBANCE_KINDS`]), the bound
-/// `plant.legs` being `legs`; the error names `<field>` and the row's range.
+/// `plant.legs` being `legs`; the error names `field` and the row's range.
 fn check(rows: &[KeyDef], key: &str, field: &str, v: f64, legs: usize) -> Result<(), FieldError> {
     let at = |k: &str| match k {
         "plant.legs" => legs as f64,
         _ => f64::NAN,
     };
-    let d = def(rows, key);
-    d.check(v, &at).map_err(|allowed| {
-        let shown = match d.range {
-            models::keys::Range::Int(..) => format!("{}", v as u64),
-            _ => format!("{v:?}"),
-        };
-        field_error(field, format!("is {shown}; allowed: {allowed}"))
-    })
+    check_field(field, rows, key, v, &at)
 }
 
 /// What a disturbance changes. In a scenario, `kind` names the variant (`kind = "friction"`)
@@ -133,7 +126,7 @@ impl Disturbance {
                 // The rule the row states in words: a rectangle, not an inverted one.
                 for (i, lo) in [(2, 0), (3, 1)] {
                     if rect_m[i] < rect_m[lo] {
-                        return Err(field_error(
+                        return Err(crate::fields::field_error(
                             &format!("{r}[{i}] ({})", names[i]),
                             format!(
                                 "is {:?}; allowed: at least {} = {:?}",

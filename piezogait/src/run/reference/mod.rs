@@ -5,6 +5,8 @@
 //! from the tables the validators check with ([`models::keys`]), so the printout cannot drift
 //! from what `validate` accepts.
 
+#[cfg(test)]
+mod array_tests;
 pub mod tables;
 #[cfg(test)]
 mod tests;
