@@ -59,7 +59,8 @@ impl Bound {
             Bound::Inv { key, scale: 1.0 } => format!("1/{key}"),
             Bound::Inv { key, scale } => format!("{scale:?}/{key}"),
             Bound::Plus { key, add } if add < 0.0 => format!("{key} − {}", -add),
-            Bound::Plus { key, add } => format!("{key} + {add}"),
+            Bound::Plus { key, add } if add.fract() == 0.0 => format!("{key} + {add}"),
+            Bound::Plus { key, add } => format!("{key} + {add:?}"),
         }
     }
 }
@@ -418,6 +419,17 @@ mod tests {
             ..T[2]
         };
         assert_eq!(below.allowed(), "0..=t_n − 1");
+        let above = KeyDef {
+            range: Range::Closed(
+                Bound::Plus {
+                    key: "t_n",
+                    add: 1e-6,
+                },
+                Bound::Num(1.0),
+            ),
+            ..T[0]
+        };
+        assert_eq!(above.allowed(), "[t_n + 1e-6, 1.0] s");
         let fifth = KeyDef {
             range: Range::Closed(
                 Bound::Num(0.0),

@@ -157,21 +157,21 @@ pub const MIN_SIDE_M: f64 = 1e-6;
 /// `[[plant.robot.terrain.patches]]`: a ground-frame rectangle with its own friction.
 #[rustfmt::skip]
 pub const PATCH: &[KeyDef] = &[
-    row("x0_m", "m", KeyDefault::Required, Range::Closed(NEG_EDGE, EDGE), "rear edge (ground frame)", ""),
-    row("z0_m", "m", KeyDefault::Required, Range::Closed(NEG_EDGE, EDGE), "right edge", ""),
-    row("x1_m", "m", KeyDefault::Required, Range::Closed(Bound::Plus { key: "x0_m", add: MIN_SIDE_M }, EDGE), "front edge", ""),
-    row("z1_m", "m", KeyDefault::Required, Range::Closed(Bound::Plus { key: "z0_m", add: MIN_SIDE_M }, EDGE), "left edge", ""),
+    row("x0_m", "m", KeyDefault::Required, Range::Closed(NEG_EDGE, EDGE), "rear edge, x (forward) in the ground frame", ""),
+    row("z0_m", "m", KeyDefault::Required, Range::Closed(NEG_EDGE, EDGE), "one side edge, z (sideways)", ""),
+    row("x1_m", "m", KeyDefault::Required, Range::Closed(Bound::Plus { key: "x0_m", add: MIN_SIDE_M }, EDGE), "front edge, x", ""),
+    row("z1_m", "m", KeyDefault::Required, Range::Closed(Bound::Plus { key: "z0_m", add: MIN_SIDE_M }, EDGE), "the other side edge, z", ""),
     row("friction", "", KeyDefault::Required, FRICTION, "the effective friction of every contact inside", ""),
 ];
 
 /// `[[plant.robot.terrain.steps]]`: a box on the ground, its top `height_m` above y = 0.
 #[rustfmt::skip]
 pub const STEP: &[KeyDef] = &[
-    row("x0_m", "m", KeyDefault::Required, Range::Closed(NEG_EDGE, EDGE), "rear edge (ground frame)", ""),
-    row("x1_m", "m", KeyDefault::Required, Range::Closed(Bound::Plus { key: "x0_m", add: MIN_SIDE_M }, EDGE), "front edge", ""),
-    row("z0_m", "m", KeyDefault::Omitted("the ground's edge −terrain.half_extent_m"), Range::Closed(NEG_EDGE, EDGE), "right edge", ""),
+    row("x0_m", "m", KeyDefault::Required, Range::Closed(NEG_EDGE, EDGE), "rear edge, x (forward) in the ground frame", ""),
+    row("x1_m", "m", KeyDefault::Required, Range::Closed(Bound::Plus { key: "x0_m", add: MIN_SIDE_M }, EDGE), "front edge, x", ""),
+    row("z0_m", "m", KeyDefault::Omitted("the ground's edge −terrain.half_extent_m"), Range::Closed(NEG_EDGE, EDGE), "one side edge, z (sideways)", ""),
     row("z1_m", "m", KeyDefault::Omitted("the ground's edge terrain.half_extent_m"),
-        Range::Closed(Bound::Plus { key: "z0_m", add: MIN_SIDE_M }, EDGE), "left edge", ""),
+        Range::Closed(Bound::Plus { key: "z0_m", add: MIN_SIDE_M }, EDGE), "the other side edge, z", ""),
     row("height_m", "m", KeyDefault::Required, Range::Closed(n(1e-6), n(1e-2)), "height of the top above y = 0; a mm robot cannot climb 10 mm", ""),
 ];
 
