@@ -58,7 +58,9 @@ impl Bound {
             Bound::Key { key, scale, .. } => format!("{scale:?}·{key}"),
             Bound::Inv { key, scale: 1.0 } => format!("1/{key}"),
             Bound::Inv { key, scale } => format!("{scale:?}/{key}"),
-            Bound::Plus { key, add } => format!("{key} + {add}"),
+            Bound::Plus { key, add } if add < 0.0 => format!("{key} − {}", -add),
+            Bound::Plus { key, add } if add.fract() == 0.0 => format!("{key} + {add}"),
+            Bound::Plus { key, add } => format!("{key} + {add:?}"),
         }
     }
 }
@@ -74,6 +76,9 @@ pub enum Range {
     OpenClosed(Bound, Bound),
     /// An integer with `lo <= v <= hi`.
     Int(Bound, Bound),
+    /// A list of this many numbers, each `lo <= v <= hi`, finite (an impulse's x y z): the
+    /// validator checks each element with [`KeyDef::check`].
+    Each(usize, Bound, Bound),
     /// Any finite number.
     Finite,
     Bool,
@@ -115,7 +120,7 @@ impl KeyDef {
     /// accept every number (their checks are elsewhere).
     pub fn check(&self, v: f64, value_of: &dyn Fn(&str) -> f64) -> Result<(), String> {
         let ok = match self.range {
-            Range::Closed(lo, hi) | Range::Int(lo, hi) => {
+            Range::Closed(lo, hi) | Range::Int(lo, hi) | Range::Each(_, lo, hi) => {
                 v.is_finite() && v >= lo.at(value_of) && v <= hi.at(value_of)
             }
             Range::OpenClosed(lo, hi) => {
@@ -137,7 +142,7 @@ impl KeyDef {
         let eval = |b: Bound, int: bool| match b {
             Bound::Num(_) => b.symbol(int),
             _ if int => format!("{}", b.at(value_of).floor() as u64),
-            _ => format!("{:?}", b.at(value_of)),
+            _ => shown(b.at(value_of)),
         };
         let derived = |lo: Bound, hi: Bound| {
             let d: Vec<String> = [lo, hi]
@@ -171,6 +176,12 @@ impl KeyDef {
                 eval(hi, true),
                 derived(lo, hi)
             ),
+            Range::Each(len, lo, hi) => format!(
+                "{len} numbers, each in [{}, {}]{unit}{}",
+                eval(lo, false),
+                eval(hi, false),
+                derived(lo, hi)
+            ),
             _ => self.allowed(),
         }
     }
@@ -184,6 +195,11 @@ impl KeyDef {
                 format!("({}, {}]{unit}", lo.symbol(false), hi.symbol(false))
             }
             Range::Int(lo, hi) => format!("{}..={}{unit}", lo.symbol(true), hi.symbol(true)),
+            Range::Each(len, lo, hi) => format!(
+                "{len} numbers, each in [{}, {}]{unit}",
+                lo.symbol(false),
+                hi.symbol(false)
+            ),
             Range::Finite => format!("a finite number{unit}"),
             Range::Bool => "true | false".into(),
             Range::Choice(c) => c
@@ -228,7 +244,7 @@ impl KeyDef {
     pub fn just_outside(&self, value_of: &dyn Fn(&str) -> f64) -> Vec<f64> {
         let nudge = |v: f64, dir: f64| v + dir * 1e-6 * v.abs().max(1e-3);
         match self.range {
-            Range::Closed(lo, hi) => {
+            Range::Closed(lo, hi) | Range::Each(_, lo, hi) => {
                 vec![nudge(lo.at(value_of), -1.0), nudge(hi.at(value_of), 1.0)]
             }
             Range::OpenClosed(lo, hi) => vec![lo.at(value_of), nudge(hi.at(value_of), 1.0)],
@@ -244,6 +260,13 @@ impl KeyDef {
             _ => Vec::new(),
         }
     }
+}
+
+/// A derived bound as errors show it: to 15 significant digits, so that 0.2 × 0.1 reads
+/// 0.02, not 0.020000000000000004 (the check itself uses the exact product).
+fn shown(v: f64) -> String {
+    let r: f64 = format!("{v:.14e}").parse().unwrap_or(v);
+    format!("{r:?}")
 }
 
 /// The row of `key` in `table`. Each validator names its own table's keys, so a missing row
@@ -371,5 +394,54 @@ mod tests {
             }
         }
         assert_eq!(def(T, "n").just_outside(&at), vec![0.0, 6.0]);
+    }
+
+    #[test]
+    fn lists_and_bounds_below_another_key_read_as_written() {
+        let each = KeyDef {
+            range: Range::Each(3, Bound::Num(-1.0), Bound::key("t_n")),
+            ..T[0]
+        };
+        assert_eq!(each.allowed(), "3 numbers, each in [-1.0, t_n] s");
+        assert_eq!(
+            each.check(0.06, &at),
+            Err("3 numbers, each in [-1.0, 0.05] s (t_n)".to_owned())
+        );
+        assert_eq!(each.check(-1.0, &at), Ok(()));
+        let below = KeyDef {
+            range: Range::Int(
+                Bound::Num(0.0),
+                Bound::Plus {
+                    key: "t_n",
+                    add: -1.0,
+                },
+            ),
+            ..T[2]
+        };
+        assert_eq!(below.allowed(), "0..=t_n − 1");
+        let above = KeyDef {
+            range: Range::Closed(
+                Bound::Plus {
+                    key: "t_n",
+                    add: 1e-6,
+                },
+                Bound::Num(1.0),
+            ),
+            ..T[0]
+        };
+        assert_eq!(above.allowed(), "[t_n + 1e-6, 1.0] s");
+        let fifth = KeyDef {
+            range: Range::Closed(
+                Bound::Num(0.0),
+                Bound::Key {
+                    key: "t_n",
+                    scale: 0.2,
+                    label: "t_n/5",
+                },
+            ),
+            ..T[0]
+        };
+        let tenth = |_: &str| 0.1;
+        assert_eq!(fifth.allowed_at(&tenth), "[0.0, 0.02] s (t_n/5)");
     }
 }

@@ -83,12 +83,14 @@ fn walks() -> Vec<Walk> {
             "open-loop-mems",
             &["controller.open_loop.sample_count=2"],
         ),
+        w("plant.robot", p::ROBOT, "hexapod-disturbances", &[]),
+        w("plant.robot.terrain", p::TERRAIN, "hexapod-rough", &[]),
         w("monitor", monitor::config::MONITOR, "saa-mems", &[]),
         w("monitor.analog", monitor::config::ANALOG, "saa-mems", &[]),
     ]
 }
 
-fn text_of(name: &str) -> &'static str {
+pub(super) fn text_of(name: &str) -> &'static str {
     shipped::ALL.iter().find(|(n, _)| *n == name).unwrap().1
 }
 
@@ -225,6 +227,13 @@ fn the_printed_defaults_are_the_structs_defaults() {
     let bare: plant_proc::config::PlantConfig =
         toml::from_str("preset = \"mems-leg\"\niterations = 1\n").unwrap();
     assert_eq!(p, bare);
+    let robot: plant_proc::robot::RobotParams = toml::from_str(&format!(
+        "{}[terrain]\n{}",
+        defaults(plant_proc::config::keys::ROBOT),
+        defaults(plant_proc::config::keys::TERRAIN)
+    ))
+    .unwrap();
+    assert_eq!(robot, Default::default());
 }
 
 /// `scenarios --show NAME` of every shipped scenario parses back to the same scenario.
@@ -251,6 +260,32 @@ fn every_shown_scenario_parses_back_to_the_same_scenario() {
             assert!(shown.contains(&format!("{key} = ")), "{name}: {key}");
         }
     }
+    // The robot's tables, set or commented, each disturbance by its kind's rows.
+    let shown = |name| crate::run::command::annotated(text_of(name)).unwrap();
+    let d = shown("hexapod-disturbances");
+    for key in [
+        "# [plant.robot] ",
+        "# dt_ns = 40000 ",
+        "# kind = \"flat\" ",
+        "# [[plant.robot.terrain.patches]] ",
+        "\nkind = \"payload\" ",
+        "value = 0.00002 ",
+        "allowed [0.0, 0.0001] kg",
+    ] {
+        assert!(d.contains(key), "{key:?}:\n{d}");
+    }
+    let rough = shown("hexapod-rough");
+    for key in [
+        "\n[plant.robot.terrain] ",
+        "\nroughness_cell_m = 0.0002 ",
+        "\n[[plant.robot.terrain.steps]] ",
+        "\n# z0_m = <unset> ",
+        "\n# [[plant.disturbances]] ",
+        "\n# kind = \"terrain-patch\" ",
+    ] {
+        assert!(rough.contains(key), "{key:?}:\n{rough}");
+    }
+    assert!(!shown("saa-mems").contains("plant.robot"));
     let saa = crate::run::command::annotated(text_of("hexapod-tripod-flat")).unwrap();
     for key in [
         "release_s = [",
