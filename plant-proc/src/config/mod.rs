@@ -137,9 +137,7 @@ impl PlantConfig {
                     ),
                 ));
             }
-            self.robot_params()
-                .validate()
-                .map_err(|e| field_error("plant.robot", e.to_string()))?;
+            self.robot_params().validate().map_err(robot_field_error)?;
         }
         self.preset()?;
         self.check("legs", self.legs as f64)?;
@@ -329,5 +327,26 @@ mod tests {
             e.contains("plant.robot.legs") && e.contains("plant.legs"),
             "{e}"
         );
+    }
+}
+
+/// A robot parameter's error as a field error, its key named once (the robot's own errors
+/// already spell `plant.robot.<key>`).
+fn robot_field_error(e: crate::robot::RobotError) -> FieldError {
+    use crate::robot::RobotError as E;
+    match e {
+        E::OutOfRange {
+            field,
+            value,
+            range,
+        } => field_error(
+            &format!("plant.robot.{field}"),
+            format!("is {value}; allowed: {range}"),
+        ),
+        E::TooMany { field, count, max } => field_error(
+            &format!("plant.robot.{field}"),
+            format!("has {count} entries; allowed: at most {max}"),
+        ),
+        E::UnsupportedPreset(_) => field_error("plant.preset", e.to_string()),
     }
 }

@@ -7,14 +7,14 @@ use thiserror::Error;
 #[derive(Debug, Error, PartialEq)]
 pub enum RobotError {
     /// A parameter is out of range; `field` is the dotted scenario key.
-    #[error("plant.robot.{field} = {value} is out of range: expected {range}")]
+    #[error("plant.robot.{field}: is {value}; allowed: {range}")]
     OutOfRange {
         field: String,
         value: f64,
         range: String,
     },
     /// A list is longer than allowed.
-    #[error("plant.robot.{field} has {count} entries; allowed: at most {max}")]
+    #[error("plant.robot.{field}: has {count} entries; allowed: at most {max}")]
     TooMany {
         field: String,
         count: usize,

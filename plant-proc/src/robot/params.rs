@@ -218,7 +218,7 @@ mod tests {
         };
         let e = p.validate().unwrap_err().to_string();
         assert!(
-            e.contains("plant.robot.foot_radius_m = 0.003")
+            e.contains("plant.robot.foot_radius_m: is 0.003")
                 && e.contains("[1e-6, 0.002] m (leg_length_m)"),
             "{e}"
         );

@@ -37,6 +37,17 @@ pub enum TerrainKind {
     Rough,
 }
 
+impl TerrainKind {
+    /// The name a scenario spells it with.
+    pub fn name(self) -> &'static str {
+        match self {
+            TerrainKind::Flat => "flat",
+            TerrainKind::Slope => "slope",
+            TerrainKind::Rough => "rough",
+        }
+    }
+}
+
 /// `[[plant.robot.terrain.patches]]`: a rectangle of the ground with its own friction.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -218,13 +229,16 @@ impl TerrainParams {
     /// ignored (`slope_deg = 5` on flat ground is a mistake, not a no-op).
     fn check_kind_fields(&self) -> Result<(), RobotError> {
         let d = TerrainParams::default();
-        let foreign = |field: &str, value: f64, kind: &str| RobotError::OutOfRange {
+        let foreign = |field: &str, value: f64, default: f64, kind: &str| RobotError::OutOfRange {
             field: format!("terrain.{field}"),
             value,
-            range: format!("its default here: it applies only to kind = \"{kind}\""),
+            range: format!(
+                "only its default {default} with kind = \"{}\" (it applies to kind = \"{kind}\")",
+                self.kind.name()
+            ),
         };
         if self.kind != TerrainKind::Slope && self.slope_deg != d.slope_deg {
-            return Err(foreign("slope_deg", self.slope_deg, "slope"));
+            return Err(foreign("slope_deg", self.slope_deg, d.slope_deg, "slope"));
         }
         if self.kind != TerrainKind::Rough {
             for (field, value, default) in [
@@ -250,7 +264,7 @@ impl TerrainParams {
                 ),
             ] {
                 if value != default {
-                    return Err(foreign(field, value, "rough"));
+                    return Err(foreign(field, value, default, "rough"));
                 }
             }
         }
@@ -312,7 +326,7 @@ mod tests {
             ..TerrainParams::default()
         });
         assert!(
-            e.contains("plant.robot.terrain.roughness_amplitude_m = NaN"),
+            e.contains("plant.robot.terrain.roughness_amplitude_m: is NaN"),
             "{e}"
         );
         let e = err(TerrainParams {
@@ -353,7 +367,7 @@ mod tests {
             friction: -0.1,
             ..patch
         });
-        assert!(e.contains("terrain.patches[1].friction = -0.1"), "{e}");
+        assert!(e.contains("terrain.patches[1].friction: is -0.1"), "{e}");
         let e = bad(FrictionPatch {
             x1_m: -1.0,
             ..patch
@@ -363,7 +377,7 @@ mod tests {
             z0_m: f64::NAN,
             ..patch
         });
-        assert!(e.contains("terrain.patches[1].z0_m = NaN"), "{e}");
+        assert!(e.contains("terrain.patches[1].z0_m: is NaN"), "{e}");
         let step = StepObstacle {
             x0_m: 0.01,
             x1_m: 0.02,
@@ -375,7 +389,7 @@ mod tests {
             steps: vec![step],
             ..TerrainParams::default()
         });
-        assert!(e.contains("terrain.steps[0].height_m = 0"), "{e}");
+        assert!(e.contains("terrain.steps[0].height_m: is 0"), "{e}");
         let e = err(TerrainParams {
             steps: vec![step; MAX_FEATURES + 1],
             ..TerrainParams::default()
