@@ -289,6 +289,27 @@ impl PlantConfig {
     }
 }
 
+/// A robot parameter's error as a field error, its key named once (the robot's own errors
+/// already spell `plant.robot.<key>`).
+fn robot_field_error(e: crate::robot::RobotError) -> FieldError {
+    use crate::robot::RobotError as E;
+    match e {
+        E::OutOfRange {
+            field,
+            value,
+            range,
+        } => field_error(
+            &format!("plant.robot.{field}"),
+            format!("is {value}; allowed: {range}"),
+        ),
+        E::TooMany { field, count, max } => field_error(
+            &format!("plant.robot.{field}"),
+            format!("has {count} entries; allowed: at most {max}"),
+        ),
+        E::UnsupportedPreset(_) => field_error("plant.preset", e.to_string()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -327,26 +348,5 @@ mod tests {
             e.contains("plant.robot.legs") && e.contains("plant.legs"),
             "{e}"
         );
-    }
-}
-
-/// A robot parameter's error as a field error, its key named once (the robot's own errors
-/// already spell `plant.robot.<key>`).
-fn robot_field_error(e: crate::robot::RobotError) -> FieldError {
-    use crate::robot::RobotError as E;
-    match e {
-        E::OutOfRange {
-            field,
-            value,
-            range,
-        } => field_error(
-            &format!("plant.robot.{field}"),
-            format!("is {value}; allowed: {range}"),
-        ),
-        E::TooMany { field, count, max } => field_error(
-            &format!("plant.robot.{field}"),
-            format!("has {count} entries; allowed: at most {max}"),
-        ),
-        E::UnsupportedPreset(_) => field_error("plant.preset", e.to_string()),
     }
 }
