@@ -40,8 +40,11 @@
 //! probe and body pose) go to their CSV files as they happen, through buffered writers, and
 //! only running aggregates stay ([`crate::truth::TruthTally`]), so memory does not grow with
 //! the run's length either. What does allocate, outside this claim: a disturbance's entry in
-//! the tally; a runtime injection reconnects now and then; the rapier robot body's own step
-//! (rapier's solver sizes its buffers as contacts come and go). The
+//! the tally; a runtime injection reconnects now and then; rapier 0.36's own step, which
+//! takes and rebuilds a few small buffers every step (its joint island events — the exact
+//! coupling touches every moving joint's motor each step —, the joint set's candidates, the
+//! staged solver's cursors: measured with a counting allocator on idle 2-, 6- and 12-leg
+//! robots, 3.0, 4.0 and 1.1 allocations per physics step, none in piezogait's code). The
 //! [`JointBank`](crate::bank::JointBank) allocates nothing per rendezvous or iteration (its
 //! states are reset in place), which the allocation test counts too, beside a physics-free
 //! body.
