@@ -15,11 +15,11 @@ use crate::AnalysisError;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Reading {
     /// Dimensionally consistent: F_{n,i} = ‖C e^{A(t_n−s)} B‖∞ on interval i (no factor t_n),
-    /// the Hölder bound on |ε_n| itself, so FΓ is dimensionless; for SAA, E[Γ] is the step of
+    /// the Hölder bound on |ε_n| itself, so FΓ is dimensionless; for SAA, E\[Γ\] is the step of
     /// (4.22) per unit error, Σ_q E|T_q|/|ε|, so that (4.9) holds with equality.
     Consistent,
     /// As printed: F_{n,i} = t_n·‖…‖∞ (4.14), which bounds the L¹ norm t_n|ε_n| over
-    /// [t_0, t_n], with w then read as the bound on |ε| as (4.15)-(4.20) do; for SAA, E[Γ] is
+    /// [t_0, t_n], with w then read as the bound on |ε| as (4.15)-(4.20) do; for SAA, E\[Γ\] is
     /// (4.22) itself (a step in seconds, with J = ½w² (4.27)) multiplied by w in (4.24). FΓ then
     /// carries units (seconds, or output units), so the result depends on the units; SI here.
     AsPrinted,
@@ -63,7 +63,7 @@ pub fn first_at_or_below(values: &[f64], target: f64) -> Option<u64> {
         .map(|i| i as u64 + 1)
 }
 
-/// The error-bound map of (4.20) (and (4.26) with E[Γ]): w^{k+1}|max = (I − X + X²) w^k|max with
+/// The error-bound map of (4.20) (and (4.26) with E\[Γ\]): w^{k+1}|max = (I − X + X²) w^k|max with
 /// X = FΓ. With X ≥ 0 entrywise the Perron root ρ of X gives the asymptotic factor
 /// 1 − ρ + ρ² ≥ 3/4, so the estimate can never contract faster than 3/4 per iteration.
 pub fn error_map(x: &DMatrix<f64>) -> DMatrix<f64> {

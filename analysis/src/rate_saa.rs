@@ -3,11 +3,11 @@
 //! expected error-bound recursion (4.26) with the cost (4.27), next to the mean over seeded
 //! runs of the real SAA controller against the nominal joint.
 //!
-//! One measurement at t_f (N = 1), so F and E[Γ] are scalars (§4.4.2). Choices where the
+//! One measurement at t_f (N = 1), so F and E\[Γ\] are scalars (§4.4.2). Choices where the
 //! text is ambiguous or inconsistent (each also stated where it is made):
 //! - **F (4.25).** F = ‖C e^{A(t_f−s)} B‖_{∞, s∈[0, t_f]} ([`Reading::Consistent`]), or t_f
 //!   times that as (4.14) prints it ([`Reading::AsPrinted`]).
-//! - **E[Γ] (4.22)/(4.24).** (4.22) writes the step of instant q, T_q = −a_k J/(c_k σ_q), with
+//! - **E\[Γ\] (4.22)/(4.24).** (4.22) writes the step of instant q, T_q = −a_k J/(c_k σ_q), with
 //!   |σ_q| = 1 (Bernoulli ±1), so Σ_q |T_q| = Q a_k J/c_k whatever σ is. J = ½ε² (3.44) and
 //!   (4.27) is evaluated at the bound, J ≈ ½w². Consistent: E[Γ^k] = Σ_q|T_q|/|ε| =
 //!   Q a_k w^k/(2 c_k) (s per unit error), the secant gain that makes (4.9) an equality (the
@@ -35,7 +35,7 @@
 //! one-measurement SPSA, the law (4.22) describes, stays 2-3× above it: (4.9) credits the whole
 //! step |T_q| = a_k J/c_k to a decrease of the input error, but that step is mostly the
 //! zero-mean part J/(c_k σ_q); only its mean −a_k ∂J/∂τ_q descends ((4.23) does not imply
-//! (4.9)). As printed, F = t_f·386 ≈ 0.77 and E[Γ] carries another factor w, so w hardly moves.
+//! (4.9)). As printed, F = t_f·386 ≈ 0.77 and E\[Γ\] carries another factor w, so w hardly moves.
 
 use controllers::saa::{SaaController, SaaParams};
 use controllers::sensing_off::SensingOffParams;

@@ -2,7 +2,7 @@
 //! state-of-the-art sensing circuit and the §1.1 battery budget.
 //!
 //! Every function is pure and takes and returns SI units (W, J, F, V, s, A, Hz). Reports
-//! (see [`crate::ledger::PowerReport`]) convert to µW / µJ; nothing in this module does.
+//! (see `monitor::ledger::PowerReport`) convert to µW / µJ; nothing in this module does.
 
 pub mod actuator;
 pub mod analog_drive;

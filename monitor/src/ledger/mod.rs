@@ -1,5 +1,5 @@
 //! Energy ledger in simulation time, per leg × joint × component: this module does the
-//! accounting (what each event costs, and when); [`report`] builds the `power.csv` rows and the
+//! accounting (what each event costs, and when); `report` builds the `power.csv` rows and the
 //! `power` report of `summary.json` from it.
 //!
 //! Internally everything is SI (J, W, s). The [`PowerReport`] (the `power` section of

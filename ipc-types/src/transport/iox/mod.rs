@@ -352,7 +352,7 @@ pub struct Opened<S: Service, M: Debug + ZeroCopySend + 'static, T> {
     pub stream: T,
 }
 
-/// Opens `name` and a sending [`OutStream`] on it.
+/// Opens `name` and a sending [`OutStream`](crate::transport::OutStream) on it.
 pub fn out_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySend>(
     node: &Node<S>,
     name: &str,
@@ -364,7 +364,7 @@ pub fn out_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySe
     })
 }
 
-/// Opens `name` and a receiving [`InStream`] on it.
+/// Opens `name` and a receiving [`InStream`](crate::transport::InStream) on it.
 pub fn in_stream<S: Service + 'static, M: crate::messages::Message + ZeroCopySend>(
     node: &Node<S>,
     name: &str,

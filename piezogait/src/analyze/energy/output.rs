@@ -8,7 +8,7 @@ use crate::analyze::args::sayln;
 use crate::plot::lines::{LineChart, Series};
 use crate::staging::Staging;
 
-/// What [`write`] writes.
+/// What [`write()`] writes.
 pub const FILES: [&str; 5] = [
     "energy.json",
     "energy.png",

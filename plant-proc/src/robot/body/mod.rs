@@ -19,7 +19,7 @@
 //! for each new step length (and carries its rate offset across); the averaged one's lagged
 //! windows overlap or leave a gap of |h − h′|/2 where the step length changes.
 //!
-//! Building the world (body, legs, their universal joints and mass properties) is [`build`]'s;
+//! Building the world (body, legs, their universal joints and mass properties) is `build.rs`'s;
 //! this module steps it and reads it.
 //!
 //! Joint angles are read as rapier's motors see them: 2·asin of the axis component of the
