@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 
@@ -125,22 +125,7 @@ pub fn run_items(
         one_run(&grid[g].scenario, seed, &dir, in_process)
             .map_err(|e| format!("{} seed {seed}: {e:#}", grid[g].label))
     });
-    let mut runs = Vec::with_capacity(outcomes.len());
-    let mut failed = Vec::new();
-    for o in outcomes {
-        match o {
-            Ok(r) => runs.push(r),
-            Err(e) => failed.push(e),
-        }
-    }
-    if !failed.is_empty() {
-        bail!(
-            "{} co-simulations failed:\n{}",
-            failed.len(),
-            failed.join("\n")
-        );
-    }
-    Ok(runs)
+    crate::pool::all_ok(outcomes, "co-simulations")
 }
 
 fn one_run(s: &Scenario, seed: u64, dir: &Path, in_process: bool) -> Result<SeedRun> {

@@ -173,22 +173,7 @@ pub fn run_items(
             format!("{} latency {l} s seed {seed}: {e:#}", line.label)
         })
     });
-    let mut runs = Vec::new();
-    let mut failed = Vec::new();
-    for o in outcomes {
-        match o {
-            Ok(r) => runs.push(r),
-            Err(e) => failed.push(e),
-        }
-    }
-    if !failed.is_empty() {
-        bail!(
-            "{} co-simulations failed:\n{}",
-            failed.len(),
-            failed.join("\n")
-        );
-    }
-    Ok(runs)
+    crate::pool::all_ok(outcomes, "co-simulations")
 }
 
 /// The runs of `items` (as [`run_items`] returns them) per line and latency, in item order.

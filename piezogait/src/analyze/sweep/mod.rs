@@ -296,22 +296,7 @@ fn run_items(a: &SweepArgs, p: &Prepared, items: &[u64]) -> Result<Vec<Vec<SeedR
     });
     bar.finish_and_clear();
     let _ = std::fs::remove_dir_all(&scratch);
-    let (mut results, mut failures) = (Vec::new(), Vec::new());
-    for o in outcomes {
-        match o {
-            Ok(rs) => results.push(rs),
-            Err(e) => failures.push(e),
-        }
-    }
-    if !failures.is_empty() {
-        bail!(
-            "{} of {} runs failed:\n{}",
-            failures.len(),
-            seeds.len(),
-            failures.join("\n")
-        );
-    }
-    Ok(results)
+    crate::pool::all_ok(outcomes, "runs")
 }
 
 /// The checked plan of `a` (nothing runs).
