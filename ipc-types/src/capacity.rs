@@ -4,7 +4,7 @@
 use thiserror::Error;
 
 /// Legs one run may have (the robot supports any even count up to this).
-pub const MAX_LEGS: usize = 32;
+pub const MAX_LEGS: usize = 48;
 /// Joints per leg (lift, swing, and one spare).
 pub const MAX_JOINTS_PER_LEG: usize = 3;
 /// Switching instants one joint program may carry (a 37 kHz PWM tick of 1 ms needs 74).

@@ -29,6 +29,33 @@ fn hexapod_runs_as_processes_and_in_process_with_the_same_hash() {
     assert_eq!(a["legs"].as_array().unwrap().len(), 6);
 }
 
+/// The leg cap is reachable as processes: a robot of `MAX_LEGS` legs, one controller process
+/// per leg, opens every wake-up service (iceoryx2's default allows 36 nodes per event
+/// service; at 48 legs controller-37 was refused with `ExceedsMaxNumberOfNodes`) and ends
+/// with nothing lost and no shared memory left.
+#[test]
+fn a_robot_of_the_leg_cap_runs_one_process_per_leg() {
+    use iceoryx2::prelude::ipc;
+    use ipc_types::transport::iox;
+    let legs = ipc_types::MAX_LEGS;
+    let dir = scratch("hex-cap");
+    let set = format!("plant.legs={legs}");
+    let s = run_ok(
+        "hexapod-tripod-flat",
+        &dir,
+        &["--set", &set, "--set", "plant.iterations=3"],
+    );
+    assert_eq!(s["robot"]["legs"], legs);
+    assert_eq!(s["legs"].as_array().unwrap().len(), legs);
+    assert_eq!(s["lost_messages"], 0);
+    let last = dir.join(format!("controller-{}.json", legs - 1));
+    assert!(last.exists(), "one process per leg: {last:?}");
+    iox::quiet_logs();
+    let run_id = s["run_id"].as_str().unwrap();
+    let left = iox::services_of_run::<ipc::Service>(run_id);
+    assert!(left.is_empty(), "shared memory left: {left:?}");
+}
+
 #[test]
 fn scheduled_disturbances_are_applied_logged_and_change_the_trajectory() {
     let base = ["--set", "plant.iterations=10"];

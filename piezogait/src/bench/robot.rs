@@ -34,7 +34,7 @@ use crate::run::shipped;
 /// The flags of `piezogait bench robot`.
 #[derive(Debug, Args)]
 pub struct RobotArgs {
-    /// Leg counts to measure (even, 2..=32).
+    /// Leg counts to measure (even, 2..=48, the leg cap `ipc_types::MAX_LEGS`).
     #[arg(long, value_delimiter = ',', default_value = "6,12,24,32")]
     pub legs: Vec<usize>,
     /// Simulated time per measurement (s).

@@ -17,7 +17,7 @@ pub const PLANT: &[KeyDef] = &[
     row("preset", "", KeyDefault::Required, Range::Choice(&["mems-leg", "macro-testbed", "custom"]),
         "the joint model: mems-leg (3.58), macro-testbed (3.31), or custom (+ [plant.custom])", "(3.31), (3.58)"),
     row("legs", "", v("1"), Range::Int(n(1.0), n(ipc_types::MAX_LEGS as f64)),
-        "legs (a robot: an even number in 2..=32)", ""),
+        "legs (a robot needs an even number, at least 2)", ""),
     row("gait", "", v("\"tripod\""), Range::Choice(&["tripod", "wave", "ripple"]), "robot: the gait, which sets each leg's phase", ""),
     row("iterations", "", KeyDefault::Required, Range::Int(n(1.0), n(MAX_ITERATIONS)), "leg step iterations", ""),
     row("step_period_s", "s", v("0.2"), Range::Closed(n(1e-6), n(3600.0)), "iteration period: 1 / stepping rate", ""),

@@ -310,6 +310,8 @@ fn wait_until(
 
 pub type EventFactory<S> = iceoryx2::service::port_factory::event::PortFactory<S>;
 
+/// Every controller process, the plant, the monitor and the launcher open the run's wake-up
+/// services, more than iceoryx2's default of 36 nodes per event service at the leg cap.
 pub fn open_event<S: Service>(
     node: &Node<S>,
     name: &str,
@@ -319,6 +321,7 @@ pub fn open_event<S: Service>(
         .event()
         .max_notifiers(crate::MAX_CONTROLLER_PROCS + 4)
         .max_listeners(crate::MAX_CONTROLLER_PROCS + 4)
+        .max_nodes(crate::MAX_CONTROLLER_PROCS + 4)
         .open_or_create()
         .map_err(|e| io(name, e))
 }
