@@ -319,6 +319,21 @@ fn the_readme_reference_is_the_tables_rendering() {
     }
 }
 
+/// The notes on patches and steps state the terrain's own cap (they are text, so this keeps
+/// them from drifting when `MAX_FEATURES` changes).
+#[test]
+fn the_feature_cap_in_the_notes_is_the_terrains() {
+    let cap = format!("at most {}", plant_proc::robot::terrain::MAX_FEATURES);
+    let text = reference();
+    for table in [
+        "[[plant.robot.terrain.patches]]",
+        "[[plant.robot.terrain.steps]]",
+    ] {
+        let line = text.lines().find(|l| l.contains(table)).unwrap_or("");
+        assert!(line.contains(&cap), "{table}: {line:?} should say {cap:?}");
+    }
+}
+
 /// Sample plans and switching instants inside the step, for every built-in controller: an
 /// instant at or after `plant.step_period_s` (0.2 s in these scenarios) is refused naming
 /// the key (or the sample) and the step period.
