@@ -256,7 +256,7 @@ fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
     sayln!(
         "  wrote {}/: {}",
         r.dir.display(),
-        written(&r.dir).join(", ")
+        crate::run::written::listing(&r.dir).join(", ")
     );
 }
 
@@ -363,57 +363,6 @@ fn seconds(t: f64) -> f64 {
     (t * 1e6).round() / 1e6
 }
 
-/// The files the run wrote, sorted (hidden files left out).
-fn written(dir: &std::path::Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|n| !n.starts_with('.'))
-        .collect();
-    names.sort();
-    numbered_runs(names)
-}
-
-/// Files numbered by process (`controller-0.json` … `controller-47.json`) as one entry in
-/// shell brace form, `controller-{0..47}.json`, when there are three or more of them and the
-/// numbers run without a gap; everything else as it is, in order.
-fn numbered_runs(names: Vec<String>) -> Vec<String> {
-    let split = |n: &str| {
-        let (stem, ext) = n.rsplit_once('.')?;
-        let (prefix, k) = stem.rsplit_once('-')?;
-        let k: u32 = k.parse().ok()?;
-        Some((format!("{prefix}-"), k, format!(".{ext}")))
-    };
-    let mut out: Vec<String> = Vec::with_capacity(names.len());
-    let mut groups: Vec<(String, String, Vec<u32>, usize)> = Vec::new();
-    for n in &names {
-        match split(n) {
-            Some((prefix, k, ext)) => {
-                if let Some(g) = groups.iter_mut().find(|g| g.0 == prefix && g.1 == ext) {
-                    g.2.push(k);
-                } else {
-                    groups.push((prefix, ext, vec![k], out.len()));
-                    out.push(n.clone());
-                }
-            }
-            None => out.push(n.clone()),
-        }
-    }
-    for (prefix, ext, mut ks, at) in groups.into_iter().rev() {
-        ks.sort_unstable();
-        let gapless = ks.windows(2).all(|w| w[1] == w[0] + 1);
-        if ks.len() >= 3 && gapless {
-            out[at] = format!("{prefix}{{{}..{}}}{ext}", ks[0], ks[ks.len() - 1]);
-        } else {
-            let rest = ks.iter().map(|k| format!("{prefix}{k}{ext}"));
-            out.splice(at..=at, rest);
-        }
-    }
-    out
-}
-
 /// `piezogait scenarios --show NAME`: the shipped scenario's TOML.
 fn show(name: &str) -> Result<()> {
     let Some((_, text)) = shipped::ALL.iter().find(|(n, _)| *n == name) else {
@@ -435,47 +384,4 @@ pub fn annotated(text: &str) -> Result<String> {
          # commented out. Edit and run: piezogait run FILE.toml\n\n{}",
         reference::annotated(&table)
     ))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::numbered_runs;
-
-    fn names(v: &[&str]) -> Vec<String> {
-        v.iter().map(|s| s.to_string()).collect()
-    }
-
-    #[test]
-    fn a_gapless_run_of_numbered_files_reads_as_one_brace_entry() {
-        let mut v: Vec<String> = (0..48).map(|k| format!("controller-{k}.json")).collect();
-        v.extend(names(&["body.csv", "summary.json"]));
-        v.sort();
-        assert_eq!(
-            numbered_runs(v),
-            names(&["body.csv", "controller-{0..47}.json", "summary.json"])
-        );
-    }
-
-    #[test]
-    fn short_or_gapped_runs_stay_file_by_file_in_numeric_order() {
-        let one = names(&["controller-0.json", "edges.csv"]);
-        assert_eq!(numbered_runs(one.clone()), one);
-        let gapped = names(&[
-            "a.csv",
-            "controller-0.json",
-            "controller-10.json",
-            "controller-2.json",
-        ]);
-        assert_eq!(
-            numbered_runs(gapped),
-            names(&[
-                "a.csv",
-                "controller-0.json",
-                "controller-2.json",
-                "controller-10.json"
-            ])
-        );
-        let plain = names(&["frames.csv", "joint-errors.png", "power-per-leg.svg"]);
-        assert_eq!(numbered_runs(plain.clone()), plain);
-    }
 }

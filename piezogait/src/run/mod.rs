@@ -15,7 +15,8 @@
 //!   response plot.
 //! * [`inject`]: disturbances into a running robot run; [`replay`]: re-running a finished run
 //!   from its event log.
-//! * [`command`]: the `run`, `validate` and `scenarios` subcommands.
+//! * [`command`]: the `run`, `validate` and `scenarios` subcommands; [`written`]: the files
+//!   a run wrote, as `run` lists them.
 
 pub mod checks;
 pub mod command;
@@ -36,6 +37,7 @@ pub mod robot_plots;
 pub mod scenario;
 pub mod shipped;
 pub mod summary;
+pub mod written;
 
 pub use hosts::RunOptions;
 pub use launch::{RunResult, run};
