@@ -198,7 +198,9 @@ pub fn command(a: &MergeArgs) -> Result<()> {
             let path = report.write(&out)?;
             sayln!("merged {} shards of {} seeds", shards.len(), report.seeds);
             sayln!("{}", report.headline());
-            sayln!("wrote {}", path.display());
+            let dir = path.parent().unwrap_or(&out);
+            let files = crate::analyze::sweep::output::FILES;
+            sayln!("wrote {}/: {}", dir.display(), files.join(", "));
         }
         PlanKind::Energy => crate::analyze::energy::shard::merge(&shards, &out)?,
         PlanKind::Compare => crate::analyze::compare_shard::merge(&shards, &out)?,

@@ -182,7 +182,22 @@ fn ignored_options_are_refused_or_warned() {
     let d = scratch("ignored");
     let out = d.join("o");
     let o = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 2] = [
+    // A robot sweep would mix each leg's two joints in one row: refused, before a run of a
+    // million steps could start.
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &[
+                "sweep",
+                "hexapod-tripod-flat",
+                "--seeds",
+                "2",
+                "--set",
+                "plant.iterations=1000000",
+                "--out",
+                o,
+            ],
+            "robot.convergence",
+        ),
         (
             &[
                 "compare",

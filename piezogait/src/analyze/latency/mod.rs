@@ -318,6 +318,6 @@ pub fn command(a: &LatencyArgs) -> Result<()> {
     output::write(&staging, &report)?;
     staging.commit()?;
     output::print_table(&report);
-    sayln!("wrote {}", out.join("latency.json").display());
+    sayln!("wrote {}/: {}", out.display(), output::FILES.join(", "));
     Ok(())
 }

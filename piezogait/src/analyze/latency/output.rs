@@ -15,6 +15,9 @@ use crate::plot::{Area, Figure};
 use crate::say::sayln;
 use crate::staging::Staging;
 
+/// What [`write`] writes.
+pub const FILES: [&str; 4] = ["latency.json", "latency.csv", "latency.png", "latency.svg"];
+
 /// `latency.json`, `latency.csv` and `latency.{png,svg}` into `staging`.
 pub fn write(staging: &Staging, r: &LatencyReport) -> Result<()> {
     staging.write("latency.json", &serde_json::to_vec_pretty(r)?)?;

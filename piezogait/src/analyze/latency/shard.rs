@@ -126,7 +126,7 @@ pub fn merge(shards: &[(PathBuf, ShardFile)], out: &Path) -> Result<()> {
         f0.total_items
     );
     output::print_table(&report);
-    sayln!("wrote {}", out.join("latency.json").display());
+    sayln!("wrote {}/: {}", out.display(), output::FILES.join(", "));
     Ok(())
 }
 

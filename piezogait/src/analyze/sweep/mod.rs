@@ -59,7 +59,9 @@ run's true plant, never measured or charged; for other controllers the truth pro
 applied motion when the scenario sets plant.truth_probe_s, else the measured error), \
 first_within_applied (the same for the motion actually applied, for SAA τ̂ + c_k·σ), \
 final_error and whether it ended within tolerance. Writes sweep.json, sweep.csv (one row per \
-seed and leg: pandas.read_csv) and sweep-cdf.png/svg.\n\nWith --shard K/M only seeds K, K+M, \
+seed and leg: pandas.read_csv) and sweep-cdf.png/svg. Joint scenarios only: a robot \
+scenario is refused (its legs have two joints with their own targets; see summary.json's \
+robot.convergence).\n\nWith --shard K/M only seeds K, K+M, \
 K+2M, … (0-based) run, into OUT/shard-K-of-M/; `piezogait merge OUT` writes the same \
 sweep.json as one run of all seeds.\n\nExamples:\n  100 SAA runs of 300 motions, plain \
 SPSA:\n  piezogait sweep saa-mems --seeds 100 --set plant.iterations=300 --set \
@@ -250,6 +252,17 @@ struct Prepared {
 fn prepare(a: &SweepArgs) -> Result<Prepared> {
     check(a)?;
     let base = shipped::load(&a.scenario, &a.sets)?;
+    if base.plant.is_robot() {
+        // A robot leg has two joints with their own targets and tolerances; a sweep row is
+        // one controller per leg and would mix them (joint 0's convergence, both joints'
+        // measurements, the top-level [controller]'s tolerance).
+        bail!(
+            "{}: sweep judges one joint per leg and this is a robot (plant.model = \"robot\", two joints per leg with their own targets); \
+             run the seeds with `piezogait run {} --set run.seed=K` and read summary.json's robot.convergence (per joint)",
+            base.name,
+            base.name
+        );
+    }
     let tol = a.tolerance.or(base.tolerance()).unwrap_or(0.01);
     if !(tol.is_finite() && tol > 0.0) {
         bail!("--tolerance {tol}: allowed a finite number > 0");
@@ -371,21 +384,25 @@ impl SweepReport {
 
     /// The one-line summary the command prints.
     pub fn headline(&self) -> String {
-        let g = serde_json::to_value(&self.aggregate).unwrap_or_default();
+        let g = &self.aggregate;
+        let n = |x: Option<f64>| x.map_or("-".to_owned(), |v| format!("{v}"));
+        let share = |f: f64| format!("{:.0}%", f * 100.0);
         format!(
-            "{} × {} seeds: converged {:.0}%, end within {} {:.0}%; iterations to converge (controller's criterion, hold included) median {} p90 {}; first within on the {} median {} p90 {}; applied motion first within median {} p90 {}",
+            "{} × {} seeds: converged {}, end within {} {}; iterations to converge (controller's criterion, hold included) median {} p90 {}; first within on the {} ({} of runs reached it) median {} p90 {}; applied motion first within ({}) median {} p90 {}",
             self.scenario,
             self.seeds,
-            self.aggregate.fraction_converged * 100.0,
+            share(g.fraction_converged),
             self.tolerance,
-            self.aggregate.fraction_end_within * 100.0,
-            g["median"],
-            g["p90"],
+            share(g.fraction_end_within),
+            n(g.median),
+            n(g.p90),
             self.first_within_on,
-            g["first_within_median"],
-            g["first_within_p90"],
-            g["first_within_applied_median"],
-            g["first_within_applied_p90"]
+            share(g.fraction_reached),
+            n(g.first_within_median),
+            n(g.first_within_p90),
+            share(g.fraction_reached_applied),
+            n(g.first_within_applied_median),
+            n(g.first_within_applied_p90)
         )
     }
 }
@@ -417,9 +434,7 @@ pub fn command(a: &SweepArgs) -> Result<()> {
     report.write_staged(&staging)?;
     let dir = staging.commit()?;
     sayln!("{}", report.headline());
-    for f in output::FILES {
-        sayln!("wrote {}", dir.join(f).display());
-    }
+    sayln!("wrote {}/: {}", dir.display(), output::FILES.join(", "));
     Ok(())
 }
 
