@@ -250,7 +250,13 @@ pub fn compare(a: &CompareArgs) -> Result<CompareReport> {
 impl CompareReport {
     /// The table as Markdown (what the command prints).
     pub fn markdown(&self) -> String {
-        markdown(self.name, self.table, self.iterations, &self.rows)
+        markdown(
+            self.name,
+            self.table,
+            self.iterations,
+            &self.rows,
+            self.output_unit(),
+        )
     }
 
     /// Writes `compare-<name>.{md,csv,json,svg,png}` into `out` (through a staging
@@ -303,7 +309,7 @@ pub fn command(a: &CompareArgs) -> Result<()> {
     Ok(())
 }
 
-fn markdown(name: &str, table: &str, n: u64, rows: &[Row]) -> String {
+fn markdown(name: &str, table: &str, n: u64, rows: &[Row], unit: OutputUnit) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -322,9 +328,11 @@ fn markdown(name: &str, table: &str, n: u64, rows: &[Row]) -> String {
     line(&mut s, "switches per iteration", &|r| {
         format!("{:.1}", r.switches_per_iteration)
     });
-    line(&mut s, "position error", &|r| {
-        format!("{:.4}", r.position_error)
-    });
+    let error_label = match unit {
+        OutputUnit::Rad => "final position error (rad)",
+        OutputUnit::Normalised => "final position error (normalised output)",
+    };
+    line(&mut s, error_label, &|r| format!("{:.4}", r.position_error));
     line(&mut s, "sensing circuit while on (µW), (2.31)", &|r| {
         format!("{:.0}", r.sensing_while_on_uw)
     });

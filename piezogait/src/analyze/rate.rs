@@ -55,7 +55,7 @@ pub struct RateArgs {
     /// Iterations to predict and measure.
     #[arg(long, default_value_t = 30)]
     pub iterations: u32,
-    /// SAA: seeded runs to average (the acceptance uses 40).
+    /// SAA: seeded runs to average (more runs, a smoother measured mean).
     #[arg(long, default_value_t = 40)]
     pub runs: u32,
     /// Use (4.14) as printed (keeps the factor t_n) instead of the consistent reading.

@@ -47,7 +47,7 @@ pub struct RobotArgs {
     #[arg(long)]
     pub in_process: bool,
     /// Scenario overrides, e.g. --set plant.robot.dt_ns=20000 --set
-    /// plant.robot.solver_substeps=4 (the settings before issue 12) or --set
+    /// plant.robot.solver_substeps=4 (the earlier 20 µs / 4-substep physics step) or --set
     /// plant.robot.coupling=averaged.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,

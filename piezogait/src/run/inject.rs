@@ -39,14 +39,14 @@ enum What {
     /// removes).
     #[command(after_help = "Example:\n  piezogait inject --run RUN_ID friction 0.3")]
     Friction {
-        /// Effective contact friction coefficient μ (≥ 0; the shipped ground has 0.8).
+        /// Effective contact friction coefficient μ, in [0, 10] (the shipped ground has 0.8).
         #[arg(allow_hyphen_values = true, value_name = "MU")]
         value: f64,
     },
-    /// Payload mass added to the body (kg).
+    /// The payload the body carries from now on (kg), replacing `plant.robot.payload_kg`.
     #[command(after_help = "Example (20 mg):\n  piezogait inject --run RUN_ID payload 2e-5")]
     Payload {
-        /// Added mass (kg, ≥ 0).
+        /// Payload mass (kg, in [0, 1e-4]; 20 mg = 2e-5).
         #[arg(allow_hyphen_values = true)]
         kg: f64,
     },
@@ -55,13 +55,13 @@ enum What {
         after_help = "Example (sideways, +z):\n  piezogait inject --run RUN_ID push 0 0 1e-7"
     )]
     Push {
-        /// Impulse along x, the walking direction (N·s).
+        /// Impulse along x, the walking direction (N·s, in [-1e-3, 1e-3]).
         #[arg(allow_hyphen_values = true)]
         x: f64,
-        /// Impulse along y, up (N·s).
+        /// Impulse along y, up (N·s, in [-1e-3, 1e-3]).
         #[arg(allow_hyphen_values = true)]
         y: f64,
-        /// Impulse along z, sideways (N·s).
+        /// Impulse along z, sideways (N·s, in [-1e-3, 1e-3]).
         #[arg(allow_hyphen_values = true)]
         z: f64,
     },
@@ -75,10 +75,10 @@ piezogait inject --run RUN_ID joint 2 1 0.9 0.95"
         leg: usize,
         /// Joint of the leg: 0 = lift, 1 = swing.
         joint: usize,
-        /// Factor on the joint's stiffness a1 (> 0; 1 = unchanged).
+        /// Factor on the joint's stiffness a1 (in [0.1, 10]; 1 = unchanged).
         #[arg(allow_hyphen_values = true)]
         stiffness: f64,
-        /// Factor on the joint's input gain b (> 0; 1 = unchanged).
+        /// Factor on the joint's input gain b (in [0.1, 10]; 1 = unchanged).
         #[arg(allow_hyphen_values = true)]
         gain: f64,
     },
@@ -98,7 +98,7 @@ piezogait inject --run RUN_ID patch 0.01 -0.005 0.02 0.005 0.2")]
         /// Rectangle's larger z corner (m).
         #[arg(allow_hyphen_values = true)]
         z1: f64,
-        /// Friction coefficient μ on the patch (≥ 0).
+        /// Friction coefficient μ on the patch, in [0, 10].
         #[arg(allow_hyphen_values = true)]
         mu: f64,
     },
