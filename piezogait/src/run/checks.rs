@@ -166,6 +166,42 @@ pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) ->
         .collect()
 }
 
+/// The `[controller.<kind>]` tables when every joint of a leg has its own
+/// `[[joint_controller]]`: no joint reads them (`--set controller.saa.r=0.1` on a robot
+/// scenario would otherwise change nothing, silently).
+/// `[controller.external]` of `kind = "external"` is exempt: its command is required to
+/// validate even when every joint names its own.
+pub fn shadowed_tables(table: &toml::Table, c: &ControllerConfig, joints: usize) -> Vec<String> {
+    let required = (c.kind == ControllerKind::External).then_some("external");
+    table
+        .iter()
+        .filter(|(k, v)| v.is_table() && Some(k.as_str()) != required)
+        .map(|(k, _)| {
+            format!(
+                "controller.{k} is set but not used: each of the {joints} joints has its own \
+                 [[joint_controller]]; set joint_controller.<j>.{k}.<key> for joint j in 0..={}",
+                joints.saturating_sub(1)
+            )
+        })
+        .collect()
+}
+
+/// `[plant]` keys only a robot reads, set on a scenario of independent joints.
+pub fn robot_keys_on_joints(plant: Option<&toml::Value>, model_is_robot: bool) -> Vec<String> {
+    let Some(plant) = plant.and_then(|p| p.as_table()).filter(|_| !model_is_robot) else {
+        return Vec::new();
+    };
+    ["robot", "gait"]
+        .into_iter()
+        .filter(|k| plant.contains_key(*k))
+        .map(|k| {
+            format!(
+                "plant.{k} is set but not used: plant.model = \"joint\" (only model = \"robot\" reads it)"
+            )
+        })
+        .collect()
+}
+
 /// Margin on the nominal joint's reachable outputs for the members of its uncertainty
 /// family and its nonlinear terms, which the linear bounds do not cover.
 const REACH_MARGIN: f64 = 0.25;

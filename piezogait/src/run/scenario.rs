@@ -12,7 +12,10 @@ use plant_proc::config::PlantConfig;
 use serde::Deserialize;
 
 use crate::input::{InputError, MAX_SCENARIO_BYTES, read_text};
-use crate::run::checks::{dry_run, same_sensing_schedule, unused_tables, validate_run};
+use crate::run::checks::{
+    dry_run, robot_keys_on_joints, same_sensing_schedule, shadowed_tables, unused_tables,
+    validate_run,
+};
 use crate::run::external::{self, External};
 use crate::run::overrides::apply_set;
 
@@ -204,6 +207,7 @@ impl Scenario {
             apply_set(&mut table, s)?;
         }
         let resolved_toml = toml::to_string(&table).unwrap_or_default();
+        let plant_section = table.get("plant").cloned();
         let invalid = |message: String| ScenarioError::Invalid {
             path: path.to_owned(),
             message,
@@ -224,7 +228,16 @@ impl Scenario {
         parse_controller(&controller_toml).map_err(invalid)?;
         let default_plan = dry_run(&file.plant, &controller).map_err(invalid)?;
         let mut warnings: Vec<String> = file.plant.late_disturbances();
-        warnings.extend(unused_tables("controller", &file.controller, &controller));
+        let joints = file.plant.joints_per_leg();
+        if file.joint_controller.len() >= joints {
+            warnings.extend(shadowed_tables(&file.controller, &controller, joints));
+        } else {
+            warnings.extend(unused_tables("controller", &file.controller, &controller));
+        }
+        warnings.extend(robot_keys_on_joints(
+            plant_section.as_ref(),
+            file.plant.is_robot(),
+        ));
         let mut plans = Vec::new();
         let mut joint_controller_toml = Vec::new();
         let mut joint_configs = Vec::new();

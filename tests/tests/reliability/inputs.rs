@@ -245,6 +245,42 @@ fn ignored_options_are_refused_or_warned() {
         "{}",
         stderr(&v)
     );
+    // Keys no part of the run reads: [controller]'s tables when every joint has its own
+    // [[joint_controller]], a robot's keys on independent joints.
+    for (scenario, sets, needle) in [
+        (
+            "hexapod-tripod-flat",
+            &["controller.saa.r=0.1"][..],
+            "warning: controller.saa is set but not used",
+        ),
+        (
+            "saa-mems",
+            &["plant.robot.friction=0.5", "plant.gait=\"wave\""][..],
+            "warning: plant.robot is set but not used",
+        ),
+        (
+            "saa-mems",
+            &["plant.gait=\"wave\""][..],
+            "warning: plant.gait",
+        ),
+    ] {
+        let mut args = vec!["validate", scenario];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let v = pz(&args);
+        ok(&v);
+        assert!(stderr(&v).contains(needle), "{args:?}: {}", stderr(&v));
+    }
+    for scenario in ["hexapod-tripod-flat", "external-rust-hexapod", "saa-mems"] {
+        let v = pz(&["validate", scenario]);
+        ok(&v);
+        assert!(
+            !stderr(&v).contains("warning"),
+            "{scenario}: {}",
+            stderr(&v)
+        );
+    }
 }
 
 /// Issue 16 (19): a command's `--out` that cannot be written is named before any work. Each
