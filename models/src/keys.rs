@@ -200,7 +200,8 @@ impl KeyDef {
                 lo.symbol(false),
                 hi.symbol(false)
             ),
-            Range::Finite => format!("a finite number{unit}"),
+            Range::Finite if self.unit.is_empty() => "a finite number".into(),
+            Range::Finite => format!("a finite number, in {}", self.unit),
             Range::Bool => "true | false".into(),
             Range::Choice(c) => c
                 .iter()

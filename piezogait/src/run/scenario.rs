@@ -402,9 +402,15 @@ fn keyed<E: std::fmt::Display>(prefix: &str, e: serde_path_to_error::Error<E>) -
     // toml's own messages end with an "in `key`" line that repeats the path.
     let msg = msg.split("\nin `").next().unwrap_or_default().trim_end();
     if key.is_empty() {
-        msg.to_owned()
-    } else {
-        format!("{key}: {msg}")
+        return msg.to_owned();
+    }
+    // A value of the wrong type (`nan` for an integer, a string for a number) never reaches
+    // the range check, so the range is said here.
+    match crate::run::reference::def_at(&key) {
+        Some(d) if msg.starts_with("invalid type") || msg.starts_with("invalid value") => {
+            format!("{key}: {msg}; allowed: {}", d.allowed())
+        }
+        _ => format!("{key}: {msg}"),
     }
 }
 
@@ -439,6 +445,22 @@ mod tests {
         assert!(e.to_string().contains("bogus"), "{e}");
         let e = load(OK, &["plant.itterations=3"]).unwrap_err();
         assert!(e.to_string().contains("itterations"), "{e}");
+    }
+
+    /// A value of the wrong type fails in serde, before any range check: the error still
+    /// names the key's range.
+    #[test]
+    fn a_value_of_the_wrong_type_is_told_the_range() {
+        for (set, range) in [
+            ("plant.iterations=nan", "allowed: 1..=1000000"),
+            ("plant.iterations=-5", "allowed: 1..=1000000"),
+            ("plant.noise_sigma=\"0.1\"", "allowed: [0.0, 1000.0]"),
+            ("run.frames_hz=true", "allowed: [0.0, 100000.0]"),
+        ] {
+            let e = load(OK, &[set]).unwrap_err().to_string();
+            let key = set.split('=').next().unwrap();
+            assert!(e.contains(key) && e.contains(range), "{set}: {e}");
+        }
     }
 
     #[test]

@@ -274,6 +274,30 @@ pub fn reference() -> String {
     out
 }
 
+/// The row of the key at `path` (`plant.iterations`, `controller.saa.r`,
+/// `joint_controller[1].saa.r`, `plant.robot.terrain.kind`), if the reference describes it;
+/// keys of `[[plant.disturbances]]` depend on their entry's kind and are not looked up.
+pub fn def_at(path: &str) -> Option<&'static KeyDef> {
+    let mut parts = path.split('.').map(|p| p.split('[').next().unwrap_or(p));
+    let top = parts.next()?;
+    let rest: Vec<&str> = parts.collect();
+    let Some((key, tables)) = rest.split_last() else {
+        return tables::TOP.iter().find(|d| d.key == top);
+    };
+    let mut node = match top {
+        "run" => run_node(),
+        "plant" => plant_node(true),
+        "controller" | "joint_controller" => controller_node("controller", None),
+        "monitor" => monitor_node(),
+        _ => return None,
+    };
+    for t in tables {
+        let i = node.children.iter().position(|c| c.name == *t)?;
+        node = node.children.swap_remove(i);
+    }
+    node.rows.iter().find(|d| d.key == *key)
+}
+
 fn emit(out: &mut String, path: &str, node: &Node, t: Option<&Table>) {
     emit_as(out, path, &format!("[{path}]"), node, t);
 }

@@ -319,6 +319,24 @@ fn the_readme_reference_is_the_tables_rendering() {
     }
 }
 
+/// `def_at` finds a key's row by its path in a scenario, array indices included.
+#[test]
+fn def_at_finds_rows_by_scenario_path() {
+    let key = |p: &str| def_at(p).map(|d| d.key);
+    assert_eq!(key("plant.iterations"), Some("iterations"));
+    assert_eq!(key("controller.saa.r"), Some("r"));
+    assert_eq!(
+        key("joint_controller[1].saa.sensing_off.tolerance"),
+        Some("tolerance")
+    );
+    assert_eq!(key("plant.robot.terrain.kind"), Some("kind"));
+    assert_eq!(key("run.cpu_affinity.plant"), Some("plant"));
+    assert_eq!(key("name"), Some("name"));
+    assert_eq!(key("plant.disturbances[0].value"), None);
+    assert_eq!(key("plant.nope"), None);
+    assert_eq!(key("nope.x"), None);
+}
+
 /// The notes on patches and steps state the terrain's own cap (they are text, so this keeps
 /// them from drifting when `MAX_FEATURES` changes).
 #[test]
