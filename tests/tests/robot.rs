@@ -115,17 +115,18 @@ fn runtime_injection_is_logged_and_replay_is_bit_identical() {
         .split_whitespace()
         .nth(2)
         .expect("run id on the first stderr line");
-    // A joint of a leg the run does not have is refused by the plant, and said so.
+    // A joint of a leg the run does not have is refused, naming the leg and the run's range
+    // (read from the scenario the run staged).
     let o =
         piezogait_tests::piezogait_cmd(&["inject", "--run", run_id, "joint", "10", "0", "1", "1"]);
     assert!(
         !o.status.success(),
         "a 6-leg run took an injection for leg 10"
     );
+    let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("refused"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+        err.contains("leg: is 10") && err.contains("0..=5") && err.contains("has 6 legs"),
+        "{err}"
     );
     let o = piezogait_tests::piezogait_cmd(&["inject", "--run", run_id, "friction", "0.3"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -146,6 +146,13 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
         }
         std::thread::sleep(Duration::from_millis(20));
     }
+    // The run's own leg count, where its scenario can be read: a leg it does not have is
+    // refused here, by name, rather than by the plant.
+    if let Some(legs) = legs_of(&a.run) {
+        d.validate("", legs).map_err(|e| {
+            anyhow::anyhow!("inject {} {e} (run {} has {legs} legs)", d.kind(), a.run)
+        })?;
+    }
     let node = iox::create_node::<ipc::Service>("piezogait-inject")?;
     let f = iox::open_stream::<_, ipc_types::Inject>(&node, &name, StreamShape::INJECT)?;
     let tx = iox::IoxSender::new(&f, &name)?;
@@ -246,8 +253,28 @@ fn plant_of(run: &str) -> Option<(u32, u32)> {
 /// The simulation time (ns) of the last disturbance run `run`'s plant logged, read from the
 /// `events.csv` beside its host file (the plant flushes each row before it acknowledges).
 fn landed(run: &str) -> Option<u64> {
+    let text = std::fs::read_to_string(run_dir(run)?.join("events.csv")).ok()?;
+    let last = text.lines().skip(1).last()?;
+    plant_proc::disturbance::csv::parse_row(last)
+        .ok()
+        .map(|(t, _)| t)
+}
+
+/// `plant.legs` of run `run`, from the resolved `scenario.toml` it staged when it started.
+fn legs_of(run: &str) -> Option<usize> {
+    let text = std::fs::read_to_string(run_dir(run)?.join("scenario.toml")).ok()?;
+    let t: toml::Table = toml::from_str(&text).ok()?;
+    let legs = t
+        .get("plant")?
+        .get("legs")
+        .map_or(Some(1), toml::Value::as_integer)?;
+    usize::try_from(legs).ok()
+}
+
+/// Run `run`'s staging directory, beside its plant's host file.
+fn run_dir(run: &str) -> Option<std::path::PathBuf> {
     let needle = format!(".partial-{run}/plant.host.json");
-    let dir = std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
         e.file_name().to_str()?.parse::<u32>().ok()?;
         let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
         let host = cmd
@@ -261,12 +288,7 @@ fn landed(run: &str) -> Option<u64> {
             host.to_path_buf()
         };
         Some(host.parent()?.to_path_buf())
-    })?;
-    let text = std::fs::read_to_string(dir.join("events.csv")).ok()?;
-    let last = text.lines().skip(1).last()?;
-    plant_proc::disturbance::csv::parse_row(last)
-        .ok()
-        .map(|(t, _)| t)
+    })
 }
 
 fn euid() -> u32 {
