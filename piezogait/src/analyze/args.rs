@@ -64,6 +64,15 @@ fn number(s: &str) -> Result<f64, String> {
         .ok_or_else(|| "must be a finite number".to_owned())
 }
 
+/// `--jobs`: runs at once, 1..=1024 (0 used to mean 1, silently).
+pub fn jobs(s: &str) -> Result<usize, String> {
+    (s.trim().parse::<usize>().ok())
+        .filter(|n| (1..=1024).contains(n))
+        .ok_or_else(|| {
+            "allowed: integers 1..=1024 (runs at once; default: the number of cores)".to_owned()
+        })
+}
+
 /// Seconds, finite and > 0.
 pub fn positive_s(s: &str) -> Result<f64, String> {
     number(s)

@@ -59,7 +59,7 @@ pub struct CompareArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
     /// Co-simulations at once (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::analyze::args::jobs)]
     pub jobs: Option<usize>,
     /// Run only shard K of M (0 <= K < M): the co-simulations K, K+M, … of LQG (0), PWM (1)
     /// and the on-off controller (2), into OUT/shard-K-of-M/ (merge with `piezogait merge OUT`).

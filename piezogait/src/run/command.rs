@@ -224,10 +224,10 @@ fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
         j["wait"].as_str().unwrap_or("")
     );
     sayln!(
-        "  simulated {:.3} s in {:.3} s wall ({:.1}x real time)",
+        "  simulated {:.3} s in {:.3} s wall ({}x real time)",
         j["sim_time_s"].as_f64().unwrap_or(0.0),
         j["wall_time_s"].as_f64().unwrap_or(0.0),
-        j["realtime_factor"].as_f64().unwrap_or(0.0)
+        factor(j["realtime_factor"].as_f64().unwrap_or(0.0))
     );
     print_targets(s, unit);
     if j["robot"].is_object() {
@@ -258,6 +258,16 @@ fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
         r.dir.display(),
         crate::run::written::listing(&r.dir).join(", ")
     );
+}
+
+/// A real-time factor to two significant digits below 1 (0.012, not 0.0), one decimal above.
+fn factor(f: f64) -> String {
+    if f > 0.0 && f < 1.0 {
+        let digits = (1 - f.log10().floor() as i32).clamp(1, 6) as usize;
+        format!("{f:.digits$}")
+    } else {
+        format!("{f:.1}")
+    }
 }
 
 /// The target and what "converged" means: the scenario's controller, or for a robot each

@@ -58,8 +58,12 @@ pub fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError
             (toml::Value::Array(a), Some(n)) => {
                 i += 1;
                 let len = a.len();
-                a.get_mut(n)
-                    .ok_or_else(|| err(format!("{k} has {len} entries; allowed index: 0..{len}")))?
+                a.get_mut(n).ok_or_else(|| {
+                    err(format!(
+                        "{k} has {len} entries; allowed index: 0..={}",
+                        len.saturating_sub(1)
+                    ))
+                })?
             }
             (toml::Value::Array(a), None) => {
                 let len = a.len();

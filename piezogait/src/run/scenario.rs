@@ -510,7 +510,7 @@ mod tests {
         let e = load(&two, &["joint_controller.2.kind=\"ha\""])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("2 entries") && e.contains("0..2"), "{e}");
+        assert!(e.contains("2 entries") && e.contains("allowed index: 0..=1"), "{e}");
         let e = load(&two, &["joint_controller.kind=\"ha\""])
             .unwrap_err()
             .to_string();

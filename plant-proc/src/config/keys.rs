@@ -29,7 +29,7 @@ pub const PLANT: &[KeyDef] = &[
         "measurement noise: fixed σ, or the sensing circuit's noise at each sample period (+ [plant.sensor_circuit])", "(3.5), (2.32)"),
     row("noise_sigma", "output units", v("0.0"), Range::Closed(n(0.0), n(1e3)), "measurement noise σ of d_v", "(3.5)"),
     row("truth_probe_s", "s", KeyDefault::Omitted("no truth.csv"),
-        Range::Closed(n(1e-9), Bound::Key { key: "step_period_s", scale: 1.0 - 1e-9, label: "step_period_s" }),
+        Range::Closed(n(1e-9), Bound::Key { key: "step_period_s", scale: 1.0 - 1e-9, label: "step_period_s·(1 − 1e-9)" }),
         "record the noise-free output this long into every iteration (truth.csv); not a measurement", ""),
 ];
 

@@ -80,7 +80,7 @@ pub struct EnergyArgs {
     #[arg(long)]
     pub processes: bool,
     /// Runs at once (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::analyze::args::jobs)]
     pub jobs: Option<usize>,
     /// Output directory (default out/analyze-energy-<controller>).
     #[arg(long)]

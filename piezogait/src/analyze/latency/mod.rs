@@ -114,7 +114,7 @@ pub struct LatencyArgs {
     #[arg(long)]
     pub in_process: bool,
     /// Runs at once (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::analyze::args::jobs)]
     pub jobs: Option<usize>,
     /// Output directory (default out/analyze-latency, or out/analyze-latency-<scenario>).
     #[arg(long)]

@@ -85,7 +85,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub tolerance: Option<f64>,
     /// Runs at once (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::analyze::args::jobs)]
     pub jobs: Option<usize>,
     /// Threads instead of processes (same results, less start-up cost).
     #[arg(long)]
