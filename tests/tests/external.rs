@@ -148,6 +148,19 @@ fn a_missing_program_is_named_with_how_to_get_it() {
     let set = "controller.external.command=[]";
     let err = run_fails("ext-empty", "external-rust-mems", &["--set", set]);
     assert!(err.contains("controller.external.command"), "{err}");
+    // `validate` looks the program up as `run` would.
+    let set = "controller.external.command=[\"no-such-controller-xyz\"]";
+    let o = piezogait_cmd(&["validate", "external-rust-mems", "--set", set]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("no-such-controller-xyz"),
+        "{err}"
+    );
+    assert!(
+        piezogait_cmd(&["validate", "external-rust-mems"])
+            .status
+            .success()
+    );
 }
 
 #[test]

@@ -172,6 +172,13 @@ pub fn run_command(a: &RunArgs) -> Result<()> {
 /// `piezogait validate`: checks a scenario and says what it would run.
 pub fn validate(a: &ValidateArgs) -> Result<()> {
     let s = shipped::load(&a.scenario, &a.sets)?;
+    // The program `run` would start must exist (run looks it up the same way).
+    if let Some(e) = &s.external
+        && let Some(program) = e.command.first()
+    {
+        let bin = crate::run::procs::bin_dir()?;
+        crate::run::external::resolve(program, s.base_dir.as_deref(), &bin)?;
+    }
     warn(&s);
     sayln!(
         "{}: ok ({} controller on {}, {} leg(s), {} iterations)",

@@ -510,7 +510,10 @@ mod tests {
         let e = load(&two, &["joint_controller.2.kind=\"ha\""])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("2 entries") && e.contains("allowed index: 0..=1"), "{e}");
+        assert!(
+            e.contains("2 entries") && e.contains("allowed index: 0..=1"),
+            "{e}"
+        );
         let e = load(&two, &["joint_controller.kind=\"ha\""])
             .unwrap_err()
             .to_string();
