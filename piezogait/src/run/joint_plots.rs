@@ -1,18 +1,19 @@
 //! The response plot of a joint run (`response.png/.svg`, next to `summary.json`): leg 0's
-//! first iteration and its last measured one, each as the nominal model's y(t) under the
-//! switching instants the plant applied in that iteration (the joint's drawn member of the
-//! family is not re-simulated here, so the line is the nominal joint's), with the plant's
-//! noise-free output and the noisy measurement at every sample it took, the switching
-//! instants of the last one, the target and the tolerance band.
+//! first iteration and its last measured one, each as the true joint's y(t) under the
+//! switching instants the plant applied in that iteration (the run's own member of the
+//! uncertainty family, drawn again from the run seed exactly as the plant drew it, custom
+//! models included), with the plant's noise-free output and the noisy measurement at every
+//! sample it took, the switching instants of the last one, the target and the tolerance band.
 
 use std::io::BufRead;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use models::joint::UncertaintySpec;
+use models::joint::{TruePlant, simulate_on_off};
 
 use crate::csv_columns::{Header, numbers};
 use crate::plot::lines::{LineChart, Series};
+use crate::run::hosts::{RunOptions, hosts};
 use crate::run::scenario::Scenario;
 
 /// One iteration of leg 0, joint 0: its index, switching instants (s from its start, with
@@ -91,14 +92,27 @@ pub fn write(dir: &Path, s: &Scenario) -> Result<()> {
         })
         .fold(0.0_f64, f64::max)
         * 1.15;
-    let unit = s.plant.preset().map_or("", |p| p.output_unit);
+    let (unit, axis) = match s.output_unit() {
+        ipc_types::columns::OutputUnit::Rad => (" rad", "y (rad)"),
+        ipc_types::columns::OutputUnit::Normalised => ("", "y (normalised output)"),
+    };
+    let h = hosts(
+        s,
+        "response",
+        &RunOptions::into_dir(std::path::PathBuf::new()),
+    );
+    let plants = plant_proc::host::build_plants(&s.plant, &h.plant.run)
+        .context("drawing the run's true plants")?;
+    let Some(plant) = plants.first() else {
+        return Ok(());
+    };
     let mut series = Vec::new();
     for it in &its {
-        series.extend(iteration_series(s, it, horizon)?);
+        series.extend(iteration_series(plant, it, horizon));
     }
     let mut hlines = Vec::new();
     if let Some(r) = s.reference() {
-        hlines.push((format!("target r = {r} {unit}"), r));
+        hlines.push((format!("target r = {r}{unit}"), r));
         if let Some(tol) = s.tolerance() {
             hlines.push((format!("r ± {tol} (tolerance)"), r + tol));
             hlines.push((String::new(), r - tol));
@@ -111,7 +125,7 @@ pub fn write(dir: &Path, s: &Scenario) -> Result<()> {
     let chart = LineChart::new(
         format!("{}: joint response, leg 0", s.name),
         "time from the iteration's start (ms)",
-        &format!("y ({unit})"),
+        axis,
         series,
     )
     .with_hlines(hlines)
@@ -119,31 +133,25 @@ pub fn write(dir: &Path, s: &Scenario) -> Result<()> {
     crate::plot::write(&chart, dir, "response")
 }
 
-/// The nominal y(t) of one iteration's schedule, and its samples (truth and measured).
-fn iteration_series(s: &Scenario, it: &Iteration, horizon: f64) -> Result<Vec<Series>> {
+/// The true joint's y(t) under one iteration's schedule, and its samples (truth and
+/// measured).
+fn iteration_series(plant: &TruePlant, it: &Iteration, horizon: f64) -> Vec<Series> {
     let n = 400;
     let grid: Vec<f64> = (1..=n).map(|i| horizon * i as f64 / n as f64).collect();
     let instants: Vec<f64> = it.edges.iter().map(|e| e.0).collect();
     // Before its first switch the input holds the level that switch leaves.
     let initial_on = it.edges.first().is_some_and(|e| !e.1);
-    let y = plant_proc::probe::probe(
-        &s.plant.preset,
-        &instants,
-        initial_on,
-        &grid,
-        &UncertaintySpec::None,
-        s.run.seed,
-    )?;
+    let y = simulate_on_off(plant, initial_on, &instants, &grid);
     let label = if it.k == 0 {
         "iteration 1".to_owned()
     } else {
         format!("iteration {} (last measured)", it.k + 1)
     };
     let ms = |t: f64| t * 1e3;
-    Ok(vec![
+    vec![
         Series::line(
-            format!("{label}: nominal y(t)"),
-            y.iter().map(|&(t, v)| (ms(t), v)).collect(),
+            format!("{label}: y(t)"),
+            grid.iter().zip(&y).map(|(&t, &v)| (ms(t), v)).collect(),
         ),
         Series::markers(
             format!("{label}: true y at samples"),
@@ -153,5 +161,5 @@ fn iteration_series(s: &Scenario, it: &Iteration, horizon: f64) -> Result<Vec<Se
             format!("{label}: measured"),
             it.samples.iter().map(|p| (ms(p.0), p.2)).collect(),
         ),
-    ])
+    ]
 }
