@@ -276,8 +276,15 @@ fn slurm_dry_run_writes_and_prints_an_array_and_a_merge_job() {
         "{shards}"
     );
     assert!(merge.contains("' merge '"), "{merge}");
-    // Nothing ran.
+    // Nothing ran, and `status` (which the script's comment points to) reads the array's
+    // four tasks as pending.
     assert!(!out.join("shard-0-of-4").exists());
+    let st = ok(&["status", out.to_str().unwrap()]);
+    assert!(
+        st.contains("shard 3/4: pending")
+            && st.contains("4 shards: 0 done, 0 running, 0 failed, 4 pending"),
+        "{st}"
+    );
     let e = fails(&[
         "slurm",
         "sweep",

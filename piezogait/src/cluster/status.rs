@@ -145,7 +145,12 @@ pub fn status(dir: &Path) -> Result<Status> {
                 .join(" and ")
         );
     }
-    let Some(&m) = counts.iter().next() else {
+    let Some(m) = counts
+        .iter()
+        .next()
+        .copied()
+        .or_else(|| submitted_array(dir))
+    else {
         bail!("{}: no shard has written anything here", dir.display());
     };
     let mut states: BTreeMap<u64, ShardState> = (0..m).map(|k| (k, ShardState::Pending)).collect();
@@ -167,6 +172,22 @@ pub fn status(dir: &Path) -> Result<Status> {
         states,
         merged: merged_file.is_some_and(|f| f.is_file()),
     })
+}
+
+/// The shard count of a Slurm array `piezogait slurm` wrote into `dir` (`#SBATCH
+/// --array=0-N` of `slurm/shards.sbatch`), so that a submitted array whose tasks have not
+/// started yet reads as that many pending shards.
+fn submitted_array(dir: &Path) -> Option<u64> {
+    let script = std::fs::read_to_string(dir.join("slurm").join("shards.sbatch")).ok()?;
+    let range = script
+        .lines()
+        .find_map(|l| l.strip_prefix("#SBATCH --array=0-"))?;
+    let last: u64 = range
+        .split(|c: char| !c.is_ascii_digit())
+        .next()?
+        .parse()
+        .ok()?;
+    Some(last + 1)
 }
 
 /// `piezogait status`.
