@@ -298,10 +298,10 @@ pub fn command(a: &RateArgs) -> Result<()> {
             "does NOT hold"
         },
         a.iterations,
-        report["first_at_or_below_0_01"]["predicted"],
-        report["first_at_or_below_0_01"]["measured_cosim"]
+        shown(&report["first_at_or_below_0_01"]["predicted"]),
+        shown(&report["first_at_or_below_0_01"]["measured_cosim"])
     );
-    sayln!("wrote {}", out.join("rate.json").display());
+    sayln!("wrote {}/: rate.json, rate.png, rate.svg", out.display());
     Ok(())
 }
 
@@ -352,4 +352,13 @@ fn saa_cosim(s: &Scenario, runs: u32, bar: &ProgressBar) -> Result<Vec<f64>> {
         bar.inc(1);
     }
     Ok(sum.iter().map(|v| v / f64::from(runs)).collect())
+}
+
+/// A JSON figure as printed: `-` for none (`null`, never reached).
+fn shown(v: &serde_json::Value) -> String {
+    if v.is_null() {
+        "-".to_owned()
+    } else {
+        v.to_string()
+    }
 }

@@ -1,14 +1,21 @@
 //! The files a run wrote, as `run` lists them.
 
-/// The files the run wrote, sorted (hidden files left out).
+/// The files the run wrote, sorted: its manifest's (a user's own files in an `--out`
+/// directory are not the run's), else what the directory holds (hidden files left out).
 pub fn listing(dir: &std::path::Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|n| !n.starts_with('.'))
-        .collect();
+    let manifest = crate::staging::manifest::Manifest::read(dir).unwrap_or_default();
+    let mut names: Vec<String> = if manifest.entries.is_empty() {
+        std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter_map(|e| e.file_name().into_string().ok())
+            .filter(|n| !n.starts_with('.'))
+            .collect()
+    } else {
+        manifest.entries.into_iter().map(|(_, n)| n).collect()
+    };
+    names.dedup();
     names.sort();
     numbered_runs(names)
 }
