@@ -207,7 +207,7 @@ pub fn robot_keys_on_joints(plant: Option<&toml::Value>, model_is_robot: bool) -
 const REACH_MARGIN: f64 = 0.25;
 
 /// The nominal joint `m` from rest: the smallest and largest step response s(t) = ∫₀ᵗ h
-/// of its impulse response h = C e^{As} B on [0, `until`] (every 0.02 / |λ|max, exact
+/// of its impulse response h = C e^{As} B on [0, `until`] (every 0.02 / |λ|max or finer, exact
 /// one-step transition e^{A·dt}).
 struct Response {
     s_min: f64,
@@ -223,7 +223,9 @@ fn response(m: &models::joint::LinearModel, until: f64) -> Option<Response> {
     if !(fastest > 0.0 && slowest.is_finite()) {
         return None;
     }
-    let dt = 0.02 / fastest;
+    // Fine against the fastest mode, and at least 200 steps to `until` (a slow custom joint's
+    // one 0.02/|λ| step would overshoot t_f and record nothing).
+    let dt = (0.02 / fastest).min(until / 200.0);
     let steps = (until / dt).ceil().min(4e6) as usize;
     let phi = (&m.a * dt).exp();
     let mut x = m.b.clone();
@@ -299,10 +301,26 @@ fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Res
         ControllerKind::Saa => "saa",
         _ => "lqg",
     };
+    // Four decimals read well for the shipped joints; a slow custom joint's reach may be far
+    // below 1e-4, where they would print [0.0000, 0.0000].
+    let shown = |v: f64| {
+        if span >= 1e-3 {
+            format!("{v:.4}")
+        } else {
+            format!("{v:.3e}")
+        }
+    };
+    let margin_for = if p.name == "custom" {
+        "model error"
+    } else {
+        "its uncertainty family"
+    };
     Err(format!(
-        "controller.{kind}.r = {r:?}{unit}: allowed [{lo:.4}, {hi:.4}]{unit}, the outputs \
-         the {} joint can reach {} with its input in [0, u_max] (with a {}% margin for its \
-         uncertainty family)",
+        "controller.{kind}.r = {r:?}{unit}: allowed [{}, {}]{unit}, the outputs \
+         the {} joint can reach {} with its input in [0, u_max] (with a {}% margin for \
+         {margin_for})",
+        shown(lo),
+        shown(hi),
         p.name,
         match c.kind {
             ControllerKind::Saa => "at t_f from rest under this switching schedule",
@@ -333,6 +351,21 @@ mod tests {
         let (lo, hi) = reachable_outputs(&m, &shipped("ha", 0.5)).unwrap();
         assert_eq!(lo, 0.0);
         assert!((hi - 2.0).abs() < 1e-3, "{hi}");
+    }
+
+    /// A slow joint (|λ| ≈ 1/s) seen over t_f = 2 ms: one 0.02/|λ| step overshot t_f and
+    /// recorded nothing, so its reach read [0, 0]. From rest, one step response of the double
+    /// integrator-like joint ẍ = −ẋ − x + u reaches about t²/2 = 2e-6 by 2 ms.
+    #[test]
+    fn a_slow_joints_reach_is_resolved_within_t_f() {
+        let m = models::joint::LinearModel::new(
+            nalgebra::DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, -1.0]),
+            nalgebra::DVector::from_column_slice(&[0.0, 1.0]),
+            nalgebra::RowDVector::from_row_slice(&[1.0, 0.0]),
+        )
+        .unwrap();
+        let s = response(&m, 0.002).unwrap();
+        assert!((s.s_max - 2e-6).abs() < 2e-8, "{}", s.s_max);
     }
 
     /// Issue 17: `controller.saa.r = -5` passed validation on the mems-leg joint; 0.3 rad,
