@@ -75,6 +75,9 @@ fn a_robot_run_prints_speed_heading_cost_of_transport_and_each_joints_target() {
         "cost of transport",
         "joints converged from the start:",
         "trajectory.png",
+        // 20 steps of 0.02 s end at 0.41 s: the second tripod starts half a step later.
+        "simulated 0.410 s",
+        "the tripod gait starts the last legs' steps 0.01 s after leg 0's",
     ] {
         assert!(text.contains(want), "no {want:?} in:\n{text}");
     }

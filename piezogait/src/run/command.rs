@@ -231,10 +231,11 @@ fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
         j["wait"].as_str().unwrap_or("")
     );
     sayln!(
-        "  simulated {:.3} s in {:.3} s wall ({}x real time)",
+        "  simulated {:.3} s in {:.3} s wall ({}x real time){}",
         j["sim_time_s"].as_f64().unwrap_or(0.0),
         j["wall_time_s"].as_f64().unwrap_or(0.0),
-        factor(j["realtime_factor"].as_f64().unwrap_or(0.0))
+        factor(j["realtime_factor"].as_f64().unwrap_or(0.0)),
+        gait_note(s)
     );
     print_targets(s, unit);
     if j["robot"].is_object() {
@@ -265,6 +266,24 @@ fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
         r.dir.display(),
         crate::run::written::listing(&r.dir).join(", ")
     );
+}
+
+/// Why a robot simulates more than iterations × period: its gait starts the legs' steps
+/// up to a fraction of a period after leg 0's, and the run ends with the last leg's steps.
+fn gait_note(s: &Scenario) -> String {
+    if !s.plant.is_robot() {
+        return String::new();
+    }
+    let offsets = plant_proc::robot::phase_offsets(s.plant.gait, s.plant.legs);
+    let last = offsets.iter().copied().fold(0.0_f64, f64::max) * s.plant.step_period_s;
+    if last <= 0.0 {
+        return String::new();
+    }
+    let gait = format!("{:?}", s.plant.gait).to_lowercase();
+    format!(
+        "; the {gait} gait starts the last legs' steps {} s after leg 0's",
+        seconds(last)
+    )
 }
 
 /// A real-time factor to two significant digits below 1 (0.012, not 0.0), one decimal above.
