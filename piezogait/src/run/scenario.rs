@@ -226,7 +226,8 @@ impl Scenario {
         controller.validate().map_err(|e| invalid(e.to_string()))?;
         // The processes parse the same text; make sure they will agree.
         parse_controller(&controller_toml).map_err(invalid)?;
-        let default_plan = dry_run(&file.plant, &controller).map_err(invalid)?;
+        let default_plan = dry_run(&file.plant, &controller)
+            .map_err(|e| invalid(said_if_default(e, &file.controller)))?;
         let mut warnings: Vec<String> = file.plant.late_disturbances();
         let joints = file.plant.joints_per_leg();
         if file.joint_controller.len() >= joints {
@@ -390,6 +391,29 @@ impl Scenario {
 /// `key: message` for a deserialisation error at `path` under `prefix` (`controller`,
 /// `joint_controller[1]`, or nothing for the file's top level), never with an empty or
 /// doubled dot.
+/// A target error about `controller.<kind>.r` when the scenario never set it: says that
+/// the value is the table's default (after `--set controller.kind=ha` on an SAA scenario,
+/// HA's default r is what fails, not anything the user wrote).
+fn said_if_default(e: String, controller: &toml::Table) -> String {
+    let Some(rest) = e.strip_prefix("controller.") else {
+        return e;
+    };
+    let Some((kind, _)) = rest.split_once(".r = ") else {
+        return e;
+    };
+    let set = (controller.get(kind))
+        .and_then(toml::Value::as_table)
+        .is_some_and(|t| t.contains_key("r"));
+    if set {
+        e
+    } else {
+        format!(
+            "{e}; controller.{kind}.r is not set in this scenario, so this is its default: set \
+             one in range (--set controller.{kind}.r=…)"
+        )
+    }
+}
+
 fn keyed<E: std::fmt::Display>(prefix: &str, e: serde_path_to_error::Error<E>) -> String {
     let p = e.path().to_string();
     let key = match (prefix.is_empty(), p == ".") {
@@ -461,6 +485,20 @@ mod tests {
             let key = set.split('=').next().unwrap();
             assert!(e.contains(key) && e.contains(range), "{set}: {e}");
         }
+    }
+
+    #[test]
+    fn a_default_target_out_of_reach_says_it_is_the_default() {
+        let text = OK.replace("open-loop", "ha");
+        let e = load(&text, &[]).unwrap_err().to_string();
+        assert!(
+            e.contains("controller.ha.r = 0.5 rad") && e.contains("is not set in this scenario"),
+            "{e}"
+        );
+        let e = load(&text, &["controller.ha.r=0.5"])
+            .unwrap_err()
+            .to_string();
+        assert!(!e.contains("not set"), "{e}");
     }
 
     #[test]
