@@ -272,6 +272,29 @@ fn ignored_options_are_refused_or_warned() {
         ok(&v);
         assert!(stderr(&v).contains(needle), "{args:?}: {}", stderr(&v));
     }
+    // `sweep` prints them too, once.
+    let sw = d.join("sweep-warned");
+    let v = pz(&[
+        "sweep",
+        "saa-mems",
+        "--seeds",
+        "1",
+        "--set",
+        "plant.iterations=2",
+        "--set",
+        "controller.ha.r=0.1",
+        "--out",
+        sw.to_str().unwrap(),
+    ]);
+    ok(&v);
+    assert_eq!(
+        stderr(&v)
+            .matches("warning: controller.ha is set but not used")
+            .count(),
+        1,
+        "{}",
+        stderr(&v)
+    );
     for scenario in ["hexapod-tripod-flat", "external-rust-hexapod", "saa-mems"] {
         let v = pz(&["validate", scenario]);
         ok(&v);

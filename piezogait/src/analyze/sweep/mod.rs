@@ -411,6 +411,13 @@ impl SweepReport {
 /// `--shard`, one shard into `OUT/shard-K-of-M/`.
 pub fn command(a: &SweepArgs) -> Result<()> {
     check(a)?;
+    // The scenario's warnings once, as `run` and `validate` print them (a load error is
+    // reported by `prepare` below).
+    if let Ok(base) = shipped::load(&a.scenario, &a.sets) {
+        for w in base.warnings() {
+            crate::say::tellln!("warning: {w}");
+        }
+    }
     let out = a.out_dir()?;
     if let Some(spec) = a.shard {
         prepare(a)?;
