@@ -148,7 +148,9 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
     }
     // The run's own leg count, where its scenario can be read: a leg it does not have is
     // refused here, by name, rather than by the plant.
-    if let Some(legs) = legs_of(&a.run) {
+    // Found once: both the leg check and the landing time read files beside its host file.
+    let dir = run_dir(&a.run);
+    if let Some(legs) = dir.as_deref().and_then(legs_of) {
         d.validate("", legs).map_err(|e| {
             anyhow::anyhow!("inject {} {e} (run {} has {legs} legs)", d.kind(), a.run)
         })?;
@@ -168,7 +170,7 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
             .wait(Duration::from_millis(20))
             .map_err(anyhow::Error::msg)?
         {
-            match landed(&a.run) {
+            match dir.as_deref().and_then(landed) {
                 Some(t_ns) => sayln!(
                     "injected {} into run {}: applied at simulation time {:.6} s (logged in \
                      its events.csv)",
@@ -250,19 +252,20 @@ fn plant_of(run: &str) -> Option<(u32, u32)> {
     })
 }
 
-/// The simulation time (ns) of the last disturbance run `run`'s plant logged, read from the
-/// `events.csv` beside its host file (the plant flushes each row before it acknowledges).
-fn landed(run: &str) -> Option<u64> {
-    let text = std::fs::read_to_string(run_dir(run)?.join("events.csv")).ok()?;
+/// The simulation time (ns) of the last disturbance a run's plant logged, read from the
+/// `events.csv` in its directory `dir` (the plant flushes each row before it acknowledges).
+fn landed(dir: &std::path::Path) -> Option<u64> {
+    let text = std::fs::read_to_string(dir.join("events.csv")).ok()?;
     let last = text.lines().skip(1).last()?;
     plant_proc::disturbance::csv::parse_row(last)
         .ok()
         .map(|(t, _)| t)
 }
 
-/// `plant.legs` of run `run`, from the resolved `scenario.toml` it staged when it started.
-fn legs_of(run: &str) -> Option<usize> {
-    let text = std::fs::read_to_string(run_dir(run)?.join("scenario.toml")).ok()?;
+/// `plant.legs` of the run in `dir`, from the resolved `scenario.toml` it staged when it
+/// started.
+fn legs_of(dir: &std::path::Path) -> Option<usize> {
+    let text = std::fs::read_to_string(dir.join("scenario.toml")).ok()?;
     let t: toml::Table = toml::from_str(&text).ok()?;
     let legs = t
         .get("plant")?

@@ -15,8 +15,9 @@ pub fn listing(dir: &std::path::Path) -> Vec<String> {
     } else {
         manifest.entries.into_iter().map(|(_, n)| n).collect()
     };
-    names.dedup();
     names.sort();
+    // A file written twice (a replaced plot) is listed once.
+    names.dedup();
     numbered_runs(names)
 }
 
