@@ -175,6 +175,9 @@ fn header(name: &str, log: &Path, cwd: &Path, cpus: u32, o: &SlurmOpts) -> Strin
     s
 }
 
+/// How `shards.sbatch` states its array (task ids 0..=M−1), which `status` reads back.
+pub const ARRAY_DIRECTIVE: &str = "#SBATCH --array=0-";
+
 /// The scripts for running `command` (the piezogait words before `--shard`) as `o.array`
 /// shards into `out` and merging them; `exe`, `out` and `cwd` absolute.
 pub fn scripts(
@@ -190,7 +193,7 @@ pub fn scripts(
     let words: Vec<String> = command.iter().map(|w| quote(w)).collect();
     let mut shards = header(name, &slurm.join("shard-%a.log"), cwd, o.cpus_per_task, o);
     shards += &format!(
-        "#SBATCH --array=0-{}\n# piezogait: task K of this array runs shard K/{m}; \
+        "{ARRAY_DIRECTIVE}{}\n# piezogait: task K of this array runs shard K/{m}; \
          `piezogait status {}` shows progress.\nset -eu\nexec {} {} --out {} --shard \
          \"${{SLURM_ARRAY_TASK_ID}}/{m}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\"\n",
         m - 1,

@@ -181,7 +181,7 @@ fn submitted_array(dir: &Path) -> Option<u64> {
     let script = std::fs::read_to_string(dir.join("slurm").join("shards.sbatch")).ok()?;
     let range = script
         .lines()
-        .find_map(|l| l.strip_prefix("#SBATCH --array=0-"))?;
+        .find_map(|l| l.strip_prefix(super::slurm::ARRAY_DIRECTIVE))?;
     let last: u64 = range
         .split(|c: char| !c.is_ascii_digit())
         .next()?
