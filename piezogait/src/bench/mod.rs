@@ -1,9 +1,11 @@
 //! Benchmarks (reported, never asserted in tests): the lockstep round trip against bare
 //! iceoryx2 ([`ipc`]), the robot co-simulation against bare rapier ([`robot`]), and the HA
-//! region map's wall time ([`analyze`]).
+//! region map's wall time ([`analyze`]); and the physics law suite ([`laws`]), checks rather
+//! than timings.
 
 pub mod analyze;
 pub mod ipc;
+pub mod laws;
 pub mod robot;
 
 use std::path::Path;
@@ -40,6 +42,15 @@ before anyone could inject.\n\nExamples:\n  piezogait bench robot\n  \
 piezogait bench robot --legs 6 --sim-s 1 --in-process"
     )]
     Robot(robot::RobotArgs),
+    /// The physics law suite: free fall, momentum after pushes, a push into the ground,
+    /// Coulomb sliding, rest, normal forces and a leg's free oscillation, each error beside
+    /// its tolerance.
+    #[command(
+        after_help = "Not a timing: each law's error is a number the physics fixes. \
+The tests (plant-proc/tests/laws.rs) assert the laws that hold.\n\nExamples:\n  \
+piezogait bench laws\n  piezogait bench laws --speed-cap\n  piezogait bench laws --dt-ns 20000 --substeps 4"
+    )]
+    Laws(laws::LawsArgs),
     /// Time of the macro-testbed HA region map at Figure 3.6's resolution, on 2 threads.
     #[command(after_help = "Examples:\n  piezogait bench analyze\n  \
 piezogait bench analyze --grid 9,9,7 --threads 1")]
@@ -68,12 +79,13 @@ pub fn command(cmd: &BenchCmd) -> Result<()> {
         BenchCmd::Ipc(a) => writable("--out", &a.out)?,
         BenchCmd::Robot(a) => writable("--out", &a.out)?,
         BenchCmd::Analyze(a) => writable("--out", &a.out)?,
-        BenchCmd::Pong { .. } => {}
+        BenchCmd::Laws(_) | BenchCmd::Pong { .. } => {}
     }
     match cmd {
         BenchCmd::Ipc(a) => ipc::command(a),
         BenchCmd::Robot(a) => robot::command(a),
         BenchCmd::Analyze(a) => analyze::command(a),
+        BenchCmd::Laws(a) => laws::command(a),
         BenchCmd::Pong {
             prefix,
             spin,

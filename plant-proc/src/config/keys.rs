@@ -115,6 +115,8 @@ pub const ROBOT: &[KeyDef] = &[
     row("coupling", "", v("\"exact\""), Range::Choice(&["exact", "averaged"]),
         "how the joint models drive their motors: exact per step, or the step-averaged input (before issue 12)", ""),
     row("spawn_clearance_m", "m", v("0.0"), Range::Closed(n(0.0), n(0.1)), "gap between feet and ground at the start", ""),
+    row("speed_cap", "", v("false"), Range::Bool,
+        "rapier's default speed cap, 0.4 m/s at mm scale (before issue 24; for comparison only: it breaks free fall and pushes)", ""),
 ];
 
 /// `[plant.robot.terrain]`: the ground ([`crate::robot::TerrainParams`]). A key of another
@@ -196,7 +198,7 @@ pub const DISTURBANCE_KINDS: [(&str, &[KeyDef], &str); 5] = [
     ], "the payload changes"),
     ("push", &[
         row("impulse_n_s", "N·s", KeyDefault::Required, Range::Each(3, n(-1e-3), n(1e-3)),
-            "impulse on the body, [x, y, z] (y up); 1 mN·s moves a 45 mg robot at 22 m/s", ""),
+            "impulse on the body, [x, y, z] (y up); its norm at most mass × foot_radius_m / dt (1.16e-4 N·s, 2.5 m/s for the default robot: a step resolves no faster foot)", ""),
     ], "an impulse on the body"),
     ("joint", &[
         row("leg", "", KeyDefault::Required, Range::Int(n(0.0), Bound::Plus { key: "plant.legs", add: -1.0 }), "the leg", ""),

@@ -181,6 +181,9 @@ impl PlantConfig {
                     "disturbances need model = \"robot\"",
                 ));
             }
+            if let crate::disturbance::Disturbance::Push { impulse_n_s } = d.what {
+                self.check_push(i, impulse_n_s)?;
+            }
             if i > 0 && d.t_s < self.disturbances[i - 1].t_s {
                 return Err(field_error(
                     &format!("plant.disturbances[{i}].t_s"),
@@ -189,6 +192,37 @@ impl PlantConfig {
             }
         }
         Ok(())
+    }
+
+    /// Push `i` against what a physics step resolves (see
+    /// [`crate::robot::RobotParams::resolvable_speed_m_s`]), at the mass the robot has then
+    /// (its payload as the disturbances before set it).
+    fn check_push(&self, i: usize, impulse_n_s: [f64; 3]) -> Result<(), FieldError> {
+        use crate::disturbance::Disturbance;
+        let mut p = self.robot_params();
+        for d in &self.disturbances[..i] {
+            if let Disturbance::Payload { value } = d.what {
+                p.payload_kg = value;
+            }
+        }
+        let j = impulse_n_s.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let (m, v_max) = (p.total_mass_kg(), p.resolvable_speed_m_s());
+        if j / m <= v_max {
+            return Ok(());
+        }
+        Err(field_error(
+            &format!("plant.disturbances[{i}].impulse_n_s"),
+            format!(
+                "|J| = {j:e} N·s would move the {:.1} mg robot at {:.3} m/s; allowed: |J| ≤ {:.4e} N·s \
+                 (mass × foot_radius_m / dt_ns: faster, a foot moves more than its {} mm radius \
+                 in one {} µs step and the step cannot resolve its contacts)",
+                m * 1e6,
+                j / m,
+                m * v_max,
+                p.foot_radius_m * 1e3,
+                p.dt_ns as f64 * 1e-3
+            ),
+        ))
     }
 
     /// The ground-truth probe and the sensing circuit.

@@ -11,6 +11,7 @@
 //!   step obstacles).
 //! - [`frames`]: what a frame for viewers holds (`frames.csv`) and when frames fall.
 //! - [`gait`]: per-leg phase offsets (tripod, wave, ripple).
+//! - [`laws`]: the physics law suite (free fall, momentum, Coulomb, rest, free oscillation).
 //! - [`body`]: [`RobotBody`], stepping and reading the world (`body/build.rs`: building it).
 //!
 //! Frame: SI units, y up (gravity −y), the body's long axis is x (forward +x), legs stick out
@@ -24,10 +25,11 @@ pub mod error;
 pub mod fidelity;
 pub mod frames;
 pub mod gait;
+pub mod laws;
 pub mod params;
 pub mod terrain;
 
-pub use body::{BodyPose, RobotBody};
+pub use body::{BodyPose, Momentum, RobotBody};
 pub use coupling::{CouplingKind, JointCoupling, LaggedInput, LinkInertia};
 pub use error::RobotError;
 pub use gait::{GaitKind, phase_offsets};

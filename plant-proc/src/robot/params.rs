@@ -70,6 +70,10 @@ pub struct RobotParams {
     pub coupling: CouplingKind,
     /// Gap between feet and ground at the start (m). Default 0.
     pub spawn_clearance_m: f64,
+    /// rapier's default linear speed cap (0.4 m/s at `length_unit = 1e-3`), the setting
+    /// before issue 24, kept only to compare against: it breaks free fall and pushes.
+    /// Default false (no cap; see `body/build.rs`).
+    pub speed_cap: bool,
     pub terrain: TerrainParams,
 }
 
@@ -96,6 +100,7 @@ impl Default for RobotParams {
             contact_frequency_hz: 3000.0,
             coupling: CouplingKind::Exact,
             spawn_clearance_m: 0.0,
+            speed_cap: false,
             terrain: TerrainParams::default(),
         }
     }
@@ -169,6 +174,14 @@ impl RobotParams {
     /// Mass of one leg link (kg).
     pub fn leg_mass_kg(&self) -> f64 {
         self.density_kg_m3 * self.leg_length_m * self.leg_width_m.powi(2)
+    }
+
+    /// The fastest the robot may be pushed (m/s): a foot then moves its own radius in one
+    /// physics step, as far as a step can carry it and still meet a surface it is heading
+    /// for (faster, CCD would clamp the motion and drop time). A push of |J| / m above this
+    /// is refused at validation.
+    pub fn resolvable_speed_m_s(&self) -> f64 {
+        self.foot_radius_m / (self.dt_ns as f64 * 1e-9)
     }
 
     /// Total robot mass with payload (kg).

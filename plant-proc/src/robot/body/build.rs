@@ -63,6 +63,15 @@ impl RobotBody {
             };
             legs.push(insert_leg(&mut world, &p, preset, i, at)?);
         }
+        // rapier computes mass properties at the first step: without this, an impulse at
+        // t = 0 (a push disturbance, the law suite's) meets a body of zero inverse mass and
+        // is lost, and the mass reads 0.
+        let PhysicsWorld {
+            bodies, colliders, ..
+        } = &mut world;
+        for (_, b) in bodies.iter_mut() {
+            b.recompute_mass_properties_from_colliders(colliders);
+        }
         Ok(RobotBody {
             params: p,
             u_max_v: preset.u_max_v,
@@ -78,12 +87,48 @@ impl RobotBody {
 }
 
 /// A world with the solver settings of `p` and nothing in it.
+///
+/// rapier is tuned for metre-sized bodies; `length_unit = 1e-3` rescales its distance
+/// tolerances for millimetres, and with them every `normalized_*` parameter. Each one,
+/// audited for a 46 mg robot with 0.1 mm feet stepped at 40 µs (issue 24):
+/// * `normalized_max_linear_velocity` (400 → 0.4 m/s): a silent speed cap. It froze a falling
+///   robot at 0.4 m/s after 40.8 ms and left a 1 mN·s push at 0.22 m/s instead of 21.6 m/s;
+///   leg links of `hexapod-ha` reached it. Disabled (`f64::MAX`): Newton fixes every speed.
+///   What a step can resolve is checked instead: a push faster than
+///   [`RobotParams::resolvable_speed_m_s`] is refused at validation, and rapier's CCD of fast
+///   bodies against the fixed ground (`max_ccd_substeps = 1`, rapier's default, kept on)
+///   stops a foot that still moves fast from passing through it (`tests/laws.rs`).
+/// * `normalized_allowed_linear_error` (0.005 → 5 µm): the slop CCD keeps as standoff; not a
+///   dead zone on penetration (rapier corrects to zero). 5 % of a foot's radius: kept.
+/// * `normalized_max_corrective_velocity` (3 → 3 mm/s): how fast penetration is pushed out.
+///   A resting foot sinks < 1 µm at the 3 kHz contact (6 kHz static), so recovery never
+///   needs more; it only keeps a deep landing from being resolved explosively: kept.
+/// * `normalized_prediction_distance` (0.02 → 20 µm): speculative contacts start this far
+///   out, and a foot faster than that per step meets no contact until it is inside the
+///   ground, where it is pushed out at only the corrective velocity (3 mm/s): a leg
+///   springing down at ~0.8 m/s after a 2.5 m/s push sank its foot 0.19 mm, nearly through
+///   (`laws::push_into_ground`). Raised to a foot's radius at the default geometry
+///   (0.1 → 100 µm): a foot may travel that far per step (the push limit's speed,
+///   [`RobotParams::resolvable_speed_m_s`]) and still meet the ground.
+/// * `normalized_contact_recycle_distance` (0.05 → 50 µm): a pair moving less keeps its
+///   contact points; the solver rebuilds them from body-local anchors each step, and turning
+///   recycling off changed rest on a slope by < 2 % (measured): kept.
+/// * Sleeping thresholds are scaled too; the body never sleeps (`can_sleep(false)`), so no
+///   leg of a robot that stands can fall asleep under it.
 fn empty_world(p: &RobotParams) -> PhysicsWorld {
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, -p.gravity_m_s2, 0.0);
     let ip = &mut world.integration_parameters;
     ip.dt = p.dt_ns as f64 * 1e-9;
     ip.length_unit = 1e-3;
+    ip.normalized_max_linear_velocity = if p.speed_cap {
+        IntegrationParameters::default().normalized_max_linear_velocity
+    } else {
+        f64::MAX
+    };
+    if !p.speed_cap {
+        ip.normalized_prediction_distance = 0.1;
+    }
     ip.num_solver_iterations = p.solver_substeps;
     ip.num_internal_pgs_iterations = p.pgs_iterations;
     ip.contact_softness.natural_frequency = p.contact_frequency_hz;

@@ -27,7 +27,10 @@
 //! interact only to second order in the angles).
 
 mod build;
+mod probes;
 mod record;
+
+pub use probes::Momentum;
 
 use rapier3d_f64::math::Vector;
 use rapier3d_f64::prelude::*;
