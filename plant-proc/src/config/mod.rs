@@ -370,6 +370,45 @@ mod tests {
         assert!(robot_with_disturbance(0.05).late_disturbances().is_empty());
     }
 
+    fn robot_pushed(disturbances: serde_json::Value) -> PlantConfig {
+        serde_json::from_value(serde_json::json!({
+            "model": "robot", "preset": "mems-leg", "legs": 6, "iterations": 3,
+            "step_period_s": 0.02, "disturbances": disturbances,
+        }))
+        .unwrap()
+    }
+
+    /// A push faster than a step resolves (a foot moving more than its radius per step) is
+    /// refused naming the bound, at the mass the robot has then.
+    #[test]
+    fn a_push_beyond_what_a_step_resolves_is_refused() {
+        let push =
+            |j: f64| serde_json::json!({"t_s": 0.01, "kind": "push", "impulse_n_s": [j, 0.0, 0.0]});
+        let bound = {
+            let p = crate::robot::RobotParams::default();
+            p.total_mass_kg() * p.resolvable_speed_m_s()
+        };
+        assert!(
+            robot_pushed(serde_json::json!([push(bound * 0.99)]))
+                .validate()
+                .is_ok()
+        );
+        let e = robot_pushed(serde_json::json!([push(1e-3)]))
+            .validate()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("plant.disturbances[0].impulse_n_s") && e.contains("|J| ≤ 1.15"),
+            "{e}"
+        );
+        // With 50 mg more on board by then, the same push is slow enough.
+        let heavier = serde_json::json!([
+            {"t_s": 0.0, "kind": "payload", "value": 5e-5},
+            push(bound * 1.5),
+        ]);
+        assert!(robot_pushed(heavier).validate().is_ok());
+    }
+
     #[test]
     fn robot_legs_must_not_contradict_plant_legs() {
         let mut c = robot_with_disturbance(0.05);
