@@ -181,6 +181,9 @@ impl PlantConfig {
                     "disturbances need model = \"robot\"",
                 ));
             }
+            if let crate::disturbance::Disturbance::Push { impulse_n_s } = d.what {
+                self.check_push(i, impulse_n_s)?;
+            }
             if i > 0 && d.t_s < self.disturbances[i - 1].t_s {
                 return Err(field_error(
                     &format!("plant.disturbances[{i}].t_s"),
@@ -189,6 +192,37 @@ impl PlantConfig {
             }
         }
         Ok(())
+    }
+
+    /// Push `i` against what a physics step resolves (see
+    /// [`crate::robot::RobotParams::resolvable_speed_m_s`]), at the mass the robot has then
+    /// (its payload as the disturbances before set it).
+    fn check_push(&self, i: usize, impulse_n_s: [f64; 3]) -> Result<(), FieldError> {
+        use crate::disturbance::Disturbance;
+        let mut p = self.robot_params();
+        for d in &self.disturbances[..i] {
+            if let Disturbance::Payload { value } = d.what {
+                p.payload_kg = value;
+            }
+        }
+        let j = impulse_n_s.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let (m, v_max) = (p.total_mass_kg(), p.resolvable_speed_m_s());
+        if j / m <= v_max {
+            return Ok(());
+        }
+        Err(field_error(
+            &format!("plant.disturbances[{i}].impulse_n_s"),
+            format!(
+                "|J| = {j:e} N·s would move the {:.1} mg robot at {:.3} m/s; allowed: |J| ≤ {:.4e} N·s \
+                 (mass × foot_radius_m / dt_ns: faster, a foot moves more than its {} mm radius \
+                 in one {} µs step and the step cannot resolve its contacts)",
+                m * 1e6,
+                j / m,
+                m * v_max,
+                p.foot_radius_m * 1e3,
+                p.dt_ns as f64 * 1e-3
+            ),
+        ))
     }
 
     /// The ground-truth probe and the sensing circuit.
@@ -334,6 +368,45 @@ mod tests {
             "{w:?}"
         );
         assert!(robot_with_disturbance(0.05).late_disturbances().is_empty());
+    }
+
+    fn robot_pushed(disturbances: serde_json::Value) -> PlantConfig {
+        serde_json::from_value(serde_json::json!({
+            "model": "robot", "preset": "mems-leg", "legs": 6, "iterations": 3,
+            "step_period_s": 0.02, "disturbances": disturbances,
+        }))
+        .unwrap()
+    }
+
+    /// A push faster than a step resolves (a foot moving more than its radius per step) is
+    /// refused naming the bound, at the mass the robot has then.
+    #[test]
+    fn a_push_beyond_what_a_step_resolves_is_refused() {
+        let push =
+            |j: f64| serde_json::json!({"t_s": 0.01, "kind": "push", "impulse_n_s": [j, 0.0, 0.0]});
+        let bound = {
+            let p = crate::robot::RobotParams::default();
+            p.total_mass_kg() * p.resolvable_speed_m_s()
+        };
+        assert!(
+            robot_pushed(serde_json::json!([push(bound * 0.99)]))
+                .validate()
+                .is_ok()
+        );
+        let e = robot_pushed(serde_json::json!([push(1e-3)]))
+            .validate()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("plant.disturbances[0].impulse_n_s") && e.contains("|J| ≤ 1.15"),
+            "{e}"
+        );
+        // With 50 mg more on board by then, the same push is slow enough.
+        let heavier = serde_json::json!([
+            {"t_s": 0.0, "kind": "payload", "value": 5e-5},
+            push(bound * 1.5),
+        ]);
+        assert!(robot_pushed(heavier).validate().is_ok());
     }
 
     #[test]
