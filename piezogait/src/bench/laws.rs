@@ -31,7 +31,7 @@ pub fn command(a: &LawsArgs) -> Result<()> {
         ..RobotParams::default()
     };
     p.validate().map_err(|e| anyhow!("{e}"))?;
-    let preset = preset("mems-leg").map_err(|e| anyhow!("{e}"))?;
+    let preset = preset("mems-leg").ok_or_else(|| anyhow!("the mems-leg preset is missing"))?;
     let checks = laws::suite(&p, &preset).map_err(|e| anyhow!("{e}"))?;
     println!(
         "physics laws, default hexapod, dt {} µs / {} substeps{}",
