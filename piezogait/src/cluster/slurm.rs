@@ -158,13 +158,14 @@ pub struct Scripts {
     pub merge: String,
 }
 
-/// The `#SBATCH` lines every script carries.
-fn header(name: &str, log: &Path, cwd: &Path, cpus: u32, o: &SlurmOpts) -> String {
+/// The `#SBATCH` lines every script carries (`log` and `cwd` checked by [`script_path`]).
+fn header(name: &str, log: &str, cwd: &str, cpus: u32, o: &SlurmOpts) -> String {
     let mut s = format!(
-        "#!/bin/bash\n#SBATCH --job-name={name}\n#SBATCH --output={}\n#SBATCH --chdir={}\n\
+        "#!/bin/bash\n#SBATCH --job-name={}\n#SBATCH --output={}\n#SBATCH --chdir={}\n\
          #SBATCH --cpus-per-task={cpus}\n",
-        log.display(),
-        cwd.display()
+        directive_quote(name),
+        directive_quote(log),
+        directive_quote(cwd)
     );
     if let Some(p) = &o.partition {
         s += &format!("#SBATCH --partition={p}\n");
@@ -175,11 +176,56 @@ fn header(name: &str, log: &Path, cwd: &Path, cpus: u32, o: &SlurmOpts) -> Strin
     s
 }
 
+/// `"…"`: a value as sbatch reads it from an `#SBATCH` line, where quotes (`'` or `"`) group
+/// spaces and `#` (else the end of the directive) and a backslash escapes the next character.
+/// A directive is one line: nothing can quote a newline ([`script_path`] refuses it).
+fn directive_quote(s: &str) -> String {
+    format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\""))
+}
+
+/// What a path written into the scripts may hold, for the refusal.
+const SCRIPT_PATH_ALLOWED: &str = "allowed: a UTF-8 path without control characters, \
+     backslashes or the words hetjob/packjob (it is written into #SBATCH directives, one line \
+     each, and into the script's commands)";
+
+/// `p` as it may stand in an `#SBATCH` directive and a script line, or a refusal naming
+/// `what`: UTF-8 (a script is text), no control character (a newline would end the
+/// directive or comment and start a command), no backslash (in `--output` it turns Slurm's
+/// `%a` off), no `hetjob`/`packjob` (sbatch reads either word in a directive as the start
+/// of another job component).
+fn script_path<'a>(what: &str, p: &'a Path) -> Result<&'a str> {
+    let Some(s) = p.to_str() else {
+        bail!("{what} {p:?}: not valid UTF-8; {SCRIPT_PATH_ALLOWED}");
+    };
+    if let Some(c) = s.chars().find(|c| c.is_control()) {
+        let named = match c {
+            '\n' => "a newline".to_owned(),
+            '\r' => "a carriage return".to_owned(),
+            '\t' => "a tab".to_owned(),
+            _ => format!("the control character U+{:04X}", u32::from(c)),
+        };
+        bail!("{what} {s:?}: contains {named}; {SCRIPT_PATH_ALLOWED}");
+    }
+    if s.contains('\\') {
+        bail!("{what} {s:?}: contains a backslash; {SCRIPT_PATH_ALLOWED}");
+    }
+    let lower = s.to_ascii_lowercase();
+    if let Some(w) = ["hetjob", "packjob"]
+        .into_iter()
+        .find(|w| lower.contains(w))
+    {
+        bail!("{what} {s:?}: contains {w}; {SCRIPT_PATH_ALLOWED}");
+    }
+    Ok(s)
+}
+
 /// How `shards.sbatch` states its array (task ids 0..=M−1), which `status` reads back.
 pub const ARRAY_DIRECTIVE: &str = "#SBATCH --array=0-";
 
 /// The scripts for running `command` (the piezogait words before `--shard`) as `o.array`
-/// shards into `out` and merging them; `exe`, `out` and `cwd` absolute.
+/// shards into `out` and merging them; `exe`, `out` and `cwd` absolute. Refuses, naming it,
+/// a path that the scripts cannot hold ([`script_path`]); every word in a command line is
+/// shell-quoted, every directive value quoted as sbatch reads it.
 pub fn scripts(
     exe: &Path,
     command: &[String],
@@ -187,36 +233,33 @@ pub fn scripts(
     cwd: &Path,
     name: &str,
     o: &SlurmOpts,
-) -> Scripts {
+) -> Result<Scripts> {
+    // The directory first: a relative --out lies inside it and would be named for its fault.
+    let cwd = script_path("the current directory (the scripts' --chdir)", cwd)?;
+    let out_s = script_path("--out", out)?;
+    let exe = quote(script_path("the piezogait executable", exe)?);
     let m = o.array;
-    let slurm = out.join("slurm");
+    // `%` starts a Slurm filename pattern in --output; `%%` is a literal one.
+    let log = |file: &str| format!("{}/slurm/{file}", out_s.replace('%', "%%"));
     let words: Vec<String> = command.iter().map(|w| quote(w)).collect();
-    let mut shards = header(name, &slurm.join("shard-%a.log"), cwd, o.cpus_per_task, o);
+    let mut shards = header(name, &log("shard-%a.log"), cwd, o.cpus_per_task, o);
     shards += &format!(
         "{ARRAY_DIRECTIVE}{}\n# piezogait: task K of this array runs shard K/{m}; \
-         `piezogait status {}` shows progress.\nset -eu\nexec {} {} --out {} --shard \
+         `piezogait status {}` shows progress.\nset -eu\nexec {exe} {} --out {} --shard \
          \"${{SLURM_ARRAY_TASK_ID}}/{m}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\"\n",
         m - 1,
-        quote(&out.display().to_string()),
-        quote(&exe.display().to_string()),
+        quote(out_s),
         words.join(" "),
-        quote(&out.display().to_string()),
+        quote(out_s),
     );
-    let mut merge = header(
-        &format!("{name}-merge"),
-        &slurm.join("merge.log"),
-        cwd,
-        1,
-        o,
-    );
+    let mut merge = header(&format!("{name}-merge"), &log("merge.log"), cwd, 1, o);
     merge += &format!(
         "# piezogait: merges the {m} shards into {} once every task has ended.\n\
-         set -eu\nexec {} merge {}\n",
-        out.display(),
-        quote(&exe.display().to_string()),
-        quote(&out.display().to_string()),
+         set -eu\nexec {exe} merge {}\n",
+        quote(out_s),
+        quote(out_s),
     );
-    Scripts { shards, merge }
+    Ok(Scripts { shards, merge })
 }
 
 fn write_script(path: &Path, text: &str) -> Result<()> {
@@ -421,7 +464,7 @@ fn submit(job: &Job, o: &SlurmOpts, cwd: &Path) -> Result<()> {
     check(o, job.items)?;
     let exe = std::env::current_exe().context("locating the piezogait executable")?;
     let out = &job.out;
-    let sc = scripts(&exe, &job.words, out, cwd, &job.name, o);
+    let sc = scripts(&exe, &job.words, out, cwd, &job.name, o)?;
     let dir = out.join("slurm");
     std::fs::create_dir_all(&dir).with_context(|| format!("--out {}", out.display()))?;
     let (shards_path, merge_path): (PathBuf, PathBuf) =
@@ -433,8 +476,8 @@ fn submit(job: &Job, o: &SlurmOpts, cwd: &Path) -> Result<()> {
         sayln!("# {}\n{}", merge_path.display(), sc.merge);
         sayln!(
             "# submit with:\n#   id=$(sbatch --parsable {}) && sbatch --dependency=afterany:$id {}",
-            shards_path.display(),
-            merge_path.display()
+            quote(&shards_path.display().to_string()),
+            quote(&merge_path.display().to_string())
         );
         return Ok(());
     }
@@ -494,15 +537,16 @@ mod tests {
             Path::new("/home/u"),
             "pg",
             &opts(4),
-        );
+        )
+        .unwrap();
         assert!(sc.shards.starts_with("#!/bin/bash\n"));
         for line in [
             "#SBATCH --array=0-3\n",
             "#SBATCH --cpus-per-task=2\n",
             "#SBATCH --partition=debug\n",
             "#SBATCH --time=00:10:00\n",
-            "#SBATCH --chdir=/home/u\n",
-            "#SBATCH --output=/shared/o/slurm/shard-%a.log\n",
+            "#SBATCH --chdir=\"/home/u\"\n",
+            "#SBATCH --output=\"/shared/o/slurm/shard-%a.log\"\n",
         ] {
             assert!(sc.shards.contains(line), "{line} missing:\n{}", sc.shards);
         }
@@ -534,5 +578,200 @@ mod tests {
                 .to_string()
                 .contains("--partition")
         );
+    }
+
+    /// The words sbatch takes from an `#SBATCH` line, as its `_get_argument` reads them
+    /// (src/sbatch/opt.c): whitespace separates, `'` or `"` quote, a backslash escapes the
+    /// next character, an unquoted `#` ends the line.
+    fn sbatch_words(line: &str) -> Vec<String> {
+        let mut words = Vec::new();
+        let mut chars = line.chars().peekable();
+        loop {
+            while chars.next_if(|c| c.is_whitespace()).is_some() {}
+            if chars.peek().is_none() {
+                return words;
+            }
+            let (mut w, mut quote) = (String::new(), None);
+            while let Some(c) = chars.next() {
+                match (quote, c) {
+                    (_, '\\') => w.extend(chars.next()),
+                    (Some(q), c) if c == q => quote = None,
+                    (Some(_), c) => w.push(c),
+                    (None, '\'' | '"') => quote = Some(c),
+                    (None, '#') => {
+                        words.push(w);
+                        return words;
+                    }
+                    (None, c) if c.is_whitespace() => break,
+                    (None, c) => w.push(c),
+                }
+            }
+            assert!(quote.is_none(), "unmatched quote in {line:?}");
+            words.push(w);
+        }
+    }
+
+    /// The value sbatch reads for `--opt` from the script's directives.
+    fn directive(script: &str, opt: &str) -> String {
+        let prefix = format!("{opt}=");
+        let found: Vec<String> = script
+            .lines()
+            .filter_map(|l| l.strip_prefix("#SBATCH"))
+            .flat_map(sbatch_words)
+            .filter_map(|w| w.strip_prefix(&prefix).map(str::to_owned))
+            .collect();
+        assert_eq!(found.len(), 1, "{opt} in\n{script}");
+        found[0].clone()
+    }
+
+    /// The script's lines that bash runs (neither blank nor comments).
+    fn commands(script: &str) -> Vec<&str> {
+        (script.lines())
+            .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+            .collect()
+    }
+
+    /// What the script's `exec` line would run, one word a line, as bash expands it (in a
+    /// fresh directory, which must stay empty: nothing else ran).
+    fn exec_words(script: &str, dir: &Path) -> Vec<String> {
+        std::fs::create_dir_all(dir).unwrap();
+        let printing = script.replace("\nexec ", "\nprintf '%s\\n' ");
+        let path = dir.join("script.sh");
+        std::fs::write(&path, &printing).unwrap();
+        let syntax = Command::new("bash").arg("-n").arg(&path).status().unwrap();
+        assert!(syntax.success(), "bash -n fails on\n{script}");
+        let o = Command::new("bash")
+            .arg(&path)
+            .current_dir(dir)
+            .env("SLURM_ARRAY_TASK_ID", "1")
+            .env_remove("SLURM_CPUS_PER_TASK")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::remove_file(&path).unwrap();
+        let left: Vec<_> = std::fs::read_dir(dir).unwrap().collect();
+        assert!(left.is_empty(), "the script made files: {left:?}\n{script}");
+        String::from_utf8(o.stdout)
+            .unwrap()
+            .lines()
+            .map(str::to_owned)
+            .collect()
+    }
+
+    #[test]
+    fn hostile_paths_are_quoted_or_refused_naming_the_argument() {
+        use std::os::unix::ffi::OsStrExt;
+        let tmp = std::env::temp_dir().join(format!("piezogait-unit-slurm-{}", std::process::id()));
+        let exe = Path::new("/opt/pg/piezogait");
+        let words = ["sweep".to_owned(), "saa-mems".to_owned()];
+        let good = Path::new("/shared/o");
+        // Accepted: the directives read back as the path, the commands are the two expected
+        // lines, and bash runs exactly piezogait with the path as one word.
+        for hostile in [
+            "o $(touch PWNED)",
+            "o `touch PWNED`",
+            "o'; touch PWNED; '",
+            "o\"; touch PWNED; \"",
+            "o a b",
+            "o#c",
+            "o%j%%",
+            "o;touch PWNED",
+            "o:x=y",
+        ] {
+            for (out, cwd) in [
+                (format!("/shared/{hostile}"), "/home/u".to_owned()),
+                ("/shared/o".to_owned(), format!("/home/{hostile}")),
+            ] {
+                let sc = scripts(
+                    exe,
+                    &words,
+                    Path::new(&out),
+                    Path::new(&cwd),
+                    "pg",
+                    &opts(4),
+                )
+                .unwrap_or_else(|e| panic!("{hostile:?}: {e}"));
+                for (script, log) in [(&sc.shards, "shard-%a.log"), (&sc.merge, "merge.log")] {
+                    let pct = out.replace('%', "%%");
+                    assert_eq!(directive(script, "--output"), format!("{pct}/slurm/{log}"));
+                    assert_eq!(directive(script, "--chdir"), cwd);
+                    let c = commands(script);
+                    assert_eq!(c.len(), 2, "{hostile:?}: {c:?}");
+                    assert_eq!(c[0], "set -eu");
+                    assert!(c[1].starts_with("exec '/opt/pg/piezogait' "), "{c:?}");
+                }
+                let run = exec_words(&sc.shards, &tmp.join("run"));
+                let want = [
+                    "/opt/pg/piezogait",
+                    "sweep",
+                    "saa-mems",
+                    "--out",
+                    out.as_str(),
+                    "--shard",
+                    "1/4",
+                    "--jobs",
+                    "1",
+                ];
+                assert_eq!(run, want, "{hostile:?}");
+                let run = exec_words(&sc.merge, &tmp.join("run"));
+                assert_eq!(
+                    run,
+                    ["/opt/pg/piezogait", "merge", out.as_str()],
+                    "{hostile:?}"
+                );
+            }
+        }
+        // Refused, naming the argument and what is allowed.
+        let lf = Path::new("/tmp/o\ntouch /tmp/PWNED\n");
+        let not_utf8 = Path::new(std::ffi::OsStr::from_bytes(b"/tmp/o\xff"));
+        for (out, cwd, named, why) in [
+            (lf, Path::new("/home/u"), "--out", "a newline"),
+            (
+                Path::new("/tmp/o\rx"),
+                Path::new("/home/u"),
+                "--out",
+                "a carriage return",
+            ),
+            (
+                Path::new("/tmp/o\u{1b}[2J"),
+                Path::new("/home/u"),
+                "--out",
+                "U+001B",
+            ),
+            (not_utf8, Path::new("/home/u"), "--out", "not valid UTF-8"),
+            (
+                Path::new("/tmp/o\\x"),
+                Path::new("/home/u"),
+                "--out",
+                "a backslash",
+            ),
+            (
+                Path::new("/tmp/my-HetJob"),
+                Path::new("/home/u"),
+                "--out",
+                "hetjob",
+            ),
+            (
+                good,
+                Path::new("/home/cw\ntouch PWNED\n"),
+                "the current directory",
+                "a newline",
+            ),
+            (good, not_utf8, "the current directory", "not valid UTF-8"),
+        ] {
+            let e = scripts(exe, &words, out, cwd, "pg", &opts(4))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with(named) && e.contains(why),
+                "{out:?} {cwd:?}: {e}"
+            );
+            assert!(
+                e.contains("allowed: a UTF-8 path without control characters"),
+                "{e}"
+            );
+            assert!(!e.contains('\n'), "the refusal shows the path escaped: {e}");
+        }
+        let _ = std::fs::remove_dir_all(&tmp);
     }
 }
