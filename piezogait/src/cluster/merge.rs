@@ -92,7 +92,8 @@ fn differences(a: &ShardFile, b: &ShardFile) -> Vec<String> {
     out
 }
 
-/// Reads and checks the shards: one plan, each shard K of M once, each item once.
+/// Reads and checks the shards: each one whole ([`shard::read`]), one plan, each shard K of M
+/// once, each item once.
 pub fn check(dirs: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> {
     let mut shards = Vec::new();
     for d in dirs {
@@ -127,17 +128,8 @@ pub fn check(dirs: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> {
                 d.display()
             );
         }
-        if f.items != f.shard.items(f.total_items) || f.results.len() != f.items.len() {
-            bail!(
-                "{}: holds items {:?} with {} results, but shard {} of a {}-item plan runs {:?}",
-                d.display(),
-                f.items,
-                f.results.len(),
-                f.shard,
-                f.total_items,
-                f.shard.items(f.total_items)
-            );
-        }
+        // Each shard's items are those of its K/M ([`ShardFile::validate`]), so every item
+        // is there exactly once when every K is.
     }
     let missing: Vec<String> = (0..m)
         .filter(|k| !by_index.contains_key(k))

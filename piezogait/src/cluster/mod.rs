@@ -12,3 +12,6 @@ pub mod merge;
 pub mod shard;
 pub mod slurm;
 pub mod status;
+
+#[cfg(test)]
+mod crafted_tests;

@@ -55,6 +55,21 @@ impl ShardSpec {
         (self.index..total).step_by(self.count as usize).collect()
     }
 
+    /// How many items of a plan of `total` items this shard runs (what [`Self::items`]
+    /// holds, without building it).
+    pub fn item_count(&self, total: u64) -> u64 {
+        if self.index >= total {
+            0
+        } else {
+            (total - self.index - 1) / self.count + 1
+        }
+    }
+
+    /// Whether K/M is a valid split (what `--shard` accepts; a file may hold anything).
+    pub fn is_valid(&self) -> bool {
+        (1..=MAX_SHARDS).contains(&self.count) && self.index < self.count
+    }
+
     /// The shard's directory name, `shard-K-of-M`.
     pub fn dir_name(&self) -> String {
         format!("shard-{}-of-{}", self.index, self.count)
@@ -132,6 +147,19 @@ impl PlanKind {
         }
     }
 
+    /// The most items a plan of this kind can have (its command's own bounds), so that no
+    /// `total_items` read from a file sizes anything beyond what a real plan needs.
+    pub fn max_items(self) -> u64 {
+        match self {
+            PlanKind::Sweep => crate::analyze::sweep::MAX_SEEDS,
+            // settings × seeds × --iterations (at least 2) is bounded.
+            PlanKind::Energy => crate::analyze::energy::MAX_RUN_ITERATIONS / 2,
+            // `ComparePlan::scenarios` is a `[&str; 3]`.
+            PlanKind::Compare => 3,
+            PlanKind::Latency => crate::analyze::latency::MAX_RUNS as u64,
+        }
+    }
+
     /// Every kind's name, for an error message.
     pub fn names() -> String {
         let n: Vec<&str> = Self::ALL.iter().map(|k| k.name()).collect();
@@ -202,6 +230,50 @@ impl ShardFile {
                 .collect::<Result<_, _>>()?,
             wall_time_s: 0.0,
         })
+    }
+
+    /// What must hold of any shard file, whatever its kind, before anything is sized by its
+    /// counts: a valid split, `total_items` within what a plan of its kind can have, and
+    /// exactly the items shard K of M of `total_items` runs, one result each.
+    pub fn validate(&self) -> Result<()> {
+        let spec = self.shard;
+        if !spec.is_valid() {
+            bail!(
+                "shard {}/{}: allowed K/M with 1 <= M <= {MAX_SHARDS} and 0 <= K < M",
+                spec.index,
+                spec.count
+            );
+        }
+        let most = self.kind.max_items();
+        if !(1..=most).contains(&self.total_items) {
+            bail!(
+                "total_items {}: allowed 1..={most} (the most items a {} plan has)",
+                self.total_items,
+                self.kind
+            );
+        }
+        let want = spec.item_count(self.total_items);
+        let nth = |pos: usize| (spec.count.checked_mul(pos as u64))?.checked_add(spec.index);
+        let first_wrong = (self.items.iter().enumerate()).find(|&(pos, &i)| Some(i) != nth(pos));
+        if self.items.len() as u64 != want || first_wrong.is_some() {
+            bail!(
+                "holds {} items{}, but shard {spec} of a {}-item plan runs {want}: {}, {}+{}, …",
+                self.items.len(),
+                first_wrong.map_or(String::new(), |(pos, i)| format!(" (item {i} at {pos})")),
+                self.total_items,
+                spec.index,
+                spec.index,
+                spec.count
+            );
+        }
+        if self.results.len() != self.items.len() {
+            bail!(
+                "holds {} results for its {} items",
+                self.results.len(),
+                self.items.len()
+            );
+        }
+        Ok(())
     }
 
     /// Item `item`'s result (at `pos` in this shard) as `T`, or an error naming the shard.
@@ -367,7 +439,11 @@ pub fn read(dir: &Path) -> Result<ShardFile> {
             PlanKind::names()
         );
     }
-    serde_json::from_value(v).with_context(|| format!("{}: not a shard", path.display()))
+    let f: ShardFile =
+        serde_json::from_value(v).with_context(|| format!("{}: not a shard", path.display()))?;
+    f.validate()
+        .with_context(|| format!("{}", path.display()))?;
+    Ok(f)
 }
 
 #[cfg(test)]

@@ -145,12 +145,11 @@ pub fn status(dir: &Path) -> Result<Status> {
                 .join(" and ")
         );
     }
-    let Some(m) = counts
-        .iter()
-        .next()
-        .copied()
-        .or_else(|| submitted_array(dir))
-    else {
+    let submitted = match counts.iter().next() {
+        Some(_) => None,
+        None => submitted_array(dir)?,
+    };
+    let Some(m) = counts.iter().next().copied().or(submitted) else {
         bail!("{}: no shard has written anything here", dir.display());
     };
     let mut states: BTreeMap<u64, ShardState> = (0..m).map(|k| (k, ShardState::Pending)).collect();
@@ -176,18 +175,31 @@ pub fn status(dir: &Path) -> Result<Status> {
 
 /// The shard count of a Slurm array `piezogait slurm` wrote into `dir` (`#SBATCH
 /// --array=0-N` of `slurm/shards.sbatch`), so that a submitted array whose tasks have not
-/// started yet reads as that many pending shards.
-fn submitted_array(dir: &Path) -> Option<u64> {
-    let script = std::fs::read_to_string(dir.join("slurm").join("shards.sbatch")).ok()?;
-    let range = script
-        .lines()
-        .find_map(|l| l.strip_prefix(super::slurm::ARRAY_DIRECTIVE))?;
-    let last: u64 = range
+/// started yet reads as that many pending shards; `None` without such a script, an error
+/// naming the line if N + 1 is more shards than a plan may have.
+fn submitted_array(dir: &Path) -> Result<Option<u64>> {
+    let path = dir.join("slurm").join("shards.sbatch");
+    let Ok(script) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    let directive = super::slurm::ARRAY_DIRECTIVE;
+    let Some(range) = script.lines().find_map(|l| l.strip_prefix(directive)) else {
+        return Ok(None);
+    };
+    let digits = range
         .split(|c: char| !c.is_ascii_digit())
-        .next()?
-        .parse()
-        .ok()?;
-    Some(last + 1)
+        .next()
+        .unwrap_or("");
+    match digits.parse::<u64>() {
+        Ok(last) if last < shard::MAX_SHARDS => Ok(Some(last + 1)),
+        Err(_) if digits.is_empty() => Ok(None),
+        _ => bail!(
+            "{}: {directive}{digits}: allowed 0-N with N < {} (at most {} shards)",
+            path.display(),
+            shard::MAX_SHARDS,
+            shard::MAX_SHARDS
+        ),
+    }
 }
 
 /// `piezogait status`.

@@ -47,6 +47,9 @@ use estimate::EstimateProbe;
 /// estimate (issue 17) and the applied motion's figure moved to `first_within_applied`.
 pub const SCHEMA_VERSION: u32 = 2;
 
+/// The most seeds one sweep runs (also the most items a sweep's shards can hold).
+pub const MAX_SEEDS: u64 = 100_000;
+
 /// The flags of `piezogait sweep`.
 #[derive(Debug, Clone, Args)]
 #[command(
@@ -336,8 +339,8 @@ pub fn sweep_shard(a: &SweepArgs, spec: ShardSpec) -> Result<ShardFile> {
 
 /// The flags' ranges, checked before anything runs.
 fn check(a: &SweepArgs) -> Result<()> {
-    if a.seeds == 0 || a.seeds > 100_000 {
-        bail!("--seeds {}: allowed 1..=100000", a.seeds);
+    if a.seeds == 0 || a.seeds > MAX_SEEDS {
+        bail!("--seeds {}: allowed 1..={MAX_SEEDS}", a.seeds);
     }
     // The last seed must be a valid run.seed too.
     if a.first_seed > MAX_SEED - (a.seeds - 1) {
