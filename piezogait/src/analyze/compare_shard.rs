@@ -10,7 +10,9 @@ use clap::ValueEnum;
 use serde_json::{Value, json};
 
 use super::compare::{Case, CompareArgs, ComparePlan, Row, plan, run_items};
-use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec, results_in_item_order};
+use crate::cluster::shard::{
+    PlanKind, ShardFile, ShardRun, ShardSpec, require_total, results_in_item_order,
+};
 use crate::run::shipped;
 use crate::say::{say, sayln};
 use crate::staging::Staging;
@@ -106,6 +108,7 @@ fn report(shards: &[(PathBuf, ShardFile)]) -> Result<super::compare::CompareRepo
             p.name
         );
     }
+    require_total(shards, p.scenarios.len() as u64, "its co-simulations")?;
     let rows = results_in_item_order(shards, |d, item, row: &Row| {
         if row.scenario != p.scenarios[item as usize] {
             bail!(

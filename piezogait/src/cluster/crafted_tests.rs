@@ -1,4 +1,4 @@
-//! Issue 25: shard files and scripts crafted by hand (counts no plan has), each refused
+//! Issue 25: shard files crafted by hand (edited counts, plans and results), each refused
 //! naming what is wrong.
 
 use std::path::{Path, PathBuf};
@@ -72,6 +72,57 @@ fn merged(dir: &Path) -> anyhow::Result<SweepReport> {
 }
 
 #[test]
+fn untouched_shards_merge_into_every_seed() {
+    let d = scratch("untouched");
+    two_shards(&d);
+    let r = merged(&d).unwrap();
+    assert_eq!((r.seeds, r.runs.len()), (4, 4));
+    assert_eq!(r.aggregate.median, Some(6.5));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Both shards made to hold half the seeds (total_items 2, one item each): the merged
+/// result said 4 seeds with 2 runs.
+fn both_halved(v: &mut Value) {
+    let (k, first) = (v["shard"]["index"].clone(), v["results"][0].clone());
+    v["total_items"] = json!(2);
+    v["items"] = json!([k]);
+    v["results"] = json!([first]);
+}
+
+#[test]
+fn merge_refuses_shards_edited_to_another_item_count() {
+    let cases: [(&str, &dyn Fn(&Path), &str); 3] = [
+        (
+            "both",
+            &|d| {
+                edit(d, 0, both_halved);
+                edit(d, 1, both_halved);
+            },
+            "total_items 2, but its plan has 4 items",
+        ),
+        // One shard edited: seed 4 (item 3) silently dropped.
+        ("one", &|d| edit(d, 1, both_halved), "total_items (4 vs 2)"),
+        (
+            "huge",
+            &|d| {
+                edit(d, 0, |v| v["total_items"] = json!(1_000_000_000_000u64));
+                edit(d, 1, |v| v["total_items"] = json!(1_000_000_000_000u64));
+            },
+            "total_items 1000000000000: allowed 1..=100000 (the most items a sweep plan has)",
+        ),
+    ];
+    for (name, spoil, says) in cases {
+        let d = scratch(&format!("count-{name}"));
+        two_shards(&d);
+        spoil(&d);
+        let e = format!("{:#}", merged(&d).map(|r| r.runs.len()).unwrap_err());
+        assert!(e.contains(says), "{name}: {e}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}
+
+#[test]
 fn merge_refuses_a_total_of_2_pow_64_minus_1_without_panicking() {
     let d = scratch("count-max");
     two_shards(&d);
@@ -79,6 +130,77 @@ fn merge_refuses_a_total_of_2_pow_64_minus_1_without_panicking() {
     let e = format!("{:#}", merged(&d).unwrap_err());
     assert!(
         e.contains("total_items 18446744073709551615: allowed 1..=100000"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn merge_refuses_items_of_the_wrong_shape() {
+    let cases: [(&str, fn(&mut Value), &str); 4] = [
+        // Seed 3's list emptied: it was dropped.
+        (
+            "emptied",
+            |v| v["results"][1] = json!([]),
+            "item 2 (seed 3): 0 legs, but the plan's scenario has 1",
+        ),
+        (
+            "extra-leg",
+            |v| {
+                let mut extra = v["results"][0][0].clone();
+                extra["leg"] = json!(1);
+                v["results"][0].as_array_mut().unwrap().push(extra);
+            },
+            "item 0 (seed 1): 2 legs, but the plan's scenario has 1",
+        ),
+        (
+            "leg-twice",
+            |v| v["results"][1][0]["leg"] = json!(3),
+            "item 2 (seed 3): result 0 is seed 3 leg 3, not seed 3 leg 0",
+        ),
+        (
+            "end-within",
+            |v| v["results"][0][0]["final_error"] = json!(0.3),
+            "end_within true with final_error Some(0.3), but the plan's tolerance 0.01 says false",
+        ),
+    ];
+    for (name, spoil, says) in cases {
+        let d = scratch(&format!("shape-{name}"));
+        two_shards(&d);
+        edit(&d, 0, spoil);
+        let e = format!("{:#}", merged(&d).map(|r| r.runs.len()).unwrap_err());
+        assert!(e.contains(says), "{name}: {e}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}
+
+#[test]
+fn merge_refuses_a_plan_edited_in_every_shard() {
+    // The runs were judged at 0.01; the merged result claimed 0.5.
+    let d = scratch("plan-edited");
+    two_shards(&d);
+    for k in 0..2 {
+        edit(&d, k, |v| v["plan"]["tolerance"] = json!(0.5));
+    }
+    let e = format!("{:#}", merged(&d).map(|r| r.tolerance).unwrap_err());
+    assert!(
+        e.contains("is not that of the plan and binary it holds") && e.contains("edited"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn merge_refuses_counts_no_run_can_give() {
+    // 2^64 − 1 iterations: the median of the other three and it wrapped to 4.
+    let d = scratch("iterations-max");
+    two_shards(&d);
+    edit(&d, 1, |v| {
+        v["results"][1][0]["iterations_to_converge"] = json!(u64::MAX)
+    });
+    let e = format!("{:#}", merged(&d).map(|r| r.aggregate.median).unwrap_err());
+    assert!(
+        e.contains("item 3 (seed 4): leg 0: iterations_to_converge 18446744073709551615: allowed 0..=1000000"),
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&d);

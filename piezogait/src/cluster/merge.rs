@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use plant_proc::config::keys::MAX_ITERATIONS;
 
 use super::shard::{self, PlanKind, ShardFile, ShardSpec};
 use crate::analyze::sweep::{SeedResult, SweepPlan, SweepReport};
@@ -83,6 +84,12 @@ fn differences(a: &ShardFile, b: &ShardFile) -> Vec<String> {
             a.binary.version, a.binary.build, b.binary.version, b.binary.build
         ));
     }
+    if a.total_items != b.total_items {
+        out.push(format!(
+            "total_items ({} vs {})",
+            a.total_items, b.total_items
+        ));
+    }
     if a.shard.count != b.shard.count {
         out.push(format!(
             "shard count ({} vs {})",
@@ -150,26 +157,72 @@ pub fn check(dirs: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> {
     Ok(shards)
 }
 
-/// The one-machine report of a sweep's checked shards.
+/// The one-machine report of a sweep's checked shards: the plan's seed count, every item
+/// its seed's legs (as many as the plan's scenario has, each once), every count within
+/// what a run can give and `end_within` what the plan's tolerance says of `final_error`.
 pub fn sweep_report(shards: &[(PathBuf, ShardFile)]) -> Result<SweepReport> {
     let f0 = &shards[0].1;
     let plan: SweepPlan =
         serde_json::from_value(f0.plan.clone()).context("shard.json: not a sweep plan")?;
+    shard::require_total(shards, plan.seeds, "a sweep's seeds")?;
     let mut runs = Vec::new();
     for (d, f) in shards {
         for (pos, item) in f.items.iter().enumerate() {
             let legs: Vec<SeedResult> = f.result(d, pos)?;
-            if legs.iter().any(|l| l.seed != plan.first_seed + item) {
-                bail!(
-                    "{}: item {item} holds results of another seed than {}",
-                    d.display(),
-                    plan.first_seed + item
-                );
+            let seed = plan.first_seed + item;
+            let at = |what: String| format!("{}: item {item} (seed {seed}): {what}", d.display());
+            if legs.len() as u64 != plan.legs {
+                bail!(at(format!(
+                    "{} legs, but the plan's scenario has {}",
+                    legs.len(),
+                    plan.legs
+                )));
+            }
+            for (n, leg) in legs.iter().enumerate() {
+                if leg.seed != seed || leg.leg != n as u64 {
+                    bail!(at(format!(
+                        "result {n} is seed {} leg {}, not seed {seed} leg {n}",
+                        leg.seed, leg.leg
+                    )));
+                }
+                check_leg(&plan, leg).map_err(|e| anyhow::anyhow!(at(format!("leg {n}: {e}"))))?;
             }
             runs.extend(legs);
         }
     }
     Ok(SweepReport::from_plan(&plan, runs))
+}
+
+/// One leg's figures within what a run of `plan` gives.
+fn check_leg(plan: &SweepPlan, r: &SeedResult) -> Result<(), String> {
+    let most = MAX_ITERATIONS as u64;
+    for (name, v) in [
+        ("iterations_to_converge", r.iterations_to_converge),
+        ("first_within", r.first_within),
+        ("first_within_applied", r.first_within_applied),
+    ] {
+        if let Some(v) = v.filter(|&v| v > most) {
+            return Err(format!(
+                "{name} {v}: allowed 0..={most} (plant.iterations is at most {most})"
+            ));
+        }
+    }
+    for (name, v) in [
+        ("final_error", r.final_error),
+        ("final_error_estimate", r.final_error_estimate),
+    ] {
+        if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(format!("{name} {v}: allowed a finite error >= 0"));
+        }
+    }
+    let within = r.final_error.is_some_and(|e| e <= plan.tolerance);
+    if r.end_within != within {
+        return Err(format!(
+            "end_within {} with final_error {:?}, but the plan's tolerance {} says {within}",
+            r.end_within, r.final_error, plan.tolerance
+        ));
+    }
+    Ok(())
 }
 
 /// `piezogait merge`.

@@ -233,8 +233,9 @@ impl ShardFile {
     }
 
     /// What must hold of any shard file, whatever its kind, before anything is sized by its
-    /// counts: a valid split, `total_items` within what a plan of its kind can have, and
-    /// exactly the items shard K of M of `total_items` runs, one result each.
+    /// counts: a valid split, `total_items` within what a plan of its kind can have, its
+    /// fingerprint that of its own plan and binary (an edited plan is not the plan that
+    /// ran), and exactly the items shard K of M of `total_items` runs, one result each.
     pub fn validate(&self) -> Result<()> {
         let spec = self.shard;
         if !spec.is_valid() {
@@ -250,6 +251,14 @@ impl ShardFile {
                 "total_items {}: allowed 1..={most} (the most items a {} plan has)",
                 self.total_items,
                 self.kind
+            );
+        }
+        let own = fingerprint(self.kind, &self.plan, &self.binary);
+        if self.fingerprint != own {
+            bail!(
+                "fingerprint {} is not that of the plan and binary it holds ({own}): the file \
+                 was edited or is damaged",
+                self.fingerprint
             );
         }
         let want = spec.item_count(self.total_items);
@@ -444,6 +453,21 @@ pub fn read(dir: &Path) -> Result<ShardFile> {
     f.validate()
         .with_context(|| format!("{}", path.display()))?;
     Ok(f)
+}
+
+/// Refuses checked `shards` whose `total_items` is not `total`, the item count of the plan
+/// they hold as its command computes it (a count edited in every shard still fits them all).
+pub fn require_total(shards: &[(PathBuf, ShardFile)], total: u64, items: &str) -> Result<()> {
+    for (d, f) in shards {
+        if f.total_items != total {
+            bail!(
+                "{}: total_items {}, but its plan has {total} items ({items})",
+                d.display(),
+                f.total_items
+            );
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -12,7 +12,9 @@ use serde_json::{Value, json};
 use super::grid::SeedRun;
 use super::{EnergyArgs, EnergyPlan, output, plan, report, run_items};
 use crate::analyze::args::{Planned, sayln};
-use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec, results_in_item_order};
+use crate::cluster::shard::{
+    PlanKind, ShardFile, ShardRun, ShardSpec, require_total, results_in_item_order,
+};
 use crate::staging::Staging;
 
 /// Every flag that changes the results, and the resolved scenario's hash.
@@ -96,7 +98,18 @@ pub fn merge(shards: &[(PathBuf, ShardFile)], out: &Path) -> Result<()> {
             p.name
         );
     }
-    let runs = results_in_item_order::<SeedRun>(shards, |_, _, _| Ok(()))?;
+    require_total(shards, p.items(a.seeds), "settings × seeds")?;
+    let runs = results_in_item_order(shards, |d, item, run: &SeedRun| {
+        let seed = super::grid::item(item, a.seeds).1;
+        if run.seed != seed {
+            bail!(
+                "{}: item {item} holds seed {}, not {seed}",
+                d.display(),
+                run.seed
+            );
+        }
+        Ok(())
+    })?;
     let report = report(&a, &p, runs)?.json();
     let staging = Staging::beside(out)?;
     output::write(&staging, &report)?;

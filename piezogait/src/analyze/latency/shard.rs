@@ -12,7 +12,9 @@ use serde_json::{Value, json};
 
 use super::grid::{self, Line, SeedRun};
 use super::{LatencyArgs, Timed, assemble, lines, output, run_items};
-use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec, results_in_item_order};
+use crate::cluster::shard::{
+    PlanKind, ShardFile, ShardRun, ShardSpec, require_total, results_in_item_order,
+};
 use crate::say::sayln;
 use crate::staging::Staging;
 
@@ -103,6 +105,7 @@ pub fn merge(shards: &[(PathBuf, ShardFile)], out: &Path) -> Result<()> {
         );
     }
     let work = grid::work(&lines, a.seeds);
+    require_total(shards, work.len() as u64, "lines × latencies × seeds")?;
     let runs = results_in_item_order(shards, |d, item, run: &SeedRun| {
         let (i, g, seed) = work[item as usize];
         if run.seed != seed {

@@ -16,7 +16,8 @@ pub(super) fn median(sorted: &[u64]) -> Option<f64> {
     match n {
         0 => None,
         _ if n % 2 == 1 => Some(sorted[n / 2] as f64),
-        _ => Some((sorted[n / 2 - 1] + sorted[n / 2]) as f64 / 2.0),
+        // Each half in f64: the two counts' sum may not fit a u64.
+        _ => Some(sorted[n / 2 - 1] as f64 / 2.0 + sorted[n / 2] as f64 / 2.0),
     }
 }
 
@@ -58,5 +59,7 @@ mod tests {
         assert_eq!(percentile(&v, 1.0), Some(10.0));
         assert_eq!(median(&[]), None);
         assert_eq!(median(&[3]), Some(3.0));
+        // The sum of the middle two overflows a u64 (it wrapped to a median of 4).
+        assert!(median(&[10, u64::MAX]).unwrap() > 9.2e18);
     }
 }

@@ -148,6 +148,8 @@ pub struct SweepPlan {
     pub first_within_on: String,
     /// The unit of the errors and the tolerance (the scenario's output unit).
     pub output_unit: OutputUnit,
+    /// Legs of the scenario: every seed's result has this many (what a merge checks).
+    pub legs: u64,
 }
 
 /// What `sweep.json` holds: the runs and their aggregate.
@@ -295,6 +297,7 @@ fn prepare(a: &SweepArgs) -> Result<Prepared> {
         .to_owned(),
         first_within_on: first_within_on.to_owned(),
         output_unit: base.output_unit(),
+        legs: base.plant.legs as u64,
     };
     Ok(Prepared {
         plan,
