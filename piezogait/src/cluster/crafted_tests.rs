@@ -1,13 +1,13 @@
-//! Issue 25: shard files crafted by hand (edited counts, plans and results), each refused
-//! naming what is wrong.
+//! Issue 25: shard files and markers crafted by hand (edited counts, plans, results and
+//! pids), each refused naming what is wrong, or read for what it is.
 
 use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 
 use super::merge::{check, shard_dirs, sweep_report};
-use super::shard::{PlanKind, ShardFile, ShardSpec};
-use super::status::status;
+use super::shard::{PlanKind, ShardFile, ShardSpec, hostname};
+use super::status::{ShardState, status};
 use crate::analyze::sweep::{SeedResult, SweepReport};
 
 fn scratch(name: &str) -> PathBuf {
@@ -204,6 +204,51 @@ fn merge_refuses_counts_no_run_can_give() {
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `status` of a directory holding one `.running` marker of shard 0/2 on this host.
+fn marker_state(name: &str, marker: Value) -> ShardState {
+    let d = scratch(&format!("marker-{name}"));
+    std::fs::write(d.join("shard-0-of-2.running"), marker.to_string()).unwrap();
+    let st = status(&d).unwrap();
+    let _ = std::fs::remove_dir_all(&d);
+    st.states[&0].clone()
+}
+
+fn marker(pid: u64, start_ticks: Option<u64>) -> Value {
+    json!({"host": hostname(), "pid": pid, "start_ticks": start_ticks,
+        "started_unix_s": 0, "slurm_job": null, "error": null})
+}
+
+#[test]
+fn status_refuses_pids_no_process_has_and_sees_a_reused_pid() {
+    let me = u64::from(std::process::id());
+    let started = super::shard::start_ticks(std::process::id());
+    // What a shard itself writes: running.
+    let st = marker_state("self", marker(me, started));
+    assert!(matches!(st, ShardState::Running { .. }), "{st:?}");
+    for (name, m, says) in [
+        ("zero", marker(0, None), "pid 0: allowed 1..=4194304"),
+        (
+            "max",
+            marker(u64::from(u32::MAX), None),
+            "pid 4294967295: allowed 1..=4194304",
+        ),
+        // This test's pid, as if the shard that wrote it had ended and the pid were reused.
+        (
+            "reused",
+            marker(me, started.map(|t| t + 1)),
+            "is now another process",
+        ),
+        // A marker without a start time whose pid runs no shard.
+        ("old-marker", marker(me, None), "is now another process"),
+    ] {
+        let st = marker_state(name, m);
+        match &st {
+            ShardState::Failed { error, .. } => assert!(error.contains(says), "{name}: {error}"),
+            _ => panic!("{name}: {st:?}"),
+        }
+    }
 }
 
 #[test]

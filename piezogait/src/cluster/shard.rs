@@ -340,9 +340,23 @@ impl Marker {
 pub struct MarkerInfo {
     pub host: String,
     pub pid: u32,
+    /// The process's start time (clock ticks after boot, `/proc/PID/stat` field 22): a pid
+    /// now held by another process has another. Absent in markers of older piezogaits.
+    #[serde(default)]
+    pub start_ticks: Option<u64>,
     pub started_unix_s: u64,
     pub slurm_job: Option<String>,
     pub error: Option<String>,
+}
+
+/// The start time of process `pid` (clock ticks after boot, field 22 of `/proc/PID/stat`),
+/// or `None` if there is no such process (or no /proc).
+pub fn start_ticks(pid: u32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // Field 2, the command name, is in parentheses and may hold spaces and ')': the fields
+    // after its last ')' are 3, 4, …
+    let (_, rest) = stat.rsplit_once(')')?;
+    rest.split_whitespace().nth(22 - 3)?.parse().ok()
 }
 
 /// This machine's host name.
@@ -379,6 +393,7 @@ impl ShardRun {
         let info = MarkerInfo {
             host: hostname(),
             pid: std::process::id(),
+            start_ticks: start_ticks(std::process::id()),
             started_unix_s: std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0, |d| d.as_secs()),

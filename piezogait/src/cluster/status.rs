@@ -60,13 +60,38 @@ impl Status {
     }
 }
 
-fn alive_here(info: &MarkerInfo) -> Option<bool> {
+/// Linux's largest pid (`PID_MAX_LIMIT`; `/proc/sys/kernel/pid_max` is at most this).
+const PID_MAX: u32 = 1 << 22;
+
+/// Whether a running marker's process is still that shard's run: `None` on another host
+/// (which this one cannot see), else `Ok` or why it is not. A pid outside 1..=[`PID_MAX`]
+/// is no process (0 and 2^32−1 would ask `kill` about a group or every process); a pid that
+/// is alive but started at another time than the marker says was reused, and one from an
+/// older marker (no start time) is the shard's only if it runs a `--shard`.
+fn alive_here(info: &MarkerInfo) -> Option<Result<(), String>> {
     if info.host != shard::hostname() {
         return None;
     }
-    // SAFETY: signal 0 only checks that the process exists.
-    let rc = unsafe { libc::kill(info.pid as libc::pid_t, 0) };
-    Some(rc == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM))
+    let (pid, host) = (info.pid, &info.host);
+    if !(1..=PID_MAX).contains(&pid) {
+        return Some(Err(format!(
+            "its marker says pid {pid}: allowed 1..={PID_MAX} (a Linux pid)"
+        )));
+    }
+    let gone = format!("process {pid} on {host} is gone without finishing");
+    let Some(now) = shard::start_ticks(pid) else {
+        return Some(Err(gone));
+    };
+    let same = match info.start_ticks {
+        Some(t) => t == now,
+        None => std::fs::read(format!("/proc/{pid}/cmdline"))
+            .is_ok_and(|c| c.split(|&b| b == 0).any(|w| w == b"--shard")),
+    };
+    Some(if same {
+        Ok(())
+    } else {
+        Err(format!("{gone} (pid {pid} is now another process)"))
+    })
 }
 
 fn read_marker(p: &Path) -> Option<MarkerInfo> {
@@ -110,18 +135,22 @@ pub fn status(dir: &Path) -> Result<Status> {
                     error: format!("{err:#}"),
                 },
             },
-            "running" => match read_marker(&path) {
-                Some(i) if alive_here(&i) == Some(false) => ShardState::Failed {
-                    error: format!("process {} on {} is gone without finishing", i.pid, i.host),
-                    host: i.host,
-                },
-                Some(i) => ShardState::Running {
-                    host: i.host,
-                    pid: i.pid,
-                    since_unix_s: i.started_unix_s,
-                },
-                None => continue,
-            },
+            "running" => {
+                let Some(i) = read_marker(&path) else {
+                    continue;
+                };
+                match alive_here(&i) {
+                    Some(Err(error)) => ShardState::Failed {
+                        error,
+                        host: i.host,
+                    },
+                    _ => ShardState::Running {
+                        host: i.host,
+                        pid: i.pid,
+                        since_unix_s: i.started_unix_s,
+                    },
+                }
+            }
             "failed" => {
                 let i = read_marker(&path);
                 ShardState::Failed {
