@@ -60,13 +60,38 @@ impl Status {
     }
 }
 
-fn alive_here(info: &MarkerInfo) -> Option<bool> {
+/// Linux's largest pid (`PID_MAX_LIMIT`; `/proc/sys/kernel/pid_max` is at most this).
+const PID_MAX: u32 = 1 << 22;
+
+/// Whether a running marker's process is still that shard's run: `None` on another host
+/// (which this one cannot see), else `Ok` or why it is not. A pid outside 1..=[`PID_MAX`]
+/// is no process (0 and 2^32−1 would ask `kill` about a group or every process); a pid that
+/// is alive but started at another time than the marker says was reused, and one from an
+/// older marker (no start time) is the shard's only if it runs a `--shard`.
+fn alive_here(info: &MarkerInfo) -> Option<Result<(), String>> {
     if info.host != shard::hostname() {
         return None;
     }
-    // SAFETY: signal 0 only checks that the process exists.
-    let rc = unsafe { libc::kill(info.pid as libc::pid_t, 0) };
-    Some(rc == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM))
+    let (pid, host) = (info.pid, &info.host);
+    if !(1..=PID_MAX).contains(&pid) {
+        return Some(Err(format!(
+            "its marker says pid {pid}: allowed 1..={PID_MAX} (a Linux pid)"
+        )));
+    }
+    let gone = format!("process {pid} on {host} is gone without finishing");
+    let Some(now) = shard::start_ticks(pid) else {
+        return Some(Err(gone));
+    };
+    let same = match info.start_ticks {
+        Some(t) => t == now,
+        None => std::fs::read(format!("/proc/{pid}/cmdline"))
+            .is_ok_and(|c| c.split(|&b| b == 0).any(|w| w == b"--shard")),
+    };
+    Some(if same {
+        Ok(())
+    } else {
+        Err(format!("{gone} (pid {pid} is now another process)"))
+    })
 }
 
 fn read_marker(p: &Path) -> Option<MarkerInfo> {
@@ -110,18 +135,22 @@ pub fn status(dir: &Path) -> Result<Status> {
                     error: format!("{err:#}"),
                 },
             },
-            "running" => match read_marker(&path) {
-                Some(i) if alive_here(&i) == Some(false) => ShardState::Failed {
-                    error: format!("process {} on {} is gone without finishing", i.pid, i.host),
-                    host: i.host,
-                },
-                Some(i) => ShardState::Running {
-                    host: i.host,
-                    pid: i.pid,
-                    since_unix_s: i.started_unix_s,
-                },
-                None => continue,
-            },
+            "running" => {
+                let Some(i) = read_marker(&path) else {
+                    continue;
+                };
+                match alive_here(&i) {
+                    Some(Err(error)) => ShardState::Failed {
+                        error,
+                        host: i.host,
+                    },
+                    _ => ShardState::Running {
+                        host: i.host,
+                        pid: i.pid,
+                        since_unix_s: i.started_unix_s,
+                    },
+                }
+            }
             "failed" => {
                 let i = read_marker(&path);
                 ShardState::Failed {
@@ -145,12 +174,11 @@ pub fn status(dir: &Path) -> Result<Status> {
                 .join(" and ")
         );
     }
-    let Some(m) = counts
-        .iter()
-        .next()
-        .copied()
-        .or_else(|| submitted_array(dir))
-    else {
+    let submitted = match counts.iter().next() {
+        Some(_) => None,
+        None => submitted_array(dir)?,
+    };
+    let Some(m) = counts.iter().next().copied().or(submitted) else {
         bail!("{}: no shard has written anything here", dir.display());
     };
     let mut states: BTreeMap<u64, ShardState> = (0..m).map(|k| (k, ShardState::Pending)).collect();
@@ -176,18 +204,31 @@ pub fn status(dir: &Path) -> Result<Status> {
 
 /// The shard count of a Slurm array `piezogait slurm` wrote into `dir` (`#SBATCH
 /// --array=0-N` of `slurm/shards.sbatch`), so that a submitted array whose tasks have not
-/// started yet reads as that many pending shards.
-fn submitted_array(dir: &Path) -> Option<u64> {
-    let script = std::fs::read_to_string(dir.join("slurm").join("shards.sbatch")).ok()?;
-    let range = script
-        .lines()
-        .find_map(|l| l.strip_prefix(super::slurm::ARRAY_DIRECTIVE))?;
-    let last: u64 = range
+/// started yet reads as that many pending shards; `None` without such a script, an error
+/// naming the line if N + 1 is more shards than a plan may have.
+fn submitted_array(dir: &Path) -> Result<Option<u64>> {
+    let path = dir.join("slurm").join("shards.sbatch");
+    let Ok(script) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    let directive = super::slurm::ARRAY_DIRECTIVE;
+    let Some(range) = script.lines().find_map(|l| l.strip_prefix(directive)) else {
+        return Ok(None);
+    };
+    let digits = range
         .split(|c: char| !c.is_ascii_digit())
-        .next()?
-        .parse()
-        .ok()?;
-    Some(last + 1)
+        .next()
+        .unwrap_or("");
+    match digits.parse::<u64>() {
+        Ok(last) if last < shard::MAX_SHARDS => Ok(Some(last + 1)),
+        Err(_) if digits.is_empty() => Ok(None),
+        _ => bail!(
+            "{}: {directive}{digits}: allowed 0-N with N < {} (at most {} shards)",
+            path.display(),
+            shard::MAX_SHARDS,
+            shard::MAX_SHARDS
+        ),
+    }
 }
 
 /// `piezogait status`.
