@@ -36,6 +36,9 @@ pub struct Line {
     /// The controller's slack (s): the rest between its last sample and the next iteration
     /// start (iterative), or its sample period (per-sample feedback).
     pub slack_s: f64,
+    /// The tolerance leg 0's joint 0 converges to (its `sensing_off.tolerance`, output
+    /// units), which its final error is judged by; None for controllers without one.
+    pub tolerance: Option<f64>,
     pub latencies_s: Vec<f64>,
     /// Scenario per latency, validated before anything runs.
     pub scenarios: Vec<Scenario>,
@@ -114,11 +117,16 @@ pub fn line(label: &str, name: &str, measure: Measure, latencies_s: &[f64]) -> R
                 .with_context(|| format!("{label}: latency {l} s"))
         })
         .collect::<Result<Vec<_>>>()?;
+    // `final_error` is leg 0's joint 0's: judged by that joint's controller.
+    let tolerance = (base.joint_controllers().first())
+        .and_then(|(_, c)| c.sensing_off())
+        .map(|o| o.tolerance);
     Ok(Line {
         label: label.to_owned(),
         scenario_name: name.to_owned(),
         measure,
         slack_s,
+        tolerance,
         latencies_s: grid,
         scenarios,
     })
@@ -272,8 +280,9 @@ fn rms_first_iteration(dir: &Path, s: &Scenario) -> Result<Option<f64>> {
         .filter(|e| e.is_finite()))
 }
 
-/// The cell of one latency from its seeds.
-pub fn cell(latency_s: f64, runs: &[SeedRun], measure: Measure) -> Cell {
+/// The cell of one latency from its seeds; a seed ends within `tolerance` if its final error
+/// is at most it (no final error: not within).
+pub fn cell(latency_s: f64, runs: &[SeedRun], measure: Measure, tolerance: Option<f64>) -> Cell {
     let mean = |v: Vec<f64>| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
     let converged: Vec<&SeedRun> = runs
         .iter()
@@ -300,6 +309,12 @@ pub fn cell(latency_s: f64, runs: &[SeedRun], measure: Measure) -> Cell {
                 .collect(),
         ),
         mean_final_error: mean(runs.iter().filter_map(|r| r.final_error).collect()),
+        fraction_within_tolerance: tolerance.map(|tol| {
+            let within = runs
+                .iter()
+                .filter(|r| r.final_error.is_some_and(|e| e <= tol));
+            within.count() as f64 / runs.len().max(1) as f64
+        }),
         mean_speed_mm_s: mean(runs.iter().filter_map(|r| r.speed_mm_s).collect()),
     }
 }

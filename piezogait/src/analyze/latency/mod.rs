@@ -11,8 +11,9 @@
 //! converged; the robot's walking speed.
 //!
 //! The **tolerated latency** is the largest grid latency up to which every latency converges
-//! as often as at zero latency and with at most 10 % more effort (iterations, or RMS error)
-//! ([`verdict::tolerated`]). The **budget verdict** compares the implementation's tail in the
+//! as often as at zero latency and with at most 10 % more effort (iterations, or RMS error),
+//! and, for a controller with a tolerance (HA, SAA, the robot's joint 0), ends with a final
+//! error within it as often as at zero latency ([`verdict::tolerated`]). The **budget verdict** compares the implementation's tail in the
 //! zero-latency runs, compute p99.9 (`legs[].compute_ns.p999`) plus lockstep round trip p99.9
 //! (`ipc_round_trip_us.p999`), with it.
 //!
@@ -156,6 +157,8 @@ pub struct LineReport {
     /// The rest between the last sample and the next iteration (iterative controllers) or
     /// the sample period (per-sample feedback), s: the plot's latency unit.
     pub slack_s: f64,
+    /// The tolerance the final error is judged by (output units); None: no tolerance.
+    pub tolerance: Option<f64>,
     /// The unit of `rms_error` and `final_error`: the scenario's output unit (`rad`, `1`).
     #[serde(serialize_with = "crate::csv_columns::unit_suffix")]
     pub output_unit: ipc_types::columns::OutputUnit,
@@ -239,7 +242,7 @@ pub fn analyze(a: &LatencyArgs) -> Result<LatencyReport> {
 
 fn report(l: &Line, runs: Vec<Vec<SeedRun>>) -> LineReport {
     let cells: Vec<Cell> = (l.latencies_s.iter().zip(&runs))
-        .map(|(&lat, r)| grid::cell(lat, r, l.measure))
+        .map(|(&lat, r)| grid::cell(lat, r, l.measure, l.tolerance))
         .collect();
     let tolerated = verdict::tolerated(&cells, l.measure);
     let zero = &runs[0];
@@ -256,6 +259,7 @@ fn report(l: &Line, runs: Vec<Vec<SeedRun>>) -> LineReport {
         scenario: l.scenario_name.clone(),
         measure: l.measure,
         slack_s: l.slack_s,
+        tolerance: l.tolerance,
         output_unit: l
             .scenarios
             .first()

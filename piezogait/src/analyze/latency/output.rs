@@ -153,7 +153,9 @@ fn us(ns: Option<u64>) -> String {
 pub fn tolerated_text(b: &Budget) -> String {
     let t = b.tolerated;
     match (t.latency_s, t.first_failing_s) {
-        (None, _) => "none (no convergence at zero latency)".into(),
+        (None, _) => {
+            "none (at zero latency no seed converged, or none ended within the tolerance)".into()
+        }
         (Some(l), Some(f)) => format!("{} (fails at {})", secs(l), secs(f)),
         (Some(l), None) => format!("≥ {} (the whole grid)", secs(l)),
     }
@@ -173,20 +175,27 @@ fn secs(s: f64) -> String {
 pub fn print_table(r: &LatencyReport) {
     for l in &r.lines {
         sayln!("{} ({}):", l.label, l.scenario);
+        let within = l
+            .tolerance
+            .map_or("ended within tolerance".to_owned(), |t| {
+                format!("ended within {t}")
+            });
         sayln!(
-            "| latency | converged | iterations | RMS error | energy µJ | final error | speed mm/s |"
+            "| latency | converged | iterations | RMS error | energy µJ | final error | {within} | speed mm/s |"
         );
-        sayln!("|---|---|---|---|---|---|---|");
+        sayln!("|---|---|---|---|---|---|---|---|");
         let f = |v: Option<f64>, p: usize| v.map_or("–".into(), |x| format!("{x:.p$}"));
         for c in &l.cells {
             sayln!(
-                "| {} | {:.0} % | {} | {} | {} | {} | {} |",
+                "| {} | {:.0} % | {} | {} | {} | {} | {} | {} |",
                 secs(c.latency_s),
                 100.0 * c.fraction_converged,
                 f(c.mean_iterations_to_converge, 1),
                 f(c.mean_rms_error, 4),
                 f(c.mean_energy_to_converge_uj, 1),
                 f(c.mean_final_error, 4),
+                c.fraction_within_tolerance
+                    .map_or("–".into(), |w| format!("{:.0} %", 100.0 * w)),
                 f(c.mean_speed_mm_s, 2)
             );
         }

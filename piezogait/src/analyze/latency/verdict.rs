@@ -1,7 +1,7 @@
 //! What the latency grid says about a controller: its tolerated latency (the largest latency
-//! of the grid up to which it still converges within 10 % of its zero-latency effort) and the
-//! budget verdict (does its implementation's tail fit that latency?). Pure functions of the
-//! measured cells.
+//! of the grid up to which it still converges within 10 % of its zero-latency effort and ends
+//! within its tolerance as often as at zero latency) and the budget verdict (does its
+//! implementation's tail fit that latency?). Pure functions of the measured cells.
 
 use serde::Serialize;
 
@@ -37,6 +37,9 @@ pub struct Cell {
     pub mean_energy_to_converge_uj: Option<f64>,
     /// Mean final error (noise-free where the plant probes it).
     pub mean_final_error: Option<f64>,
+    /// Share of seeds whose final error is within the controller's tolerance; `None` when
+    /// the controller has no tolerance (LQG, PWM).
+    pub fraction_within_tolerance: Option<f64>,
     /// Robot only: mean forward speed (mm/s).
     pub mean_speed_mm_s: Option<f64>,
 }
@@ -55,8 +58,9 @@ impl Cell {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Tolerated {
     /// The largest grid latency (s) up to which every cell converges as often as at zero
-    /// latency with an effort within [`TOLERATED_RATIO`] of zero latency's; `None` if the
-    /// zero-latency cell itself did not converge.
+    /// latency with an effort within [`TOLERATED_RATIO`] of zero latency's, and ends within
+    /// the tolerance as often as at zero latency; `None` if the zero-latency cell itself did
+    /// not converge or no seed of it ended within the tolerance.
     pub latency_s: Option<f64>,
     /// The first grid latency past it (s): the tolerated latency lies in
     /// [`latency_s`, `first_failing_s`). `None`: the whole grid was tolerated (a lower bound).
@@ -75,11 +79,16 @@ pub fn tolerated(cells: &[Cell], m: Measure) -> Tolerated {
     let (Some(base), f0) = (zero.effort(m), zero.fraction_converged) else {
         return none;
     };
-    if f0 == 0.0 {
+    // Converging fast to the wrong place is no tolerance (issue 25: SAA converged at 198.5 ms
+    // but ended 7× the tolerance away).
+    let w0 = zero.fraction_within_tolerance;
+    if f0 == 0.0 || w0 == Some(0.0) {
         return none;
     }
     let ok = |c: &Cell| {
-        c.fraction_converged >= f0 && c.effort(m).is_some_and(|e| e <= TOLERATED_RATIO * base)
+        c.fraction_converged >= f0
+            && c.effort(m).is_some_and(|e| e <= TOLERATED_RATIO * base)
+            && w0.is_none_or(|w0| c.fraction_within_tolerance.is_some_and(|w| w >= w0))
     };
     let mut last = zero.latency_s;
     for c in &cells[1..] {
@@ -165,7 +174,15 @@ mod tests {
             mean_rms_error: it,
             mean_energy_to_converge_uj: None,
             mean_final_error: None,
+            fraction_within_tolerance: None,
             mean_speed_mm_s: None,
+        }
+    }
+
+    fn ending(c: Cell, within: f64) -> Cell {
+        Cell {
+            fraction_within_tolerance: Some(within),
+            ..c
         }
     }
 
@@ -189,6 +206,37 @@ mod tests {
         assert_eq!((t.latency_s, t.first_failing_s), (Some(0.0), None));
         // Nothing converged at zero latency: nothing to compare with.
         let t = tolerated(&[cell(0.0, 0.0, None)], Measure::Iterations);
+        assert_eq!(t.latency_s, None);
+    }
+
+    /// Issue 25: SAA at 198.5 ms converged in every seed within 10 % of zero latency's
+    /// iterations but ended 7× the tolerance away; that is not tolerated.
+    #[test]
+    fn converging_but_ending_outside_the_tolerance_is_not_tolerated() {
+        let cells = [
+            ending(cell(0.0, 1.0, Some(13.0)), 1.0),
+            ending(cell(0.1982, 1.0, Some(13.0)), 1.0),
+            ending(cell(0.1985, 1.0, Some(13.3)), 0.0),
+            ending(cell(0.199, 0.0, None), 0.0),
+        ];
+        let t = tolerated(&cells, Measure::Iterations);
+        assert_eq!(
+            (t.latency_s, t.first_failing_s),
+            (Some(0.1982), Some(0.1985))
+        );
+        // As often as at zero latency: a seed that misses there may miss everywhere.
+        let cells = [
+            ending(cell(0.0, 1.0, Some(13.0)), 2.0 / 3.0),
+            ending(cell(0.1, 1.0, Some(13.0)), 2.0 / 3.0),
+            ending(cell(0.2, 1.0, Some(13.0)), 1.0 / 3.0),
+        ];
+        let t = tolerated(&cells, Measure::Iterations);
+        assert_eq!((t.latency_s, t.first_failing_s), (Some(0.1), Some(0.2)));
+        // No seed ends within the tolerance even at zero latency: nothing is tolerated.
+        let t = tolerated(
+            &[ending(cell(0.0, 1.0, Some(13.0)), 0.0)],
+            Measure::Iterations,
+        );
         assert_eq!(t.latency_s, None);
     }
 
