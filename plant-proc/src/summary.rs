@@ -42,10 +42,40 @@ pub struct PlantSummary {
     pub peak_rss_kib: Option<u64>,
 }
 
+/// ∫ m(t)·|v_h(t)| dt over the body's records at every rendezvous (kg·m), |v_h| the body
+/// centre's horizontal (x–z) speed: the mass-weighted path the cost of transport divides
+/// by. The mass changes only at a rendezvous (a payload is applied there), so between two
+/// records it is the earlier one's; the speed is taken linear between them (trapezoid).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MassPath {
+    last: Option<(u64, f64, f64)>,
+    kg_m: f64,
+}
+
+impl MassPath {
+    /// The record of rendezvous `t_ns`: the mass then (kg) and the horizontal speed (m/s).
+    pub fn record(&mut self, t_ns: u64, mass_kg: f64, speed_m_s: f64) {
+        if let Some((t0, m0, v0)) = self.last {
+            let dt_s = t_ns.saturating_sub(t0) as f64 / 1e9;
+            self.kg_m += m0 * 0.5 * (v0 + speed_m_s) * dt_s;
+        }
+        self.last = Some((t_ns, mass_kg, speed_m_s));
+    }
+
+    /// The integral so far (kg·m).
+    pub fn kg_m(&self) -> f64 {
+        self.kg_m
+    }
+}
+
 /// How the robot body moved (from its pose at every rendezvous).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BodyMotion {
+    /// Mass moved at the end of the run (body, legs, payload), kg.
     pub mass_kg: f64,
+    /// ∫ m(t)·|v_h(t)| dt over the run ([`MassPath`]), kg·m.
+    #[serde(default)]
+    pub mass_path_kg_m: f64,
     pub start_m: [f64; 3],
     pub end_m: [f64; 3],
     /// Horizontal (x–z) displacement, m.
@@ -77,6 +107,7 @@ fn body_motion(t: &TruthTally, mass_kg: Option<f64>) -> Option<BodyMotion> {
     let (dx, dz) = (b[0] - a[0], b[2] - a[2]);
     Some(BodyMotion {
         mass_kg: mass_kg.unwrap_or(f64::NAN),
+        mass_path_kg_m: t.mass_path.kg_m(),
         start_m: [a[0], a[1], a[2]],
         end_m: [b[0], b[1], b[2]],
         distance_m: dx.hypot(dz),

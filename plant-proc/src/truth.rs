@@ -173,6 +173,8 @@ pub struct TruthTally {
     /// Robot body pose at the first and the last rendezvous.
     pub body_first: Option<[f64; 10]>,
     pub body_last: Option<[f64; 10]>,
+    /// ∫ m·|v_h| dt over the body records (the cost of transport's denominator).
+    pub mass_path: crate::summary::MassPath,
     /// Disturbances as applied: (rendezvous time ns, kind). One per disturbance, not per
     /// iteration.
     pub disturbances: Vec<(u64, &'static str)>,
@@ -292,10 +294,14 @@ impl PowerTruth {
         self.records.frame(row);
     }
 
-    pub fn body(&mut self, t_ns: u64, state: [f64; 10]) {
+    /// The body's `state` (position, quaternion, velocity) at rendezvous `t_ns`, its whole
+    /// mass then `mass_kg`.
+    pub fn body(&mut self, t_ns: u64, state: [f64; 10], mass_kg: f64) {
         self.records.body(t_ns, &state);
         self.tally.body_first.get_or_insert(state);
         self.tally.body_last = Some(state);
+        let speed = state[7].hypot(state[9]);
+        self.tally.mass_path.record(t_ns, mass_kg, speed);
     }
 
     /// Records the outputs `y` (one per joint, at most [`MAX_JOINTS_PER_LEG`]) of a probe.

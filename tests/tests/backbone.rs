@@ -40,7 +40,7 @@ fn multi_process_run_has_distinct_processes_and_loses_nothing() {
     // 20 iterations × (start + 1 sample) + shutdown, per leg.
     assert_eq!(s["messages"]["leg/0/obs"], 41);
     assert_eq!(s["messages"]["leg/1/cmd"], 41);
-    assert_eq!(s["schema_version"], 2);
+    assert_eq!(s["schema_version"], 3);
 }
 
 /// The feedback path too: SAA's commands depend on every noisy measurement.

@@ -50,7 +50,7 @@ fn every_shipped_scenarios_summary_matches_the_schema() {
         }
         let d = scratch(&format!("schema-{name}"));
         let s = run_ok(&name, &d, &sets);
-        assert_eq!(s["schema_version"], 2);
+        assert_eq!(s["schema_version"], 3);
         let errors: Vec<String> = validator
             .iter_errors(&s)
             .map(|e| format!("{} at {}", e, e.instance_path()))

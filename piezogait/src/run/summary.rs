@@ -7,6 +7,10 @@
 //! `power.legs` and `power.per_leg`, `power.battery` beside `power.budget`), `power.total_uW`
 //! and `power.energy_uJ` are numbers, per-component values sit under `components`, and the
 //! per-iteration energy series left the summary: it is `power.csv` ([`energy_series`]).
+//!
+//! Version 3 (issue 25): `robot.cost_of_transport` is E / (g·∫ m(t)·|v(t)| dt) with the
+//! scenario's g ([`cost_of_transport`]); version 2 divided by the final mass × 9.81 × the
+//! displacement.
 
 use std::path::Path;
 
@@ -23,7 +27,7 @@ use serde_json::json;
 use crate::run::scenario::Scenario;
 
 /// Version of the `summary.json` layout.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// One process of the run (`processes[]`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -135,7 +139,7 @@ pub fn merge(
         "samples": plant.samples,
         "legs": legs,
         "power": power_section(&mon.power),
-        "robot": robot_section(&plant, &mon.power, run.legs, records),
+        "robot": robot_section(&plant, &mon.power, run.legs, records, s.plant.robot_params().gravity_m_s2),
     }))
 }
 
@@ -162,22 +166,30 @@ fn legs_section(s: &Scenario, plant: &PlantSummary, legs: &[LegResult]) -> Vec<s
         .collect()
 }
 
+/// The cost of transport, dimensionless: electrical energy `energy_j` over the work of
+/// carrying the robot's weight along its path, g·∫ m(t)·|v(t)| dt (`mass_path_kg_m`, see
+/// [`plant_proc::summary::MassPath`]; `g_m_s2` the scenario's `plant.robot.gravity_m_s2`).
+/// A payload added mid-run weighs only from then on. None if it has no finite value (no
+/// motion, or no gravity).
+pub fn cost_of_transport(energy_j: f64, g_m_s2: f64, mass_path_kg_m: f64) -> Option<f64> {
+    Some(energy_j / (g_m_s2 * mass_path_kg_m)).filter(|c| c.is_finite())
+}
+
 /// `robot` {legs, distance_mm, speed_mm_s, heading_drift_deg, cost_of_transport, ...}; null
-/// for joint runs. Cost of transport: electrical energy / (m·g·distance), dimensionless.
-/// `convergence`: every joint from the start; each disturbance carries its re-convergence
-/// (the slowest joint's iterations and measurements, and every joint's; see
-/// [`crate::run::reconverge`]).
+/// for joint runs ([`cost_of_transport`] with gravity `g_m_s2`). `convergence`: every joint
+/// from the start; each disturbance carries its re-convergence (the slowest joint's
+/// iterations and measurements, and every joint's; see [`crate::run::reconverge`]).
 fn robot_section(
     plant: &PlantSummary,
     power: &monitor::ledger::PowerReport,
     legs: usize,
     records: &reconverge::Records,
+    g_m_s2: f64,
 ) -> serde_json::Value {
     let Some(b) = &plant.body else {
         return serde_json::Value::Null;
     };
-    let energy_j = power.energy_uj.total * 1e-6;
-    let cot = energy_j / (b.mass_kg * 9.81 * b.distance_m);
+    let cot = cost_of_transport(power.energy_uj.total * 1e-6, g_m_s2, b.mass_path_kg_m);
     let clock = reconverge::IterationClock {
         period_s: plant.step_period_s,
         first_start_s: plant.legs.iter().map(|l| l.first_start_s).collect(),
@@ -205,7 +217,7 @@ fn robot_section(
         "heading_drift_deg": b.heading_drift_deg,
         "height_change_um": b.height_change_m * 1e6,
         "mass_mg": b.mass_kg * 1e6,
-        "cost_of_transport": if cot.is_finite() { json!(cot) } else { serde_json::Value::Null },
+        "cost_of_transport": cot,
         "converge_iterations": reconverge::slowest(&start, |j| j.iterations),
         "converge_measurements": reconverge::slowest(&start, |j| j.measurements),
         "convergence": start,
@@ -286,6 +298,35 @@ pub fn energy_series(dir: &Path) -> Result<std::collections::BTreeMap<usize, Vec
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 25: 46.3 mg for the first 2 s, 66.3 mg for the last 1 s, at a steady 25 mm/s
+    /// on Mars (g = 3.71): the weight carried is g·(46.3 mg·50 mm + 66.3 mg·25 mm), not
+    /// the final mass × 9.81 × the distance.
+    #[test]
+    fn cost_of_transport_weighs_each_mass_over_its_path_under_the_scenarios_gravity() {
+        let mut path = plant_proc::summary::MassPath::default();
+        let v = 0.025;
+        for k in 0..=300u64 {
+            let t_ns = k * 10_000_000;
+            // The payload lands at the rendezvous of t = 2 s.
+            let m = if t_ns >= 2_000_000_000 {
+                66.3e-6
+            } else {
+                46.3e-6
+            };
+            path.record(t_ns, m, v);
+        }
+        let want_path = 46.3e-6 * 0.050 + 66.3e-6 * 0.025;
+        assert!((path.kg_m() - want_path).abs() < 1e-15, "{}", path.kg_m());
+        let e = 5e-3;
+        let cot = cost_of_transport(e, 3.71, path.kg_m()).unwrap();
+        let want = e / (3.71 * want_path);
+        assert!((cot - want).abs() < 1e-9 * want, "{cot} vs {want}");
+        assert!(cot > e / (66.3e-6 * 9.81 * 0.075) * 2.0, "{cot}");
+        // No motion or no gravity: no finite cost.
+        assert_eq!(cost_of_transport(e, 0.0, want_path), None);
+        assert_eq!(cost_of_transport(e, 9.81, 0.0), None);
+    }
 
     #[test]
     fn energy_series_reads_each_legs_totals_once_per_instant() {

@@ -294,7 +294,9 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
             if let Some(s) = self.body.body_state() {
                 // The body's pose enters the hash: rapier must be bit-identical too.
                 self.hasher.f64s(&s);
-                self.truth.body(t, s);
+                // The mass now (a payload lands at a rendezvous): the cost of transport's.
+                let mass = self.body.mass_kg().unwrap_or(f64::NAN);
+                self.truth.body(t, s, mass);
             }
             if let Some(p) = &mut self.pacer {
                 p.pace(t);
