@@ -115,15 +115,13 @@ pub fn read_original(dir: &Path) -> Result<Original> {
         bail!("replay {}: not a run directory (a file)", dir.display());
     }
     let dir = std::fs::canonicalize(dir).with_context(|| format!("resolving {}", dir.display()))?;
-    let hash = original_hash(&dir)?;
+    let summary = read_json(&dir.join("summary.json"))?;
+    let hash = original_hash(&dir, &summary)?;
     let events = read_events(&dir)?;
-    let schedule = toml::Value::try_from(&events).context("writing the replayed schedule")?;
-    let sets = [
-        format!("plant.disturbances={schedule}"),
-        // A replay reproduces the log; nothing may be injected into it.
-        "run.allow_inject=false".to_owned(),
-    ];
-    let scenario = Scenario::load(&dir.join("scenario.toml"), &sets)?;
+    let scenario = Scenario {
+        base_dir: original_base_dir(&summary),
+        ..scenario_with(&dir.join("scenario.toml"), &events)?
+    };
     Ok(Original {
         dir,
         hash,
@@ -138,9 +136,42 @@ fn read_json(p: &Path) -> Result<serde_json::Value> {
     serde_json::from_str(&text).map_err(|e| anyhow!("{}: not valid JSON ({e})", p.display()))
 }
 
-fn original_hash(dir: &Path) -> Result<String> {
+/// The run's `scenario.toml` with `events` as its schedule and injection off. Set in its
+/// table, not through `--set`: the schedule of a long run (1500 disturbances: 80 kB) is
+/// larger than a user's `--set` may be, and it is the run's own data.
+fn scenario_with(path: &Path, events: &[ScheduledDisturbance]) -> Result<Scenario> {
+    let shown = path.display().to_string();
+    let text = read_text(path, MAX_RUN_FILE_BYTES)?;
+    let mut table: toml::Table =
+        toml::from_str(&text).map_err(|e| anyhow!("{shown}: not valid TOML ({e})"))?;
+    let schedule = toml::Value::try_from(events).context("writing the replayed schedule")?;
+    fn section<'a>(t: &'a mut toml::Table, name: &str, shown: &str) -> Result<&'a mut toml::Table> {
+        (t.entry(name).or_insert_with(|| toml::Table::new().into()))
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("{shown}: [{name}] is not a table"))
+    }
+    section(&mut table, "plant", &shown)?.insert("disturbances".into(), schedule);
+    // A replay reproduces the log; nothing may be injected into it.
+    section(&mut table, "run", &shown)?.insert("allow_inject".into(), false.into());
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+    let text = toml::to_string(&table).context("writing the replayed scenario")?;
+    Ok(Scenario::from_str(
+        &text,
+        &shown,
+        &stem.unwrap_or_default(),
+        &[],
+    )?)
+}
+
+/// Where the original run's relative paths (an external controller's command) started
+/// from: its `summary.json`'s `scenario_dir`, not the run directory the replay reads the
+/// scenario from. A run that did not record it (before issue 25): the working directory.
+fn original_base_dir(summary: &serde_json::Value) -> Option<PathBuf> {
+    summary["scenario_dir"].as_str().map(PathBuf::from)
+}
+
+fn original_hash(dir: &Path, s: &serde_json::Value) -> Result<String> {
     let p = dir.join("summary.json");
-    let s = read_json(&p)?;
     let h = s["trajectory_hash"].as_str().unwrap_or("");
     if h.len() != 32 || !h.bytes().all(|b| b.is_ascii_hexdigit()) {
         bail!(
@@ -220,6 +251,98 @@ fn resolve(p: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use plant_proc::disturbance::Disturbance;
+
+    /// A finished run's directory as replay reads it: `scenario` as its `scenario.toml`,
+    /// `events` logged and applied, `summary_extra` added to its `summary.json`.
+    fn run_dir(
+        name: &str,
+        scenario: &str,
+        events: &[(u64, Disturbance)],
+        summary_extra: serde_json::Value,
+    ) -> PathBuf {
+        let dir = crate::staging::scratch_dir(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("scenario.toml"), scenario).unwrap();
+        let mut log = format!("{}\n", csv::HEADER).into_bytes();
+        for (t, d) in events {
+            csv::write_row(&mut log, *t, d).unwrap();
+        }
+        std::fs::write(dir.join("events.csv"), log).unwrap();
+        let applied: Vec<(f64, &str)> = events.iter().map(|(t, d)| (*t as f64, d.kind())).collect();
+        let plant = serde_json::json!({ "disturbances": applied });
+        std::fs::write(dir.join("plant.json"), plant.to_string()).unwrap();
+        let mut summary =
+            serde_json::json!({ "trajectory_hash": "0123456789abcdef0123456789abcdef" });
+        if let (Some(s), Some(extra)) = (summary.as_object_mut(), summary_extra.as_object()) {
+            s.extend(extra.clone());
+        }
+        std::fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
+        dir
+    }
+
+    fn shipped(name: &str) -> &'static str {
+        crate::run::shipped::ALL
+            .iter()
+            .find(|(n, _)| *n == name)
+            .unwrap()
+            .1
+    }
+
+    /// Issue 25: 1500 scheduled disturbances (an 80 kB schedule) are the run's own data, not
+    /// a user's `--set` (whose 64 KiB bound refused them).
+    #[test]
+    fn a_long_schedule_replays_without_the_user_set_limit() {
+        let events: Vec<(u64, Disturbance)> = (0..1500u64)
+            .map(|k| {
+                (
+                    1_000_000 * (k + 1),
+                    Disturbance::Friction {
+                        value: 0.3 + (k % 7) as f64 * 0.01,
+                    },
+                )
+            })
+            .collect();
+        let dir = run_dir(
+            "replay-long",
+            shipped("hexapod-disturbances"),
+            &events,
+            serde_json::json!({}),
+        );
+        let o = read_original(&dir).unwrap_or_else(|e| panic!("{e:#}"));
+        assert_eq!(o.events.len(), 1500);
+        let d = &o.scenario.plant.disturbances;
+        assert_eq!(d.len(), 1500);
+        let last = ((d[1499].t_s * 1e9).round() as u64, d[1499].what);
+        assert_eq!(last, events[1499]);
+        assert!(!o.scenario.run.allow_inject);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Issue 25: a relative external command resolves against the directory the original
+    /// run resolved it against (`summary.json`'s `scenario_dir`), not the run directory.
+    #[test]
+    fn a_relative_external_command_resolves_as_in_the_original_run() {
+        let text = shipped("external-rust-mems").replace(
+            "[\"piezogait-example-bang-bang\"]",
+            "[\"./bin/my-controller\"]",
+        );
+        let dir = run_dir(
+            "replay-relative",
+            &text,
+            &[],
+            serde_json::json!({ "scenario_dir": "/home/me/experiments" }),
+        );
+        let o = read_original(&dir).unwrap_or_else(|e| panic!("{e:#}"));
+        assert_eq!(
+            o.scenario.base_dir.as_deref(),
+            Some(Path::new("/home/me/experiments"))
+        );
+        // The summary of the replay records the same directory again.
+        let recorded = crate::run::summary::scenario_dir(&o.scenario);
+        assert_eq!(recorded.as_deref(), Some("/home/me/experiments"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     /// A run directory of every earlier layout (one `value` column; before `time_s`, issue
     /// 17; before terrain patches) replays the same schedule as one written now.

@@ -117,6 +117,7 @@ pub fn merge(
         "wait": run.wait,
         "controller": s.controller_kind(),
         "preset": s.plant.preset,
+        "scenario_dir": scenario_dir(s),
         "processes": processes,
         "sim_time_s": plant.sim_time_s,
         "wall_time_s": wall_time_s,
@@ -141,6 +142,18 @@ pub fn merge(
         "power": power_section(&mon.power),
         "robot": robot_section(&plant, &mon.power, run.legs, records, s.plant.robot_params().gravity_m_s2),
     }))
+}
+
+/// The absolute directory the scenario's relative paths (an external controller's
+/// command) started from: its file's directory, or for a shipped scenario the working
+/// directory; what `replay` resolves them against. None if it is not UTF-8.
+pub fn scenario_dir(s: &Scenario) -> Option<String> {
+    let dir = match s.base_dir.as_deref() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let abs = std::fs::canonicalize(dir).or_else(|_| std::path::absolute(dir));
+    abs.ok()?.to_str().map(str::to_owned)
 }
 
 /// Each controller's leg results with what the plant applied to that leg: switches and
