@@ -95,15 +95,20 @@ pub fn replay_run(original: &Original, out: Option<&Path>) -> Result<RunResult> 
         },
         |s| {
             let got = s["trajectory_hash"].as_str().unwrap_or("");
-            if got == want {
-                Ok(())
-            } else {
-                bail!(
-                    "replay hash {got} differs from the original {want} ({}); nothing was written",
-                    original.dir.join("summary.json").display()
-                )
-            }
+            same_hash(got, &want, &original.dir.join("summary.json"))
         },
+    )
+}
+
+/// Whether the replay's hash `got` is the original's `want` (read from `summary`): hex
+/// digits compare without case (a summary edited to uppercase holds the same hash).
+fn same_hash(got: &str, want: &str, summary: &Path) -> Result<()> {
+    if got.eq_ignore_ascii_case(want) {
+        return Ok(());
+    }
+    bail!(
+        "replay hash {got} differs from the original {want} ({}); nothing was written",
+        summary.display()
     )
 }
 
@@ -287,6 +292,17 @@ mod tests {
             .find(|(n, _)| *n == name)
             .unwrap()
             .1
+    }
+
+    /// Issue 25: an uppercase hash in the original's summary is the same hash.
+    #[test]
+    fn hashes_compare_without_case() {
+        let p = Path::new("run/summary.json");
+        let lower = "0123456789abcdef0123456789abcdef";
+        assert!(same_hash(lower, &lower.to_ascii_uppercase(), p).is_ok());
+        assert!(same_hash(lower, lower, p).is_ok());
+        let e = same_hash(lower, "0123456789abcdef0123456789abcdee", p).unwrap_err();
+        assert!(e.to_string().contains("differs from the original"), "{e}");
     }
 
     /// Issue 25: 1500 scheduled disturbances (an 80 kB schedule) are the run's own data, not
