@@ -22,6 +22,7 @@ use serde_json::json;
 use crate::run::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::shipped;
+use crate::say::{sayln, tellln};
 
 /// The flags of `piezogait bench ipc`.
 #[derive(Debug, Args)]
@@ -152,11 +153,16 @@ impl Layout {
 /// `--out`.
 pub fn command(a: &IpcArgs) -> Result<()> {
     parse_rounds(&a.rounds.to_string()).map_err(|e| anyhow::anyhow!("--rounds {e}"))?;
-    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let host = super::Host::start();
+    if let Some(w) = host.load_warning() {
+        tellln!("{w}");
+    }
+    let cpus = host.cores;
     let mut rows = Vec::new();
+    sayln!("{}", header());
     for layout in Layout::ALL {
         if layout != Layout::Default && cpus < 2 {
-            println!(
+            sayln!(
                 "{:<12} skipped: needs 2 CPUs, this machine has {cpus}",
                 layout.name()
             );
@@ -170,7 +176,7 @@ pub fn command(a: &IpcArgs) -> Result<()> {
                 Ok(row) => rows.push(row),
                 // Refused realtime (no CAP_SYS_NICE): said, and the other rows still run.
                 Err(e) if layout == Layout::PinnedFifo => {
-                    println!("{:<12} {wait:<9} not measured: {e:#}", layout.name());
+                    sayln!("{:<12} {wait:<9} not measured: {e:#}", layout.name());
                     rows.push(
                         json!({"layout": layout.name(), "wait": wait, "refused": format!("{e:#}")}),
                     );
@@ -179,7 +185,11 @@ pub fn command(a: &IpcArgs) -> Result<()> {
             }
         }
     }
+    let host = host.finish();
+    let warning = host.load_warning();
     let report = json!({
+        "host": host,
+        "load_warning": warning,
         "observation_bytes": std::mem::size_of::<Observation>(),
         "command_bytes": std::mem::size_of::<Command>(),
         "rounds": a.rounds,
@@ -190,8 +200,29 @@ pub fn command(a: &IpcArgs) -> Result<()> {
         std::fs::create_dir_all(d)?;
     }
     std::fs::write(&a.out, serde_json::to_vec_pretty(&report)?)?;
-    println!("wrote {}", a.out.display());
+    if let Some(w) = warning {
+        tellln!("{w}");
+    }
+    sayln!("wrote {}", a.out.display());
     Ok(())
+}
+
+/// The table's column header: every row is one side (bare ping-pong or lockstep) of one
+/// layout and wait strategy; the lockstep row adds its ratios to the bare row above it.
+pub fn header() -> String {
+    format!(
+        "{:<12} {:<9} {:<4} {:>9} {:>9} {:>10} {:>11} {:>13}  lockstep/bare p50, p99, p99.9; lost",
+        "layout", "wait", "side", "p50 µs", "p99 µs", "p99.9 µs", "max µs", "wall/round µs"
+    )
+}
+
+/// One side's row under [`header`].
+fn row(layout: &str, wait: &str, side: &str, m: &Measured) -> String {
+    let q = m.q;
+    format!(
+        "{layout:<12} {wait:<9} {side:<4} {:>9.2} {:>9.2} {:>10.2} {:>11.1} {:>13.2}",
+        q.p50, q.p99, q.p999, q.max, m.wall_per_round_us
+    )
 }
 
 /// One layout and wait strategy: the bare ping-pong, then the lockstep, printed.
@@ -210,17 +241,10 @@ fn measure(layout: Layout, wait: &str, rounds: u64) -> Result<serde_json::Value>
     let lockstep = lockstep(wait, rounds, layout)?;
     let name = layout.name();
     let (b, l) = (bare.q, lockstep.q);
-    println!(
-        "{name:<12} {wait:<9} bare  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}  wall/round {:>7.2}",
-        b.p50, b.p99, b.p999, b.max, bare.wall_per_round_us
-    );
-    println!(
-        "{name:<12} {wait:<9} lock  p50 {:>7.2} µs  p99 {:>7.2}  p99.9 {:>8.2}  max {:>9.1}  wall/round {:>7.2}   (ratio p50 {:.2}, p99 {:.2}, p99.9 {:.2}; lost {}, bare {})",
-        l.p50,
-        l.p99,
-        l.p999,
-        l.max,
-        lockstep.wall_per_round_us,
+    sayln!("{}", row(name, wait, "bare", &bare));
+    sayln!(
+        "{}  {:.2}, {:.2}, {:.2}; lost {} (bare {})",
+        row(name, wait, "lock", &lockstep),
         l.p50 / b.p50,
         l.p99 / b.p99,
         l.p999 / b.p999,

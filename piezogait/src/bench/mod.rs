@@ -87,6 +87,74 @@ pub fn command(cmd: &BenchCmd) -> Result<()> {
     }
 }
 
+/// The machine a benchmark ran on and how loaded it was (the JSON's `host`): ratios from a
+/// host whose load exceeds its cores measure the scheduler, not the code.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Host {
+    /// `/proc/cpuinfo`'s first `model name`; None where there is none.
+    pub cpu_model: Option<String>,
+    /// CPUs this process may run on.
+    pub cores: usize,
+    /// The kernel release (`/proc/sys/kernel/osrelease`).
+    pub kernel: Option<String>,
+    /// 1, 5 and 15 min load averages (`/proc/loadavg`) when the benchmark started and ended.
+    pub load_average_start: Option<[f64; 3]>,
+    pub load_average_end: Option<[f64; 3]>,
+}
+
+impl Host {
+    /// The host now (the end's load is [`Host::finish`]'s).
+    pub fn start() -> Host {
+        let text = |p: &str| std::fs::read_to_string(p).ok();
+        let cpu_model = text("/proc/cpuinfo").and_then(|t| {
+            (t.lines())
+                .find_map(|l| l.strip_prefix("model name")?.split_once(':'))
+                .map(|(_, m)| m.trim().to_owned())
+        });
+        Host {
+            cpu_model,
+            cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            kernel: text("/proc/sys/kernel/osrelease").map(|k| k.trim().to_owned()),
+            load_average_start: load_average(),
+            load_average_end: None,
+        }
+    }
+
+    /// The same host with the load at the end.
+    pub fn finish(self) -> Host {
+        Host {
+            load_average_end: load_average(),
+            ..self
+        }
+    }
+
+    /// A warning when the 1-min load average at the start or the end exceeds the cores.
+    pub fn load_warning(&self) -> Option<String> {
+        let one = |l: Option<[f64; 3]>| l.map(|l| l[0]);
+        let (start, end) = (one(self.load_average_start), one(self.load_average_end));
+        let over = [start, end]
+            .into_iter()
+            .flatten()
+            .any(|l| l > self.cores as f64);
+        let shown = |l: Option<f64>| l.map_or("?".to_owned(), |l| format!("{l:.2}"));
+        over.then(|| {
+            format!(
+                "warning: load average {} at the start, {} at the end, on {} cores: more                  runnable tasks than cores, so the timings and their ratios measure the host's                  scheduling more than the code (see `host` in the JSON)",
+                shown(start),
+                shown(end),
+                self.cores
+            )
+        })
+    }
+}
+
+/// `/proc/loadavg`'s three averages.
+fn load_average() -> Option<[f64; 3]> {
+    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
+    let mut v = text.split_whitespace().map(|w| w.parse::<f64>().ok());
+    Some([v.next()??, v.next()??, v.next()??])
+}
+
 /// Fails now, naming `flag` and the path, if the report file `out` could not be written
 /// later (a benchmark takes minutes): its directory must exist or be creatable, and take a
 /// file. Creates nothing that stays.
@@ -126,4 +194,33 @@ pub fn writable(flag: &str, out: &Path) -> Result<()> {
     })?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_host_is_described_and_a_load_above_the_cores_is_warned_about() {
+        let h = Host::start().finish();
+        assert!(h.cores >= 1);
+        assert!(
+            h.load_average_start.is_some() && h.load_average_end.is_some(),
+            "{h:?}"
+        );
+        assert!(h.kernel.as_deref().is_some_and(|k| !k.is_empty()), "{h:?}");
+        let at = |start: f64, end: f64| Host {
+            cores: 2,
+            load_average_start: Some([start, 0.0, 0.0]),
+            load_average_end: Some([end, 0.0, 0.0]),
+            ..h.clone()
+        };
+        assert_eq!(at(1.5, 2.0).load_warning(), None);
+        let w = at(1.5, 12.0).load_warning().expect("a warning");
+        assert!(
+            w.contains("1.50 at the start, 12.00 at the end, on 2 cores"),
+            "{w}"
+        );
+        assert!(at(3.0, 0.5).load_warning().is_some());
+    }
 }

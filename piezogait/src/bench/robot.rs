@@ -94,6 +94,7 @@ pub fn command(a: &RobotArgs) -> Result<()> {
             params::MAX_ROBOT_LEGS
         );
     }
+    let host = super::Host::start();
     let mut rows = Vec::new();
     for &legs in &a.legs {
         let row = measure(a, legs)?;
@@ -114,7 +115,14 @@ pub fn command(a: &RobotArgs) -> Result<()> {
     if let Some(dir) = a.out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {dir:?}"))?;
     }
+    let host = host.finish();
+    let warning = host.load_warning();
+    if let Some(w) = &warning {
+        crate::say::tellln!("{w}");
+    }
     let report = serde_json::json!({
+        "host": host,
+        "load_warning": warning,
         "scenario": a.scenario,
         "sim_s": a.sim_s,
         "mode": if a.in_process { "in-process" } else { "multi-process" },

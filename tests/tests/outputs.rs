@@ -1,0 +1,79 @@
+//! Issue 25's output defects, on the release binaries (`PIEZOGAIT_UNDER_TEST=/path/to/piezogait`
+//! runs them against another build, e.g. the one before the fix): `bench ipc`'s table and
+//! host record.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use piezogait_tests::{root, scratch};
+
+fn bin() -> PathBuf {
+    std::env::var_os("PIEZOGAIT_UNDER_TEST")
+        .map(PathBuf::from)
+        .unwrap_or_else(piezogait_tests::piezogait)
+}
+
+fn piezogait(args: &[&str]) -> Output {
+    let o = Command::new(bin())
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("running piezogait");
+    assert!(
+        o.status.success(),
+        "piezogait {args:?} failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+/// Issue 25 (14): `bench ipc` printed no column header, its inner runs' progress lines landed
+/// in the table, and its JSON said nothing about the host.
+#[test]
+fn bench_ipc_prints_a_table_with_a_header_and_records_the_host() {
+    let d = scratch("bench-ipc");
+    let out = d.join("ipc.json");
+    let o = piezogait(&[
+        "bench",
+        "ipc",
+        "--rounds",
+        "100",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert!(
+        lines[0].starts_with("layout") && lines[0].contains("p50 µs"),
+        "no header: {stdout}"
+    );
+    let layouts = ["default ", "pinned ", "pinned+fifo "];
+    for l in &lines[1..lines.len() - 1] {
+        assert!(
+            layouts.iter().any(|p| l.starts_with(p)),
+            "a line that is not a row of the table: {l:?} in\n{stdout}"
+        );
+    }
+    assert!(lines[lines.len() - 1].starts_with("wrote "), "{stdout}");
+    let rows = lines
+        .iter()
+        .filter(|l| l.contains(" bare ") || l.contains(" lock "))
+        .count();
+    assert!(rows >= 4, "{stdout}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let host = &report["host"];
+    assert!(host["cores"].as_u64().is_some_and(|c| c >= 1), "{report}");
+    assert!(
+        host["kernel"].as_str().is_some_and(|k| !k.is_empty()),
+        "{report}"
+    );
+    assert!(host.get("cpu_model").is_some(), "{report}");
+    for k in ["load_average_start", "load_average_end"] {
+        let l = host[k]
+            .as_array()
+            .unwrap_or_else(|| panic!("no host.{k}: {report}"));
+        assert_eq!(l.len(), 3, "{report}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
