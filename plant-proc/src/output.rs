@@ -29,6 +29,9 @@ pub struct CsvRecords {
     tap: Option<Box<dyn FrameTap>>,
     /// Whether `joint` cells take the robot's names.
     robot: bool,
+    /// The last `body.csv` row, so a rendezvous at the same instant with the same pose adds
+    /// none (the first instant has several rendezvous).
+    last_body: Option<(u64, [f64; 10])>,
     error: Option<WriteError>,
 }
 
@@ -61,6 +64,7 @@ impl CsvRecords {
             frames: None,
             tap: None,
             robot,
+            last_body: None,
             error: None,
         })
     }
@@ -151,6 +155,9 @@ impl TruthRecords for CsvRecords {
     }
 
     fn body(&mut self, t_ns: u64, state: &[f64; 10]) {
+        if self.last_body.replace((t_ns, *state)) == Some((t_ns, *state)) {
+            return;
+        }
         if self.error.is_none() {
             let r = self.body.row(|f| {
                 write!(f, "{:.9}", t_ns as f64 * 1e-9)?;
@@ -218,5 +225,37 @@ impl TruthRecords for CsvRecords {
             f.finish()?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 25: several rendezvous at one instant (the first has one per leg group) wrote
+    /// the same `body.csv` row again; a pose that changed at the same instant still gets one.
+    #[test]
+    fn body_csv_writes_an_instant_once_per_pose() {
+        let dir = std::env::temp_dir().join(format!("body-rows-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut r = CsvRecords::create(&dir, true, OutputUnit::Rad).unwrap();
+        let rest = [0.0, 1e-3, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+        let pushed = [0.0, 1e-3, 0.0, 0.0, 0.0, 0.0, 1.0, 0.01, 0.0, 0.0];
+        r.body(0, &rest);
+        r.body(0, &rest);
+        r.body(0, &pushed);
+        r.body(20_000, &pushed);
+        r.body(20_000, &pushed);
+        r.finish().unwrap();
+        let text = std::fs::read_to_string(dir.join("body.csv")).unwrap();
+        let times: Vec<&str> = (text.lines().skip(1))
+            .map(|l| l.split(',').next().unwrap())
+            .collect();
+        assert_eq!(
+            times,
+            ["0.000000000", "0.000000000", "0.000020000"],
+            "{text}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

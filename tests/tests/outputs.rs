@@ -1,6 +1,6 @@
 //! Issue 25's output defects, on the release binaries (`PIEZOGAIT_UNDER_TEST=/path/to/piezogait`
 //! runs them against another build, e.g. the one before the fix): `bench ipc`'s table and
-//! host record.
+//! host record, and `body.csv`'s rows.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -75,5 +75,29 @@ fn bench_ipc_prints_a_table_with_a_header_and_records_the_host() {
             .unwrap_or_else(|| panic!("no host.{k}: {report}"));
         assert_eq!(l.len(), 3, "{report}");
     }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Issue 25 (15): `body.csv` repeated its t = 0 row.
+#[test]
+fn body_csv_has_no_repeated_row() {
+    let d = scratch("body-rows");
+    piezogait(&[
+        "run",
+        "hexapod-tripod-flat",
+        "--set",
+        "plant.iterations=2",
+        "--out",
+        d.to_str().unwrap(),
+        "-q",
+    ]);
+    let text = std::fs::read_to_string(d.join("body.csv")).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert!(rows.len() > 10, "{text}");
+    for w in rows.windows(2) {
+        assert_ne!(w[0], w[1], "a repeated body.csv row");
+    }
+    assert!(rows[0].starts_with("0.000000000,"), "{}", rows[0]);
+    assert!(!rows[1].starts_with("0.000000000,"), "{}", rows[1]);
     let _ = std::fs::remove_dir_all(&d);
 }
