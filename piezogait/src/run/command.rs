@@ -9,6 +9,7 @@ use crate::say::{sayln, tellln};
 
 use crate::run::hosts::{OutDir, RunOptions};
 use crate::run::launch::{RunResult, run, safe_component};
+use crate::run::reconverge;
 use crate::run::reference;
 use crate::run::scenario::Scenario;
 use crate::run::shipped;
@@ -366,30 +367,50 @@ fn print_robot(b: &serde_json::Value) {
             .as_f64()
             .map_or("-".to_owned(), |c| format!("{c:.3e}"))
     );
-    let joints = b["convergence"].as_array().map_or(0, Vec::len);
-    let converged = (b["convergence"].as_array().into_iter().flatten())
-        .filter(|c| c["iterations"].is_u64())
-        .count();
-    let slowest = |k: &serde_json::Value| k.as_u64().map_or("-".to_owned(), |v| v.to_string());
-    sayln!(
-        "  joints converged from the start: {converged} of {joints}; the slowest after {} \
-         iterations, {} measurements",
-        slowest(&b["converge_iterations"]),
-        slowest(&b["converge_measurements"])
-    );
+    sayln!("  {}", from_start_line(b));
     for d in b["disturbances"].as_array().into_iter().flatten() {
         let again = match d["reconverge_iterations"].as_u64() {
             Some(k) => format!(
                 "every joint re-converged within {k} iterations ({} measurements)",
-                slowest(&d["reconverge_measurements"])
+                d["reconverge_measurements"]
             ),
-            None => "not every joint re-converged".to_owned(),
+            None => format!(
+                "not every joint re-converged: never {}",
+                reconverge::unconverged(&joints_of(&d["joints"]))
+            ),
         };
         sayln!(
             "  after {} at {} s: {again}",
             d["kind"].as_str().unwrap_or("?"),
             seconds(d["t_s"].as_f64().unwrap_or(f64::NAN))
         );
+    }
+}
+
+/// The joints of a summary's `convergence` (or a disturbance's `joints`).
+fn joints_of(v: &serde_json::Value) -> Vec<reconverge::JointConvergence> {
+    serde_json::from_value(v.clone()).unwrap_or_default()
+}
+
+/// "joints converged from the start: …": the slowest joint's count, or the joints that
+/// never converged.
+fn from_start_line(b: &serde_json::Value) -> String {
+    let joints = joints_of(&b["convergence"]);
+    let converged = joints.iter().filter(|j| j.iterations.is_some()).count();
+    let head = format!(
+        "joints converged from the start: {converged} of {}",
+        joints.len()
+    );
+    match b["converge_iterations"].as_u64() {
+        Some(k) => format!(
+            "{head}; the slowest after {k} iterations, {} measurements",
+            b["converge_measurements"]
+        ),
+        None if joints.is_empty() => head,
+        None => format!(
+            "{head}; never converged: {}",
+            reconverge::unconverged(&joints)
+        ),
     }
 }
 
@@ -420,4 +441,40 @@ pub fn annotated(text: &str) -> Result<String> {
          # commented out. Edit and run: piezogait run FILE.toml\n\n{}",
         reference::annotated(&table)
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn joint(leg: usize, joint: usize, iterations: Option<u64>) -> serde_json::Value {
+        json!({"leg": leg, "joint": joint, "from_iteration": 1, "iterations": iterations,
+               "measurements": iterations})
+    }
+
+    /// Issue 25: "the slowest after - iterations" for joints that never converged.
+    #[test]
+    fn joints_that_never_converged_are_named_not_dashed() {
+        let b = json!({
+            "convergence": [joint(0, 0, Some(4)), joint(1, 1, None), joint(2, 0, Some(9))],
+            "converge_iterations": null,
+            "converge_measurements": null,
+        });
+        let line = from_start_line(&b);
+        assert_eq!(
+            line,
+            "joints converged from the start: 2 of 3; never converged: leg 1 swing"
+        );
+        let b = json!({
+            "convergence": [joint(0, 0, Some(4)), joint(0, 1, Some(9))],
+            "converge_iterations": 9,
+            "converge_measurements": 9,
+        });
+        assert_eq!(
+            from_start_line(&b),
+            "joints converged from the start: 2 of 2; the slowest after 9 iterations, 9 \
+             measurements"
+        );
+    }
 }

@@ -121,7 +121,7 @@ fn parse_row(line: &str, c: &Columns) -> Result<((usize, usize), IterationRow)> 
 }
 
 /// Iterations and measurements one joint took to (re-)converge.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct JointConvergence {
     pub leg: usize,
     pub joint: usize,
@@ -187,6 +187,22 @@ pub fn after(records: &Records, clock: &IterationClock, t_s: f64) -> Vec<JointCo
         .collect()
 }
 
+/// The joints that never (re-)converged, named as a reader finds them: "leg 2 swing"
+/// (robot joint names, [`ipc_types::columns::JointName`]), comma-separated.
+pub fn unconverged(joints: &[JointConvergence]) -> String {
+    let names: Vec<String> = (joints.iter())
+        .filter(|j| j.iterations.is_none())
+        .map(|j| {
+            let name = ipc_types::columns::JointName {
+                robot: true,
+                index: j.joint,
+            };
+            format!("leg {} {name}", j.leg)
+        })
+        .collect();
+    names.join(", ")
+}
+
 /// The slowest joint's count: null if any joint did not converge (or there are none).
 pub fn slowest(
     joints: &[JointConvergence],
@@ -216,6 +232,20 @@ mod tests {
                 measurements,
             })
             .collect()
+    }
+
+    /// Issue 25: "not every joint re-converged" named no joint.
+    #[test]
+    fn the_joints_that_never_converged_are_named() {
+        let r = rows(&[(0.05, false, 1), (0.003, true, 1)]);
+        let joints = [
+            joint_from(0, 0, &r, 1),
+            joint_from(2, 1, &r[..1], 1),
+            joint_from(3, 0, &r, 1),
+            joint_from(4, 0, &r[..1], 1),
+        ];
+        assert_eq!(unconverged(&joints), "leg 2 swing, leg 4 lift");
+        assert_eq!(unconverged(&joints[..1]), "");
     }
 
     #[test]
