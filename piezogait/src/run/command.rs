@@ -254,6 +254,9 @@ fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
         p["total_uW"].as_f64().unwrap_or(0.0),
         p["energy_uJ"].as_f64().unwrap_or(0.0)
     );
+    if let Some(line) = over_budget_line(p) {
+        sayln!("{line}");
+    }
     sayln!(
         "  lockstep round trip p50 {:.1} µs, p99 {:.1} µs; {} rendezvous; lost messages {}; hash {}",
         j["ipc_round_trip_us"]["p50"].as_f64().unwrap_or(0.0),
@@ -414,6 +417,23 @@ fn from_start_line(b: &serde_json::Value) -> String {
     }
 }
 
+/// A line naming the budget and the measured power when the run was over its power budget
+/// (`power.budget.within_budget` false).
+fn over_budget_line(p: &serde_json::Value) -> Option<String> {
+    let b = &p["budget"];
+    if b["within_budget"].as_bool() != Some(false) {
+        return None;
+    }
+    let uw = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    Some(format!(
+        "  over the power budget: {:.1} µW measured > {:.1} µW budget (monitor.budget_w), by \
+         {:.1} µW",
+        uw(&p["total_uW"]),
+        uw(&b["budget_uW"]),
+        -uw(&b["margin_uW"])
+    ))
+}
+
 /// A simulation time as a short decimal (rendezvous fall on whole µs: 0.87, not
 /// 0.8700000000000001).
 fn seconds(t: f64) -> f64 {
@@ -476,5 +496,20 @@ mod tests {
             "joints converged from the start: 2 of 2; the slowest after 9 iterations, 9 \
              measurements"
         );
+    }
+
+    /// Issue 25: a run over its power budget said nothing.
+    #[test]
+    fn a_run_over_its_budget_says_so_naming_both_powers() {
+        let over = json!({"total_uW": 2290.4, "budget": {"budget_uW": 1000.0,
+            "margin_uW": -1290.4, "within_budget": false}});
+        let line = over_budget_line(&over).expect("a line");
+        assert!(
+            line.contains("2290.4 µW measured > 1000.0 µW budget (monitor.budget_w), by 1290.4"),
+            "{line}"
+        );
+        let within = json!({"total_uW": 2.0, "budget": {"budget_uW": 1000.0,
+            "margin_uW": 998.0, "within_budget": true}});
+        assert_eq!(over_budget_line(&within), None);
     }
 }
