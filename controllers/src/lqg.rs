@@ -223,8 +223,8 @@ impl LqgParams {
 /// Why an LQG design failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DesignError {
-    #[error("model dimensions: A n×n, B n, C 1×n, len(q_x) = n")]
-    Dimension,
+    #[error("model dimensions: {0}; allowed: A n×n, B n, C 1×n, len(q_x) = n")]
+    Dimension(String),
     #[error("the DC gain C (I − A_d)⁻¹ B_d is zero or undefined: no feedforward to r")]
     DcGain,
     #[error("LQR Riccati: {0}")]
@@ -281,8 +281,16 @@ impl LqgDesign {
         r: f64,
     ) -> Result<Self, DesignError> {
         let n = model.a.nrows();
-        if model.a.ncols() != n || model.b.len() != n || model.c.len() != n || w.q_x.len() != n {
-            return Err(DesignError::Dimension);
+        let sizes = [
+            ("A (its columns)", model.a.ncols()),
+            ("B", model.b.len()),
+            ("C", model.c.len()),
+            ("q_x", w.q_x.len()),
+        ];
+        if let Some((what, len)) = sizes.iter().find(|(_, len)| *len != n) {
+            return Err(DesignError::Dimension(format!(
+                "{what} has length {len}, not n = {n} (the rows of A)"
+            )));
         }
         let (ad, bd) = zoh(&model.a, &model.b, ts_s);
         let bm = DMatrix::from_column_slice(n, 1, bd.as_slice());
