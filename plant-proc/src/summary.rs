@@ -139,6 +139,12 @@ pub struct PlantLeg {
     pub first_start_s: f64,
 }
 
+/// Integer nanoseconds as seconds, the nearest double to the exact quotient: a scenario's
+/// 0.6 s reads back as 0.6 (`× 1e-9` rounds twice and gives 0.6000000000000001).
+pub fn seconds(ns: u64) -> f64 {
+    ns as f64 / 1e9
+}
+
 pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
     let h = &r.round_trip_ns;
     let us = |q: f64| h.value_at_quantile(q) as f64 / 1e3;
@@ -152,14 +158,14 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
                 edges: tl.edges as usize,
                 samples: tl.samples as usize,
                 truth_final: tl.last_probe.map(|p| p.outputs().to_vec()),
-                first_start_s: r.leg_offset_ns.get(l).copied().unwrap_or(0) as f64 * 1e-9,
+                first_start_s: seconds(r.leg_offset_ns.get(l).copied().unwrap_or(0)),
             }
         })
         .collect();
     PlantSummary {
-        sim_time_s: r.sim_time_ns as f64 * 1e-9,
-        step_period_s: r.period_ns as f64 * 1e-9,
-        loop_wall_s: r.loop_wall_ns as f64 * 1e-9,
+        sim_time_s: seconds(r.sim_time_ns),
+        step_period_s: seconds(r.period_ns),
+        loop_wall_s: seconds(r.loop_wall_ns),
         physics_steps: r.physics_steps,
         realtime: r.pacing,
         rendezvous_count: r.rendezvous,
@@ -177,7 +183,32 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
         body: body_motion(t, r.mass_kg),
         peak_rss_kib: None,
         disturbances: (t.disturbances.iter())
-            .map(|(t, kind)| (*t as f64 * 1e-9, (*kind).to_owned()))
+            .map(|(t, kind)| (seconds(*t), (*kind).to_owned()))
             .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 25: `t_s` of a disturbance at a scenario's 0.6 s printed 0.6000000000000001.
+    #[test]
+    fn whole_nanoseconds_read_back_as_the_seconds_written() {
+        for (ns, text) in [
+            (600_000_000, "0.6"),
+            (700_000_000, "0.7"),
+            (2_300_000_000, "2.3"),
+            (1, "1e-9"),
+            (3_000_000_000, "3.0"),
+        ] {
+            assert_eq!(serde_json::to_string(&seconds(ns)).unwrap(), text);
+        }
+        assert_ne!(600_000_000_f64 * 1e-9, 0.6);
+        // Every whole µs up to 10 s prints as written.
+        for us in (0..10_000_000u64).step_by(997) {
+            let t = seconds(us * 1000);
+            assert_eq!(t, format!("{}e-6", us).parse::<f64>().unwrap(), "{us} µs");
+        }
     }
 }
