@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Starts a real single-node Slurm on localhost for the cluster tests (issue 18), the way
-# /work/shared/notes/slurm-single-node.md measured it on this kind of machine (root, no
-# systemd, Debian): installs slurm-wlm and munge if missing, writes a slurm.conf for this
-# host, starts munged, slurmctld and slurmd, and waits until the node is idle. Idempotent:
-# daemons already answering are left alone. Leaves the daemons running for the tests.
+# ../shared/notes/slurm-single-node.md (beside the repository) measured it on this kind of
+# machine (root, no systemd, Debian): installs slurm-wlm and munge if missing, writes a
+# slurm.conf for this host, starts munged, slurmctld and slurmd, and waits until the node is
+# idle. Idempotent: daemons already answering are left alone. Leaves the daemons running for
+# the tests.
 #
 # State lives in $PIEZOGAIT_SLURM_STATE (default /var/lib/piezogait-slurm).
 set -euo pipefail

@@ -1,6 +1,6 @@
 //! Issue 25's output defects, on the release binaries (`PIEZOGAIT_UNDER_TEST=/path/to/piezogait`
 //! runs them against another build, e.g. the one before the fix): `bench ipc`'s table and
-//! host record, and `body.csv`'s rows.
+//! host record, `body.csv`'s rows, and the repository's scripts naming no machine's paths.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -100,4 +100,20 @@ fn body_csv_has_no_repeated_row() {
     assert!(rows[0].starts_with("0.000000000,"), "{}", rows[0]);
     assert!(!rows[1].starts_with("0.000000000,"), "{}", rows[1]);
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Issue 25 (15): `ci/slurm-up.sh` named an absolute path of the machine it was written on.
+#[test]
+fn ci_scripts_name_no_absolute_path_of_a_machine() {
+    for entry in std::fs::read_dir(root().join("ci")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        for bad in ["/work/", "/home/", "/Users/"] {
+            assert!(
+                !text.contains(bad),
+                "{} names {bad}…: a path of one machine",
+                path.display()
+            );
+        }
+    }
 }
