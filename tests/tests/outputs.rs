@@ -78,22 +78,25 @@ fn bench_ipc_prints_a_table_with_a_header_and_records_the_host() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// Issue 25 (15): `body.csv` repeated its t = 0 row.
+/// Issue 25 (15): `body.csv` repeated its t = 0 row (a sample at t = 0 makes a second
+/// rendezvous at the iteration start's instant).
 #[test]
 fn body_csv_has_no_repeated_row() {
     let d = scratch("body-rows");
-    piezogait(&[
-        "run",
-        "hexapod-tripod-flat",
-        "--set",
-        "plant.iterations=2",
-        "--out",
-        d.to_str().unwrap(),
-        "-q",
-    ]);
+    let mut args = vec!["run", "hexapod-tripod-open-loop", "--set", "plant.iterations=2"];
+    for set in [
+        "joint_controller.0.open_loop.sample_count=1",
+        "joint_controller.0.open_loop.sample_first_ns=0",
+        "joint_controller.1.open_loop.sample_count=1",
+        "joint_controller.1.open_loop.sample_first_ns=0",
+    ] {
+        args.extend(["--set", set]);
+    }
+    args.extend(["--out", d.to_str().unwrap(), "-q"]);
+    piezogait(&args);
     let text = std::fs::read_to_string(d.join("body.csv")).unwrap();
     let rows: Vec<&str> = text.lines().skip(1).collect();
-    assert!(rows.len() > 10, "{text}");
+    assert!(rows.len() > 3, "{text}");
     for w in rows.windows(2) {
         assert_ne!(w[0], w[1], "a repeated body.csv row");
     }
