@@ -55,6 +55,9 @@ fn bench_ipc_prints_a_table_with_a_header_and_records_the_host() {
         );
     }
     assert!(lines[lines.len() - 1].starts_with("wrote "), "{stdout}");
+    // The inner runs' progress goes nowhere (on a terminal it landed between the rows).
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("piezogait: sim"), "{stderr}");
     let rows = lines
         .iter()
         .filter(|l| l.contains(" bare ") || l.contains(" lock "))
@@ -83,7 +86,12 @@ fn bench_ipc_prints_a_table_with_a_header_and_records_the_host() {
 #[test]
 fn body_csv_has_no_repeated_row() {
     let d = scratch("body-rows");
-    let mut args = vec!["run", "hexapod-tripod-open-loop", "--set", "plant.iterations=2"];
+    let mut args = vec![
+        "run",
+        "hexapod-tripod-open-loop",
+        "--set",
+        "plant.iterations=2",
+    ];
     for set in [
         "joint_controller.0.open_loop.sample_count=1",
         "joint_controller.0.open_loop.sample_first_ns=0",

@@ -153,6 +153,8 @@ impl Layout {
 /// `--out`.
 pub fn command(a: &IpcArgs) -> Result<()> {
     parse_rounds(&a.rounds.to_string()).map_err(|e| anyhow::anyhow!("--rounds {e}"))?;
+    // The inner runs' progress would interleave with the table.
+    crate::run::live::silence();
     let host = super::Host::start();
     if let Some(w) = host.load_warning() {
         tellln!("{w}");

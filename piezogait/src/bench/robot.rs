@@ -94,6 +94,8 @@ pub fn command(a: &RobotArgs) -> Result<()> {
             params::MAX_ROBOT_LEGS
         );
     }
+    // The inner runs' progress would interleave with the rows.
+    crate::run::live::silence();
     let host = super::Host::start();
     let mut rows = Vec::new();
     for &legs in &a.legs {

@@ -8,6 +8,15 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// Whether runs of this process show no live view: a command that prints its own table
+/// over many inner runs (`bench`) sets it, so their progress lines do not land in the table.
+static SILENT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// From now on, runs of this process show no progress bar and print no progress line.
+pub fn silence() {
+    SILENT.store(true, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// The live view of one run (its output directory's `live.json`).
 pub struct Viewer {
     file: PathBuf,
@@ -20,7 +29,8 @@ pub struct Viewer {
 impl Viewer {
     /// A view of the run writing into `dir`, `total_s` simulated seconds long.
     pub fn new(dir: &std::path::Path, total_s: f64) -> Self {
-        let tty = std::io::stderr().is_terminal();
+        let silent = SILENT.load(std::sync::atomic::Ordering::Relaxed);
+        let tty = std::io::stderr().is_terminal() && !silent;
         let bar = tty.then(|| {
             let b = ProgressBar::new((total_s * 1e3).ceil() as u64);
             b.set_style(
@@ -46,7 +56,7 @@ impl Viewer {
 
     /// Refreshes the view if it is due (every 200 ms on a terminal, 5 s otherwise).
     pub fn tick(&mut self) {
-        if self.last.elapsed() < self.every {
+        if SILENT.load(std::sync::atomic::Ordering::Relaxed) || self.last.elapsed() < self.every {
             return;
         }
         self.last = Instant::now();
