@@ -42,10 +42,40 @@ pub struct PlantSummary {
     pub peak_rss_kib: Option<u64>,
 }
 
+/// ∫ m(t)·|v_h(t)| dt over the body's records at every rendezvous (kg·m), |v_h| the body
+/// centre's horizontal (x–z) speed: the mass-weighted path the cost of transport divides
+/// by. The mass changes only at a rendezvous (a payload is applied there), so between two
+/// records it is the earlier one's; the speed is taken linear between them (trapezoid).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MassPath {
+    last: Option<(u64, f64, f64)>,
+    kg_m: f64,
+}
+
+impl MassPath {
+    /// The record of rendezvous `t_ns`: the mass then (kg) and the horizontal speed (m/s).
+    pub fn record(&mut self, t_ns: u64, mass_kg: f64, speed_m_s: f64) {
+        if let Some((t0, m0, v0)) = self.last {
+            let dt_s = t_ns.saturating_sub(t0) as f64 / 1e9;
+            self.kg_m += m0 * 0.5 * (v0 + speed_m_s) * dt_s;
+        }
+        self.last = Some((t_ns, mass_kg, speed_m_s));
+    }
+
+    /// The integral so far (kg·m).
+    pub fn kg_m(&self) -> f64 {
+        self.kg_m
+    }
+}
+
 /// How the robot body moved (from its pose at every rendezvous).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BodyMotion {
+    /// Mass moved at the end of the run (body, legs, payload), kg.
     pub mass_kg: f64,
+    /// ∫ m(t)·|v_h(t)| dt over the run ([`MassPath`]), kg·m.
+    #[serde(default)]
+    pub mass_path_kg_m: f64,
     pub start_m: [f64; 3],
     pub end_m: [f64; 3],
     /// Horizontal (x–z) displacement, m.
@@ -77,6 +107,7 @@ fn body_motion(t: &TruthTally, mass_kg: Option<f64>) -> Option<BodyMotion> {
     let (dx, dz) = (b[0] - a[0], b[2] - a[2]);
     Some(BodyMotion {
         mass_kg: mass_kg.unwrap_or(f64::NAN),
+        mass_path_kg_m: t.mass_path.kg_m(),
         start_m: [a[0], a[1], a[2]],
         end_m: [b[0], b[1], b[2]],
         distance_m: dx.hypot(dz),
@@ -108,6 +139,12 @@ pub struct PlantLeg {
     pub first_start_s: f64,
 }
 
+/// Integer nanoseconds as seconds, the nearest double to the exact quotient: a scenario's
+/// 0.6 s reads back as 0.6 (`× 1e-9` rounds twice and gives 0.6000000000000001).
+pub fn seconds(ns: u64) -> f64 {
+    ns as f64 / 1e9
+}
+
 pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
     let h = &r.round_trip_ns;
     let us = |q: f64| h.value_at_quantile(q) as f64 / 1e3;
@@ -121,14 +158,14 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
                 edges: tl.edges as usize,
                 samples: tl.samples as usize,
                 truth_final: tl.last_probe.map(|p| p.outputs().to_vec()),
-                first_start_s: r.leg_offset_ns.get(l).copied().unwrap_or(0) as f64 * 1e-9,
+                first_start_s: seconds(r.leg_offset_ns.get(l).copied().unwrap_or(0)),
             }
         })
         .collect();
     PlantSummary {
-        sim_time_s: r.sim_time_ns as f64 * 1e-9,
-        step_period_s: r.period_ns as f64 * 1e-9,
-        loop_wall_s: r.loop_wall_ns as f64 * 1e-9,
+        sim_time_s: seconds(r.sim_time_ns),
+        step_period_s: seconds(r.period_ns),
+        loop_wall_s: seconds(r.loop_wall_ns),
         physics_steps: r.physics_steps,
         realtime: r.pacing,
         rendezvous_count: r.rendezvous,
@@ -146,7 +183,32 @@ pub fn summarize(r: &PlantReport, legs: usize) -> PlantSummary {
         body: body_motion(t, r.mass_kg),
         peak_rss_kib: None,
         disturbances: (t.disturbances.iter())
-            .map(|(t, kind)| (*t as f64 * 1e-9, (*kind).to_owned()))
+            .map(|(t, kind)| (seconds(*t), (*kind).to_owned()))
             .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 25: `t_s` of a disturbance at a scenario's 0.6 s printed 0.6000000000000001.
+    #[test]
+    fn whole_nanoseconds_read_back_as_the_seconds_written() {
+        for (ns, text) in [
+            (600_000_000, "0.6"),
+            (700_000_000, "0.7"),
+            (2_300_000_000, "2.3"),
+            (1, "1e-9"),
+            (3_000_000_000, "3.0"),
+        ] {
+            assert_eq!(serde_json::to_string(&seconds(ns)).unwrap(), text);
+        }
+        assert_ne!(600_000_000_f64 * 1e-9, 0.6);
+        // Every whole µs up to 10 s prints as written.
+        for us in (0..10_000_000u64).step_by(997) {
+            let t = seconds(us * 1000);
+            assert_eq!(t, format!("{}e-6", us).parse::<f64>().unwrap(), "{us} µs");
+        }
     }
 }

@@ -9,6 +9,7 @@ use crate::say::{sayln, tellln};
 
 use crate::run::hosts::{OutDir, RunOptions};
 use crate::run::launch::{RunResult, run, safe_component};
+use crate::run::reconverge;
 use crate::run::reference;
 use crate::run::scenario::Scenario;
 use crate::run::shipped;
@@ -253,6 +254,9 @@ fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
         p["total_uW"].as_f64().unwrap_or(0.0),
         p["energy_uJ"].as_f64().unwrap_or(0.0)
     );
+    if let Some(line) = over_budget_line(p) {
+        sayln!("{line}");
+    }
     sayln!(
         "  lockstep round trip p50 {:.1} µs, p99 {:.1} µs; {} rendezvous; lost messages {}; hash {}",
         j["ipc_round_trip_us"]["p50"].as_f64().unwrap_or(0.0),
@@ -366,24 +370,17 @@ fn print_robot(b: &serde_json::Value) {
             .as_f64()
             .map_or("-".to_owned(), |c| format!("{c:.3e}"))
     );
-    let joints = b["convergence"].as_array().map_or(0, Vec::len);
-    let converged = (b["convergence"].as_array().into_iter().flatten())
-        .filter(|c| c["iterations"].is_u64())
-        .count();
-    let slowest = |k: &serde_json::Value| k.as_u64().map_or("-".to_owned(), |v| v.to_string());
-    sayln!(
-        "  joints converged from the start: {converged} of {joints}; the slowest after {} \
-         iterations, {} measurements",
-        slowest(&b["converge_iterations"]),
-        slowest(&b["converge_measurements"])
-    );
+    sayln!("  {}", from_start_line(b));
     for d in b["disturbances"].as_array().into_iter().flatten() {
         let again = match d["reconverge_iterations"].as_u64() {
             Some(k) => format!(
                 "every joint re-converged within {k} iterations ({} measurements)",
-                slowest(&d["reconverge_measurements"])
+                d["reconverge_measurements"]
             ),
-            None => "not every joint re-converged".to_owned(),
+            None => format!(
+                "not every joint re-converged: never {}",
+                reconverge::unconverged(&joints_of(&d["joints"]))
+            ),
         };
         sayln!(
             "  after {} at {} s: {again}",
@@ -391,6 +388,50 @@ fn print_robot(b: &serde_json::Value) {
             seconds(d["t_s"].as_f64().unwrap_or(f64::NAN))
         );
     }
+}
+
+/// The joints of a summary's `convergence` (or a disturbance's `joints`).
+fn joints_of(v: &serde_json::Value) -> Vec<reconverge::JointConvergence> {
+    serde_json::from_value(v.clone()).unwrap_or_default()
+}
+
+/// "joints converged from the start: …": the slowest joint's count, or the joints that
+/// never converged.
+fn from_start_line(b: &serde_json::Value) -> String {
+    let joints = joints_of(&b["convergence"]);
+    let converged = joints.iter().filter(|j| j.iterations.is_some()).count();
+    let head = format!(
+        "joints converged from the start: {converged} of {}",
+        joints.len()
+    );
+    match b["converge_iterations"].as_u64() {
+        Some(k) => format!(
+            "{head}; the slowest after {k} iterations, {} measurements",
+            b["converge_measurements"]
+        ),
+        None if joints.is_empty() => head,
+        None => format!(
+            "{head}; never converged: {}",
+            reconverge::unconverged(&joints)
+        ),
+    }
+}
+
+/// A line naming the budget and the measured power when the run was over its power budget
+/// (`power.budget.within_budget` false).
+fn over_budget_line(p: &serde_json::Value) -> Option<String> {
+    let b = &p["budget"];
+    if b["within_budget"].as_bool() != Some(false) {
+        return None;
+    }
+    let uw = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    Some(format!(
+        "  over the power budget: {:.1} µW measured > {:.1} µW budget (monitor.budget_w), by \
+         {:.1} µW",
+        uw(&p["total_uW"]),
+        uw(&b["budget_uW"]),
+        -uw(&b["margin_uW"])
+    ))
 }
 
 /// A simulation time as a short decimal (rendezvous fall on whole µs: 0.87, not
@@ -420,4 +461,55 @@ pub fn annotated(text: &str) -> Result<String> {
          # commented out. Edit and run: piezogait run FILE.toml\n\n{}",
         reference::annotated(&table)
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn joint(leg: usize, joint: usize, iterations: Option<u64>) -> serde_json::Value {
+        json!({"leg": leg, "joint": joint, "from_iteration": 1, "iterations": iterations,
+               "measurements": iterations})
+    }
+
+    /// Issue 25: "the slowest after - iterations" for joints that never converged.
+    #[test]
+    fn joints_that_never_converged_are_named_not_dashed() {
+        let b = json!({
+            "convergence": [joint(0, 0, Some(4)), joint(1, 1, None), joint(2, 0, Some(9))],
+            "converge_iterations": null,
+            "converge_measurements": null,
+        });
+        let line = from_start_line(&b);
+        assert_eq!(
+            line,
+            "joints converged from the start: 2 of 3; never converged: leg 1 swing"
+        );
+        let b = json!({
+            "convergence": [joint(0, 0, Some(4)), joint(0, 1, Some(9))],
+            "converge_iterations": 9,
+            "converge_measurements": 9,
+        });
+        assert_eq!(
+            from_start_line(&b),
+            "joints converged from the start: 2 of 2; the slowest after 9 iterations, 9 \
+             measurements"
+        );
+    }
+
+    /// Issue 25: a run over its power budget said nothing.
+    #[test]
+    fn a_run_over_its_budget_says_so_naming_both_powers() {
+        let over = json!({"total_uW": 2290.4, "budget": {"budget_uW": 1000.0,
+            "margin_uW": -1290.4, "within_budget": false}});
+        let line = over_budget_line(&over).expect("a line");
+        assert!(
+            line.contains("2290.4 µW measured > 1000.0 µW budget (monitor.budget_w), by 1290.4"),
+            "{line}"
+        );
+        let within = json!({"total_uW": 2.0, "budget": {"budget_uW": 1000.0,
+            "margin_uW": 998.0, "within_budget": true}});
+        assert_eq!(over_budget_line(&within), None);
+    }
 }
