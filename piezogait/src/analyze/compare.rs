@@ -301,9 +301,11 @@ pub fn command(a: &CompareArgs) -> Result<()> {
     }
     // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&a.out)?;
+    let stem = format!("compare-{}", plan(a)?.name);
+    staging.refuse_foreign(&["md", "csv", "json", "svg", "png"].map(|e| format!("{stem}.{e}")))?;
     let report = compare(a)?;
     say(&report.markdown());
-    let stem = report.write_staged(&staging)?;
+    report.write_staged(&staging)?;
     let dir = staging.commit()?;
     sayln!("wrote {}.{{md,csv,json,svg,png}}", dir.join(stem).display());
     Ok(())

@@ -285,6 +285,7 @@ pub fn command(a: &RateArgs) -> Result<()> {
     });
     // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&out)?;
+    staging.refuse_foreign(&["rate.json", "rate.png", "rate.svg"])?;
     let r = analyze(a)?;
     r.write(&staging)?;
     staging.commit()?;

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use analysis::HaLaw;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 
 use crate::analyze::args::say;
@@ -100,10 +100,7 @@ analysis {analysis_s:.2} s ({:.1} ms per point), drawing {draw_s:.2} s; total {:
         "load_average_after": load_average(),
         "cores": std::thread::available_parallelism().map_or(0, |n| n.get()),
     });
-    if let Some(d) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(d).with_context(|| format!("creating {d:?}"))?;
-    }
-    std::fs::write(&a.out, serde_json::to_vec_pretty(&report)?)?;
+    crate::staging::write_file(&a.out, &serde_json::to_vec_pretty(&report)?)?;
     say(&format!("wrote {}\n", a.out.display()));
     Ok(())
 }

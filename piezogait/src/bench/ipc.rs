@@ -186,10 +186,7 @@ pub fn command(a: &IpcArgs) -> Result<()> {
         "fifo_priority": FIFO_PRIORITY,
         "results": rows,
     });
-    if let Some(d) = a.out.parent() {
-        std::fs::create_dir_all(d)?;
-    }
-    std::fs::write(&a.out, serde_json::to_vec_pretty(&report)?)?;
+    crate::staging::write_file(&a.out, &serde_json::to_vec_pretty(&report)?)?;
     println!("wrote {}", a.out.display());
     Ok(())
 }

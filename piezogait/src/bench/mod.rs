@@ -89,7 +89,8 @@ pub fn command(cmd: &BenchCmd) -> Result<()> {
 
 /// Fails now, naming `flag` and the path, if the report file `out` could not be written
 /// later (a benchmark takes minutes): its directory must exist or be creatable, and take a
-/// file. Creates nothing that stays.
+/// file, and a file of that name there must be one piezogait wrote. Creates nothing that
+/// stays.
 pub fn writable(flag: &str, out: &Path) -> Result<()> {
     if out.is_dir() {
         bail!(
@@ -125,5 +126,5 @@ pub fn writable(flag: &str, out: &Path) -> Result<()> {
         )
     })?;
     let _ = std::fs::remove_file(&probe);
-    Ok(())
+    crate::staging::refuse_foreign_file(out)
 }

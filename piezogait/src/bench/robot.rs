@@ -111,9 +111,6 @@ pub fn command(a: &RobotArgs) -> Result<()> {
         rows.push(row);
     }
     print_table(&rows);
-    if let Some(dir) = a.out.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {dir:?}"))?;
-    }
     let report = serde_json::json!({
         "scenario": a.scenario,
         "sim_s": a.sim_s,
@@ -121,8 +118,7 @@ pub fn command(a: &RobotArgs) -> Result<()> {
         "sets": a.sets,
         "rows": rows,
     });
-    std::fs::write(&a.out, serde_json::to_vec_pretty(&report)?)
-        .with_context(|| format!("writing {:?}", a.out))?;
+    crate::staging::write_file(&a.out, &serde_json::to_vec_pretty(&report)?)?;
     println!("report: {}", a.out.display());
     Ok(())
 }

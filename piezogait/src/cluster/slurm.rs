@@ -219,12 +219,6 @@ pub fn scripts(
     Scripts { shards, merge }
 }
 
-fn write_script(path: &Path, text: &str) -> Result<()> {
-    let tmp = path.with_extension("sbatch.tmp");
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
-}
-
 /// `sbatch --parsable ARGS`: the job id.
 fn sbatch(args: &[&str]) -> Result<String> {
     let out = Command::new("sbatch")
@@ -423,11 +417,12 @@ fn submit(job: &Job, o: &SlurmOpts, cwd: &Path) -> Result<()> {
     let out = &job.out;
     let sc = scripts(&exe, &job.words, out, cwd, &job.name, o);
     let dir = out.join("slurm");
-    std::fs::create_dir_all(&dir).with_context(|| format!("--out {}", out.display()))?;
+    let staging = crate::staging::Staging::beside(&dir)?;
+    staging.write("shards.sbatch", sc.shards.as_bytes())?;
+    staging.write("merge.sbatch", sc.merge.as_bytes())?;
+    staging.commit()?;
     let (shards_path, merge_path): (PathBuf, PathBuf) =
         (dir.join("shards.sbatch"), dir.join("merge.sbatch"));
-    write_script(&shards_path, &sc.shards)?;
-    write_script(&merge_path, &sc.merge)?;
     if o.dry_run {
         sayln!("# {}\n{}", shards_path.display(), sc.shards);
         sayln!("# {}\n{}", merge_path.display(), sc.merge);

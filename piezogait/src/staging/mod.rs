@@ -12,10 +12,11 @@
 //!
 //! Into an existing directory a commit is a transaction ([`swap`]): the files it replaces
 //! move into a backup, the new ones move in, and any failure undoes every move. Each output
-//! directory keeps a [`manifest`] of the files piezogait wrote there. A run's commit replaces
-//! every file an earlier run wrote there and refuses to touch any file piezogait did not
-//! write; an analysis's replaces the files of the names it writes (`bounds.json`, …) and
-//! nothing else.
+//! directory keeps a [`manifest`] of the files piezogait wrote there. No commit touches a
+//! file piezogait did not write: one in the way of a new file refuses the commit, changing
+//! nothing (and [`Staging::refuse_foreign`] refuses it before the work). A run's commit
+//! replaces every file an earlier run wrote there; an analysis's replaces the files of the
+//! names it writes (`bounds.json`, …) and nothing else.
 //!
 //! [`scratch_dir`] names the temporary directories batches of runs use.
 
@@ -194,6 +195,19 @@ impl Staging {
         }
     }
 
+    /// Fails now, naming the file, if the output directory holds one of `names` (what this
+    /// command will write) that piezogait did not write: the commit would refuse it, but
+    /// only after the work.
+    pub fn refuse_foreign<S: AsRef<str>>(&self, names: &[S]) -> Result<()> {
+        let out = self.out();
+        let m = Manifest::read(&out)?;
+        let names = names.iter().map(|n| n.as_ref().to_owned());
+        match swap::foreign(&out, &m, names) {
+            Some(p) => Err(swap::refuse_foreign(&p)),
+            None => Ok(()),
+        }
+    }
+
     /// Never move staged files that `scratch` matches (by file name) into the output.
     pub fn skipping(mut self, scratch: fn(&str) -> bool) -> Self {
         self.scratch = scratch;
@@ -280,6 +294,45 @@ impl Staging {
             .replaced(&[], self.owner, &names)
             .write(&self.dir, &self.tag)
     }
+}
+
+/// The directory a single result file `out` (a benchmark's report) goes into, and its name.
+fn split_file(out: &Path) -> Result<(PathBuf, String)> {
+    let name = out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .with_context(|| format!("--out {}: allowed a UTF-8 file path", out.display()))?;
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    // `.` and `..` name no directory to stage beside: their real path does.
+    let dir = match dir.file_name() {
+        Some(_) => dir,
+        None => std::fs::canonicalize(&dir).with_context(|| {
+            format!("--out {}: cannot resolve {}", out.display(), dir.display())
+        })?,
+    };
+    Ok((dir, name.to_owned()))
+}
+
+/// Fails now, naming it, if the result file `out` exists and piezogait did not write it.
+pub fn refuse_foreign_file(out: &Path) -> Result<()> {
+    let (dir, name) = split_file(out)?;
+    let m = Manifest::read(&dir)?;
+    match swap::foreign(&dir, &m, [name]) {
+        Some(p) => Err(swap::refuse_foreign(&p)),
+        None => Ok(()),
+    }
+}
+
+/// Writes the result file `out` through a staging beside its directory: in whole or not at
+/// all, never over a file piezogait did not write, and listed in the directory's manifest.
+pub fn write_file(out: &Path, bytes: &[u8]) -> Result<()> {
+    let (dir, name) = split_file(out)?;
+    let staging = Staging::beside(&dir)?;
+    staging.write(&name, bytes)?;
+    staging.commit().map(drop)
 }
 
 /// Points `parent/latest` at `name` (a relative symlink, replaced in one rename). Never

@@ -21,9 +21,9 @@ pub struct Swap<'a> {
     /// Staged files never moved into `out`.
     pub scratch: fn(&str) -> bool,
     /// A run: retire every file `owner` wrote into `out` earlier (the whole earlier run,
-    /// stale plots included) and refuse a file in the way that piezogait did not write.
-    /// Otherwise (an analysis, whose files have fixed names such as `bounds.json`): replace
-    /// the files of the same names, whoever wrote them, and nothing else.
+    /// stale plots included). Otherwise (an analysis, whose files have fixed names such as
+    /// `bounds.json`): replace the files of the same names that piezogait wrote, and nothing
+    /// else.
     pub replace_owned: bool,
 }
 
@@ -43,8 +43,8 @@ pub fn foreign(
 /// The error for a file in the way that piezogait did not write.
 pub fn refuse_foreign(p: &Path) -> anyhow::Error {
     anyhow::anyhow!(
-        "{} exists and was not written by piezogait (it is not in the directory's {}); \
-         nothing was changed: move it away or choose another output directory",
+        "{} exists and was not written by piezogait (it is not in the directory's {}); move \
+         it or choose another --out (nothing was changed)",
         p.display(),
         manifest::NAME
     )
@@ -76,10 +76,10 @@ impl Swap<'_> {
     pub fn commit(&self) -> Result<()> {
         let old = Manifest::read(self.out)?;
         let new = self.new_names()?;
+        if let Some(p) = foreign(self.out, &old, new.iter().cloned()) {
+            return Err(refuse_foreign(&p));
+        }
         let mut retire: Vec<String> = if self.replace_owned {
-            if let Some(p) = foreign(self.out, &old, new.iter().cloned()) {
-                return Err(refuse_foreign(&p));
-            }
             old.owned_by(self.owner).map(str::to_owned).collect()
         } else {
             Vec::new()

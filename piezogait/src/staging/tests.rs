@@ -153,3 +153,54 @@ fn manifests_never_name_another_directory() {
     assert!(Manifest::read(&d).is_err());
     std::fs::remove_dir_all(d).unwrap();
 }
+
+/// Issue 25 (2): an analysis's commit replaces its own earlier file of a name, and refuses
+/// (before the work, and again at the commit) one of that name piezogait did not write.
+#[test]
+fn an_analysis_never_replaces_a_foreign_file_of_its_names() {
+    let out = scratch("analysis-foreign");
+    for text in ["first", "second"] {
+        let s = Staging::beside(&out).unwrap();
+        s.refuse_foreign(&["sweep.json"]).unwrap();
+        s.write("sweep.json", text.as_bytes()).unwrap();
+        s.commit().unwrap();
+    }
+    std::fs::write(out.join("sweep.csv"), "mine").unwrap();
+    let s = Staging::beside(&out).unwrap();
+    let e = s.refuse_foreign(&["sweep.json", "sweep.csv"]).unwrap_err();
+    let named = format!(
+        "{} exists and was not written",
+        out.join("sweep.csv").display()
+    );
+    assert!(e.to_string().contains(&named), "{e}");
+    s.write("sweep.json", b"third").unwrap();
+    s.write("sweep.csv", b"third").unwrap();
+    let e = format!("{:#}", s.commit().unwrap_err());
+    assert!(e.contains(&named), "{e}");
+    assert_eq!(names(&out), [manifest::NAME, "sweep.csv", "sweep.json"]);
+    let read = |n: &str| std::fs::read_to_string(out.join(n)).unwrap();
+    assert_eq!(
+        (read("sweep.json"), read("sweep.csv")),
+        ("second".into(), "mine".into())
+    );
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+/// Issue 25 (2): a single result file (a benchmark's report) is written the same way.
+#[test]
+fn a_result_file_replaces_its_own_and_refuses_a_foreign_one() {
+    let d = scratch("result-file");
+    let report = d.join("out/bench.json");
+    refuse_foreign_file(&report).unwrap();
+    write_file(&report, b"1").unwrap();
+    refuse_foreign_file(&report).unwrap();
+    write_file(&report, b"2").unwrap();
+    assert_eq!(std::fs::read_to_string(&report).unwrap(), "2");
+    std::fs::write(d.join("out/mine.json"), "mine").unwrap();
+    let mine = d.join("out/mine.json");
+    assert!(refuse_foreign_file(&mine).is_err());
+    assert!(write_file(&mine, b"x").is_err());
+    assert_eq!(std::fs::read_to_string(&mine).unwrap(), "mine");
+    assert_eq!(names(&d), ["out"]);
+    std::fs::remove_dir_all(d).unwrap();
+}

@@ -9,8 +9,10 @@
 //! * [`inject`]: injection opt-in, and a run of another user.
 //! * [`inputs`]: bounded and clearly refused input: `--set`, files, grid flags, seeds,
 //!   switching instants, ignored options, unwritable `--out`, error wording.
+//! * [`outdirs`]: no command replaces a user's own file in its output directory.
 
 mod common;
 mod inject;
 mod inputs;
+mod outdirs;
 mod runs;

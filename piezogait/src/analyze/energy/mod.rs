@@ -241,6 +241,7 @@ pub fn command(a: &EnergyArgs) -> Result<()> {
     }
     // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&out)?;
+    staging.refuse_foreign(&output::FILES)?;
     let report = analyze(a)?.json();
     output::write(&staging, &report)?;
     staging.commit()?;

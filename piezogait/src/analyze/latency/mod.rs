@@ -314,6 +314,7 @@ pub fn command(a: &LatencyArgs) -> Result<()> {
     }
     // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&out)?;
+    staging.refuse_foreign(&output::FILES)?;
     let report = analyze(a)?;
     output::write(&staging, &report)?;
     staging.commit()?;

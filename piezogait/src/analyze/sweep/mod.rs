@@ -437,6 +437,7 @@ pub fn command(a: &SweepArgs) -> Result<()> {
     }
     // Staged before the runs, so an unwritable --out fails now, not after them.
     let staging = Staging::beside(&out)?;
+    staging.refuse_foreign(&output::FILES)?;
     let report = sweep(a)?;
     report.write_staged(&staging)?;
     let dir = staging.commit()?;
