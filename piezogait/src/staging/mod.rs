@@ -7,8 +7,12 @@
 //!   `PARENT/RUN_ID` on commit (one atomic rename); `PARENT/latest` then points at it.
 //! * [`Staging::inside`] (a run's `--out DIR`): `DIR/.partial-RUN_ID`, so the run's processes
 //!   write on the output directory's file system.
-//! * [`Staging::beside`] (analyses): `PARENT/.NAME.partial-PID-N` next to `--out`, renamed
-//!   whole into place when `--out` does not exist.
+//! * [`Staging::beside`] (analyses): `PARENT/.NAME.partial-PID-N` next to `--out` (created
+//!   here if missing).
+//!
+//! One writer at a time per output directory: a staging into `--out` holds its [`lock`]
+//! from creation to commit, so a second command into it is refused at once, naming the
+//! directory and the holder's pid (a new run directory is its run's alone and takes none).
 //!
 //! Into an existing directory a commit is a transaction ([`swap`]): the files it replaces
 //! move into a backup, the new ones move in, and any failure undoes every move. Each output
@@ -20,6 +24,7 @@
 //!
 //! [`scratch_dir`] names the temporary directories batches of runs use.
 
+pub mod lock;
 pub mod manifest;
 pub mod swap;
 #[cfg(test)]
@@ -30,6 +35,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, Result, bail};
 
+use lock::DirLock;
 use manifest::Manifest;
 
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
@@ -62,6 +68,8 @@ pub struct Staging {
     scratch: fn(&str) -> bool,
     /// Unique among stagings into the same directory.
     tag: String,
+    /// The output directory's lock, held until committed or dropped.
+    lock: Option<DirLock>,
     done: bool,
 }
 
@@ -121,10 +129,11 @@ impl Staging {
             Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
             _ => PathBuf::from("."),
         };
-        let created = create_dirs(&parent, "--out")?;
+        let created = create_dirs(out, "--out")?;
         let tag = unique_tag();
         let dir = parent.join(format!(".{name}.partial-{tag}"));
-        let staged = Self::new(Target::Dir(out.to_owned()), dir, created, tag);
+        let mut staged = Self::new(Target::Dir(out.to_owned()), dir, created, tag);
+        staged.lock = Some(DirLock::acquire(out)?);
         std::fs::create_dir(&staged.dir).with_context(|| {
             format!(
                 "--out {}: cannot write beside it ({})",
@@ -145,22 +154,22 @@ impl Staging {
                 out.display()
             );
         }
-        if out.exists() {
-            let m = Manifest::read(out)?;
-            let read = std::fs::read_dir(out)
-                .with_context(|| format!("--out {}: cannot read it", out.display()))?;
-            let names = read
-                .flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| produces(n));
-            if let Some(p) = swap::foreign(out, &m, names) {
-                return Err(swap::refuse_foreign(&p));
-            }
-        }
         let created = create_dirs(out, "--out")?;
         let dir = out.join(format!(".partial-{run_id}"));
         let mut staged = Self::new(Target::Dir(out.to_owned()), dir, created, run_id.to_owned());
         staged.owner = RUN_OWNER;
+        // Locked first: another writer's files, half moved in, are not a user's.
+        staged.lock = Some(DirLock::acquire(out)?);
+        let m = Manifest::read(out)?;
+        let read = std::fs::read_dir(out)
+            .with_context(|| format!("--out {}: cannot read it", out.display()))?;
+        let names = read
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| produces(n));
+        if let Some(p) = swap::foreign(out, &m, names) {
+            return Err(swap::refuse_foreign(&p));
+        }
         std::fs::create_dir(&staged.dir)
             .with_context(|| format!("creating {}", staged.dir.display()))?;
         Ok(staged)
@@ -191,6 +200,7 @@ impl Staging {
             owner: "analysis",
             scratch: nothing,
             tag,
+            lock: None,
             done: false,
         }
     }
@@ -367,6 +377,8 @@ impl Drop for Staging {
             return;
         }
         let _ = std::fs::remove_dir_all(&self.dir);
+        // Its file goes before the directories it may be in.
+        drop(self.lock.take());
         for p in &self.created {
             let _ = std::fs::remove_dir(p);
         }

@@ -204,3 +204,35 @@ fn a_result_file_replaces_its_own_and_refuses_a_foreign_one() {
     assert_eq!(names(&d), ["out"]);
     std::fs::remove_dir_all(d).unwrap();
 }
+
+/// Issue 25 (3): while one staging holds a directory a second is refused at once, naming
+/// the directory and the holder; the lock file is never a result and goes with the commit.
+#[test]
+fn a_second_writer_is_refused_while_the_first_holds_the_directory() {
+    let out = scratch("locked");
+    let held = format!(
+        "{} is being written by another piezogait process (pid {})",
+        out.display(),
+        std::process::id()
+    );
+    let first = Staging::inside(&out, "r1", run_file).unwrap();
+    for second in [
+        Staging::inside(&out, "r2", run_file).err(),
+        Staging::beside(&out).err(),
+    ] {
+        let e = second.expect("a second writer was let in").to_string();
+        assert!(e.contains(&held), "{e}");
+    }
+    first.write("a.csv", b"1").unwrap();
+    first.commit().unwrap();
+    assert_eq!(names(&out), [manifest::NAME, "a.csv"]);
+    // A lock file left by a killed writer has no holder: the next writer takes it.
+    std::fs::write(out.join(lock::NAME), "4194303\n").unwrap();
+    let s = Staging::beside(&out).unwrap();
+    s.write("b.json", b"{}").unwrap();
+    s.commit().unwrap();
+    assert_eq!(names(&out), [manifest::NAME, "a.csv", "b.json"]);
+    let m = Manifest::read(&out).unwrap();
+    assert!(!m.lists(lock::NAME));
+    std::fs::remove_dir_all(out).unwrap();
+}

@@ -9,9 +9,11 @@
 //! * [`inject`]: injection opt-in, and a run of another user.
 //! * [`inputs`]: bounded and clearly refused input: `--set`, files, grid flags, seeds,
 //!   switching instants, ignored options, unwritable `--out`, error wording.
+//! * [`concurrent`]: one writer per output directory, the others told so.
 //! * [`outdirs`]: no command replaces a user's own file in its output directory.
 
 mod common;
+mod concurrent;
 mod inject;
 mod inputs;
 mod outdirs;
