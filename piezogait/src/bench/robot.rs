@@ -114,9 +114,6 @@ pub fn command(a: &RobotArgs) -> Result<()> {
         rows.push(row);
     }
     print_table(&rows);
-    if let Some(dir) = a.out.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {dir:?}"))?;
-    }
     let host = host.finish();
     let warning = host.load_warning();
     if let Some(w) = &warning {
@@ -131,8 +128,7 @@ pub fn command(a: &RobotArgs) -> Result<()> {
         "sets": a.sets,
         "rows": rows,
     });
-    std::fs::write(&a.out, serde_json::to_vec_pretty(&report)?)
-        .with_context(|| format!("writing {:?}", a.out))?;
+    crate::staging::write_file(&a.out, &serde_json::to_vec_pretty(&report)?)?;
     println!("report: {}", a.out.display());
     Ok(())
 }

@@ -7,18 +7,24 @@
 //!   `PARENT/RUN_ID` on commit (one atomic rename); `PARENT/latest` then points at it.
 //! * [`Staging::inside`] (a run's `--out DIR`): `DIR/.partial-RUN_ID`, so the run's processes
 //!   write on the output directory's file system.
-//! * [`Staging::beside`] (analyses): `PARENT/.NAME.partial-PID-N` next to `--out`, renamed
-//!   whole into place when `--out` does not exist.
+//! * [`Staging::beside`] (analyses): `PARENT/.NAME.partial-PID-N` next to `--out` (created
+//!   here if missing).
+//!
+//! One writer at a time per output directory: a staging into `--out` holds its [`lock`]
+//! from creation to commit, so a second command into it is refused at once, naming the
+//! directory and the holder's pid (a new run directory is its run's alone and takes none).
 //!
 //! Into an existing directory a commit is a transaction ([`swap`]): the files it replaces
 //! move into a backup, the new ones move in, and any failure undoes every move. Each output
-//! directory keeps a [`manifest`] of the files piezogait wrote there. A run's commit replaces
-//! every file an earlier run wrote there and refuses to touch any file piezogait did not
-//! write; an analysis's replaces the files of the names it writes (`bounds.json`, …) and
-//! nothing else.
+//! directory keeps a [`manifest`] of the files piezogait wrote there. No commit touches a
+//! file piezogait did not write: one in the way of a new file refuses the commit, changing
+//! nothing (and [`Staging::refuse_foreign`] refuses it before the work). A run's commit
+//! replaces every file an earlier run wrote there; an analysis's replaces the files of the
+//! names it writes (`bounds.json`, …) and nothing else.
 //!
 //! [`scratch_dir`] names the temporary directories batches of runs use.
 
+pub mod lock;
 pub mod manifest;
 pub mod swap;
 #[cfg(test)]
@@ -29,6 +35,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, Result, bail};
 
+use lock::DirLock;
 use manifest::Manifest;
 
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
@@ -61,6 +68,8 @@ pub struct Staging {
     scratch: fn(&str) -> bool,
     /// Unique among stagings into the same directory.
     tag: String,
+    /// The output directory's lock, held until committed or dropped.
+    lock: Option<DirLock>,
     done: bool,
 }
 
@@ -120,10 +129,11 @@ impl Staging {
             Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
             _ => PathBuf::from("."),
         };
-        let created = create_dirs(&parent, "--out")?;
+        let created = create_dirs(out, "--out")?;
         let tag = unique_tag();
         let dir = parent.join(format!(".{name}.partial-{tag}"));
-        let staged = Self::new(Target::Dir(out.to_owned()), dir, created, tag);
+        let mut staged = Self::new(Target::Dir(out.to_owned()), dir, created, tag);
+        staged.lock = Some(DirLock::acquire(out)?);
         std::fs::create_dir(&staged.dir).with_context(|| {
             format!(
                 "--out {}: cannot write beside it ({})",
@@ -144,22 +154,22 @@ impl Staging {
                 out.display()
             );
         }
-        if out.exists() {
-            let m = Manifest::read(out)?;
-            let read = std::fs::read_dir(out)
-                .with_context(|| format!("--out {}: cannot read it", out.display()))?;
-            let names = read
-                .flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| produces(n));
-            if let Some(p) = swap::foreign(out, &m, names) {
-                return Err(swap::refuse_foreign(&p));
-            }
-        }
         let created = create_dirs(out, "--out")?;
         let dir = out.join(format!(".partial-{run_id}"));
         let mut staged = Self::new(Target::Dir(out.to_owned()), dir, created, run_id.to_owned());
         staged.owner = RUN_OWNER;
+        // Locked first: another writer's files, half moved in, are not a user's.
+        staged.lock = Some(DirLock::acquire(out)?);
+        let m = Manifest::read(out)?;
+        let read = std::fs::read_dir(out)
+            .with_context(|| format!("--out {}: cannot read it", out.display()))?;
+        let names = read
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| produces(n));
+        if let Some(p) = swap::foreign(out, &m, names) {
+            return Err(swap::refuse_foreign(&p));
+        }
         std::fs::create_dir(&staged.dir)
             .with_context(|| format!("creating {}", staged.dir.display()))?;
         Ok(staged)
@@ -190,7 +200,21 @@ impl Staging {
             owner: "analysis",
             scratch: nothing,
             tag,
+            lock: None,
             done: false,
+        }
+    }
+
+    /// Fails now, naming the file, if the output directory holds one of `names` (what this
+    /// command will write) that piezogait did not write: the commit would refuse it, but
+    /// only after the work.
+    pub fn refuse_foreign<S: AsRef<str>>(&self, names: &[S]) -> Result<()> {
+        let out = self.out();
+        let m = Manifest::read(&out)?;
+        let names = names.iter().map(|n| n.as_ref().to_owned());
+        match swap::foreign(&out, &m, names) {
+            Some(p) => Err(swap::refuse_foreign(&p)),
+            None => Ok(()),
         }
     }
 
@@ -282,6 +306,45 @@ impl Staging {
     }
 }
 
+/// The directory a single result file `out` (a benchmark's report) goes into, and its name.
+fn split_file(out: &Path) -> Result<(PathBuf, String)> {
+    let name = out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .with_context(|| format!("--out {}: allowed a UTF-8 file path", out.display()))?;
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    // `.` and `..` name no directory to stage beside: their real path does.
+    let dir = match dir.file_name() {
+        Some(_) => dir,
+        None => std::fs::canonicalize(&dir).with_context(|| {
+            format!("--out {}: cannot resolve {}", out.display(), dir.display())
+        })?,
+    };
+    Ok((dir, name.to_owned()))
+}
+
+/// Fails now, naming it, if the result file `out` exists and piezogait did not write it.
+pub fn refuse_foreign_file(out: &Path) -> Result<()> {
+    let (dir, name) = split_file(out)?;
+    let m = Manifest::read(&dir)?;
+    match swap::foreign(&dir, &m, [name]) {
+        Some(p) => Err(swap::refuse_foreign(&p)),
+        None => Ok(()),
+    }
+}
+
+/// Writes the result file `out` through a staging beside its directory: in whole or not at
+/// all, never over a file piezogait did not write, and listed in the directory's manifest.
+pub fn write_file(out: &Path, bytes: &[u8]) -> Result<()> {
+    let (dir, name) = split_file(out)?;
+    let staging = Staging::beside(&dir)?;
+    staging.write(&name, bytes)?;
+    staging.commit().map(drop)
+}
+
 /// Points `parent/latest` at `name` (a relative symlink, replaced in one rename). Never
 /// replaces a `latest` that is not a symlink (the user's own file), and a failure only
 /// leaves `latest` where it was: the results are committed either way.
@@ -314,6 +377,8 @@ impl Drop for Staging {
             return;
         }
         let _ = std::fs::remove_dir_all(&self.dir);
+        // Its file goes before the directories it may be in.
+        drop(self.lock.take());
         for p in &self.created {
             let _ = std::fs::remove_dir(p);
         }
