@@ -1,9 +1,11 @@
 //! The multi-process run ([`run_processes`]) and its child processes: spawning them
-//! (`procs/child.rs`: stderr through a pipe, reaping), watching them, and stopping them all
-//! when one fails, naming the one to blame: a stopped child, else the controllers the plant
-//! waited for, else a child killed by a signal, else the first that failed. SIGINT and SIGTERM
-//! stop them too (`procs/signals.rs`: [`Interrupted`]); children die with the launcher on
-//! their own (`ipc_types::run::die_with_launcher`).
+//! (`procs/child.rs`: each the leader of its own process group, stderr through a pipe,
+//! reaping), watching them,
+//! and stopping them all (their whole groups) when one fails, naming the one to blame: a
+//! stopped child, else the controllers the plant waited for, else a child killed by a
+//! signal, else the first that failed. SIGINT and SIGTERM stop them too
+//! (`procs/signals.rs`: [`Interrupted`]); children die with the launcher on their own
+//! (`ipc_types::run::die_with_launcher`).
 
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
@@ -19,7 +21,9 @@ use crate::run::live::Viewer;
 use crate::run::summary::ProcessInfo;
 
 mod child;
+mod group;
 pub mod signals;
+mod stderr;
 
 use child::{Child, Role};
 pub use signals::Interrupted;
@@ -33,10 +37,20 @@ pub fn bin_dir() -> Result<PathBuf> {
     Ok(exe.parent().map(Path::to_path_buf).unwrap_or_default())
 }
 
-/// Kills and reaps every child still running.
+/// Stops and reaps every child still running, with what it started (its process group):
+/// SIGTERM, then SIGKILL to those still running after [`group::GRACE`].
 fn kill_all(children: &mut [Child]) {
     for c in children.iter() {
-        c.kill();
+        c.signal_group(libc::SIGTERM);
+        // A stopped child acts on the SIGTERM once continued.
+        c.signal_group(libc::SIGCONT);
+    }
+    let start = Instant::now();
+    while start.elapsed() < group::GRACE && children.iter().any(Child::running) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    for c in children.iter() {
+        c.signal_group(libc::SIGKILL);
     }
     for c in children.iter_mut() {
         let _ = c.reap(true);
@@ -200,6 +214,9 @@ fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
 pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     iox::quiet_logs();
     iox::cleanup_dead_nodes::<ipc::Service>();
+    // From the first spawn on: children in their own groups miss a terminal's Ctrl-C, so the
+    // launcher must not die of it before it stops them (`supervise` sees it at once).
+    let _signals = signals::Guard::install();
     let write = |name: &str, v: &dyn erased_json::Json| -> Result<PathBuf> {
         let p = dir.join(name);
         std::fs::write(&p, v.to_json()?)?;

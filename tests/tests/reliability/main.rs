@@ -9,7 +9,9 @@
 //! * [`inject`]: injection opt-in, and a run of another user.
 //! * [`inputs`]: bounded and clearly refused input: `--set`, files, grid flags, seeds,
 //!   switching instants, ignored options, unwritable `--out`, error wording.
+//! * [`children`]: external controllers that misbehave as processes (issue 25).
 
+mod children;
 mod common;
 mod inject;
 mod inputs;

@@ -1,19 +1,16 @@
-//! One child process of a multi-process run: spawned with its stderr on a pipe that a thread
-//! copies into `<role>.stderr` while keeping the last lines in memory (so the cause of a
-//! failure reaches the launcher even when the output directory's disk is full), reaped with
-//! `waitpid` (never through std, so a reaped pid is never signalled), and inspected for being
-//! stopped.
+//! One child process of a multi-process run: spawned as the leader of its own process group
+//! with its stderr on a pipe (`procs/stderr.rs`), reaped with `waitpid` (never through std,
+//! so a reaped pid is never signalled) after what it left running in its group is stopped
+//! (`procs/group.rs`), and inspected for being stopped.
 
-use std::collections::VecDeque;
-use std::io::{BufRead, BufReader, Write};
-use std::os::unix::process::ExitStatusExt;
+use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{ExitStatus, Stdio};
-use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
 
 use anyhow::{Context, Result};
 
+use super::group;
+use super::stderr::StderrTee;
 use crate::run::summary::ProcessInfo;
 
 /// What a child process is.
@@ -45,90 +42,6 @@ impl Role {
         match self {
             Role::Controller(i) => format!("controller-{i}"),
             r => r.role().to_owned(),
-        }
-    }
-}
-
-/// Lines of a child's stderr kept for the error message, and the longest line kept whole.
-const TAIL_LINES: usize = 20;
-const LINE_BYTES: usize = 4096;
-
-/// The copy of a child's stderr: the thread writing `<role>.stderr` and the last lines.
-struct StderrTee {
-    path: PathBuf,
-    tail: Arc<Mutex<VecDeque<String>>>,
-    /// The first write to the file that failed (e.g. ENOSPC), as text.
-    write_error: Arc<Mutex<Option<String>>>,
-    thread: Option<JoinHandle<()>>,
-}
-
-impl StderrTee {
-    fn start(pipe: std::process::ChildStderr, path: PathBuf) -> Self {
-        let tail = Arc::new(Mutex::new(VecDeque::with_capacity(TAIL_LINES)));
-        let write_error = Arc::new(Mutex::new(None));
-        let (t, w, p) = (tail.clone(), write_error.clone(), path.clone());
-        let thread = std::thread::spawn(move || copy_lines(pipe, &p, &t, &w));
-        StderrTee {
-            path,
-            tail,
-            write_error,
-            thread: Some(thread),
-        }
-    }
-
-    /// Waits for the copy to end (the child has exited, so its end of the pipe is closed).
-    fn finish(&mut self) {
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-
-    fn tail(&self) -> String {
-        let lines = self.tail.lock().map(|t| t.clone()).unwrap_or_default();
-        let mut text = Vec::from(lines).join("\n");
-        if let Some(e) = self.write_error.lock().ok().and_then(|e| e.clone()) {
-            text.push_str(&format!(
-                "\n(writing {}: {e}; the lines above came through the pipe)",
-                self.path.display()
-            ));
-        }
-        text
-    }
-}
-
-/// Copies `pipe` line by line into the file at `path` (best effort: the first failure is
-/// remembered) and into the last [`TAIL_LINES`] lines of `tail`.
-fn copy_lines(
-    pipe: std::process::ChildStderr,
-    path: &Path,
-    tail: &Mutex<VecDeque<String>>,
-    write_error: &Mutex<Option<String>>,
-) {
-    let mut file = std::fs::File::create(path).map_err(|e| e.to_string());
-    let mut reader = BufReader::new(pipe);
-    let mut line = Vec::new();
-    loop {
-        line.clear();
-        match reader.read_until(b'\n', &mut line) {
-            Ok(0) | Err(_) => break,
-            Ok(_) => {}
-        }
-        if let Ok(f) = file.as_mut()
-            && let Err(e) = f.write_all(&line)
-        {
-            file = Err(e.to_string());
-        }
-        if let Err(e) = &file
-            && let Ok(mut w) = write_error.lock()
-        {
-            w.get_or_insert_with(|| e.clone());
-        }
-        let text = String::from_utf8_lossy(&line[..line.len().min(LINE_BYTES)]);
-        if let Ok(mut t) = tail.lock() {
-            if t.len() == TAIL_LINES {
-                t.pop_front();
-            }
-            t.push_back(text.trim_end_matches('\n').to_owned());
         }
     }
 }
@@ -185,17 +98,31 @@ impl Child {
         dir: &Path,
         hint: &str,
     ) -> Result<Child> {
-        let mut proc = std::process::Command::new(bin)
+        let launcher = std::process::id();
+        let mut cmd = std::process::Command::new(bin);
+        // Its own group: what it starts in the background is stopped with it. A terminal's
+        // Ctrl-C then reaches only the launcher, which stops every group (`signals.rs`).
+        cmd.process_group(0);
+        // SAFETY: between fork and exec only async-signal-safe calls: prctl, getppid, _exit.
+        unsafe {
+            cmd.pre_exec(move || {
+                // Any program (a script too) dies with the launcher, as the roles do
+                // themselves (ipc_types::run::die_with_launcher).
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL as libc::c_ulong);
+                if libc::getppid() as u32 != launcher {
+                    libc::_exit(1);
+                }
+                Ok(())
+            })
+        };
+        let mut proc = cmd
             .args(args)
             .arg("--host")
             .arg(host)
             .arg("--out")
             .arg(dir)
             // The child dies with us (ipc_types::run::die_with_launcher).
-            .env(
-                ipc_types::run::LAUNCHER_PID_ENV,
-                std::process::id().to_string(),
-            )
+            .env(ipc_types::run::LAUNCHER_PID_ENV, launcher.to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -242,18 +169,20 @@ impl Child {
         )
     }
 
-    /// Reaps the child if it has exited (`block`: waits for it); returns its status then.
+    /// Reaps the child if it has exited (`block`: waits for it), after stopping what it left
+    /// running in its group; returns its status then.
     pub(super) fn reap(&mut self, block: bool) -> Result<Option<ExitStatus>> {
         if let Some(s) = self.exit {
             return Ok(Some(s));
         }
-        let mut status = 0;
-        let flags = if block { 0 } else { libc::WNOHANG };
-        // SAFETY: `pid` is our unreaped child; waitpid writes only into `status`.
-        let r = unsafe { libc::waitpid(self.pid as i32, &mut status, flags) };
-        if r == 0 {
+        if !self.exited(block)? {
             return Ok(None);
         }
+        // Unreaped, its pid (the group's id) cannot be reused: stop the group's rest now.
+        group::stop_members(self.pid);
+        let mut status = 0;
+        // SAFETY: `pid` is our unreaped child; waitpid writes only into `status`.
+        let r = unsafe { libc::waitpid(self.pid as i32, &mut status, 0) };
         if r < 0 {
             let e = std::io::Error::last_os_error();
             return Err(e).with_context(|| format!("waiting for {}", self.describe()));
@@ -264,11 +193,31 @@ impl Child {
         Ok(Some(s))
     }
 
-    /// Sends SIGKILL unless reaped (a reaped pid may belong to another process by now).
-    pub(super) fn kill(&self) {
+    /// Whether the child has exited (`block`: waits for it), leaving it unreaped.
+    fn exited(&self, block: bool) -> Result<bool> {
+        let flags = libc::WEXITED | libc::WNOWAIT | if block { 0 } else { libc::WNOHANG };
+        // SAFETY: a zeroed siginfo_t is valid; waitid writes only into it.
+        let mut info: libc::siginfo_t = unsafe { std::mem::zeroed() };
+        // SAFETY: `pid` is our unreaped child.
+        let r = unsafe { libc::waitid(libc::P_PID, self.pid, &mut info, flags) };
+        if r < 0 {
+            let e = std::io::Error::last_os_error();
+            return Err(e).with_context(|| format!("waiting for {}", self.describe()));
+        }
+        // SAFETY: waitid filled `info` (with WNOHANG and nothing to report, si_pid stays 0).
+        Ok(unsafe { info.si_pid() } != 0)
+    }
+
+    /// Whether the child still runs (not exited, or not yet seen to).
+    pub(super) fn running(&self) -> bool {
+        !self.done() && !self.exited(false).unwrap_or(true)
+    }
+
+    /// Sends `signal` to the child's whole group unless it is reaped (a reaped pid may
+    /// belong to another process by now).
+    pub(super) fn signal_group(&self, signal: libc::c_int) {
         if !self.done() {
-            // SAFETY: kill takes a pid and a signal number and touches no memory.
-            unsafe { libc::kill(self.pid as i32, libc::SIGKILL) };
+            group::signal(self.pid, signal);
         }
     }
 
