@@ -114,6 +114,7 @@ pub fn validate_run(r: &RunSection) -> Result<(), String> {
         ("frames_hz", r.frames_hz),
         ("legs_per_process", r.legs_per_process as f64),
         ("realtime_priority", f64::from(r.realtime_priority)),
+        ("stderr_limit_bytes", r.stderr_limit_bytes as f64),
     ] {
         let d = models::keys::def(tables::RUN, key);
         d.check(v, &|_| f64::NAN).map_err(|allowed| {

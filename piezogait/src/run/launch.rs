@@ -150,7 +150,7 @@ fn run_staged(
     let processes = if opts.in_process {
         inproc::run(&h, dir)
     } else {
-        procs::run_processes(&h, dir)
+        procs::run_processes(&h, dir, s.run.stderr_limit_bytes)
     };
     let wall = started.elapsed().as_secs_f64();
     if let Some(f) = forwarder {

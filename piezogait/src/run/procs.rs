@@ -1,6 +1,6 @@
 //! The multi-process run ([`run_processes`]) and its child processes: spawning them
-//! (`procs/child.rs`: each the leader of its own process group, stderr through a pipe,
-//! reaping), watching them,
+//! (`procs/child.rs`: each the leader of its own process group, stderr through a bounded
+//! pipe copy, reaping), watching them,
 //! and stopping them all (their whole groups) when one fails, naming the one to blame: a
 //! stopped child, else the controllers the plant waited for, else a child killed by a
 //! signal, else the first that failed. SIGINT and SIGTERM stop them too
@@ -25,7 +25,7 @@ mod group;
 pub mod signals;
 mod stderr;
 
-use child::{Child, Role};
+use child::{Child, Out, Role};
 pub use signals::Interrupted;
 
 /// Where the process binaries are: `$PIEZOGAIT_BIN_DIR`, else next to this executable.
@@ -210,8 +210,9 @@ fn supervise(children: &mut [Child], tick: &mut dyn FnMut()) -> Result<()> {
 }
 
 /// Runs the hosts as processes over iceoryx2 (the host files and the processes' output go
-/// into `dir`), supervised until every one has finished; returns who ran.
-pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
+/// into `dir`, each `<role>.stderr` at most `stderr_limit` bytes), supervised until every
+/// one has finished; returns who ran.
+pub fn run_processes(h: &Hosts, dir: &Path, stderr_limit: u64) -> Result<Vec<ProcessInfo>> {
     iox::quiet_logs();
     iox::cleanup_dead_nodes::<ipc::Service>();
     // From the first spawn on: children in their own groups miss a terminal's Ctrl-C, so the
@@ -225,21 +226,22 @@ pub fn run_processes(h: &Hosts, dir: &Path) -> Result<Vec<ProcessInfo>> {
     let mut children: Vec<Child> = Vec::new();
     let spawned = (|| -> Result<()> {
         let bin = bin_dir()?;
+        let out = Out { dir, stderr_limit };
         let p = write("monitor.host.json", &h.monitor)?;
-        children.push(Child::spawn(&bin, Role::Monitor, vec![], &p, dir)?);
+        children.push(Child::spawn(&bin, Role::Monitor, vec![], &p, &out)?);
         let program = external_program(h, &bin)?;
         for (i, c) in h.controllers.iter().enumerate() {
             let p = write(&format!("controller-{i}.host.json"), c)?;
             let legs = h.run.legs_of(i);
             let role = Role::Controller(i);
             children.push(match &program {
-                None => Child::spawn(&bin, role, legs, &p, dir)?,
-                Some(program) => Child::spawn_program(program, role, legs, &p, dir)?,
+                None => Child::spawn(&bin, role, legs, &p, &out)?,
+                Some(program) => Child::spawn_program(program, role, legs, &p, &out)?,
             });
         }
         let p = write("plant.host.json", &h.plant)?;
         let legs = (0..h.run.legs).collect();
-        children.push(Child::spawn(&bin, Role::Plant, legs, &p, dir)?);
+        children.push(Child::spawn(&bin, Role::Plant, legs, &p, &out)?);
         Ok(())
     })();
     if let Err(e) = spawned {

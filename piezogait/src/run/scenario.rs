@@ -46,6 +46,9 @@ pub struct RunSection {
     pub cpu_affinity: ipc_types::placement::CpuAffinity,
     /// 0 (default) or 1..=99: SCHED_FIFO at that priority and mlockall, where permitted.
     pub realtime_priority: u32,
+    /// The most of each process's stderr its `<role>.stderr` keeps (the first and the last
+    /// half, the bytes between counted), 4096..=2^30; default 1 MiB.
+    pub stderr_limit_bytes: u64,
 }
 
 /// The largest `run.seed`: TOML integers are 64-bit signed, so a scenario cannot spell a
@@ -97,6 +100,7 @@ impl Default for RunSection {
             frames_hz: 1000.0,
             cpu_affinity: Default::default(),
             realtime_priority: 0,
+            stderr_limit_bytes: 1 << 20,
         }
     }
 }

@@ -1,4 +1,4 @@
-//! Issue 25 (8): external controllers that misbehave as processes. Each is a
+//! Issue 25 (8, 9): external controllers that misbehave as processes. Each is a
 //! `sh -c SCRIPT` controller (`sh` takes the appended `--host H --out D` as `$0 $1 $2 $3`)
 //! on the shipped `external-rust-mems`; the ones that must finish exec the shipped example
 //! program after their misdeed. Limits on how long a run may take are hang guards, not
@@ -144,4 +144,123 @@ fn reap_sleep_after(pid: u32, check: impl FnOnce() + std::panic::UnwindSafe) {
     if let Err(e) = r {
         std::panic::resume_unwind(e);
     }
+}
+
+/// Runs `piezogait ARGS` (stderr into `err`) within `limit`; its exit status and its peak
+/// resident memory in KiB (`wait4`: the largest of the launcher and what it reaped).
+fn run_measured(args: &[&str], err: &Path, limit: Duration) -> (bool, u64) {
+    use std::process::{Command, Stdio};
+    let child = Command::new(bin())
+        .current_dir(piezogait_tests::root())
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(err).unwrap())
+        .spawn()
+        .unwrap();
+    let pid = child.id() as libc::pid_t;
+    let start = std::time::Instant::now();
+    loop {
+        let mut status = 0;
+        // SAFETY: zeroed rusage is valid; wait4 writes only into `status` and `ru`.
+        let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+        let r = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut ru) };
+        if r == pid {
+            let ok = libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0;
+            return (ok, ru.ru_maxrss as u64);
+        }
+        if start.elapsed() > limit {
+            // SAFETY: as above; the launcher is our unreaped child.
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+            panic!("piezogait {args:?} did not finish within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// A controller that writes `mib` MiB of `x` without a newline to stderr, then runs the
+/// example program (`then = "exec"`) or exits 1 (`then = "exit"`).
+fn flooding(mib: u64, then: &str) -> String {
+    let flood = format!("head -c {} /dev/zero | tr '\\0' x >&2", mib << 20);
+    match then {
+        "exec" => format!("{flood}; exec '{}' \"$0\" \"$@\"", bang_bang().display()),
+        _ => format!("{flood}; exit 1"),
+    }
+}
+
+/// Defect 9: 20 MiB of stderr without a newline is bounded: the launcher's peak memory
+/// stays within 8 MiB of a quiet run's (before, it held the whole line: +20 MiB and more),
+/// `controller-0.stderr` keeps the bound (default 1 MiB; `run.stderr_limit_bytes`) and a line
+/// counting what it dropped (before, all 20 MiB), and a failing flood still names the child.
+#[test]
+fn a_flood_of_stderr_is_bounded_in_memory_and_on_disk() {
+    let _cpu = robot_lock();
+    let d = scratch("flood");
+    let args = |out: &Path, sets: &[String]| -> Vec<String> {
+        let mut a = ["run", "external-rust-mems", "--out"]
+            .map(String::from)
+            .to_vec();
+        a.extend([out.display().to_string(), "-q".into()]);
+        for s in sets {
+            a.extend(["--set".to_owned(), s.clone()]);
+        }
+        a
+    };
+    let measured = |name: &str, sets: &[String]| {
+        let out = d.join(name);
+        let a = args(&out, sets);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let err = d.join(format!("{name}.err"));
+        let (ok, rss) = run_measured(&a, &err, Duration::from_secs(60));
+        (ok, rss, out, std::fs::read_to_string(&err).unwrap())
+    };
+    let (ok_quiet, quiet, _, e) = measured("quiet", &[]);
+    assert!(ok_quiet, "{e}");
+    let (ok, flood, out, e) = measured("flood", &[sh_controller(&flooding(20, "exec"))]);
+    assert!(ok, "{e}");
+    println!("peak RSS: quiet run {quiet} KiB, 20 MiB flood {flood} KiB");
+    assert!(flood <= quiet + 8 * 1024, "{quiet} KiB → {flood} KiB");
+    let check_file = |out: &Path, limit: u64| {
+        let f = std::fs::read(out.join("controller-0.stderr")).unwrap();
+        assert!(
+            f.len() as u64 <= limit + 64,
+            "{} bytes kept of a {limit} limit",
+            f.len()
+        );
+        let text = String::from_utf8_lossy(&f);
+        let dropped: u64 = (text.split("[piezogait: ").nth(1))
+            .and_then(|r| r.split(" bytes dropped]").next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no dropped-bytes line in {}", text.len()));
+        assert!(dropped >= (20 << 20) - limit, "{dropped}");
+        assert!(text.starts_with("xxx"), "the first bytes are kept");
+    };
+    check_file(&out, 1 << 20);
+    let limit = "run.stderr_limit_bytes=65536".to_owned();
+    let (ok, _, out, e) = measured(
+        "small",
+        &[limit.clone(), sh_controller(&flooding(20, "exec"))],
+    );
+    assert!(ok, "{e}");
+    check_file(&out, 65536);
+    let o = run_external(
+        &d.join("fail"),
+        &[limit, sh_controller(&flooding(20, "exit"))],
+        Duration::from_secs(60),
+    )
+    .expect("the failing flood did not finish within 60 s");
+    refused(&o, &["controller-0", "status 1"]);
+    assert!(
+        stderr(&o).len() < 16 << 10,
+        "{} bytes of error",
+        stderr(&o).len()
+    );
+    // The key is checked like every [run] key.
+    let o = run_external(
+        &d.join("bad"),
+        &["run.stderr_limit_bytes=10".to_owned()],
+        Duration::from_secs(60),
+    )
+    .unwrap();
+    refused(&o, &["run.stderr_limit_bytes", "4096..=1073741824"]);
 }

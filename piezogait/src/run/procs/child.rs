@@ -46,6 +46,13 @@ impl Role {
     }
 }
 
+/// Where children write: the run's directory, and how much of each one's stderr its
+/// `<role>.stderr` keeps (`run.stderr_limit_bytes`).
+pub(super) struct Out<'a> {
+    pub(super) dir: &'a Path,
+    pub(super) stderr_limit: u64,
+}
+
 /// A spawned child.
 pub(super) struct Child {
     pub(super) role: Role,
@@ -61,30 +68,30 @@ pub(super) struct Child {
 }
 
 impl Child {
-    /// Starts the binary of `role` (in `bin_dir`) on the host file `host`, writing into `dir`.
+    /// Starts the binary of `role` (in `bin_dir`) on the host file `host`, writing into `out`.
     pub(super) fn spawn(
         bin_dir: &Path,
         role: Role,
         legs: Vec<usize>,
         host: &Path,
-        dir: &Path,
+        out: &Out,
     ) -> Result<Child> {
         let bin = bin_dir.join(role.binary());
         let hint = "build it with `cargo build --release` or set PIEZOGAIT_BIN_DIR";
-        Self::start(&bin, &[], role, legs, host, dir, hint)
+        Self::start(&bin, &[], role, legs, host, out, hint)
     }
 
     /// Starts an external controller `program` (path, arguments; `controller.external`)
-    /// as `role` on the host file `host`, writing into `dir`.
+    /// as `role` on the host file `host`, writing into `out`.
     pub(super) fn spawn_program(
         (path, args): &(PathBuf, Vec<String>),
         role: Role,
         legs: Vec<usize>,
         host: &Path,
-        dir: &Path,
+        out: &Out,
     ) -> Result<Child> {
         let hint = "controller.external.command: it must be an executable program";
-        let mut c = Self::start(path, args, role, legs, host, dir, hint)?;
+        let mut c = Self::start(path, args, role, legs, host, out, hint)?;
         c.program = Some(path.display().to_string());
         Ok(c)
     }
@@ -95,9 +102,10 @@ impl Child {
         role: Role,
         legs: Vec<usize>,
         host: &Path,
-        dir: &Path,
+        out: &Out,
         hint: &str,
     ) -> Result<Child> {
+        let dir = out.dir;
         let launcher = std::process::id();
         let mut cmd = std::process::Command::new(bin);
         // Its own group: what it starts in the background is stopped with it. A terminal's
@@ -129,7 +137,8 @@ impl Child {
             .spawn()
             .with_context(|| format!("starting {} ({bin:?}); {hint}", role.file_stem()))?;
         let pipe = proc.stderr.take().context("the child's stderr pipe")?;
-        let stderr = StderrTee::start(pipe, dir.join(format!("{}.stderr", role.file_stem())));
+        let path = dir.join(format!("{}.stderr", role.file_stem()));
+        let stderr = StderrTee::start(pipe, path, out.stderr_limit);
         Ok(Child {
             role,
             legs,

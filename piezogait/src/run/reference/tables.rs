@@ -36,6 +36,8 @@ pub const RUN: &[KeyDef] = &[
         "robot runs: frames for viewers (frames.csv, preview); 0 = none; never in the hash"),
     row("realtime_priority", "", v("0"), Range::Int(n(0.0), n(ipc_types::placement::MAX_RT_PRIORITY as f64)),
         "1..=99: each role process asks for SCHED_FIFO at this priority + mlockall (refused: a warning); 0 = off"),
+    row("stderr_limit_bytes", "bytes", v("1048576"), Range::Int(n(4096.0), n(1073741824.0)),
+        "the most of each process's stderr its <role>.stderr keeps: the first and last halves, the bytes between counted"),
 ];
 
 const CPUS: &str = "CPU indices below this machine's count";
