@@ -1,15 +1,14 @@
 //! The multi-process run ([`run_processes`]) and its child processes: spawning them
 //! (`procs/child.rs`: each the leader of its own process group, stderr through a bounded
-//! pipe copy, reaping), watching them,
-//! and stopping them all (their whole groups) when one fails, naming the one to blame: a
-//! stopped child, else the controllers the plant waited for, else a child killed by a
-//! signal, else the first that failed. SIGINT and SIGTERM stop them too
-//! (`procs/signals.rs`: [`Interrupted`]); children die with the launcher on their own
+//! pipe copy), watching them, and stopping them all (their whole groups) when one fails,
+//! naming the one to blame: a stopped child, else the controllers the failed one waited for
+//! (a controller that exited, even with status 0, before the run ended is to blame itself),
+//! else a child killed by a signal, else the first that failed. SIGINT and SIGTERM stop them
+//! too (`procs/signals.rs`: [`Interrupted`]); children die with the launcher on their own
 //! (`ipc_types::run::die_with_launcher`).
 
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
-use std::process::ExitStatus;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
@@ -57,42 +56,63 @@ fn kill_all(children: &mut [Child]) {
     }
 }
 
-fn status_text(s: ExitStatus) -> String {
-    match (s.code(), s.signal()) {
-        (Some(code), _) => format!("exited with status {code}"),
-        (None, Some(9)) => "was killed (SIGKILL)".into(),
-        (None, Some(sig)) => format!("was killed by signal {sig}"),
-        _ => format!("ended: {s}"),
-    }
+/// What a failed child's stderr says it waited for in vain.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Awaited {
+    /// The plant's rendezvous got no answer from these legs.
+    Answer(Vec<usize>),
+    /// A peer never connected to this leg's stream.
+    LegPeer(usize),
+    /// A peer never connected to controller process `p`'s stream (`ctl/<p>/…`).
+    ControllerPeer(usize),
 }
 
-/// When the plant gave up on legs whose controller stopped answering, names that controller.
-fn silent_controllers(children: &[Child], plant_stderr: &str) -> String {
-    let Some(rest) = plant_stderr.split("no answer from legs [").nth(1) else {
+/// Reads [`Awaited`] from a stderr text: the plant's "no answer from legs [..]", or a
+/// transport's "waiting for peers to connect to piezogait/<run>/leg/<i>/…" (or `ctl/<p>/…`).
+fn awaited(stderr: &str) -> Option<Awaited> {
+    if let Some(rest) = stderr.split("no answer from legs [").nth(1) {
+        let list = rest.split(']').next().unwrap_or("");
+        let legs = list.split(',').filter_map(|s| s.trim().parse().ok());
+        return Some(Awaited::Answer(legs.collect()));
+    }
+    let service = stderr.split("waiting for peers to connect to ").nth(1)?;
+    let service = service.split_whitespace().next().unwrap_or("");
+    let index = |part: &str| -> Option<usize> {
+        let rest = service.split(part).nth(1)?;
+        rest.split('/').next()?.parse().ok()
+    };
+    (index("/leg/").map(Awaited::LegPeer)).or_else(|| index("/ctl/").map(Awaited::ControllerPeer))
+}
+
+/// The controllers a failed child waited for in vain (indices into `children`), and what
+/// they did, if its stderr says.
+fn awaited_controllers(children: &[Child], stderr: &str) -> Option<(Vec<usize>, &'static str)> {
+    let a = awaited(stderr)?;
+    let hit = |c: &Child| match (&a, c.role) {
+        (_, Role::Plant | Role::Monitor) => false,
+        (Awaited::Answer(legs), _) => c.legs.iter().any(|l| legs.contains(l)),
+        (Awaited::LegPeer(leg), _) => c.legs.contains(leg),
+        (Awaited::ControllerPeer(p), Role::Controller(q)) => *p == q,
+    };
+    let found: Vec<usize> = (0..children.len()).filter(|i| hit(&children[*i])).collect();
+    let what = match a {
+        Awaited::Answer(_) => "stopped answering",
+        _ => "never connected",
+    };
+    (!found.is_empty()).then_some((found, what))
+}
+
+/// When the child to blame gave up on controllers that are still there, names them.
+fn silent_controllers(children: &[Child], culprit: &Child) -> String {
+    let Some((found, what)) = awaited_controllers(children, &culprit.stderr_tail()) else {
         return String::new();
     };
-    let legs: Vec<usize> = rest
-        .split(']')
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .filter_map(|s| s.trim().parse().ok())
-        .collect();
-    let hung: Vec<String> = children
-        .iter()
-        .filter(|c| {
-            matches!(c.role, Role::Controller(_)) && c.legs.iter().any(|l| legs.contains(l))
-        })
-        .map(Child::describe)
-        .collect();
-    if hung.is_empty() {
-        String::new()
-    } else {
-        format!(
-            "{} stopped answering (the plant timed out waiting), so ",
-            hung.join(", ")
-        )
-    }
+    let names: Vec<String> = found.iter().map(|i| children[*i].describe()).collect();
+    format!(
+        "{} {what} (the {} timed out waiting), so ",
+        names.join(", "),
+        culprit.role.file_stem()
+    )
 }
 
 /// Children that are stopped (SIGSTOP, a debugger) while another failed: the likely cause.
@@ -119,10 +139,14 @@ fn culprit(children: &[Child], failed: &[usize]) -> usize {
     let killed = |i: &usize| children[*i].exit.is_some_and(|s| s.signal().is_some());
     let own = |i: &usize| !noticed_peer_gone(&children[*i]);
     let plant = |i: &usize| children[*i].role == Role::Plant && own(i);
-    (failed.iter().copied().find(killed))
+    let c = (failed.iter().copied().find(killed))
         .or_else(|| failed.iter().copied().find(plant))
         .or_else(|| failed.iter().copied().find(own))
-        .unwrap_or(failed[0])
+        .unwrap_or(failed[0]);
+    // It waited for a controller that had already exited: that one went first.
+    let gone = awaited_controllers(children, &children[c].stderr_tail())
+        .and_then(|(found, _)| found.into_iter().find(|i| children[*i].done()));
+    gone.unwrap_or(c)
 }
 
 /// Whether a child failed only because a peer it sends to had already exited: the peer's own
@@ -134,12 +158,12 @@ fn noticed_peer_gone(c: &Child) -> bool {
 /// The error for a failed run: the culprit named with the tail of its stderr.
 fn failure(children: &[Child], failed: &[usize]) -> anyhow::Error {
     let c = &children[culprit(children, failed)];
-    let status = c.exit.map(status_text).unwrap_or_default();
+    let status = c.ending();
     let t = c.stderr_tail();
-    // A stopped child is the cause; else the controllers the plant waited for, if it says.
+    // A stopped child is the cause; else the controllers the culprit waited for, if it says.
     let mut blame = stopped_children(children);
     if blame.is_empty() {
-        blame = silent_controllers(children, &t);
+        blame = silent_controllers(children, c);
     }
     let t = if t.trim().is_empty() {
         "(no output on stderr)".to_owned()
@@ -152,13 +176,14 @@ fn failure(children: &[Child], failed: &[usize]) -> anyhow::Error {
     )
 }
 
-/// Reaps what has exited; returns the indices of children that failed.
+/// Reaps what has exited; returns the indices of children that failed (a non-zero status,
+/// or status 0 before the end of the run: [`Child::left_early`]).
 fn reap_finished(children: &mut [Child]) -> Result<Vec<usize>> {
     let mut failed = Vec::new();
     for (i, c) in children.iter_mut().enumerate() {
         if !c.done()
             && let Some(status) = c.reap(false)?
-            && !status.success()
+            && (!status.success() || c.left_early())
         {
             failed.push(i);
         }
@@ -291,5 +316,25 @@ mod erased_json {
         fn to_json(&self) -> anyhow::Result<Vec<u8>> {
             Ok(serde_json::to_vec_pretty(self)?)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn what_a_failed_child_waited_for_is_read_from_its_stderr() {
+        let plant = "piezogait-plant: no answer from legs [0, 2] to the rendezvous at t = 5 ns";
+        assert_eq!(awaited(plant), Some(Awaited::Answer(vec![0, 2])));
+        let connect = "piezogait-plant: timed out after 1.0001s waiting for peers to connect \
+                       to piezogait/ext-mems-1a-2-0/leg/3/obs";
+        assert_eq!(awaited(connect), Some(Awaited::LegPeer(3)));
+        let monitor = "piezogait-monitor: timed out after 1s waiting for peers to connect to \
+                       piezogait/r-1/ctl/1/status\nmore";
+        assert_eq!(awaited(monitor), Some(Awaited::ControllerPeer(1)));
+        let power = "timed out after 1s waiting for peers to connect to piezogait/r/power";
+        assert_eq!(awaited(power), None);
+        assert_eq!(awaited("controller-0: cannot start"), None);
     }
 }

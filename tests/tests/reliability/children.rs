@@ -1,4 +1,4 @@
-//! Issue 25 (8, 9): external controllers that misbehave as processes. Each is a
+//! Issue 25 (8, 9, 10): external controllers that misbehave as processes. Each is a
 //! `sh -c SCRIPT` controller (`sh` takes the appended `--host H --out D` as `$0 $1 $2 $3`)
 //! on the shipped `external-rust-mems`; the ones that must finish exec the shipped example
 //! program after their misdeed. Limits on how long a run may take are hang guards, not
@@ -263,4 +263,45 @@ fn a_flood_of_stderr_is_bounded_in_memory_and_on_disk() {
     )
     .unwrap();
     refused(&o, &["run.stderr_limit_bytes", "4096..=1073741824"]);
+}
+
+/// Defect 10: a controller that exits with status 0 at once, never joining the run, is named
+/// as having left early (before, the plant was blamed after `run.timeout_s`).
+#[test]
+fn a_controller_that_exits_0_at_once_is_named() {
+    let _cpu = robot_lock();
+    let d = scratch("exit0");
+    let sets = [sh_controller("exit 0"), "run.timeout_s=1".to_owned()];
+    let o = run_external(&d.join("run"), &sets, Duration::from_secs(30)).unwrap();
+    refused(&o, &["before the run ended", "controller-0.json"]);
+    let e = stderr(&o);
+    let first = e.lines().next().unwrap_or("");
+    assert!(
+        first.contains("controller-0") && first.contains("status 0") && !first.contains("plant"),
+        "{e}"
+    );
+}
+
+/// Defect 10: a controller that runs but never opens its services is named when the plant
+/// times out waiting for it (before, the plant was blamed).
+#[test]
+fn a_controller_that_never_connects_is_named() {
+    let _cpu = robot_lock();
+    let d = scratch("never");
+    let info = d.join("sleep.pid");
+    let script = format!("sleep 600 & echo $! > '{}'; wait", info.display());
+    let sets = [sh_controller(&script), "run.timeout_s=1".to_owned()];
+    let o = run_external(&d.join("run"), &sets, Duration::from_secs(30));
+    let pid: u32 = (std::fs::read_to_string(&info).unwrap().trim().parse()).unwrap();
+    reap_sleep_after(pid, || {
+        let o = o.expect("the run did not fail within 30 s");
+        refused(&o, &["never connected"]);
+        let e = stderr(&o);
+        let first = e.lines().next().unwrap_or("");
+        assert!(
+            first.starts_with("error: controller-0") || first.starts_with("controller-0"),
+            "{e}"
+        );
+        assert!(!alive(pid, "sleep"), "the sleep lives on");
+    });
 }

@@ -44,6 +44,11 @@ impl Role {
             r => r.role().to_owned(),
         }
     }
+
+    /// The file a role writes at the end of its run: exiting without it, it left early.
+    fn result_file(self) -> String {
+        format!("{}.json", self.file_stem())
+    }
 }
 
 /// Where children write: the run's directory, and how much of each one's stderr its
@@ -65,6 +70,8 @@ pub(super) struct Child {
     pub(super) exit: Option<ExitStatus>,
     /// An external controller's program (named in errors).
     program: Option<String>,
+    /// The file it writes at the end of its run (`plant.json`, `controller-<p>.json`, ...).
+    result: PathBuf,
 }
 
 impl Child {
@@ -147,7 +154,33 @@ impl Child {
             stderr,
             exit: None,
             program: None,
+            result: dir.join(role.result_file()),
         })
+    }
+
+    /// Whether it exited with status 0 without its result file: before the run ended (an
+    /// external controller that never joined the run).
+    pub(super) fn left_early(&self) -> bool {
+        self.exit.is_some_and(|s| s.success()) && !self.result.exists()
+    }
+
+    /// How it ended, for errors: its status, and if it left early, that it did.
+    pub(super) fn ending(&self) -> String {
+        let Some(s) = self.exit else {
+            return String::new();
+        };
+        if self.left_early() {
+            return format!(
+                "exited with status 0 before the run ended (it wrote no {})",
+                self.role.result_file()
+            );
+        }
+        match (s.code(), s.signal()) {
+            (Some(code), _) => format!("exited with status {code}"),
+            (None, Some(9)) => "was killed (SIGKILL)".into(),
+            (None, Some(sig)) => format!("was killed by signal {sig}"),
+            _ => format!("ended: {s}"),
+        }
     }
 
     pub(super) fn done(&self) -> bool {
