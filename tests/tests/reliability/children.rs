@@ -1,4 +1,4 @@
-//! Issue 25 (8, 9, 10): external controllers that misbehave as processes. Each is a
+//! Issue 25 (8, 9, 10, 15): external controllers that misbehave as processes. Each is a
 //! `sh -c SCRIPT` controller (`sh` takes the appended `--host H --out D` as `$0 $1 $2 $3`)
 //! on the shipped `external-rust-mems`; the ones that must finish exec the shipped example
 //! program after their misdeed. Limits on how long a run may take are hang guards, not
@@ -304,4 +304,22 @@ fn a_controller_that_never_connects_is_named() {
         );
         assert!(!alive(pid, "sleep"), "the sleep lives on");
     });
+}
+
+/// Defect 15: a child's stderr echoed to the terminal has its control characters escaped
+/// (before, `ESC[2J` cleared the user's screen).
+#[test]
+fn a_childs_escape_sequences_are_not_echoed_raw() {
+    let _cpu = robot_lock();
+    let d = scratch("escape-seq");
+    let script = "printf 'boom\\033[2J\\r\\n' >&2; exit 1";
+    let o = run_external(
+        &d.join("run"),
+        &[sh_controller(script)],
+        Duration::from_secs(30),
+    )
+    .unwrap();
+    refused(&o, &["controller-0", "status 1", "boom\\x1b[2J"]);
+    let e = stderr(&o);
+    assert!(!e.contains('\x1b') && !e.contains('\r'), "{e:?}");
 }

@@ -67,9 +67,10 @@ impl StderrTee {
         }
     }
 
+    /// The last lines, control characters escaped (they go to a terminal).
     pub(super) fn tail(&self) -> String {
         let lines = self.tail.lock().map(|t| t.clone()).unwrap_or_default();
-        let mut text = Vec::from(lines).join("\n");
+        let mut text = escape_controls(&Vec::from(lines).join("\n"));
         if let Some(e) = self.write_error.lock().ok().and_then(|e| e.clone()) {
             text.push_str(&format!(
                 "\n(writing {}: {e}; the lines above came through the pipe)",
@@ -78,6 +79,21 @@ impl StderrTee {
         }
         text
     }
+}
+
+/// `text` with every control character but newline and tab escaped (ESC as `\x1b`): a
+/// child's output echoed to the terminal must not drive it (issue 25, defect 15).
+fn escape_controls(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '\n' | '\t' => out.push(c),
+            // C0, DEL and C1: all below U+0100.
+            c if c.is_control() => out.push_str(&format!("\\x{:02x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// Whether the pipe has something to read (or has ended) within `wait`; None: a signal
@@ -298,6 +314,14 @@ mod tests {
         // A stream of one byte more than the limit drops exactly one.
         let f = file_of(4, &[&b"abcde"[..]]);
         assert_eq!(f, b"ab\n[piezogait: 1 bytes dropped]\nde".to_vec());
+    }
+
+    #[test]
+    fn control_characters_are_escaped_but_newlines_and_tabs_kept() {
+        assert_eq!(
+            escape_controls("\x1b[2Jboom\r\n\tok \u{9b}1m\u{7f}é"),
+            "\\x1b[2Jboom\\x0d\n\tok \\x9b1m\\x7fé"
+        );
     }
 
     #[test]
