@@ -11,7 +11,9 @@
 //!   switching instants, ignored options, unwritable `--out`, error wording.
 //! * [`concurrent`]: one writer per output directory, the others told so.
 //! * [`outdirs`]: no command replaces a user's own file in its output directory.
+//! * [`children`]: external controllers that misbehave as processes (issue 25).
 
+mod children;
 mod common;
 mod concurrent;
 mod inject;
