@@ -69,6 +69,10 @@ pub struct ControllerConfig {
 /// plant's iteration ([`ControllerConfig::validate_within`]).
 pub const MAX_LATENCY_S: f64 = 10.0;
 
+/// The `[controller]` keys that describe the link to the controller, not its law: a
+/// `[[joint_controller]]` table that does not set one inherits it from `[controller]`.
+pub const LINK_KEYS: &[&str] = &["latency_s", "latency_jitter_s"];
+
 impl ControllerConfig {
     /// Validates the table of the selected kind (and `lqg` for PWM).
     pub fn validate(&self) -> Result<(), ConfigError> {

@@ -3,7 +3,7 @@
 //! the `[run]` ranges, and which `[controller.<kind>]` tables the selected kind leaves unused.
 
 use controllers::api::SamplePlan;
-use controllers::config::{ControllerConfig, ControllerKind};
+use controllers::config::{ControllerConfig, ControllerKind, LINK_KEYS};
 use plant_proc::config::PlantConfig;
 
 use crate::run::reference::tables;
@@ -166,24 +166,42 @@ pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) ->
         .collect()
 }
 
-/// The `[controller.<kind>]` tables when every joint of a leg has its own
-/// `[[joint_controller]]`: no joint reads them (`--set controller.saa.r=0.1` on a robot
-/// scenario would otherwise change nothing, silently).
-/// `[controller.external]` of `kind = "external"` is exempt: its command is required to
-/// validate even when every joint names its own.
-pub fn shadowed_tables(table: &toml::Table, c: &ControllerConfig, joints: usize) -> Vec<String> {
+/// The `[controller]` keys no joint reads when every joint of a leg has its own
+/// `[[joint_controller]]`: a warning each, naming the key (`--set controller.saa.r=0.1` on a
+/// robot scenario would otherwise change nothing, silently). `kind` is read (the run's kind)
+/// and so are the link keys ([`LINK_KEYS`]), which every joint table that does not set them
+/// inherits. `[controller.external]` of `kind = "external"` is exempt: its command is required
+/// to validate even when every joint names its own.
+pub fn shadowed_keys(table: &toml::Table, c: &ControllerConfig, joints: usize) -> Vec<String> {
     let required = (c.kind == ControllerKind::External).then_some("external");
-    table
-        .iter()
-        .filter(|(k, v)| v.is_table() && Some(k.as_str()) != required)
-        .map(|(k, _)| {
+    let mut keys = Vec::new();
+    for (k, v) in table {
+        let read = k == "kind" || LINK_KEYS.contains(&k.as_str()) || Some(k.as_str()) == required;
+        if !read {
+            leaf_keys(k, v, &mut keys);
+        }
+    }
+    keys.into_iter()
+        .map(|k| {
             format!(
                 "controller.{k} is set but not used: each of the {joints} joints has its own \
-                 [[joint_controller]]; set joint_controller.<j>.{k}.<key> for joint j in 0..={}",
+                 [[joint_controller]]; set joint_controller.<j>.{k} for joint j in 0..={}",
                 joints.saturating_sub(1)
             )
         })
         .collect()
+}
+
+/// The dotted keys of the values under `path` (an empty table counts as one).
+fn leaf_keys(path: &str, v: &toml::Value, out: &mut Vec<String>) {
+    match v.as_table() {
+        Some(t) if !t.is_empty() => {
+            for (k, v) in t {
+                leaf_keys(&format!("{path}.{k}"), v, out);
+            }
+        }
+        _ => out.push(path.to_owned()),
+    }
 }
 
 /// `[plant]` keys only a robot reads, set on a scenario of independent joints.

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use controller_proc::host::{NominalWire, parse_controller};
-use controllers::config::{ControllerConfig, ControllerKind};
+use controllers::config::{ControllerConfig, ControllerKind, LINK_KEYS};
 use ipc_types::transport::WaitMode;
 use monitor::config::PowerConfig;
 use plant_proc::barrier::latency::LatencySpec;
@@ -13,7 +13,7 @@ use serde::Deserialize;
 
 use crate::input::{InputError, MAX_SCENARIO_BYTES, read_text};
 use crate::run::checks::{
-    dry_run, robot_keys_on_joints, same_sensing_schedule, shadowed_tables, unused_tables,
+    dry_run, robot_keys_on_joints, same_sensing_schedule, shadowed_keys, unused_tables,
     validate_run,
 };
 use crate::run::external::{self, External};
@@ -231,7 +231,7 @@ impl Scenario {
         let mut warnings: Vec<String> = file.plant.late_disturbances();
         let joints = file.plant.joints_per_leg();
         if file.joint_controller.len() >= joints {
-            warnings.extend(shadowed_tables(&file.controller, &controller, joints));
+            warnings.extend(shadowed_keys(&file.controller, &controller, joints));
         } else {
             warnings.extend(unused_tables("controller", &file.controller, &controller));
         }
@@ -245,6 +245,7 @@ impl Scenario {
         let spec = |c: &ControllerConfig| LatencySpec::from_s(c.latency_s, c.latency_jitter_s);
         let mut latency = vec![spec(&controller); file.plant.joints_per_leg()];
         for (j, t) in file.joint_controller.iter().enumerate() {
+            let t = &with_link_keys(t, &file.controller);
             let c: ControllerConfig =
                 serde_path_to_error::deserialize(toml::Value::Table(t.clone()))
                     .map_err(|e| invalid(keyed(&format!("joint_controller[{j}]"), e)))?;
@@ -388,9 +389,18 @@ impl Scenario {
     }
 }
 
-/// `key: message` for a deserialisation error at `path` under `prefix` (`controller`,
-/// `joint_controller[1]`, or nothing for the file's top level), never with an empty or
-/// doubled dot.
+/// Joint table `t` with the `[controller]` link keys ([`LINK_KEYS`]: latency and its jitter)
+/// it does not set itself.
+fn with_link_keys(t: &toml::Table, controller: &toml::Table) -> toml::Table {
+    let mut t = t.clone();
+    for k in LINK_KEYS {
+        if let (false, Some(v)) = (t.contains_key(*k), controller.get(*k)) {
+            t.insert((*k).to_owned(), v.clone());
+        }
+    }
+    t
+}
+
 /// A target error about `controller.<kind>.r` when the scenario never set it: says that
 /// the value is the table's default (after `--set controller.kind=ha` on an SAA scenario,
 /// HA's default r is what fails, not anything the user wrote).
@@ -414,6 +424,9 @@ fn said_if_default(e: String, controller: &toml::Table) -> String {
     }
 }
 
+/// `key: message` for a deserialisation error at `path` under `prefix` (`controller`,
+/// `joint_controller[1]`, or nothing for the file's top level), never with an empty or
+/// doubled dot.
 fn keyed<E: std::fmt::Display>(prefix: &str, e: serde_path_to_error::Error<E>) -> String {
     let p = e.path().to_string();
     let key = match (prefix.is_empty(), p == ".") {
@@ -609,6 +622,63 @@ mod tests {
             s.warnings()[0].contains("controller.saa") && s.warnings()[0].contains("open-loop")
         );
         assert!(load(OK, &[]).unwrap().warnings().is_empty());
+    }
+
+    fn shipped_text(name: &str) -> &'static str {
+        let found = crate::run::shipped::ALL.iter().find(|(n, _)| *n == name);
+        found.expect("shipped").1
+    }
+
+    /// Issue 25: `--set controller.latency_s=0.0185` on a robot whose joints all have their
+    /// own `[[joint_controller]]` was replaced by the joints' zero latency, silently.
+    #[test]
+    fn a_robots_joints_inherit_the_controller_link_unless_they_set_their_own() {
+        let text = shipped_text("hexapod-tripod-flat");
+        let at = LatencySpec::from_s;
+        let s = load(
+            text,
+            &[
+                "controller.latency_s=0.0185",
+                "controller.latency_jitter_s=1e-4",
+            ],
+        )
+        .unwrap();
+        assert_eq!(s.latency, vec![at(0.0185, 1e-4); 2]);
+        assert!(s.warnings().is_empty(), "{:?}", s.warnings());
+        let own = load(
+            text,
+            &[
+                "controller.latency_s=0.0185",
+                "joint_controller.1.latency_s=0.001",
+            ],
+        )
+        .unwrap();
+        assert_eq!(own.latency, vec![at(0.0185, 0.0), at(0.001, 0.0)]);
+        assert_eq!(load(text, &[]).unwrap().latency, vec![at(0.0, 0.0); 2]);
+    }
+
+    #[test]
+    fn controller_keys_every_joint_shadows_are_warned_about_by_key() {
+        let text = shipped_text("hexapod-tripod-flat");
+        let s = load(
+            text,
+            &[
+                "controller.saa.r=0.1",
+                "controller.saa.sensing_off.tolerance=0.02",
+            ],
+        )
+        .unwrap();
+        let w = s.warnings();
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(
+            w[0].starts_with("controller.saa.r is set but not used: each of the 2 joints")
+                && w[0].ends_with("set joint_controller.<j>.saa.r for joint j in 0..=1"),
+            "{w:?}"
+        );
+        assert!(
+            w[1].starts_with("controller.saa.sensing_off.tolerance is set but not used"),
+            "{w:?}"
+        );
     }
 
     #[test]

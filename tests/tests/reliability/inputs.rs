@@ -251,7 +251,7 @@ fn ignored_options_are_refused_or_warned() {
         (
             "hexapod-tripod-flat",
             &["controller.saa.r=0.1"][..],
-            "warning: controller.saa is set but not used",
+            "warning: controller.saa.r is set but not used",
         ),
         (
             "saa-mems",
