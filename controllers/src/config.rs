@@ -14,12 +14,14 @@
 use serde::Deserialize;
 
 use crate::api::JointController;
+pub use crate::external::ExternalParams;
 pub use crate::fields::ConfigError;
-use crate::ha::{HaController, HaParams};
-use crate::lqg::{LqgController, LqgParams, NominalModel};
-use crate::open_loop::{OpenLoopController, OpenLoopParams};
-use crate::pwm::{PwmController, PwmParams};
-use crate::saa::{SaaController, SaaParams};
+use crate::ha::HaParams;
+use crate::kind::{ControllerParams, KindDef, KindTable, Target};
+use crate::lqg::{LqgParams, NominalModel};
+use crate::open_loop::OpenLoopParams;
+use crate::pwm::{PwmParams, PwmWithLqg};
+use crate::saa::SaaParams;
 use crate::sensing_off::SensingOffParams;
 
 /// Which controller a joint runs.
@@ -73,78 +75,108 @@ pub const MAX_LATENCY_S: f64 = 10.0;
 /// `[[joint_controller]]` table that does not set one inherits it from `[controller]`.
 pub const LINK_KEYS: &[&str] = &["latency_s", "latency_jitter_s"];
 
+/// Where one kind's parameters are in a [`ControllerConfig`].
+pub type ParamsOf = for<'a> fn(&'a ControllerConfig) -> Box<dyn ControllerParams + 'a>;
+
+/// One kind of the [`REGISTRY`].
+pub struct Registered {
+    pub kind: ControllerKind,
+    pub def: &'static KindDef,
+    pub params: ParamsOf,
+}
+
+/// Every controller kind, once, in the order the reference and `controller.kind`'s range list
+/// them: the scenario loader, its checks and the reference printer read kinds from here
+/// (a kind of [`ControllerKind`] left out fails `every_kind_is_registered_once`).
+#[rustfmt::skip]
+pub const REGISTRY: &[Registered] = &[
+    Registered { kind: ControllerKind::Ha, def: &crate::ha::KIND, params: |c| Box::new(&c.ha) },
+    Registered { kind: ControllerKind::Saa, def: &crate::saa::KIND, params: |c| Box::new(&c.saa) },
+    Registered { kind: ControllerKind::Lqg, def: &crate::lqg::KIND, params: |c| Box::new(&c.lqg) },
+    Registered { kind: ControllerKind::Pwm, def: &crate::pwm::KIND, params: |c| Box::new(PwmWithLqg { lqg: &c.lqg, pwm: &c.pwm }) },
+    Registered { kind: ControllerKind::OpenLoop, def: &crate::open_loop::KIND, params: |c| Box::new(&c.open_loop) },
+    Registered { kind: ControllerKind::External, def: &crate::external::KIND, params: |c| Box::new(&c.external) },
+];
+
+/// The registered kinds' names, as scenarios spell them.
+pub const NAMES: [&str; REGISTRY.len()] = {
+    let mut names = [""; REGISTRY.len()];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = REGISTRY[i].def.name;
+        i += 1;
+    }
+    names
+};
+
+/// The kind named `name` (as scenarios spell it), if one is registered.
+pub fn registered(name: &str) -> Option<&'static Registered> {
+    REGISTRY.iter().find(|r| r.def.name == name)
+}
+
+/// Every `[controller.<table>]` some kind reads, once each, in registry order.
+pub fn every_table() -> Vec<&'static KindTable> {
+    let mut out: Vec<&'static KindTable> = Vec::new();
+    for t in REGISTRY.iter().flat_map(|r| r.def.tables.iter().copied()) {
+        if !out.iter().any(|o| o.name == t.name) {
+            out.push(t);
+        }
+    }
+    out
+}
+
+impl ControllerKind {
+    /// Its entry in the [`REGISTRY`].
+    pub fn registered(self) -> &'static Registered {
+        (REGISTRY.iter().find(|r| r.kind == self))
+            .expect("every kind is registered (tested by every_kind_is_registered_once)")
+    }
+
+    /// Its static description: name and tables.
+    pub fn def(self) -> &'static KindDef {
+        self.registered().def
+    }
+
+    /// As scenarios spell it (`open-loop`).
+    pub fn name(self) -> &'static str {
+        self.def().name
+    }
+}
+
 impl ControllerConfig {
-    /// Validates the table of the selected kind (and `lqg` for PWM).
+    /// The selected kind's parameters.
+    pub fn params(&self) -> Box<dyn ControllerParams + '_> {
+        (self.kind.registered().params)(self)
+    }
+
+    /// Validates the link keys and the tables of the selected kind (and `lqg` for PWM).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let f = crate::fields::Fields("controller");
         let t = crate::keys::CONTROLLER;
         f.fixed(t, "latency_s", self.latency_s)?;
         f.fixed(t, "latency_jitter_s", self.latency_jitter_s)?;
-        match self.kind {
-            ControllerKind::Ha => self.ha.validate(),
-            ControllerKind::Saa => self.saa.validate(),
-            ControllerKind::Lqg => self.lqg.validate(),
-            ControllerKind::Pwm => {
-                self.lqg.validate()?;
-                self.pwm.validate()
-            }
-            ControllerKind::OpenLoop => self.open_loop.validate(),
-            ControllerKind::External => self.external.validate(),
-        }
+        self.params().validate()
     }
 
     /// The selected controller's reference r (output units), if it has one.
     pub fn reference(&self) -> Option<f64> {
-        match self.kind {
-            ControllerKind::Ha => Some(self.ha.r),
-            ControllerKind::Saa => Some(self.saa.r),
-            ControllerKind::Lqg | ControllerKind::Pwm => Some(self.lqg.r),
-            ControllerKind::OpenLoop => self.open_loop.r,
-            // Its program's own business: the scenario's params may hold anything.
-            ControllerKind::External => None,
-        }
+        self.params().reference()
+    }
+
+    /// The target the selected controller drives its joint to, if any.
+    pub fn target(&self) -> Option<Target> {
+        self.params().target()
     }
 
     /// When the selected controller counts itself converged and stops sensing (HA, SAA).
     pub fn sensing_off(&self) -> Option<SensingOffParams> {
-        match self.kind {
-            ControllerKind::Ha => Some(self.ha.sensing_off),
-            ControllerKind::Saa => Some(self.saa.sensing_off),
-            _ => None,
-        }
+        self.params().sensing_off()
     }
 
     /// The latest instant each switching key of the selected kind puts into an iteration:
     /// `(dotted key, instant in s)`.
     pub fn latest_instants(&self) -> Vec<(&'static str, f64)> {
-        let last = |v: &[f64]| {
-            v.iter()
-                .copied()
-                .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.max(t))))
-        };
-        let mut out = Vec::new();
-        match self.kind {
-            ControllerKind::Ha => {
-                out.push(("controller.ha.step_duration_s", self.ha.step_duration_s))
-            }
-            ControllerKind::Saa => {
-                out.push(("controller.saa.t_f_s", self.saa.t_f_s));
-                if let Some(t) = last(&self.saa.release_s) {
-                    out.push(("controller.saa.release_s", t));
-                }
-            }
-            ControllerKind::Lqg | ControllerKind::Pwm => {
-                out.push(("controller.lqg.window_s", self.lqg.window_s));
-            }
-            ControllerKind::OpenLoop => {
-                if let Some(t) = last(&self.open_loop.toggles_s) {
-                    out.push(("controller.open_loop.toggles_s", t));
-                }
-            }
-            // Its instants are the program's: the plant checks every program it is sent.
-            ControllerKind::External => {}
-        }
-        out
+        self.params().latest_instants()
     }
 
     /// Every switching instant of the selected kind falls inside an iteration of
@@ -187,61 +219,7 @@ impl ControllerConfig {
         seed: u64,
     ) -> Result<Box<dyn JointController>, ConfigError> {
         self.validate()?;
-        Ok(match self.kind {
-            ControllerKind::Ha => Box::new(HaController::new(self.ha.clone())?),
-            ControllerKind::Saa => Box::new(SaaController::with_seed(self.saa.clone(), seed)?),
-            ControllerKind::Lqg => {
-                let m = model.ok_or(ConfigError::MissingModel { kind: "lqg" })?;
-                Box::new(LqgController::new(self.lqg.clone(), m)?)
-            }
-            ControllerKind::Pwm => {
-                let m = model.ok_or(ConfigError::MissingModel { kind: "pwm" })?;
-                Box::new(PwmController::new(self.lqg.clone(), self.pwm.clone(), m)?)
-            }
-            ControllerKind::OpenLoop => Box::new(OpenLoopController::new(self.open_loop.clone())?),
-            ControllerKind::External => {
-                return Err(ConfigError::OutOfRange {
-                    field: "controller.kind".into(),
-                    value: "\"external\"".into(),
-                    allowed: "a built-in kind here: an external controller runs in its own \
-                              process, the program of controller.external.command"
-                        .into(),
-                });
-            }
-        })
-    }
-}
-
-/// `[controller.external]`: a controller program of the user's, started by the launcher in
-/// place of `piezogait-controller` for the legs whose joints select it. It speaks the
-/// controller protocol itself (`controller_proc::external` for Rust, `python/piezogait` for
-/// Python).
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ExternalParams {
-    /// The program and its arguments: `["path/to/program", "arg", ...]`. A program with a
-    /// `/` is relative to the scenario file's directory; a bare name is looked up next to the
-    /// `piezogait` executable (where `cargo build --release` puts workspace binaries), then
-    /// on `PATH`. The launcher appends `--host HOST.json --out DIR`.
-    pub command: Vec<String>,
-    /// Passed through to the program unchanged, as JSON in its host file (`external.params`
-    /// of each joint).
-    #[serde(default)]
-    pub params: toml::Table,
-}
-
-impl ExternalParams {
-    fn validate(&self) -> Result<(), ConfigError> {
-        match self.command.first() {
-            Some(p) if !p.trim().is_empty() => Ok(()),
-            _ => Err(ConfigError::OutOfRange {
-                field: "controller.external.command".into(),
-                value: format!("{:?}", self.command),
-                allowed: "a non-empty program name followed by its arguments, e.g. \
-                          [\"piezogait-example-bang-bang\"]"
-                    .into(),
-            }),
-        }
+        self.params().build(model, seed)
     }
 }
 
@@ -271,5 +249,26 @@ mod tests {
         }
         let e = toml::from_str::<ControllerConfig>("kind = \"external\"\n[external]\ncmd = []\n");
         assert!(e.is_err(), "unknown keys are refused");
+    }
+
+    /// The registry holds each variant of [`ControllerKind`] once, under the name serde
+    /// gives it: serde's own list of variants is in its refusal of an unknown kind.
+    #[test]
+    fn every_kind_is_registered_once() {
+        let e = toml::from_str::<ControllerConfig>("kind = \"?\"")
+            .unwrap_err()
+            .to_string();
+        let listed = e.split("expected one of ").nth(1).expect("serde's list");
+        let listed: Vec<&str> = (listed.lines().next().unwrap().split(", "))
+            .map(|v| v.trim().trim_matches('`'))
+            .collect();
+        assert_eq!(listed, NAMES, "{e}");
+        for r in REGISTRY {
+            let c = parse(&format!("kind = \"{}\"", r.def.name));
+            assert_eq!(c.kind, r.kind);
+            assert!(std::ptr::eq(c.kind.registered(), r));
+        }
+        let tables: Vec<&str> = every_table().iter().map(|t| t.name).collect();
+        assert_eq!(tables, ["ha", "saa", "lqg", "pwm", "open_loop", "external"]);
     }
 }

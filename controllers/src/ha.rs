@@ -21,6 +21,8 @@ use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields, s_to_ns};
+use crate::kind::{ControllerParams, KindDef, KindTable, Reach, Target};
+use crate::lqg::NominalModel;
 use crate::open_loop::OnOffSchedule;
 use crate::sensing_off::{ConvergenceStats, Mode, SensingOff, SensingOffParams, Verdict};
 
@@ -336,5 +338,49 @@ impl JointController for HaController {
     fn schedule_s(&self) -> Vec<f64> {
         let s = self.params.schedule(self.tau);
         s.toggles_s
+    }
+}
+
+/// `[controller.ha]` in the scenario reference.
+pub const TABLE: KindTable = KindTable {
+    name: "ha",
+    rows: crate::keys::HA,
+    note: "kind = \"ha\": the hybrid approach (§3.3)",
+    children: &[&crate::sensing_off::TABLE],
+};
+
+/// The kind `ha`.
+pub const KIND: KindDef = KindDef {
+    name: "ha",
+    tables: &[&TABLE],
+};
+
+impl ControllerParams for HaParams {
+    fn validate(&self) -> Result<(), ConfigError> {
+        HaParams::validate(self)
+    }
+    fn reference(&self) -> Option<f64> {
+        Some(self.r)
+    }
+    fn target(&self) -> Option<Target> {
+        let reach = Reach::Held;
+        Some(Target {
+            table: "ha",
+            r: self.r,
+            reach,
+        })
+    }
+    fn sensing_off(&self) -> Option<SensingOffParams> {
+        Some(self.sensing_off)
+    }
+    fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        vec![("controller.ha.step_duration_s", self.step_duration_s)]
+    }
+    fn build(
+        &self,
+        _: Option<&NominalModel>,
+        _: u64,
+    ) -> Result<Box<dyn JointController>, ConfigError> {
+        Ok(Box::new(HaController::new(self.clone())?))
     }
 }

@@ -6,7 +6,7 @@ use models::keys::table::{key, n, row, v};
 use models::keys::{Bound, KeyDef, KeyDefault, Range};
 
 /// The kinds `controller.kind` accepts, as scenarios spell them.
-pub const KINDS: &[&str] = &["ha", "saa", "lqg", "pwm", "open-loop", "external"];
+pub const KINDS: &[&str] = &crate::config::NAMES;
 
 /// `[controller]` (and each `[[joint_controller]]`).
 #[rustfmt::skip]
@@ -131,13 +131,6 @@ pub const EXTERNAL: &[KeyDef] = &[
 
 /// The table of `[controller.<sub>]` (`sub` as the scenario spells the table).
 pub fn table_of(sub: &str) -> Option<&'static [KeyDef]> {
-    Some(match sub {
-        "ha" => HA,
-        "saa" => SAA,
-        "lqg" => LQG,
-        "pwm" => PWM,
-        "open_loop" => OPEN_LOOP,
-        "external" => EXTERNAL,
-        _ => return None,
-    })
+    let every = crate::config::every_table();
+    every.into_iter().find(|t| t.name == sub).map(|t| t.rows)
 }

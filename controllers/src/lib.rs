@@ -8,16 +8,21 @@
 //! inputs give bit-identical outputs.
 //!
 //! - [`api`]: the trait, programs, sample plans and iteration reports.
-//! - [`config`]: the `[controller]` table and [`config::ControllerConfig::build`].
+//! - [`config`]: the `[controller]` table, [`config::ControllerConfig::build`] and the
+//!   [`config::REGISTRY`] of kinds; [`kind`]: what describes one kind (its tables and
+//!   [`kind::ControllerParams`]), implemented in each kind's module.
 //! - [`ha`] (3.18)–(3.20); [`saa`] (3.40)–(3.46) with the SPSA update in [`spsa`];
 //!   [`lqg`] with the Riccati solver [`riccati`]; [`pwm`]; [`open_loop`];
-//!   [`sensing_off`], the §5.1 policy that stops measuring once converged.
+//!   [`sensing_off`], the §5.1 policy that stops measuring once converged; [`external`], a
+//!   program of the user's.
 
 pub mod api;
 pub mod config;
+pub mod external;
 pub mod fields;
 pub mod ha;
 pub mod keys;
+pub mod kind;
 pub mod lqg;
 pub mod open_loop;
 pub mod pwm;

@@ -22,6 +22,7 @@ use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields, ns_to_s, s_to_ns};
+use crate::kind::{ControllerParams, KindDef, KindTable, Reach, Target};
 use crate::riccati::{self, RiccatiError};
 
 /// The nominal linear model of a joint (plain nalgebra values; no plant-proc types).
@@ -529,5 +530,47 @@ impl JointController for LqgController {
             lqr: self.lqr_gain(),
             kalman: self.kalman_gain(),
         })
+    }
+}
+
+/// `[controller.lqg]` in the scenario reference.
+pub const TABLE: KindTable = KindTable {
+    name: "lqg",
+    rows: crate::keys::LQG,
+    note: "kind = \"lqg\", and PWM's voltage command",
+    children: &[],
+};
+
+/// The kind `lqg`.
+pub const KIND: KindDef = KindDef {
+    name: "lqg",
+    tables: &[&TABLE],
+};
+
+impl ControllerParams for LqgParams {
+    fn validate(&self) -> Result<(), ConfigError> {
+        LqgParams::validate(self)
+    }
+    fn reference(&self) -> Option<f64> {
+        Some(self.r)
+    }
+    fn target(&self) -> Option<Target> {
+        let reach = Reach::Held;
+        Some(Target {
+            table: "lqg",
+            r: self.r,
+            reach,
+        })
+    }
+    fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        vec![("controller.lqg.window_s", self.window_s)]
+    }
+    fn build(
+        &self,
+        model: Option<&NominalModel>,
+        _: u64,
+    ) -> Result<Box<dyn JointController>, ConfigError> {
+        let m = model.ok_or(ConfigError::MissingModel { kind: "lqg" })?;
+        Ok(Box::new(LqgController::new(self.clone(), m)?))
     }
 }

@@ -5,6 +5,8 @@ use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields};
+use crate::kind::{ControllerParams, KindDef, KindTable};
+use crate::lqg::NominalModel;
 
 /// An on-off input (3.12) over one iteration: `initial_on` from t = 0, each instant of
 /// `toggles_s` (seconds after the iteration start, non-decreasing, finite, ≥ 0) flips it.
@@ -216,5 +218,42 @@ impl JointController for OpenLoopController {
 
     fn schedule_s(&self) -> Vec<f64> {
         self.params.toggles_s.clone()
+    }
+}
+
+/// `[controller.open_loop]` in the scenario reference.
+pub const TABLE: KindTable = KindTable {
+    name: "open_loop",
+    rows: crate::keys::OPEN_LOOP,
+    note: "kind = \"open-loop\"",
+    children: &[],
+};
+
+/// The kind `open-loop`.
+pub const KIND: KindDef = KindDef {
+    name: "open-loop",
+    tables: &[&TABLE],
+};
+
+impl ControllerParams for OpenLoopParams {
+    fn validate(&self) -> Result<(), ConfigError> {
+        OpenLoopParams::validate(self)
+    }
+    /// Its r only labels errors: there is no target to reach.
+    fn reference(&self) -> Option<f64> {
+        self.r
+    }
+    fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        let last = crate::kind::last(&self.toggles_s);
+        (last.into_iter())
+            .map(|t| ("controller.open_loop.toggles_s", t))
+            .collect()
+    }
+    fn build(
+        &self,
+        _: Option<&NominalModel>,
+        _: u64,
+    ) -> Result<Box<dyn JointController>, ConfigError> {
+        Ok(Box::new(OpenLoopController::new(self.clone())?))
     }
 }

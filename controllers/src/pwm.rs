@@ -7,6 +7,7 @@ use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program};
 use crate::fields::{ConfigError, Fields, ns_to_s};
+use crate::kind::{ControllerParams, KindDef, KindTable, Target};
 use crate::lqg::{LqgController, LqgParams, NominalModel};
 use crate::open_loop::OnOffSchedule;
 
@@ -208,5 +209,52 @@ impl JointController for PwmController {
 
     fn gains(&self) -> Option<crate::api::Gains> {
         self.lqg.gains()
+    }
+}
+
+/// `[controller.pwm]` in the scenario reference.
+pub const TABLE: KindTable = KindTable {
+    name: "pwm",
+    rows: crate::keys::PWM,
+    note: "kind = \"pwm\" (with [controller.lqg])",
+    children: &[],
+};
+
+/// The kind `pwm`: the LQG voltage command on a carrier.
+pub const KIND: KindDef = KindDef {
+    name: "pwm",
+    tables: &[&crate::lqg::TABLE, &TABLE],
+};
+
+/// PWM's parameters: `[controller.lqg]` for the voltage command, `[controller.pwm]` for the
+/// carrier.
+#[derive(Debug, Clone, Copy)]
+pub struct PwmWithLqg<'a> {
+    pub lqg: &'a LqgParams,
+    pub pwm: &'a PwmParams,
+}
+
+impl ControllerParams for PwmWithLqg<'_> {
+    fn validate(&self) -> Result<(), ConfigError> {
+        self.lqg.validate()?;
+        self.pwm.validate()
+    }
+    fn reference(&self) -> Option<f64> {
+        Some(self.lqg.r)
+    }
+    fn target(&self) -> Option<Target> {
+        ControllerParams::target(self.lqg)
+    }
+    fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        ControllerParams::latest_instants(self.lqg)
+    }
+    fn build(
+        &self,
+        model: Option<&NominalModel>,
+        _: u64,
+    ) -> Result<Box<dyn JointController>, ConfigError> {
+        let m = model.ok_or(ConfigError::MissingModel { kind: "pwm" })?;
+        let c = PwmController::new(self.lqg.clone(), self.pwm.clone(), m)?;
+        Ok(Box::new(c))
     }
 }

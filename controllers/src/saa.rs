@@ -57,6 +57,8 @@ use serde::Deserialize;
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields, s_to_ns};
+use crate::kind::{ControllerParams, KindDef, KindTable, Reach, Target};
+use crate::lqg::NominalModel;
 use crate::open_loop::OnOffSchedule;
 use crate::sensing_off::{ConvergenceStats, Mode, SensingOff, SensingOffParams, Verdict};
 use crate::spsa::{self, GainSequence, LocalLinearModel};
@@ -589,5 +591,57 @@ impl JointController for SaaController {
 
     fn estimate_s(&self) -> Vec<f64> {
         self.params.schedule(&self.tau_hat).toggles_s
+    }
+}
+
+/// `[controller.saa]` in the scenario reference.
+pub const TABLE: KindTable = KindTable {
+    name: "saa",
+    rows: crate::keys::SAA,
+    note: "kind = \"saa\": the SPSA-based approach (§3.4)",
+    children: &[&crate::sensing_off::TABLE],
+};
+
+/// The kind `saa`.
+pub const KIND: KindDef = KindDef {
+    name: "saa",
+    tables: &[&TABLE],
+};
+
+impl ControllerParams for SaaParams {
+    fn validate(&self) -> Result<(), ConfigError> {
+        SaaParams::validate(self)
+    }
+    fn reference(&self) -> Option<f64> {
+        Some(self.r)
+    }
+    fn target(&self) -> Option<Target> {
+        let reach = Reach::Switching {
+            t_f_s: self.t_f_s,
+            switches: self.tau_init_s.len(),
+            initial_on: self.initial_on,
+        };
+        Some(Target {
+            table: "saa",
+            r: self.r,
+            reach,
+        })
+    }
+    fn sensing_off(&self) -> Option<SensingOffParams> {
+        Some(self.sensing_off)
+    }
+    fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        let mut out = vec![("controller.saa.t_f_s", self.t_f_s)];
+        if let Some(t) = crate::kind::last(&self.release_s) {
+            out.push(("controller.saa.release_s", t));
+        }
+        out
+    }
+    fn build(
+        &self,
+        _: Option<&NominalModel>,
+        seed: u64,
+    ) -> Result<Box<dyn JointController>, ConfigError> {
+        Ok(Box::new(SaaController::with_seed(self.clone(), seed)?))
     }
 }

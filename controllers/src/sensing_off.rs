@@ -195,3 +195,11 @@ impl SensingOff {
         self.stats
     }
 }
+
+/// `[controller.<kind>.sensing_off]` in the scenario reference.
+pub const TABLE: crate::kind::KindTable = crate::kind::KindTable {
+    name: "sensing_off",
+    rows: crate::keys::SENSING_OFF,
+    note: "sensing off after convergence (§5.1)",
+    children: &[],
+};

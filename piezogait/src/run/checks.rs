@@ -4,6 +4,7 @@
 
 use controllers::api::SamplePlan;
 use controllers::config::{ControllerConfig, ControllerKind, LINK_KEYS};
+use controllers::kind::Reach;
 use plant_proc::config::PlantConfig;
 
 use crate::run::reference::tables;
@@ -140,14 +141,9 @@ pub fn placement(r: &RunSection) -> ipc_types::placement::Placement {
 /// table at `prefix`) that the selected kind does not read: a warning each, naming the table
 /// and the kind (`--set controller.kind=lqg` on an SAA scenario leaves `[controller.saa]`).
 pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) -> Vec<String> {
-    let (kind, used): (&str, &[&str]) = match c.kind {
-        ControllerKind::Ha => ("ha", &["ha"]),
-        ControllerKind::Saa => ("saa", &["saa"]),
-        ControllerKind::Lqg => ("lqg", &["lqg"]),
-        ControllerKind::Pwm => ("pwm", &["lqg", "pwm"]),
-        ControllerKind::OpenLoop => ("open-loop", &["open_loop"]),
-        ControllerKind::External => ("external", &["external"]),
-    };
+    let def = c.kind.def();
+    let kind = def.name;
+    let used: Vec<&str> = def.tables.iter().map(|t| t.name).collect();
     // Scalars (`kind`, `latency_s`, ...) belong to every kind; only kinds' tables can be unused.
     table
         .iter()
@@ -277,23 +273,25 @@ pub fn reachable_outputs(
     m: &models::joint::LinearModel,
     c: &ControllerConfig,
 ) -> Option<(f64, f64)> {
-    match c.kind {
-        ControllerKind::Saa => {
-            let r = response(m, c.saa.t_f_s)?;
-            let q = c.saa.tau_init_s.len();
+    match c.target()?.reach {
+        Reach::Switching {
+            t_f_s,
+            switches: q,
+            initial_on,
+        } => {
+            let r = response(m, t_f_s)?;
             // Switches to on: the initial level if on, then every other instant, starting
             // with the first if the joint starts off (instant 0 turns it on).
-            let first_on = usize::from(c.saa.initial_on);
-            let n_on = usize::from(c.saa.initial_on) + (first_on..q).step_by(2).count();
-            let n_off = q + usize::from(c.saa.initial_on) - n_on;
+            let first_on = usize::from(initial_on);
+            let n_on = usize::from(initial_on) + (first_on..q).step_by(2).count();
+            let n_off = q + usize::from(initial_on) - n_on;
             let (on, off) = (n_on as f64, n_off as f64);
             Some((on * r.s_min - off * r.s_max, on * r.s_max - off * r.s_min))
         }
-        ControllerKind::Ha | ControllerKind::Lqg | ControllerKind::Pwm => {
+        Reach::Held => {
             let k = m.static_gain();
             k.is_finite().then(|| (k.min(0.0), k.max(0.0)))
         }
-        ControllerKind::OpenLoop | ControllerKind::External => None,
     }
 }
 
@@ -301,9 +299,10 @@ pub fn reachable_outputs(
 /// [`REACH_MARGIN`]): `controller.saa.r = -5` on a joint whose SAA motions end within
 /// −0.4..0.9 rad can never converge.
 fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Result<(), String> {
-    let (Some(r), Some((lo, hi))) = (c.reference(), reachable_outputs(&p.model, c)) else {
+    let (Some(target), Some((lo, hi))) = (c.target(), reachable_outputs(&p.model, c)) else {
         return Ok(());
     };
+    let r = target.r;
     let span = (hi - lo).abs();
     let (lo, hi) = (lo - REACH_MARGIN * span, hi + REACH_MARGIN * span);
     if r >= lo && r <= hi {
@@ -314,11 +313,7 @@ fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Res
         "1" => String::new(),
         u => format!(" {u}"),
     };
-    let kind = match c.kind {
-        ControllerKind::Ha => "ha",
-        ControllerKind::Saa => "saa",
-        _ => "lqg",
-    };
+    let kind = target.table;
     // Four decimals read well for the shipped joints; a slow custom joint's reach may be far
     // below 1e-4, where they would print [0.0000, 0.0000].
     let shown = |v: f64| {
@@ -340,9 +335,9 @@ fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Res
         shown(lo),
         shown(hi),
         p.name,
-        match c.kind {
-            ControllerKind::Saa => "at t_f from rest under this switching schedule",
-            _ => "and hold (DC gain −C A⁻¹ B, (3.31)/(3.58))",
+        match target.reach {
+            Reach::Switching { .. } => "at t_f from rest under this switching schedule",
+            Reach::Held => "and hold (DC gain −C A⁻¹ B, (3.31)/(3.58))",
         },
         (REACH_MARGIN * 100.0) as u32
     ))

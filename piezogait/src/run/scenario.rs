@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use controller_proc::host::{NominalWire, parse_controller};
-use controllers::config::{ControllerConfig, ControllerKind, LINK_KEYS};
+use controllers::config::{ControllerConfig, LINK_KEYS};
 use ipc_types::transport::WaitMode;
 use monitor::config::PowerConfig;
 use plant_proc::barrier::latency::LatencySpec;
@@ -312,14 +312,7 @@ impl Scenario {
 
     /// The controller's kind as scenarios spell it (`ha`, `saa`, `lqg`, `pwm`, `open-loop`).
     pub fn controller_kind(&self) -> &'static str {
-        match self.controller.kind {
-            ControllerKind::Ha => "ha",
-            ControllerKind::Saa => "saa",
-            ControllerKind::Lqg => "lqg",
-            ControllerKind::Pwm => "pwm",
-            ControllerKind::OpenLoop => "open-loop",
-            ControllerKind::External => "external",
-        }
+        self.controller.kind.name()
     }
 
     /// The controller's reference r (output units), if it has one.

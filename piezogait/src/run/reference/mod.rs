@@ -11,6 +11,7 @@ pub mod tables;
 #[cfg(test)]
 mod tests;
 
+use controllers::kind::KindTable;
 use models::keys::{KeyDef, KeyDefault};
 use toml::{Table, Value};
 
@@ -132,71 +133,25 @@ fn robot_nodes() -> [Node; 2] {
     ]
 }
 
-/// The `[controller.<kind>]` tables kind `kind` reads (all of them for `None`).
+/// A kind's table (and its sub-tables) as the reference describes it.
+fn kind_node(t: &'static KindTable) -> Node {
+    Node {
+        children: t.children.iter().map(|c| kind_node(c)).collect(),
+        ..leaf(t.name, t.rows, t.note)
+    }
+}
+
+/// The `[controller.<kind>]` tables kind `kind` reads (every kind's for `None` or a kind
+/// not registered), from the kinds' registry.
 fn controller_node(name: &'static str, kind: Option<&str>) -> Node {
-    use controllers::keys as c;
-    let sensing_off = || {
-        leaf(
-            "sensing_off",
-            c::SENSING_OFF,
-            "sensing off after convergence (§5.1)",
-        )
-    };
-    let with_off = |name, rows, note| Node {
-        children: vec![sensing_off()],
-        ..leaf(name, rows, note)
-    };
-    let all = [
-        (
-            "ha",
-            with_off("ha", c::HA, "kind = \"ha\": the hybrid approach (§3.3)"),
-        ),
-        (
-            "saa",
-            with_off(
-                "saa",
-                c::SAA,
-                "kind = \"saa\": the SPSA-based approach (§3.4)",
-            ),
-        ),
-        (
-            "lqg",
-            leaf("lqg", c::LQG, "kind = \"lqg\", and PWM's voltage command"),
-        ),
-        (
-            "pwm",
-            leaf("pwm", c::PWM, "kind = \"pwm\" (with [controller.lqg])"),
-        ),
-        (
-            "open_loop",
-            leaf("open_loop", c::OPEN_LOOP, "kind = \"open-loop\""),
-        ),
-        (
-            "external",
-            leaf(
-                "external",
-                c::EXTERNAL,
-                "kind = \"external\": a program of yours",
-            ),
-        ),
-    ];
-    let used: &[&str] = match kind {
-        Some("ha") => &["ha"],
-        Some("saa") => &["saa"],
-        Some("lqg") => &["lqg"],
-        Some("pwm") => &["lqg", "pwm"],
-        Some("open-loop") => &["open_loop"],
-        Some("external") => &["external"],
-        _ => &["ha", "saa", "lqg", "pwm", "open_loop", "external"],
+    let tables = match kind.and_then(controllers::config::registered) {
+        Some(r) => r.def.tables.to_vec(),
+        None => controllers::config::every_table(),
     };
     Node {
         name,
         rows: controllers::keys::CONTROLLER,
-        children: all
-            .into_iter()
-            .filter(|(k, _)| used.contains(k))
-            .map(|(_, n)| n)
-            .collect(),
+        children: tables.into_iter().map(kind_node).collect(),
         note: if name == "controller" {
             "the joints' controller; only the selected kind's table is read"
         } else {

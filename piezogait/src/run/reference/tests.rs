@@ -319,6 +319,20 @@ fn the_readme_reference_is_the_tables_rendering() {
     }
 }
 
+/// The summary schema's list of controller kinds is the registry's (a kind added to
+/// `controllers::config::REGISTRY` must be added to the schema too).
+#[test]
+fn the_schemas_controller_kinds_are_the_registrys() {
+    let schema: serde_json::Value =
+        serde_json::from_str(include_str!("../../../../schemas/summary.schema.json")).unwrap();
+    let listed: Vec<&str> = (schema["properties"]["controller"]["enum"].as_array())
+        .expect("properties.controller.enum")
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(listed, controllers::config::NAMES);
+}
+
 /// `def_at` finds a key's row by its path in a scenario, array indices included.
 #[test]
 fn def_at_finds_rows_by_scenario_path() {

@@ -1,0 +1,121 @@
+//! What describes one controller kind: its tables ([`KindDef`], static, for the scenario
+//! reference and the checks of what a kind reads) and the hooks on its parameters
+//! ([`ControllerParams`]: validation, target, schedule, build). Each kind implements both in
+//! its own module; [`crate::config::REGISTRY`] lists the kinds, and everything that needs to
+//! know every kind (the scenario loader, its checks, the reference printer, the JSON Schema's
+//! kind list by test) reads that one list.
+
+use models::keys::KeyDef;
+
+use crate::api::JointController;
+use crate::fields::ConfigError;
+use crate::lqg::NominalModel;
+use crate::sensing_off::SensingOffParams;
+
+/// A `[controller.<name>]` table: its rows (the validators check their ranges from them) and
+/// what the scenario reference says of it.
+#[derive(Debug)]
+pub struct KindTable {
+    /// As scenarios spell the table (`open_loop`).
+    pub name: &'static str,
+    pub rows: &'static [KeyDef],
+    /// Said after the table's header in the reference.
+    pub note: &'static str,
+    /// Its sub-tables (`sensing_off`).
+    pub children: &'static [&'static KindTable],
+}
+
+/// The static description of a kind.
+#[derive(Debug)]
+pub struct KindDef {
+    /// `controller.kind` as scenarios spell it (`open-loop`).
+    pub name: &'static str,
+    /// The tables it reads, in the reference's order (PWM reads `[controller.lqg]` too).
+    pub tables: &'static [&'static KindTable],
+}
+
+/// How a controller can reach its target, for the check that the joint can reach it at all.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reach {
+    /// The output at `t_f_s` from rest under an on-off schedule of `switches` instants that
+    /// starts at level `initial_on` (SAA).
+    Switching {
+        t_f_s: f64,
+        switches: usize,
+        initial_on: bool,
+    },
+    /// A steady output held with the input in [0, 1] (HA's duty phase, LQG, PWM).
+    Held,
+}
+
+/// The target a kind drives its joint to, and the table that sets it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Target {
+    /// The table of its `r` (`saa`, or `lqg` for PWM).
+    pub table: &'static str,
+    pub r: f64,
+    pub reach: Reach,
+}
+
+/// The hooks of one kind on its parameters (a kind may read another's table: PWM's are
+/// [`crate::pwm::PwmWithLqg`]).
+pub trait ControllerParams {
+    /// Checks its tables, naming the dotted field and the allowed range.
+    fn validate(&self) -> Result<(), ConfigError>;
+    /// Its reference r (output units), if it has one.
+    fn reference(&self) -> Option<f64> {
+        None
+    }
+    /// The target the joint must be able to reach, if the kind drives it to one.
+    fn target(&self) -> Option<Target> {
+        None
+    }
+    /// When it counts itself converged and stops sensing.
+    fn sensing_off(&self) -> Option<SensingOffParams> {
+        None
+    }
+    /// The latest instant each of its switching keys puts into an iteration: `(dotted key,
+    /// instant in s)`.
+    fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
+    /// Builds the controller. `model` (the joint preset's nominal model) is needed by the
+    /// model-based kinds; `seed` seeds its random stream (ChaCha8).
+    fn build(
+        &self,
+        model: Option<&NominalModel>,
+        seed: u64,
+    ) -> Result<Box<dyn JointController>, ConfigError>;
+}
+
+impl<T: ControllerParams + ?Sized> ControllerParams for &T {
+    fn validate(&self) -> Result<(), ConfigError> {
+        (**self).validate()
+    }
+    fn reference(&self) -> Option<f64> {
+        (**self).reference()
+    }
+    fn target(&self) -> Option<Target> {
+        (**self).target()
+    }
+    fn sensing_off(&self) -> Option<SensingOffParams> {
+        (**self).sensing_off()
+    }
+    fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        (**self).latest_instants()
+    }
+    fn build(
+        &self,
+        model: Option<&NominalModel>,
+        seed: u64,
+    ) -> Result<Box<dyn JointController>, ConfigError> {
+        (**self).build(model, seed)
+    }
+}
+
+/// The latest of `v`, if any.
+pub(crate) fn last(v: &[f64]) -> Option<f64> {
+    v.iter()
+        .copied()
+        .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.max(t))))
+}
