@@ -37,11 +37,12 @@ impl NominalWire {
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerHost {
-    /// The scenario's `[controller]` table, as TOML text.
-    pub controller_toml: String,
-    /// Per-joint overrides (`[[joint_controller]]`, joint j = entry j), as TOML text.
+    /// The scenario's `[controller]`, validated by the launcher.
+    pub controller: ControllerConfig,
+    /// Per-joint controllers (`[[joint_controller]]`, joint j = entry j; `controller` for
+    /// the joints beyond).
     #[serde(default)]
-    pub joint_controller_toml: Vec<String>,
+    pub joint_controllers: Vec<ControllerConfig>,
     pub nominal: NominalWire,
     pub run: RunParams,
     pub proc_index: usize,
@@ -53,13 +54,6 @@ pub struct ControllerHost {
     /// (`models::seed::controller_seed`), for programs that cannot derive it themselves.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub external_seeds: Vec<Vec<u64>>,
-}
-
-/// Parses a `[controller]` table given as TOML text.
-pub fn parse_controller(text: &str) -> Result<ControllerConfig, String> {
-    let cfg: ControllerConfig = toml::from_str(text).map_err(|e| format!("controller: {e}"))?;
-    cfg.validate().map_err(|e| e.to_string())?;
-    Ok(cfg)
 }
 
 /// Why a joint controller could not be built.
@@ -104,13 +98,9 @@ pub fn build_leg_with(
     (0..host.run.joints_per_leg)
         .map(|joint| {
             let error = |detail: String| BuildError { leg, joint, detail };
-            let text = host
-                .joint_controller_toml
-                .get(joint)
-                .unwrap_or(&host.controller_toml);
-            let cfg = parse_controller(text).map_err(error)?;
+            let cfg = (host.joint_controllers.get(joint)).unwrap_or(&host.controller);
             let seed = models::seed::controller_seed(host.run.seed, leg as u32, joint as u32);
-            build(host, leg, joint, &cfg, &model, seed).map_err(error)
+            build(host, leg, joint, cfg, &model, seed).map_err(error)
         })
         .collect()
 }
@@ -185,4 +175,73 @@ pub fn write_results(dir: &Path, p: usize, outcomes: &[LegOutcome]) -> Result<()
     let json = serde_json::to_vec_pretty(&report).map_err(std::io::Error::other);
     json.and_then(|j| std::fs::write(&path, j))
         .map_err(|cause| WriteError { path, cause })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The host file carries the configuration as JSON: floats the shortest decimal form
+    /// cannot spell in 17 digits or that sit at the ends of f64's range parse back bit for
+    /// bit (serde_json's `float_roundtrip`, in `ipc_types::run::load_host`).
+    #[test]
+    fn a_configuration_crosses_the_host_file_bit_for_bit() {
+        let awkward = [
+            0.1 + 0.2,
+            1e-300,
+            5e-324,
+            f64::MAX,
+            2.0f64.powi(-1074) * 3.0,
+            1.0 / 3.0,
+        ];
+        let mut c: ControllerConfig = toml::from_str("kind = \"saa\"").unwrap();
+        c.saa.r = awkward[0];
+        c.saa.tau_init_s = awkward.to_vec();
+        c.lqg.r = awkward[1];
+        c.lqg.q_x = Some(awkward.to_vec());
+        c.open_loop.toggles_s = awkward.to_vec();
+        c.latency_s = awkward[2];
+        let mut joint = c.clone();
+        joint.kind = controllers::config::ControllerKind::OpenLoop;
+        joint.ha.gamma_p = awkward[5];
+        let host = ControllerHost {
+            controller: c,
+            joint_controllers: vec![joint],
+            nominal: NominalWire {
+                a: vec![vec![awkward[3], awkward[4]], vec![-awkward[5], 0.0]],
+                b: vec![0.0, awkward[0]],
+                c: vec![1.0, awkward[1]],
+                u_max_v: awkward[2],
+            },
+            run: serde_json::from_value(serde_json::json!({
+                "run_id": "t", "seed": 1, "wait": "blocking", "timeout_s": 1.0, "legs": 1,
+                "joints_per_leg": 1, "leg_host": [0]
+            }))
+            .unwrap(),
+            proc_index: 0,
+            external: Vec::new(),
+            external_seeds: Vec::new(),
+        };
+        let dir = std::env::temp_dir().join(format!("pz-host-floats-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("host.json");
+        std::fs::write(&path, serde_json::to_string(&host).unwrap()).unwrap();
+        let args: Vec<String> = ["bin", "--host", path.to_str().unwrap(), "--out", "o"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let (back, _): (ControllerHost, _) = ipc_types::run::load_host(&args).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(back.controller, host.controller);
+        assert_eq!(back.joint_controllers, host.joint_controllers);
+        assert_eq!(bits(&back.controller.saa.tau_init_s), bits(&awkward));
+        assert_eq!(back.controller.lqg.r.to_bits(), 1e-300f64.to_bits());
+        assert_eq!(back.controller.latency_s.to_bits(), 5e-324f64.to_bits());
+        assert_eq!(
+            back.joint_controllers[0].ha.gamma_p.to_bits(),
+            (1.0f64 / 3.0).to_bits()
+        );
+        assert_eq!(back.nominal, host.nominal);
+    }
 }

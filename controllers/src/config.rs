@@ -11,7 +11,7 @@
 //! Every error names the dotted field (`controller.<kind>.<field>`) and the allowed range.
 //! NaN is rejected everywhere.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::api::JointController;
 pub use crate::external::ExternalParams;
@@ -25,7 +25,7 @@ use crate::saa::SaaParams;
 use crate::sensing_off::SensingOffParams;
 
 /// Which controller a joint runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
     Ha,
@@ -41,7 +41,7 @@ pub enum ControllerKind {
 /// The `[controller]` table: the selected kind plus one optional table per kind (defaults
 /// apply to missing tables and fields). PWM uses both `[controller.lqg]` (the voltage
 /// command) and `[controller.pwm]` (the carrier).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerConfig {
     pub kind: ControllerKind,

@@ -17,7 +17,7 @@
 //! effective gain (see notes/seed-reading.md). Cost (3.19):
 //! `J = (|y_p − r| + |y_s − y_p| + |y_d − r|)/3`; error `max(|y_p − r|, |y_s − y_p|, |y_d − r|)`.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields, s_to_ns};
@@ -27,7 +27,7 @@ use crate::open_loop::OnOffSchedule;
 use crate::sensing_off::{ConvergenceStats, Mode, SensingOff, SensingOffParams, Verdict};
 
 /// `[controller.ha]`. Times in seconds, except the sample period (ns).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HaParams {
     /// Target output r (output units), finite. Default 0.5.

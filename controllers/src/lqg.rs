@@ -18,7 +18,7 @@
 //! `x_ss = (I − A_d)⁻¹ B_d u_ss`, `C x_ss = r`. Output voltage `u · u_max`.
 
 use nalgebra::{DMatrix, DVector, RowDVector};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields, ns_to_s, s_to_ns};
@@ -44,7 +44,7 @@ pub struct NominalModel {
 /// (closed-loop radius 0.9993 at 1 ms for (3.31), 0.99994 for (3.58)), so the output barely
 /// moves within a step window. With Ru this small relative to Qx the gains are in the
 /// cheap-control regime and depend on the ratio Qx11/Qx22 only.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LqgPreset {
     /// §5.2.1 for (3.31): Qx diag[200, 400], Ru 0.2, Qk 1e-4, Rk 1e-4.
@@ -96,7 +96,7 @@ impl LqgWeights {
 }
 
 /// `[controller.lqg]`. Weight fields override the preset's.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LqgParams {
     /// Weight preset. Default `tuned-macro-testbed`.

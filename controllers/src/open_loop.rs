@@ -1,7 +1,7 @@
 //! On-off schedules (3.12)–(3.14) and the open-loop prober: a fixed schedule from the
 //! configuration, no adaptation, reporting the measured samples.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields};
@@ -93,7 +93,7 @@ impl OnOffSchedule {
 }
 
 /// `[controller.open_loop]`: a fixed schedule replayed every iteration.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OpenLoopParams {
     /// Level from t = 0. Default `false`.

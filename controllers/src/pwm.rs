@@ -3,7 +3,7 @@
 //! start (carrier periods start at `m / f_c`). With duty `D = V/u_max`, the input is on at
 //! the start of each carrier period while the sawtooth is below `D`, and off from `D · T_c`.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program};
 use crate::fields::{ConfigError, Fields, ns_to_s};
@@ -12,7 +12,7 @@ use crate::lqg::{LqgController, LqgParams, NominalModel};
 use crate::open_loop::OnOffSchedule;
 
 /// `[controller.pwm]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PwmParams {
     /// Carrier frequency (Hz), (0, 1e8]. Default 5000 (§5.2.1; §5.3.1 uses 37 000).

@@ -53,7 +53,7 @@
 
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields, s_to_ns};
@@ -64,7 +64,7 @@ use crate::sensing_off::{ConvergenceStats, Mode, SensingOff, SensingOffParams, V
 use crate::spsa::{self, GainSequence, LocalLinearModel};
 
 /// Which update rule SAA uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum SaaVariant {
     /// One-measurement SPSA (3.42)–(3.44) as in the dissertation.
@@ -75,7 +75,7 @@ pub enum SaaVariant {
 }
 
 /// `[controller.saa]`. Times in seconds.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SaaParams {
     /// Target output at `t_f` (output units), finite. Default 0.3.

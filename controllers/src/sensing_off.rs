@@ -7,12 +7,12 @@
 //! Every `recheck_every`-th open-loop iteration (0 = never) is measured again; if its error
 //! exceeds `tolerance`, adaptation resumes with that measurement (the hold count restarts).
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::fields::{ConfigError, Fields};
 
 /// `[controller.<kind>.sensing_off]`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensingOffParams {
     /// Convergence tolerance on the controller's error measure (output units), (0, 10].

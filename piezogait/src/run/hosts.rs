@@ -106,8 +106,8 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
     let nominal = s.nominal();
     let controllers = (0..run.controller_procs())
         .map(|p| ControllerHost {
-            controller_toml: s.controller_toml.clone(),
-            joint_controller_toml: s.joint_controller_toml.clone(),
+            controller: s.controller.clone(),
+            joint_controllers: s.joint_configs.clone(),
             nominal: nominal.clone(),
             run: run.clone(),
             proc_index: p,

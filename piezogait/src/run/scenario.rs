@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use controller_proc::host::{NominalWire, parse_controller};
+use controller_proc::host::NominalWire;
 use controllers::config::{ControllerConfig, LINK_KEYS};
 use ipc_types::transport::WaitMode;
 use monitor::config::PowerConfig;
@@ -127,9 +127,11 @@ pub struct Scenario {
     pub run: RunSection,
     pub plant: PlantConfig,
     pub controller: ControllerConfig,
-    /// The `[controller]` table as TOML text, for the controller processes.
-    pub controller_toml: String,
-    /// `[[joint_controller]]` tables as TOML text (joint j = entry j).
+    /// `[[joint_controller]]` tables, validated (joint j = entry j; `controller` for the
+    /// joints beyond): what the controller processes are given.
+    pub joint_configs: Vec<ControllerConfig>,
+    /// The same tables as TOML text, as the scenario spells them (with the link keys they
+    /// inherit), for the analyses that derive scenarios from them.
     pub joint_controller_toml: Vec<String>,
     /// Controller latency per joint slot, for the plant (`controller.latency_s`, or the
     /// joint's `[[joint_controller]]`).
@@ -219,13 +221,10 @@ impl Scenario {
             .validate()
             .map_err(|e| invalid(e.to_string()))?;
         validate_run(&file.run).map_err(invalid)?;
-        let controller_toml = toml::to_string(&file.controller).unwrap_or_default();
         let controller: ControllerConfig =
             serde_path_to_error::deserialize(toml::Value::Table(file.controller.clone()))
                 .map_err(|e| invalid(keyed("controller", e)))?;
         controller.validate().map_err(|e| invalid(e.to_string()))?;
-        // The processes parse the same text; make sure they will agree.
-        parse_controller(&controller_toml).map_err(invalid)?;
         let default_plan = dry_run(&file.plant, &controller)
             .map_err(|e| invalid(said_if_default(e, &file.controller)))?;
         let mut warnings: Vec<String> = file.plant.late_disturbances();
@@ -279,7 +278,7 @@ impl Scenario {
             run: file.run,
             plant: file.plant,
             controller,
-            controller_toml,
+            joint_configs,
             joint_controller_toml,
             latency,
             monitor: file.monitor,
@@ -329,14 +328,11 @@ impl Scenario {
     /// Each joint's controller (`[[joint_controller]]` of a robot, else `[controller]`)
     /// with its joint's name: joint 0 is the lift, 1 the swing.
     pub fn joint_controllers(&self) -> Vec<(&'static str, ControllerConfig)> {
-        if self.joint_controller_toml.is_empty() {
+        if self.joint_configs.is_empty() {
             return vec![("joint", self.controller.clone())];
         }
-        (self.joint_controller_toml.iter().enumerate())
-            .filter_map(|(j, text)| {
-                let c = toml::from_str::<ControllerConfig>(text).ok()?;
-                Some((if j == 0 { "lift" } else { "swing" }, c))
-            })
+        (self.joint_configs.iter().enumerate())
+            .map(|(j, c)| (if j == 0 { "lift" } else { "swing" }, c.clone()))
             .collect()
     }
 
