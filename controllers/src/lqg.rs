@@ -18,10 +18,11 @@
 //! `x_ss = (I − A_d)⁻¹ B_d u_ss`, `C x_ss = r`. Output voltage `u · u_max`.
 
 use nalgebra::{DMatrix, DVector, RowDVector};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields, ns_to_s, s_to_ns};
+use crate::kind::{ControllerParams, KindDef, KindTable, Reach, Target};
 use crate::riccati::{self, RiccatiError};
 
 /// The nominal linear model of a joint (plain nalgebra values; no plant-proc types).
@@ -43,7 +44,7 @@ pub struct NominalModel {
 /// (closed-loop radius 0.9993 at 1 ms for (3.31), 0.99994 for (3.58)), so the output barely
 /// moves within a step window. With Ru this small relative to Qx the gains are in the
 /// cheap-control regime and depend on the ratio Qx11/Qx22 only.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LqgPreset {
     /// §5.2.1 for (3.31): Qx diag[200, 400], Ru 0.2, Qk 1e-4, Rk 1e-4.
@@ -95,7 +96,7 @@ impl LqgWeights {
 }
 
 /// `[controller.lqg]`. Weight fields override the preset's.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LqgParams {
     /// Weight preset. Default `tuned-macro-testbed`.
@@ -537,5 +538,47 @@ impl JointController for LqgController {
             lqr: self.lqr_gain(),
             kalman: self.kalman_gain(),
         })
+    }
+}
+
+/// `[controller.lqg]` in the scenario reference.
+pub const TABLE: KindTable = KindTable {
+    name: "lqg",
+    rows: crate::keys::LQG,
+    note: "kind = \"lqg\", and PWM's voltage command",
+    children: &[],
+};
+
+/// The kind `lqg`.
+pub const KIND: KindDef = KindDef {
+    name: "lqg",
+    tables: &[&TABLE],
+};
+
+impl ControllerParams for LqgParams {
+    fn validate(&self) -> Result<(), ConfigError> {
+        LqgParams::validate(self)
+    }
+    fn reference(&self) -> Option<f64> {
+        Some(self.r)
+    }
+    fn target(&self) -> Option<Target> {
+        let reach = Reach::Held;
+        Some(Target {
+            table: "lqg",
+            r: self.r,
+            reach,
+        })
+    }
+    fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        vec![("controller.lqg.window_s", self.window_s)]
+    }
+    fn build(
+        &self,
+        model: Option<&NominalModel>,
+        _: u64,
+    ) -> Result<Box<dyn JointController>, ConfigError> {
+        let m = model.ok_or(ConfigError::MissingModel { kind: "lqg" })?;
+        Ok(Box::new(LqgController::new(self.clone(), m)?))
     }
 }

@@ -1,10 +1,12 @@
 //! On-off schedules (3.12)–(3.14) and the open-loop prober: a fixed schedule from the
 //! configuration, no adaptation, reporting the measured samples.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::api::{IterationPlan, IterationReport, JointController, Program, SamplePlan};
 use crate::fields::{ConfigError, Fields};
+use crate::kind::{ControllerParams, KindDef, KindTable};
+use crate::lqg::NominalModel;
 
 /// An on-off input (3.12) over one iteration: `initial_on` from t = 0, each instant of
 /// `toggles_s` (seconds after the iteration start, non-decreasing, finite, ≥ 0) flips it.
@@ -91,7 +93,7 @@ impl OnOffSchedule {
 }
 
 /// `[controller.open_loop]`: a fixed schedule replayed every iteration.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OpenLoopParams {
     /// Level from t = 0. Default `false`.
@@ -216,5 +218,42 @@ impl JointController for OpenLoopController {
 
     fn schedule_s(&self) -> Vec<f64> {
         self.params.toggles_s.clone()
+    }
+}
+
+/// `[controller.open_loop]` in the scenario reference.
+pub const TABLE: KindTable = KindTable {
+    name: "open_loop",
+    rows: crate::keys::OPEN_LOOP,
+    note: "kind = \"open-loop\"",
+    children: &[],
+};
+
+/// The kind `open-loop`.
+pub const KIND: KindDef = KindDef {
+    name: "open-loop",
+    tables: &[&TABLE],
+};
+
+impl ControllerParams for OpenLoopParams {
+    fn validate(&self) -> Result<(), ConfigError> {
+        OpenLoopParams::validate(self)
+    }
+    /// Its r only labels errors: there is no target to reach.
+    fn reference(&self) -> Option<f64> {
+        self.r
+    }
+    fn latest_instants(&self) -> Vec<(&'static str, f64)> {
+        let last = crate::kind::last(&self.toggles_s);
+        (last.into_iter())
+            .map(|t| ("controller.open_loop.toggles_s", t))
+            .collect()
+    }
+    fn build(
+        &self,
+        _: Option<&NominalModel>,
+        _: u64,
+    ) -> Result<Box<dyn JointController>, ConfigError> {
+        Ok(Box::new(OpenLoopController::new(self.clone())?))
     }
 }

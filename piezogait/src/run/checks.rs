@@ -3,7 +3,8 @@
 //! the `[run]` ranges, and which `[controller.<kind>]` tables the selected kind leaves unused.
 
 use controllers::api::SamplePlan;
-use controllers::config::{ControllerConfig, ControllerKind};
+use controllers::config::{ControllerConfig, ControllerKind, LINK_KEYS};
+use controllers::kind::Reach;
 use plant_proc::config::PlantConfig;
 
 use crate::run::reference::tables;
@@ -141,14 +142,9 @@ pub fn placement(r: &RunSection) -> ipc_types::placement::Placement {
 /// table at `prefix`) that the selected kind does not read: a warning each, naming the table
 /// and the kind (`--set controller.kind=lqg` on an SAA scenario leaves `[controller.saa]`).
 pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) -> Vec<String> {
-    let (kind, used): (&str, &[&str]) = match c.kind {
-        ControllerKind::Ha => ("ha", &["ha"]),
-        ControllerKind::Saa => ("saa", &["saa"]),
-        ControllerKind::Lqg => ("lqg", &["lqg"]),
-        ControllerKind::Pwm => ("pwm", &["lqg", "pwm"]),
-        ControllerKind::OpenLoop => ("open-loop", &["open_loop"]),
-        ControllerKind::External => ("external", &["external"]),
-    };
+    let def = c.kind.def();
+    let kind = def.name;
+    let used: Vec<&str> = def.tables.iter().map(|t| t.name).collect();
     // Scalars (`kind`, `latency_s`, ...) belong to every kind; only kinds' tables can be unused.
     table
         .iter()
@@ -167,24 +163,42 @@ pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) ->
         .collect()
 }
 
-/// The `[controller.<kind>]` tables when every joint of a leg has its own
-/// `[[joint_controller]]`: no joint reads them (`--set controller.saa.r=0.1` on a robot
-/// scenario would otherwise change nothing, silently).
-/// `[controller.external]` of `kind = "external"` is exempt: its command is required to
-/// validate even when every joint names its own.
-pub fn shadowed_tables(table: &toml::Table, c: &ControllerConfig, joints: usize) -> Vec<String> {
+/// The `[controller]` keys no joint reads when every joint of a leg has its own
+/// `[[joint_controller]]`: a warning each, naming the key (`--set controller.saa.r=0.1` on a
+/// robot scenario would otherwise change nothing, silently). `kind` is read (the run's kind)
+/// and so are the link keys ([`LINK_KEYS`]), which every joint table that does not set them
+/// inherits. `[controller.external]` of `kind = "external"` is exempt: its command is required
+/// to validate even when every joint names its own.
+pub fn shadowed_keys(table: &toml::Table, c: &ControllerConfig, joints: usize) -> Vec<String> {
     let required = (c.kind == ControllerKind::External).then_some("external");
-    table
-        .iter()
-        .filter(|(k, v)| v.is_table() && Some(k.as_str()) != required)
-        .map(|(k, _)| {
+    let mut keys = Vec::new();
+    for (k, v) in table {
+        let read = k == "kind" || LINK_KEYS.contains(&k.as_str()) || Some(k.as_str()) == required;
+        if !read {
+            leaf_keys(k, v, &mut keys);
+        }
+    }
+    keys.into_iter()
+        .map(|k| {
             format!(
                 "controller.{k} is set but not used: each of the {joints} joints has its own \
-                 [[joint_controller]]; set joint_controller.<j>.{k}.<key> for joint j in 0..={}",
+                 [[joint_controller]]; set joint_controller.<j>.{k} for joint j in 0..={}",
                 joints.saturating_sub(1)
             )
         })
         .collect()
+}
+
+/// The dotted keys of the values under `path` (an empty table counts as one).
+fn leaf_keys(path: &str, v: &toml::Value, out: &mut Vec<String>) {
+    match v.as_table() {
+        Some(t) if !t.is_empty() => {
+            for (k, v) in t {
+                leaf_keys(&format!("{path}.{k}"), v, out);
+            }
+        }
+        _ => out.push(path.to_owned()),
+    }
 }
 
 /// `[plant]` keys only a robot reads, set on a scenario of independent joints.
@@ -260,23 +274,25 @@ pub fn reachable_outputs(
     m: &models::joint::LinearModel,
     c: &ControllerConfig,
 ) -> Option<(f64, f64)> {
-    match c.kind {
-        ControllerKind::Saa => {
-            let r = response(m, c.saa.t_f_s)?;
-            let q = c.saa.tau_init_s.len();
+    match c.target()?.reach {
+        Reach::Switching {
+            t_f_s,
+            switches: q,
+            initial_on,
+        } => {
+            let r = response(m, t_f_s)?;
             // Switches to on: the initial level if on, then every other instant, starting
             // with the first if the joint starts off (instant 0 turns it on).
-            let first_on = usize::from(c.saa.initial_on);
-            let n_on = usize::from(c.saa.initial_on) + (first_on..q).step_by(2).count();
-            let n_off = q + usize::from(c.saa.initial_on) - n_on;
+            let first_on = usize::from(initial_on);
+            let n_on = usize::from(initial_on) + (first_on..q).step_by(2).count();
+            let n_off = q + usize::from(initial_on) - n_on;
             let (on, off) = (n_on as f64, n_off as f64);
             Some((on * r.s_min - off * r.s_max, on * r.s_max - off * r.s_min))
         }
-        ControllerKind::Ha | ControllerKind::Lqg | ControllerKind::Pwm => {
+        Reach::Held => {
             let k = m.static_gain();
             k.is_finite().then(|| (k.min(0.0), k.max(0.0)))
         }
-        ControllerKind::OpenLoop | ControllerKind::External => None,
     }
 }
 
@@ -284,9 +300,10 @@ pub fn reachable_outputs(
 /// [`REACH_MARGIN`]): `controller.saa.r = -5` on a joint whose SAA motions end within
 /// −0.4..0.9 rad can never converge.
 fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Result<(), String> {
-    let (Some(r), Some((lo, hi))) = (c.reference(), reachable_outputs(&p.model, c)) else {
+    let (Some(target), Some((lo, hi))) = (c.target(), reachable_outputs(&p.model, c)) else {
         return Ok(());
     };
+    let r = target.r;
     let span = (hi - lo).abs();
     let (lo, hi) = (lo - REACH_MARGIN * span, hi + REACH_MARGIN * span);
     if r >= lo && r <= hi {
@@ -297,11 +314,7 @@ fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Res
         "1" => String::new(),
         u => format!(" {u}"),
     };
-    let kind = match c.kind {
-        ControllerKind::Ha => "ha",
-        ControllerKind::Saa => "saa",
-        _ => "lqg",
-    };
+    let kind = target.table;
     // Four decimals read well for the shipped joints; a slow custom joint's reach may be far
     // below 1e-4, where they would print [0.0000, 0.0000].
     let shown = |v: f64| {
@@ -323,9 +336,9 @@ fn reachable_target(p: &models::joint::JointPreset, c: &ControllerConfig) -> Res
         shown(lo),
         shown(hi),
         p.name,
-        match c.kind {
-            ControllerKind::Saa => "at t_f from rest under this switching schedule",
-            _ => "and hold (DC gain −C A⁻¹ B, (3.31)/(3.58))",
+        match target.reach {
+            Reach::Switching { .. } => "at t_f from rest under this switching schedule",
+            Reach::Held => "and hold (DC gain −C A⁻¹ B, (3.31)/(3.58))",
         },
         (REACH_MARGIN * 100.0) as u32
     ))
