@@ -128,6 +128,20 @@ pub fn validate_run(r: &RunSection) -> Result<(), String> {
     placement(r).validate(cpus)
 }
 
+/// `run.allow_inject = true` needs a plant with a body: a plant of independent joints has
+/// nothing `piezogait inject` could disturb, so every injection would be refused.
+pub fn inject_needs_a_body(r: &RunSection, is_robot: bool) -> Result<(), String> {
+    if r.allow_inject && !is_robot {
+        return Err(
+            "run.allow_inject: is true; allowed: false when plant.model = \"joint\" \
+                    (independent joints have no body for `piezogait inject` to disturb; \
+                    injection needs plant.model = \"robot\")"
+                .into(),
+        );
+    }
+    Ok(())
+}
+
 /// Where the run's processes go (`run.cpu_affinity`, `run.realtime_priority`).
 pub fn placement(r: &RunSection) -> ipc_types::placement::Placement {
     ipc_types::placement::Placement {

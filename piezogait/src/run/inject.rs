@@ -135,14 +135,16 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
     let names = RunServices::new(&a.run).map_err(anyhow::Error::msg)?;
     let name = names.inject();
     // A run that has just started may not have opened its services yet: wait a little.
-    let start = std::time::Instant::now();
+    // A run seen without it does not allow injection, even if it ended during the wait.
+    let (start, mut seen) = (std::time::Instant::now(), false);
     loop {
         let services = iox::services_of_run::<ipc::Service>(&a.run);
         if services.contains(&name) {
             break;
         }
+        seen |= !services.is_empty();
         if start.elapsed() > Duration::from_secs(5) {
-            return Err(absent(&a.run, &name, !services.is_empty()));
+            return Err(absent(&a.run, &name, seen));
         }
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -204,12 +206,12 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
     }
 }
 
-/// Why run `run` has no injection service `name` to open: it runs without allowing
-/// injection, belongs to another user, or is not running.
+/// Why run `run` has no injection service `name` to open: it runs (or ran during the
+/// wait) without allowing injection, belongs to another user, or is not running.
 fn absent(run: &str, name: &str, has_services: bool) -> anyhow::Error {
     if has_services {
         return anyhow::anyhow!(
-            "run {run:?} is running but does not allow injection: its scenario has \
+            "run {run:?} does not allow injection: its scenario has \
              run.allow_inject = false (set run.allow_inject = true in the scenario, or run it \
              with --set run.allow_inject=true, to allow `piezogait inject`)"
         );

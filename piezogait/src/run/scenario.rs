@@ -219,6 +219,8 @@ impl Scenario {
             .validate()
             .map_err(|e| invalid(e.to_string()))?;
         validate_run(&file.run).map_err(invalid)?;
+        crate::run::checks::inject_needs_a_body(&file.run, file.plant.is_robot())
+            .map_err(invalid)?;
         let controller_toml = toml::to_string(&file.controller).unwrap_or_default();
         let controller: ControllerConfig =
             serde_path_to_error::deserialize(toml::Value::Table(file.controller.clone()))

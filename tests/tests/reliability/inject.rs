@@ -99,3 +99,54 @@ fn inject_into_another_users_run_says_so() {
     ok(&owner);
     assert!(d.join("open/events.csv").exists());
 }
+
+/// Issue 25 (13): a run without injection that ends while `inject` waits for its service
+/// is still said not to allow injection (it was said to be missing: "did not appear within
+/// 5 s").
+#[test]
+fn a_closed_run_that_ends_during_the_wait_is_said_to_refuse_injection() {
+    let _robot = robot_lock();
+    let d = scratch("inject-short");
+    // About 2 s of wall time: over before inject's 5 s wait for the service is up.
+    let (mut run, id) = paced_run(
+        &d.join("closed"),
+        &[
+            "--set",
+            "run.allow_inject=false",
+            "--set",
+            "plant.iterations=20",
+        ],
+    );
+    let o = pz(&["inject", "--run", &id, "friction", "0.3"]);
+    assert!(run.wait().unwrap().success());
+    refused(&o, &[&id, "does not allow injection", "run.allow_inject"]);
+    assert!(!stderr(&o).contains("did not appear"), "{}", stderr(&o));
+}
+
+/// Issue 25 (13): `run.allow_inject = true` on a plant of independent joints is refused when
+/// the scenario is read, naming the key and why (every injection would be refused: such a
+/// plant has no body).
+#[test]
+fn allow_inject_on_a_plant_without_a_body_is_refused() {
+    for cmd in ["validate", "run"] {
+        let d = scratch("inject-joint");
+        let out = d.join("out");
+        let mut args = vec![cmd, "saa-mems", "--set", "run.allow_inject=true"];
+        if cmd == "run" {
+            args.extend(["--out", out.to_str().unwrap()]);
+        }
+        let o = pz(&args);
+        refused(
+            &o,
+            &["run.allow_inject", "no body", "plant.model = \"robot\""],
+        );
+        assert!(!out.exists(), "{cmd} wrote {out:?}");
+    }
+    // The robot scenarios keep it.
+    ok(&pz(&[
+        "validate",
+        "hexapod-tripod-flat",
+        "--set",
+        "run.allow_inject=true",
+    ]));
+}
