@@ -34,5 +34,6 @@ pub use capacity::*;
 pub use messages::*;
 
 /// Version of the wire protocol. Every message carries it; a receiver refuses a message of
-/// another version with an error naming the stream and both versions.
-pub const PROTOCOL_VERSION: u32 = 1;
+/// another version with an error naming the stream and both versions. 2: injections are
+/// requests with an id, each answered by an `InjectReply` (issue 23).
+pub const PROTOCOL_VERSION: u32 = 2;

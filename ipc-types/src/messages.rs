@@ -329,16 +329,19 @@ pub struct EndOfRun {
 }
 impl_message!(EndOfRun);
 
-/// `piezogait inject` → plant: a disturbance to apply at the next rendezvous. Several
-/// injectors may publish, so the plant does not sequence-check this stream.
+/// `piezogait inject` → plant: a disturbance to apply at a rendezvous the plant chooses, a
+/// request on the run's request-response service (`RunServices::inject`), so each injector
+/// hears its own [`InjectReply`], however many inject at once.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("piezogait::Inject")]
+#[type_name("piezogait::InjectRequest")]
 pub struct Inject {
     pub header: Header,
+    /// Chosen by the injector; its reply names it.
+    pub id: u64,
     /// 1 friction, 2 payload, 3 push, 4 joint, 5 terrain patch (friction `value` over the
     /// ground-frame rectangle x0 = `impulse_n_s[0]`, z0 = `impulse_n_s[1]`, x1 =
-    /// `impulse_n_s[2]`, z1 = `stiffness`, in m: added without changing the layout).
+    /// `impulse_n_s[2]`, z1 = `stiffness`, in m).
     pub kind: u32,
     pub leg: u32,
     pub joint: u32,
@@ -349,6 +352,84 @@ pub struct Inject {
     pub gain: f64,
 }
 impl_message!(Inject);
+
+/// How the plant took an [`Inject`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum InjectOutcome {
+    /// Applied at the reply's rendezvous (and logged in the run's `events.csv`).
+    Applied = 1,
+    /// Not applied; `reason` says why (not valid for this run, injection not allowed, another
+    /// protocol version).
+    Refused = 2,
+}
+
+/// Bytes of an [`InjectReply`]'s reason.
+pub const INJECT_REASON_BYTES: usize = 512;
+
+/// Plant → the one injector that sent [`Inject`] `id`: where it landed, or why not.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("piezogait::InjectReply")]
+pub struct InjectReply {
+    /// `t_ns`: the rendezvous the plant took the injection at (where an applied one lands).
+    pub header: Header,
+    /// The [`Inject::id`] this answers.
+    pub id: u64,
+    /// An [`InjectOutcome`] as u32.
+    pub outcome: u32,
+    /// Bytes of `reason` used (UTF-8).
+    pub reason_len: u32,
+    /// Rendezvous before this one since the run started (its 0-based index).
+    pub rendezvous: u64,
+    pub reason: [u8; INJECT_REASON_BYTES],
+}
+impl_message!(InjectReply);
+
+impl InjectReply {
+    /// Injection `id` applied at rendezvous number `rendezvous`, at `t_ns`.
+    pub fn applied(id: u64, t_ns: u64, rendezvous: u64) -> Self {
+        InjectReply {
+            header: Header::at(t_ns),
+            id,
+            outcome: InjectOutcome::Applied as u32,
+            reason_len: 0,
+            rendezvous,
+            reason: [0; INJECT_REASON_BYTES],
+        }
+    }
+
+    /// Injection `id` refused at rendezvous number `rendezvous` (`t_ns`) for `reason` (cut to
+    /// [`INJECT_REASON_BYTES`] at a character boundary).
+    pub fn refused(id: u64, t_ns: u64, rendezvous: u64, reason: &str) -> Self {
+        let mut n = reason.len().min(INJECT_REASON_BYTES);
+        while !reason.is_char_boundary(n) {
+            n -= 1;
+        }
+        let mut r = InjectReply {
+            outcome: InjectOutcome::Refused as u32,
+            reason_len: n as u32,
+            ..Self::applied(id, t_ns, rendezvous)
+        };
+        r.reason[..n].copy_from_slice(&reason.as_bytes()[..n]);
+        r
+    }
+
+    /// The outcome, `None` for a number no plant sends.
+    pub fn outcome(&self) -> Option<InjectOutcome> {
+        match self.outcome {
+            1 => Some(InjectOutcome::Applied),
+            2 => Some(InjectOutcome::Refused),
+            _ => None,
+        }
+    }
+
+    /// Why it was refused (empty when applied; lossy if not UTF-8).
+    pub fn reason(&self) -> String {
+        let n = (self.reason_len as usize).min(INJECT_REASON_BYTES);
+        String::from_utf8_lossy(&self.reason[..n]).into_owned()
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -375,6 +456,28 @@ mod tests {
         assert_eq!(core::mem::size_of::<Observation>() % 8, 0);
         assert_eq!(core::mem::size_of::<Command>() % 8, 0);
         assert_eq!(core::mem::size_of::<PowerBatch>() % 8, 0);
+        assert_eq!(core::mem::size_of::<Inject>(), 96);
+        assert_eq!(
+            core::mem::size_of::<InjectReply>(),
+            48 + INJECT_REASON_BYTES
+        );
+    }
+
+    #[test]
+    fn inject_replies_carry_their_reason() {
+        let r = InjectReply::refused(7, 20, 3, "leg: is 10");
+        assert_eq!((r.id, r.header.t_ns, r.rendezvous), (7, 20, 3));
+        assert_eq!(r.outcome(), Some(InjectOutcome::Refused));
+        assert_eq!(r.reason(), "leg: is 10");
+        let a = InjectReply::applied(7, 20, 3);
+        assert_eq!(
+            (a.outcome(), a.reason().as_str()),
+            (Some(InjectOutcome::Applied), "")
+        );
+        // Cut at a character boundary: 'μ' is two bytes.
+        let long = "μ".repeat(INJECT_REASON_BYTES);
+        let r = InjectReply::refused(1, 0, 0, &long);
+        assert_eq!(r.reason().chars().count(), INJECT_REASON_BYTES / 2);
     }
 
     #[test]

@@ -71,19 +71,11 @@ impl RunServices {
     pub fn monitor_done(&self) -> String {
         self.name("monitor/done")
     }
-    /// Runtime disturbance injection (robot runs).
+    /// Runtime disturbance injection: a request-response service every multi-process run's
+    /// plant serves, answering each injection (refusing all where the run does not allow
+    /// them).
     pub fn inject(&self) -> String {
         self.name("inject")
-    }
-    /// The plant rings this once it has taken an injection (an iceoryx2 publisher's unread
-    /// samples vanish with it, so `inject` waits for this before exiting).
-    pub fn inject_ack(&self) -> String {
-        self.name("inject/ack")
-    }
-    /// Rung instead of `inject_ack` when the plant took an injection but refused it (not
-    /// valid for this run: a leg or joint it does not have, another protocol version).
-    pub fn inject_reject(&self) -> String {
-        self.name("inject/reject")
     }
     /// Robot frames for the live view (lossy: see [`crate::frames`]).
     pub fn frames(&self) -> String {

@@ -302,6 +302,7 @@ fn inject_message() -> impl Strategy<Value = Inject> {
                 protocol,
                 ..Header::at(0)
             },
+            id: 0,
             kind,
             leg,
             joint,

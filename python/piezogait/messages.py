@@ -10,7 +10,8 @@ apart silently: a changed Rust message fails that test until this file follows.
 import ctypes
 
 #: ``ipc_types::PROTOCOL_VERSION``: a peer with another version is refused by name.
-PROTOCOL_VERSION = 1
+#: 2: injections are requests with an id, each answered by an ``InjectReply``.
+PROTOCOL_VERSION = 2
 #: ``ipc_types::MAX_JOINTS_PER_LEG``.
 MAX_JOINTS_PER_LEG = 3
 #: ``ipc_types::MAX_TOGGLES``: switching instants one joint program may carry.
@@ -26,6 +27,12 @@ TICK = 4
 ACTION_KEEP = 0
 ACTION_ON_OFF = 1
 ACTION_ANALOG = 2
+
+# InjectOutcome
+INJECT_APPLIED = 1
+INJECT_REFUSED = 2
+#: ``ipc_types::INJECT_REASON_BYTES``: bytes of an ``InjectReply``'s reason.
+INJECT_REASON_BYTES = 512
 
 
 class Header(ctypes.Structure):
@@ -121,13 +128,58 @@ class ControllerStatus(ctypes.Structure):
         return "piezogait::ControllerStatus"
 
 
-#: The messages a controller process exchanges, by their Rust names.
+class InjectRequest(ctypes.Structure):
+    """``piezogait inject`` -> plant (Rust ``Inject``): a disturbance, with the id its reply names."""
+
+    _fields_ = [
+        ("header", Header),
+        ("id", ctypes.c_uint64),
+        ("kind", ctypes.c_uint32),
+        ("leg", ctypes.c_uint32),
+        ("joint", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("value", ctypes.c_double),
+        ("impulse_n_s", ctypes.c_double * 3),
+        ("stiffness", ctypes.c_double),
+        ("gain", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "piezogait::InjectRequest"
+
+
+class InjectReply(ctypes.Structure):
+    """Plant -> the injector of request ``id``: the rendezvous it landed at, or why not."""
+
+    _fields_ = [
+        ("header", Header),
+        ("id", ctypes.c_uint64),
+        ("outcome", ctypes.c_uint32),
+        ("reason_len", ctypes.c_uint32),
+        ("rendezvous", ctypes.c_uint64),
+        ("reason", ctypes.c_uint8 * INJECT_REASON_BYTES),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "piezogait::InjectReply"
+
+    def reason_text(self):
+        """Why it was refused (empty when applied)."""
+        n = min(self.reason_len, INJECT_REASON_BYTES)
+        return bytes(self.reason[:n]).decode("utf-8", errors="replace")
+
+
+#: The messages a piezogait process exchanges, by their Rust names.
 MESSAGES = {
     "Header": Header,
     "Observation": Observation,
     "JointProgram": JointProgram,
     "Command": Command,
     "ControllerStatus": ControllerStatus,
+    "Inject": InjectRequest,
+    "InjectReply": InjectReply,
 }
 
 

@@ -31,6 +31,10 @@ class LayoutMatchesRust(unittest.TestCase):
             (m.ITERATION_START, m.SAMPLE, m.SHUTDOWN, m.TICK),
             (kinds["IterationStart"], kinds["Sample"], kinds["Shutdown"], kinds["Tick"]),
         )
+        self.assertEqual(
+            (m.INJECT_APPLIED, m.INJECT_REFUSED, m.INJECT_REASON_BYTES),
+            tuple(self.rust["inject"][k] for k in ("Applied", "Refused", "reason_bytes")),
+        )
         actions = self.rust["program_actions"]
         self.assertEqual(
             (m.ACTION_KEEP, m.ACTION_ON_OFF, m.ACTION_ANALOG),
@@ -55,6 +59,14 @@ class LayoutHelpers(unittest.TestCase):
     def test_layout_reports_offsets(self):
         lay = m.layout(m.Header)
         self.assertEqual(lay["fields"], {"protocol": 0, "_reserved": 4, "t_ns": 8, "seq": 16})
+
+    def test_inject_reply_reads_its_reason(self):
+        r = m.InjectReply()
+        text = "refused the joint injection: leg: is 10".encode()
+        r.reason[: len(text)] = list(text)
+        r.reason_len = len(text)
+        self.assertEqual(r.reason_text(), "refused the joint injection: leg: is 10")
+        self.assertEqual(m.layout(m.InjectRequest)["fields"]["id"], 24)
 
 
 if __name__ == "__main__":

@@ -61,6 +61,9 @@ fn rust_layout() -> serde_json::Value {
         "observation_kinds": {"IterationStart": K::IterationStart as u32, "Sample": K::Sample as u32,
                               "Shutdown": K::Shutdown as u32, "Tick": K::Tick as u32},
         "program_actions": {"Keep": A::Keep as u32, "OnOff": A::OnOff as u32, "Analog": A::Analog as u32},
+        "inject": {"Applied": ipc_types::InjectOutcome::Applied as u32,
+                   "Refused": ipc_types::InjectOutcome::Refused as u32,
+                   "reason_bytes": ipc_types::INJECT_REASON_BYTES},
         "messages": {
             "Header": layout!(Header, "Header", [protocol, _reserved, t_ns, seq]),
             "Observation": layout!(Observation, "Observation",
@@ -71,6 +74,10 @@ fn rust_layout() -> serde_json::Value {
                 sample_period_ns, sample_count, sample_measure, joints]),
             "ControllerStatus": layout!(ControllerStatus, "ControllerStatus", [header, leg, joint,
                 iteration, cost, error, sensing_on, converged, measurements, is_final, sent]),
+            "Inject": layout!(ipc_types::Inject, "InjectRequest", [header, id, kind, leg, joint,
+                _reserved, value, impulse_n_s, stiffness, gain]),
+            "InjectReply": layout!(ipc_types::InjectReply, "InjectReply", [header, id, outcome,
+                reason_len, rendezvous, reason]),
         },
     })
 }

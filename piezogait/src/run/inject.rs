@@ -1,16 +1,19 @@
 //! `piezogait inject --run RUN_ID <disturbance>`: sends a disturbance to a running robot
-//! co-simulation whose scenario allows it (`run.allow_inject`); the plant applies it at its
-//! next rendezvous and logs it, and `piezogait replay RUN_DIR` ([`crate::run::replay`])
-//! re-runs the run from that log bit for bit.
+//! co-simulation whose scenario allows it (`run.allow_inject`) and prints the plant's answer
+//! to it: the rendezvous and simulation time it landed at, or why the run refused it
+//! ([`plant_proc::inject`] has both ends). The plant logs it, and `piezogait replay RUN_DIR`
+//! ([`crate::run::replay`]) re-runs the run from that log bit for bit.
 
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
 use iceoryx2::prelude::ipc;
+use ipc_types::InjectOutcome;
 use ipc_types::services::RunServices;
-use ipc_types::transport::iox::{self, StreamShape};
+use ipc_types::transport::iox;
 use plant_proc::disturbance::Disturbance;
+use plant_proc::inject::{InjectError, Waits};
 
 use crate::say::sayln;
 
@@ -104,7 +107,7 @@ piezogait inject --run RUN_ID patch 0.01 -0.005 0.02 0.005 0.2")]
     },
 }
 
-/// `piezogait inject`: sends the disturbance and waits until the plant took (or refused) it.
+/// `piezogait inject`: sends the disturbance and waits for the plant's answer to it.
 pub fn inject(a: &InjectArgs) -> Result<()> {
     let d = match a.what {
         What::Friction { value } => Disturbance::Friction { value },
@@ -128,172 +131,67 @@ pub fn inject(a: &InjectArgs) -> Result<()> {
             rect_m: [x0, z0, x1, z1],
         },
     };
-    // Errors name the argument as the user typed it (no scenario key).
+    // Errors name the argument as the user typed it (no scenario key); the run's own leg
+    // count is the plant's to check.
     d.validate("", ipc_types::MAX_LEGS)
         .map_err(|e| anyhow::anyhow!("inject {} {e}", d.kind()))?;
     iox::quiet_logs();
     let names = RunServices::new(&a.run).map_err(anyhow::Error::msg)?;
-    let name = names.inject();
-    // A run that has just started may not have opened its services yet: wait a little.
-    // A run seen without it does not allow injection, even if it ended during the wait.
-    let (start, mut seen) = (std::time::Instant::now(), false);
-    loop {
-        let services = iox::services_of_run::<ipc::Service>(&a.run);
-        if services.contains(&name) {
-            break;
-        }
-        seen |= !services.is_empty();
-        if start.elapsed() > Duration::from_secs(5) {
-            return Err(absent(&a.run, &name, seen));
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    // The run's own leg count, where its scenario can be read: a leg it does not have is
-    // refused here, by name, rather than by the plant.
-    // Found once: both the leg check and the landing time read files beside its host file.
-    let dir = run_dir(&a.run);
-    if let Some(legs) = dir.as_deref().and_then(legs_of) {
-        d.validate("", legs).map_err(|e| {
-            anyhow::anyhow!("inject {} {e} (run {} has {legs} legs)", d.kind(), a.run)
-        })?;
-    }
-    let node = iox::create_node::<ipc::Service>("piezogait-inject")?;
-    let f = iox::open_stream::<_, ipc_types::Inject>(&node, &name, StreamShape::INJECT)?;
-    let tx = iox::IoxSender::new(&f, &name)?;
-    let (_ack_f, mut ack) = iox::doorbell(&node, &names.inject_ack())?;
-    let (_reject_f, mut reject) = iox::doorbell(&node, &names.inject_reject())?;
-    iox::wait_for_subscribers(&f, &name, 1, Duration::from_secs(5))?;
-    let mut out = ipc_types::transport::OutStream::new(name.clone(), Box::new(tx));
-    out.send(d.to_inject()).context("sending the injection")?;
-    // Stay until the plant took it: the sample lives in this process's shared memory.
-    let start = std::time::Instant::now();
-    loop {
-        if ack
-            .wait(Duration::from_millis(20))
-            .map_err(anyhow::Error::msg)?
-        {
-            match dir.as_deref().and_then(landed) {
-                Some(t_ns) => sayln!(
-                    "injected {} into run {}: applied at simulation time {:.6} s (logged in \
-                     its events.csv)",
-                    d.kind(),
-                    a.run,
-                    t_ns as f64 * 1e-9
-                ),
-                None => sayln!(
-                    "injected {} into run {} (its events.csv gives the simulation time it \
-                     was applied at)",
-                    d.kind(),
-                    a.run
-                ),
-            }
-            return Ok(());
-        }
-        if reject.wait(Duration::ZERO).map_err(anyhow::Error::msg)? {
-            bail!(
-                "run {} refused the {} injection: not valid for that run (e.g. a leg or joint \
-                 it does not have: see its plant.stderr); nothing was applied",
-                a.run,
-                d.kind()
-            );
-        }
-        if start.elapsed() > Duration::from_secs(10) {
-            bail!(
-                "run {}: the plant did not take the injection within 10 s",
-                a.run
-            );
-        }
-    }
-}
-
-/// Why run `run` has no injection service `name` to open: it runs (or ran during the
-/// wait) without allowing injection, belongs to another user, or is not running.
-fn absent(run: &str, name: &str, has_services: bool) -> anyhow::Error {
-    if has_services {
-        return anyhow::anyhow!(
-            "run {run:?} does not allow injection: its scenario has \
-             run.allow_inject = false (set run.allow_inject = true in the scenario, or run it \
-             with --set run.allow_inject=true, to allow `piezogait inject`)"
-        );
-    }
-    if let Some((pid, uid)) = plant_of(run)
-        && uid != euid()
-    {
-        return anyhow::anyhow!(
-            "run {run:?} exists (its plant is pid {pid}, of uid {uid}) but is not accessible \
-             to this user (uid {}): inject as the user who started it",
+    // Another user's run: its shared memory is not this user's to open.
+    let node = iox::create_node::<ipc::Service>("piezogait-inject").map_err(|e| {
+        anyhow::anyhow!(
+            "run {:?} is not accessible to this user (uid {}): its iceoryx2 shared memory \
+             cannot be opened ({e}); inject as the user who started it",
+            a.run,
             euid()
-        );
-    }
-    anyhow::anyhow!(
-        "no running multi-process run {run:?} (its inject service {name} did not appear within \
-         5 s; the run id is printed when a run starts and is in its summary.json)"
-    )
-}
-
-/// The pid and owner uid of run `run`'s plant process, found by its command line (every
-/// role is started with `--host <dir>/.partial-<run id>/<role>.host.json`), which `/proc`
-/// shows to every user even when the run's shared memory is not accessible.
-fn plant_of(run: &str) -> Option<(u32, u32)> {
-    let needle = format!(".partial-{run}/plant.host.json");
-    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
-        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
-        let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
-        if !String::from_utf8_lossy(&cmd).contains(&needle) {
-            return None;
+        )
+    })?;
+    // Unique among the injectors alive on this machine, and what the plant's answer names.
+    let id = u64::from(std::process::id());
+    let reply = plant_proc::inject::request(&node, &names.inject(), d.to_inject(id), WAITS)
+        .map_err(|e| not_answered(&a.run, d.kind(), e))?;
+    match reply.outcome() {
+        Some(InjectOutcome::Applied) => {
+            sayln!(
+                "injected {} into run {} (injection {id}): applied at rendezvous {}, simulation \
+                 time {:.6} s (logged in its events.csv)",
+                d.kind(),
+                a.run,
+                reply.rendezvous,
+                reply.header.t_ns as f64 * 1e-9
+            );
+            Ok(())
         }
-        let status = std::fs::read_to_string(e.path().join("status")).ok()?;
-        let uid = status
-            .lines()
-            .find_map(|l| l.strip_prefix("Uid:"))?
-            .split_whitespace()
-            .nth(1)?
-            .parse()
-            .ok()?;
-        Some((pid, uid))
-    })
+        Some(InjectOutcome::Refused) => bail!("run {} {}", a.run, reply.reason()),
+        None => bail!(
+            "run {}: the plant answered injection {id} with outcome {}, which this piezogait \
+             does not know; nothing is known to have been applied",
+            a.run,
+            reply.outcome
+        ),
+    }
 }
 
-/// The simulation time (ns) of the last disturbance a run's plant logged, read from the
-/// `events.csv` in its directory `dir` (the plant flushes each row before it acknowledges).
-fn landed(dir: &std::path::Path) -> Option<u64> {
-    let text = std::fs::read_to_string(dir.join("events.csv")).ok()?;
-    let last = text.lines().skip(1).last()?;
-    plant_proc::disturbance::csv::parse_row(last)
-        .ok()
-        .map(|(t, _)| t)
-}
+/// How long `inject` waits for a run just started to open its service, and for its answer.
+const WAITS: Waits = Waits {
+    appear: Duration::from_secs(5),
+    answer: Duration::from_secs(10),
+};
 
-/// `plant.legs` of the run in `dir`, from the resolved `scenario.toml` it staged when it
-/// started.
-fn legs_of(dir: &std::path::Path) -> Option<usize> {
-    let text = std::fs::read_to_string(dir.join("scenario.toml")).ok()?;
-    let t: toml::Table = toml::from_str(&text).ok()?;
-    let legs = t
-        .get("plant")?
-        .get("legs")
-        .map_or(Some(1), toml::Value::as_integer)?;
-    usize::try_from(legs).ok()
-}
-
-/// Run `run`'s staging directory, beside its plant's host file.
-fn run_dir(run: &str) -> Option<std::path::PathBuf> {
-    let needle = format!(".partial-{run}/plant.host.json");
-    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
-        e.file_name().to_str()?.parse::<u32>().ok()?;
-        let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
-        let host = cmd
-            .split(|b| *b == 0)
-            .map(String::from_utf8_lossy)
-            .find(|a| a.ends_with(&needle))?;
-        let host = std::path::Path::new(host.as_ref());
-        let host = if host.is_relative() {
-            std::fs::read_link(e.path().join("cwd")).ok()?.join(host)
-        } else {
-            host.to_path_buf()
-        };
-        Some(host.parent()?.to_path_buf())
-    })
+/// The error for an injection of `kind` into run `run` that got no answer.
+fn not_answered(run: &str, kind: &str, e: InjectError) -> anyhow::Error {
+    match e {
+        InjectError::Absent(waited) => anyhow::anyhow!(
+            "no running multi-process run {run:?} (its injection service did not appear within \
+             {waited:?}; the run id is printed when a run starts and is in its summary.json)"
+        ),
+        InjectError::NotAccessible => anyhow::anyhow!(
+            "run {run:?} exists but is not accessible to this user (uid {}): inject as the user \
+             who started it",
+            euid()
+        ),
+        e => anyhow::anyhow!("run {run}: the {kind} injection got no answer: {e}"),
+    }
 }
 
 fn euid() -> u32 {

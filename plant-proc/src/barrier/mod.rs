@@ -40,7 +40,7 @@
 //! probe and body pose) go to their CSV files as they happen, through buffered writers, and
 //! only running aggregates stay ([`crate::truth::TruthTally`]), so memory does not grow with
 //! the run's length either. What does allocate, outside this claim: a disturbance's entry in
-//! the tally; a runtime injection reconnects now and then; rapier 0.36's own step, which
+//! the tally; the injection service connecting a new injector; rapier 0.36's own step, which
 //! takes and rebuilds a few small buffers every step (its joint island events — the exact
 //! coupling touches every moving joint's motor each step —, the joint set's candidates, the
 //! staged solver's cursors: measured with a counting allocator on idle 2-, 6- and 12-leg
@@ -274,8 +274,8 @@ impl<B: PlantBody + ?Sized> Lockstep<B> {
     /// Applies what `piezogait inject` sent since the last rendezvous, at this one.
     fn apply_injections(&mut self, ports: &mut PlantPorts, t: u64) {
         if let Some(inject) = ports.inject.as_mut() {
-            let (legs, reconnect) = (self.body.legs(), self.rendezvous.is_multiple_of(16));
-            inject.take(legs, reconnect, |d| self.disturb(t, d));
+            let (legs, rendezvous) = (self.body.legs(), self.rendezvous);
+            inject.take(legs, (t, rendezvous), |d| self.disturb(t, d));
         }
     }
 

@@ -13,9 +13,9 @@ use ipc_types::run::{RunParams, role_main};
 use ipc_types::services::RunServices;
 use ipc_types::transport::Doorbell;
 use ipc_types::transport::iox::{self, EventFactory, StreamFactory, StreamShape};
-use ipc_types::{Command, EndOfRun, Inject, Observation, PowerBatch};
+use ipc_types::{Command, EndOfRun, Observation, PowerBatch};
 use plant_proc::host::PlantHost;
-use plant_proc::inject::InjectPorts;
+use plant_proc::inject::{InjectPorts, IoxInjectServer};
 use plant_proc::live::IoxFrameTap;
 use plant_proc::ports::PlantPorts;
 
@@ -27,7 +27,8 @@ fn serve(host: PlantHost, out: PathBuf) -> Result<()> {
     iox::quiet_logs();
     let names = RunServices::new(&host.run.run_id).map_err(anyhow::Error::msg)?;
     let node = iox::create_node::<ipc::Service>("piezogait-plant")?;
-    let mut opened = Opened::new(&node, &names, &host.run)?;
+    let inject = inject_ports(&node, &names, &host)?;
+    let mut opened = Opened::new(&node, &names, &host.run, inject)?;
     opened.wait_for_peers(&names, &host.run)?;
     // `run --view`: frames also go to the live view's lossy stream (never waited on).
     let tap: Option<Box<dyn plant_proc::robot::frames::FrameTap>> =
@@ -46,6 +47,32 @@ fn serve(host: PlantHost, out: PathBuf) -> Result<()> {
 
 type Ipc = ipc::Service;
 
+/// The injection service, which every multi-process run serves so that an injector hears why
+/// a run refuses it rather than find nothing.
+fn inject_ports(node: &Node<Ipc>, names: &RunServices, host: &PlantHost) -> Result<InjectPorts> {
+    let server = IoxInjectServer::create(node, &names.inject()).map_err(anyhow::Error::msg)?;
+    let closed = if !host.plant.is_robot() {
+        Some(
+            "does not allow injection: its plant has no body to disturb (plant.model = \"joint\"; \
+             injection needs plant.model = \"robot\")"
+                .to_owned(),
+        )
+    } else if !host.run.allow_inject {
+        Some(
+            "does not allow injection: its scenario has run.allow_inject = false (set \
+             run.allow_inject = true in the scenario, or run it with --set \
+             run.allow_inject=true, to allow `piezogait inject`); nothing was applied"
+                .to_owned(),
+        )
+    } else {
+        None
+    };
+    Ok(InjectPorts {
+        server: Box::new(server),
+        closed,
+    })
+}
+
 /// The plant's ports, and the services they need for the handshake and until the end (an
 /// iceoryx2 port does not keep its service alive).
 struct Opened {
@@ -56,12 +83,16 @@ struct Opened {
     power: StreamFactory<Ipc, PowerBatch>,
     end: StreamFactory<Ipc, EndOfRun>,
     plant_wake: EventFactory<Ipc>,
-    _inject: Option<StreamFactory<Ipc, Inject>>,
     _events: Vec<EventFactory<Ipc>>,
 }
 
 impl Opened {
-    fn new(node: &Node<Ipc>, names: &RunServices, run: &RunParams) -> Result<Opened> {
+    fn new(
+        node: &Node<Ipc>,
+        names: &RunServices,
+        run: &RunParams,
+        inject: InjectPorts,
+    ) -> Result<Opened> {
         let (mut observations, mut commands) = (Vec::new(), Vec::new());
         let (mut obs_f, mut cmd_f) = (Vec::new(), Vec::new());
         // A reader that stops reading fails our send after the run's timeout, naming it.
@@ -84,22 +115,6 @@ impl Opened {
             events.push(f);
             controller_bells.push(b);
         }
-        // `run.allow_inject`: without it there is no injection service to open.
-        let (inject, inject_ports) = if run.allow_inject {
-            let inject = iox::open_stream::<_, Inject>(node, &names.inject(), StreamShape::INJECT)?;
-            let receiver = Box::new(iox::IoxReceiver::new(&inject, &names.inject())?);
-            let (ack_f, ack) = iox::bell(node, &names.inject_ack())?;
-            let (reject_f, reject) = iox::bell(node, &names.inject_reject())?;
-            events.extend([ack_f, reject_f]);
-            let ports = InjectPorts {
-                receiver,
-                ack,
-                reject,
-            };
-            (Some(inject), Some(ports))
-        } else {
-            (None, None)
-        };
         let (plant_wake, doorbell) = iox::doorbell(node, &names.plant_wake())?;
         let (monitor_f, monitor_bell) = iox::bell(node, &names.monitor_wake())?;
         let (done_f, monitor_done) = iox::doorbell(node, &names.monitor_done())?;
@@ -113,7 +128,7 @@ impl Opened {
             power: power.stream,
             end: end.stream,
             monitor_bell,
-            inject: inject_ports,
+            inject: Some(inject),
         };
         Ok(Opened {
             ports,
@@ -123,7 +138,6 @@ impl Opened {
             power: power.factory,
             end: end.factory,
             plant_wake,
-            _inject: inject,
             _events: events,
         })
     }

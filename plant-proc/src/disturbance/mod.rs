@@ -182,7 +182,7 @@ impl Disturbance {
     /// The numbers that enter the hash, in a fixed order: a word for the kind, then the
     /// injection message's fields (so a patch's rectangle is in them).
     pub fn hash_words(&self) -> [f64; 8] {
-        let m = self.to_inject();
+        let m = self.to_inject(0);
         let p = m.impulse_n_s;
         let k = self.kind();
         [

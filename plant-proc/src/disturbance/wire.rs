@@ -1,6 +1,6 @@
 //! The one codec between a [`Disturbance`] and the fixed-size wire message [`Inject`] that
 //! `piezogait inject` sends to a running plant. Only this file knows the kind numbers and which
-//! wire field carries what; the layout of [`Inject`] and the protocol version are unchanged.
+//! wire field carries what.
 //!
 //! | kind | `kind` | fields used |
 //! |---|---|---|
@@ -27,8 +27,8 @@ pub enum WireError {
 }
 
 impl Disturbance {
-    /// The message `piezogait inject` sends for this disturbance.
-    pub fn to_inject(&self) -> Inject {
+    /// The message `piezogait inject` sends for this disturbance, as injection `id`.
+    pub fn to_inject(&self, id: u64) -> Inject {
         let f = self.flat();
         let (kind, impulse_n_s, stiffness) = match *self {
             Disturbance::Friction { .. } => (1, f.impulse_n_s, f.stiffness),
@@ -42,6 +42,7 @@ impl Disturbance {
         };
         Inject {
             header: Header::at(0),
+            id,
             kind,
             leg: f.leg as u32,
             joint: f.joint as u32,
@@ -90,7 +91,7 @@ mod tests {
 
     /// As the transport stamps it.
     fn sent(d: &Disturbance) -> Inject {
-        let mut m = d.to_inject();
+        let mut m = d.to_inject(3);
         m.header.protocol = PROTOCOL_VERSION;
         m
     }
@@ -138,6 +139,9 @@ mod tests {
         assert_eq!(Disturbance::from_inject(&m), Err(WireError::UnknownKind(9)));
         m.header.protocol = PROTOCOL_VERSION + 1;
         let e = Disturbance::from_inject(&m).unwrap_err().to_string();
-        assert!(e.contains("protocol version 2"), "{e}");
+        assert!(
+            e.contains(&format!("protocol version {}", PROTOCOL_VERSION + 1)),
+            "{e}"
+        );
     }
 }

@@ -150,3 +150,83 @@ fn allow_inject_on_a_plant_without_a_body_is_refused() {
         "run.allow_inject=true",
     ]));
 }
+
+/// Issue 23 (5): 20 injections at once into one run each hear their own answer from the
+/// plant (applied: the rendezvous and time it landed at, as logged; refused: why, naming
+/// its own leg), none fails for another injector's port, and `replay` reproduces the run.
+#[test]
+fn twenty_concurrent_injections_each_hear_their_own_answer() {
+    let _robot = robot_lock();
+    let d = scratch("inject-twenty");
+    let out = d.join("open");
+    let (mut run, id) = paced_run(&out, &[]);
+    // 15 frictions of distinct values, 5 joints of legs the hexapod does not have.
+    let args: Vec<Vec<String>> = (0..20)
+        .map(|i| {
+            let what: Vec<String> = if i % 4 == 3 {
+                vec![
+                    "joint".into(),
+                    format!("{}", 10 + i),
+                    "0".into(),
+                    "1".into(),
+                    "1".into(),
+                ]
+            } else {
+                vec!["friction".into(), format!("0.{}7", 10 + i)]
+            };
+            [vec!["inject".to_owned(), "--run".into(), id.clone()], what].concat()
+        })
+        .collect();
+    let children: Vec<std::process::Child> = args
+        .iter()
+        .map(|a| {
+            Command::new(bin())
+                .args(a)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let answers: Vec<(u32, std::process::Output)> = children
+        .into_iter()
+        .map(|c| (c.id(), c.wait_with_output().unwrap()))
+        .collect();
+    assert!(run.wait().unwrap().success());
+    let log = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    for (i, (pid, o)) in answers.iter().enumerate() {
+        let (so, se) = (stdout(o), stderr(o));
+        assert!(!se.contains("another process"), "injector {i}: {se}");
+        if i % 4 == 3 {
+            refused(o, &[&id, &format!("leg: is {}", 10 + i), "has 6 legs"]);
+            continue;
+        }
+        ok(o);
+        let value = format!("0.{}7", 10 + i);
+        assert!(
+            so.contains(&format!("(injection {pid})")) && so.contains("applied at rendezvous"),
+            "injector {i}: {so}"
+        );
+        // The time it says it landed at is its own row's in events.csv.
+        let said: f64 = so
+            .split("simulation time ")
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|t| t.parse().ok())
+            .unwrap_or_else(|| panic!("no time in {so:?}"));
+        let row = log
+            .lines()
+            .find(|l| l.contains(&format!(",friction,{value},")))
+            .unwrap_or_else(|| panic!("friction {value} is not in events.csv: {log}"));
+        let t_ns: f64 = row.split(',').nth(1).unwrap().parse().unwrap();
+        assert!((said - t_ns * 1e-9).abs() < 1e-6, "{said} vs {row}");
+    }
+    assert_eq!(log.lines().count(), 1 + 15, "{log}");
+    let o = pz(&["replay", out.to_str().unwrap()]);
+    ok(&o);
+    assert!(
+        stdout(&o).contains("identical to the original"),
+        "{}",
+        stdout(&o)
+    );
+}
