@@ -273,6 +273,27 @@ mod tests {
         assert_eq!(kinds, Disturbance::KINDS);
     }
 
+    /// The same words as bits, computed from the code before issue 23's changes: what every
+    /// trajectory hash with a disturbance (`hexapod-disturbances`') is made of, frozen so a
+    /// rework of the kinds cannot change them unnoticed.
+    #[test]
+    fn hash_words_are_these_bits() {
+        let bits: Vec<[u64; 8]> = one_of_each()
+            .iter()
+            .map(|d| d.hash_words().map(f64::to_bits))
+            .collect();
+        const ONE: u64 = 0x3ff0000000000000;
+        #[rustfmt::skip]
+        const WANT: [[u64; 8]; 5] = [
+            [0x405b800000000000, 0x3fd3333333333333, 0, 0, 0, 0, ONE, ONE],
+            [0x405dc00000000000, 0x3ef4f8b588e368f1, 0, 0, 0, 0, ONE, ONE],
+            [0x405d000000000000, 0, 0x3e7ad7f29abcaf48, 0xbe8ad7f29abcaf48, 0x3e9421f5f40d8376, 0, ONE, ONE],
+            [0x405bc00000000000, 0, 0, 0, 0, 0x4040800000000000, 0x3feccccccccccccd, 0x3fee666666666666],
+            [0x4060200000000000, 0x3fc999999999999a, 0xbf50624dd2f1a9fc, 0xbf60624dd2f1a9fc, 0x3f689374bc6a7efa, 0, 0x3f70624dd2f1a9fc, ONE],
+        ];
+        assert_eq!(bits, WANT);
+    }
+
     #[test]
     fn scenario_tables_parse_as_before_and_other_kinds_are_refused() {
         let d: Vec<ScheduledDisturbance> = serde_json::from_value(serde_json::json!([
