@@ -322,7 +322,7 @@ fn inject_decoder_never_panics() {
                 let valid = d.validate("", 6).is_ok();
                 // What decodes and validates is what the injector sends for it.
                 if valid {
-                    let back = Disturbance::from_inject(&d.to_inject()).unwrap();
+                    let back = Disturbance::from_inject(&d.to_inject(0)).unwrap();
                     prop_assert_eq!(back, d);
                 }
             }

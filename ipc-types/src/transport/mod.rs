@@ -570,7 +570,8 @@ mod tests {
         let mut s = stream(vec![obs(0, PROTOCOL_VERSION + 1)]);
         let e = s.try_recv().unwrap_err().to_string();
         assert!(
-            e.contains("protocol version 2") && e.contains("test/obs"),
+            e.contains(&format!("protocol version {}", PROTOCOL_VERSION + 1))
+                && e.contains("test/obs"),
             "{e}"
         );
     }
