@@ -40,6 +40,7 @@ const COMMANDS: &[&[&str]] = &[
     &["bench"],
     &["bench", "ipc"],
     &["bench", "robot"],
+    &["bench", "laws"],
     &["bench", "analyze"],
 ];
 

@@ -336,7 +336,18 @@ fn results_replace_only_their_own_files() {
     let out = scratch("keep");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    // A bounds.json piezogait did not write is refused and left alone (issue 25 item 2).
     std::fs::write(out.join("bounds.json"), "old").unwrap();
+    let e = run_args(&["bounds", "--preset", "mems-leg"], &out).unwrap_err();
+    assert!(
+        format!("{e:#}").contains("bounds.json exists and was not written by piezogait"),
+        "{e:#}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("bounds.json")).unwrap(),
+        "old"
+    );
+    std::fs::remove_file(out.join("bounds.json")).unwrap();
     run_args(&["bounds", "--preset", "mems-leg"], &out).unwrap();
     assert_eq!(
         std::fs::read_to_string(out.join("notes.txt")).unwrap(),

@@ -39,7 +39,7 @@ fn concurrent_runs_into_one_out_are_refused_plainly_and_one_run_remains() {
         } else {
             refused(
                 o,
-                &[&format!("{}{HELD}", out.display()), "choose another --out"],
+                &[&format!("{} {HELD}", out.display()), "choose another --out"],
             );
             assert_eq!(stderr(o).matches("error").count(), 1, "{}", stderr(o));
         }
