@@ -176,7 +176,9 @@ fn finish(
             ),
         });
     }
-    let report = intake.ledger.finish(end.header.t_ns as f64 * 1e-9);
+    // Dividing by 1e9 rounds once, so a scenario's 2.01 s reads 2.01 in summary.json; the
+    // product with 1e-9 (itself inexact) gave 2.0100000000000002 (issue 25, item 15).
+    let report = intake.ledger.finish(end.header.t_ns as f64 / 1e9);
     Ok(MonitorOutcome {
         report,
         received,

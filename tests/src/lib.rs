@@ -14,6 +14,14 @@ pub fn root() -> PathBuf {
         .to_path_buf()
 }
 
+/// The launcher a defect test runs: `PIEZOGAIT_UNDER_TEST` if set (to show the test fails on
+/// a build from before the fix), else [`piezogait`].
+pub fn under_test() -> PathBuf {
+    std::env::var_os("PIEZOGAIT_UNDER_TEST")
+        .map(PathBuf::from)
+        .unwrap_or_else(piezogait)
+}
+
 /// Builds (once per test binary) and returns the release `piezogait` launcher; its process
 /// binaries sit next to it.
 pub fn piezogait() -> PathBuf {

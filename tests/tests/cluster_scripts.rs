@@ -12,9 +12,7 @@ use std::process::{Command, Output};
 use piezogait_tests::scratch;
 
 fn bin() -> PathBuf {
-    std::env::var_os("PIEZOGAIT_UNDER_TEST")
-        .map(PathBuf::from)
-        .unwrap_or_else(piezogait_tests::piezogait)
+    piezogait_tests::under_test()
 }
 
 /// `piezogait slurm sweep saa-mems --seeds 4 --array 2 --dry-run --out OUT`, run in `cwd`.

@@ -8,9 +8,7 @@ use std::process::{Command, Output};
 use piezogait_tests::{root, scratch};
 
 fn bin() -> PathBuf {
-    std::env::var_os("PIEZOGAIT_UNDER_TEST")
-        .map(PathBuf::from)
-        .unwrap_or_else(piezogait_tests::piezogait)
+    piezogait_tests::under_test()
 }
 
 fn piezogait(args: &[&str]) -> Output {
@@ -90,7 +88,9 @@ fn body_csv_has_no_repeated_row() {
         "run",
         "hexapod-tripod-open-loop",
         "--set",
-        "plant.iterations=2",
+        // 4 steps of 20 ms after the gait's 10 ms offset: 0.09 s, which `t_ns × 1e-9` printed
+        // as 0.09000000000000001 (issue 25, 15).
+        "plant.iterations=4",
     ];
     for set in [
         "joint_controller.0.open_loop.sample_count=1",
@@ -110,6 +110,16 @@ fn body_csv_has_no_repeated_row() {
     }
     assert!(rows[0].starts_with("0.000000000,"), "{}", rows[0]);
     assert!(!rows[1].starts_with("0.000000000,"), "{}", rows[1]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    for t in [&summary["sim_time_s"], &summary["power"]["sim_time_s"]] {
+        let text = t.to_string();
+        let decimals = text.split('.').nth(1).map_or(0, str::len);
+        assert!(
+            decimals <= 9,
+            "sim_time_s printed as {text}: more digits than its ns"
+        );
+    }
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -143,3 +143,38 @@ fn a_hexapod_recording_has_every_frame_and_replays_identically() {
     assert!(a == b, "the replay's recording differs");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 25 (2): `piezogait view` never replaces a file piezogait did not write (a user's
+/// own FILE.rrd is refused before the viewer runs, and kept); its own recording is replaced
+/// by the next one.
+#[test]
+fn view_never_replaces_a_users_own_recording() {
+    let dir = scratch("view-own-file");
+    let run = dir.join("run");
+    run_ok(
+        "hexapod-tripod-flat",
+        &run,
+        &["--set", "plant.iterations=2"],
+    );
+    let out = dir.join("recordings");
+    std::fs::create_dir_all(&out).unwrap();
+    let mine = out.join("mine.rrd");
+    std::fs::write(&mine, "mine").unwrap();
+    let (run_s, mine_s) = (run.to_str().unwrap(), mine.to_str().unwrap());
+    let o = piezogait_cmd(&["view", run_s, "--out", mine_s]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains(&format!("{mine_s} exists and was not written by piezogait")),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&mine).unwrap(), "mine");
+    let own = out.join("own.rrd");
+    let own_s = own.to_str().unwrap();
+    for _ in 0..2 {
+        let o = piezogait_cmd(&["view", run_s, "--out", own_s]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(!recording(&own).all_entities_sorted().is_empty());
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -326,6 +326,16 @@ fn split_file(out: &Path) -> Result<(PathBuf, String)> {
     Ok((dir, name.to_owned()))
 }
 
+/// A staging for the result file `out` that another program writes (the viewer's
+/// recording): it writes `staging.path(&name)`, and the file reaches `out` on commit, under
+/// the same rules as [`write_file`]'s (refused now if a file piezogait did not write is there).
+pub fn file_staging(out: &Path) -> Result<(Staging, String)> {
+    let (dir, name) = split_file(out)?;
+    let staging = Staging::beside(&dir)?;
+    staging.refuse_foreign(&[&name])?;
+    Ok((staging, name))
+}
+
 /// Fails now, naming it, if the result file `out` exists and piezogait did not write it.
 pub fn refuse_foreign_file(out: &Path) -> Result<()> {
     let (dir, name) = split_file(out)?;

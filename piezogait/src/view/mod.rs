@@ -13,6 +13,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use crate::say::sayln;
+use crate::staging;
 
 /// The viewer binary's name.
 pub const VIEWER_BIN: &str = "piezogait-view";
@@ -69,10 +70,20 @@ pub fn command(a: &ViewArgs) -> Result<()> {
     }
     let bin = viewer_binary()?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.run_dir));
+    // The viewer writes into stagings: a user's own file of that name is refused before the
+    // work, and a failed viewer leaves nothing (issue 25, defect 2).
+    let (rrd, rrd_name) = staging::file_staging(&out)?;
+    let png = a
+        .screenshot
+        .as_ref()
+        .map(|p| screenshot_staging(p, &out, &rrd));
+    let png = png.transpose()?;
     let mut cmd = Command::new(bin);
-    cmd.arg("rrd").arg(&a.run_dir).arg("--out").arg(&out);
-    if let Some(png) = &a.screenshot {
-        cmd.arg("--screenshot").arg(png);
+    cmd.arg("rrd").arg(&a.run_dir);
+    cmd.arg("--out").arg(rrd.path(&rrd_name));
+    if let Some((own, name)) = &png {
+        cmd.arg("--screenshot")
+            .arg(own.as_ref().unwrap_or(&rrd).path(name));
     }
     let status = cmd
         .stdin(Stdio::null())
@@ -80,6 +91,10 @@ pub fn command(a: &ViewArgs) -> Result<()> {
         .context("starting piezogait-view")?;
     if !status.success() {
         bail!("piezogait-view failed ({status})");
+    }
+    rrd.commit()?;
+    if let Some((Some(own), _)) = png {
+        own.commit()?;
     }
     sayln!(
         "recording: {} (open it with `rerun {}`)",
@@ -90,6 +105,29 @@ pub fn command(a: &ViewArgs) -> Result<()> {
         sayln!("screenshot: {}", png.display());
     }
     Ok(())
+}
+
+/// Where the screenshot `png` is staged: in the recording's staging `rrd` when it goes into
+/// the same directory (one staging per directory: a second would wait for the first's lock),
+/// else in its own (the `Some`).
+fn screenshot_staging(
+    png: &Path,
+    rrd_out: &Path,
+    rrd: &staging::Staging,
+) -> Result<(Option<staging::Staging>, String)> {
+    let dir = |p: &Path| {
+        let d = p.parent().filter(|d| !d.as_os_str().is_empty());
+        std::fs::canonicalize(d.unwrap_or(Path::new("."))).ok()
+    };
+    if dir(png).is_some() && dir(png) == dir(rrd_out) {
+        let name = png.file_name().and_then(|n| n.to_str()).with_context(|| {
+            format!("--screenshot {}: allowed a UTF-8 file path", png.display())
+        })?;
+        rrd.refuse_foreign(&[name])?;
+        return Ok((None, name.to_owned()));
+    }
+    let (own, name) = staging::file_staging(png)?;
+    Ok((Some(own), name))
 }
 
 #[cfg(test)]

@@ -146,11 +146,14 @@ fn reap_sleep_after(pid: u32, check: impl FnOnce() + std::panic::UnwindSafe) {
     }
 }
 
-/// Runs `piezogait ARGS` (stderr into `err`) within `limit`; its exit status and its peak
-/// resident memory in KiB (`wait4`: the largest of the launcher and what it reaped).
+/// Runs `piezogait ARGS` (stderr into `err`) within `limit`; its exit status and the
+/// launcher's own peak resident memory in KiB. The peak is `/proc/PID/status`'s VmHWM,
+/// sampled while the launcher lives: `wait4`'s `ru_maxrss` cannot be used, because Linux
+/// carries the forking parent's (this test's) resident size into a child across `exec`, so
+/// it measured this test process as much as the launcher.
 fn run_measured(args: &[&str], err: &Path, limit: Duration) -> (bool, u64) {
     use std::process::{Command, Stdio};
-    let child = Command::new(bin())
+    let mut child = Command::new(bin())
         .current_dir(piezogait_tests::root())
         .args(args)
         .stdin(Stdio::null())
@@ -158,23 +161,24 @@ fn run_measured(args: &[&str], err: &Path, limit: Duration) -> (bool, u64) {
         .stderr(std::fs::File::create(err).unwrap())
         .spawn()
         .unwrap();
-    let pid = child.id() as libc::pid_t;
+    let status_file = format!("/proc/{}/status", child.id());
     let start = std::time::Instant::now();
+    let mut peak = 0;
     loop {
-        let mut status = 0;
-        // SAFETY: zeroed rusage is valid; wait4 writes only into `status` and `ru`.
-        let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
-        let r = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut ru) };
-        if r == pid {
-            let ok = libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0;
-            return (ok, ru.ru_maxrss as u64);
+        // A zombie has no VmHWM line: the last sample before the exit stands.
+        let hwm = std::fs::read_to_string(&status_file).ok().and_then(|s| {
+            let line = s.lines().find(|l| l.starts_with("VmHWM:"))?.to_owned();
+            line.split_whitespace().nth(1)?.parse::<u64>().ok()
+        });
+        peak = peak.max(hwm.unwrap_or(0));
+        if let Some(status) = child.try_wait().unwrap() {
+            return (status.success(), peak);
         }
         if start.elapsed() > limit {
-            // SAFETY: as above; the launcher is our unreaped child.
-            unsafe { libc::kill(pid, libc::SIGKILL) };
+            let _ = child.kill();
             panic!("piezogait {args:?} did not finish within {limit:?}");
         }
-        std::thread::sleep(Duration::from_millis(10));
+        std::thread::sleep(Duration::from_millis(5));
     }
 }
 
@@ -216,10 +220,14 @@ fn a_flood_of_stderr_is_bounded_in_memory_and_on_disk() {
     assert!(ok_quiet, "{e}");
     let (ok, flood, out, e) = measured("flood", &[sh_controller(&flooding(20, "exec"))]);
     assert!(ok, "{e}");
-    println!("peak RSS: quiet run {quiet} KiB, 20 MiB flood {flood} KiB");
-    // Not asserted: the peak (wait4's, the launcher with its children) still grew by about the
-    // flood (15.5 → 35.9 MiB measured after the merge); the memory half of item 9 is open.
-    let _ = (quiet, flood);
+    println!("launcher peak RSS: quiet run {quiet} KiB, 20 MiB flood {flood} KiB");
+    // The launcher keeps a bounded head, tail and last lines (at most ~2 MiB at the default
+    // limit); before the bound it held the whole flood (a 1.5 GB flood: 1.48 GB peak). 8 MiB
+    // of slack is far below the 20 MiB a kept flood adds and far above allocator noise.
+    assert!(
+        flood <= quiet + 8 * 1024,
+        "the launcher's peak grew from {quiet} KiB to {flood} KiB with a 20 MiB flood"
+    );
     let check_file = |out: &Path, limit: u64| {
         let f = std::fs::read(out.join("controller-0.stderr")).unwrap();
         assert!(

@@ -9,9 +9,7 @@ use piezogait_tests::root;
 
 /// The launcher under test.
 pub fn bin() -> PathBuf {
-    std::env::var_os("PIEZOGAIT_UNDER_TEST")
-        .map(PathBuf::from)
-        .unwrap_or_else(piezogait_tests::piezogait)
+    piezogait_tests::under_test()
 }
 
 /// Robot runs take this: two at once on 2 shared cores would make the paced ones overrun.
