@@ -7,6 +7,7 @@ use controllers::config::{ControllerConfig, ControllerKind, LINK_KEYS};
 use controllers::kind::Reach;
 use plant_proc::config::PlantConfig;
 
+use crate::run::problem::Problem;
 use crate::run::reference::tables;
 use crate::run::scenario::RunSection;
 
@@ -49,13 +50,13 @@ fn describe_plan(p: SamplePlan) -> String {
 
 /// Builds the controller and checks its first iteration against the plant; returns its
 /// sample plan.
-pub fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<SamplePlan, String> {
+pub fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<SamplePlan, Problem> {
     use controllers::api::Program;
     // An external program plans at run time; the plant checks every program it is sent.
     if controller.kind == ControllerKind::External {
         return Ok(SamplePlan::NONE);
     }
-    let p = plant.preset().map_err(|e| e.to_string())?;
+    let p = plant.preset()?;
     let m = &p.model;
     let model = controllers::lqg::NominalModel {
         a: m.a.clone(),
@@ -63,47 +64,43 @@ pub fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<Sam
         c: m.c.clone(),
         u_max_v: p.u_max_v,
     };
-    controller
-        .validate_within(plant.step_period_s)
-        .map_err(|e| e.to_string())?;
+    controller.validate_within(plant.step_period_s)?;
     reachable_target(&p, controller)?;
-    let mut c = controller
-        .build(Some(&model), 0)
-        .map_err(|e| e.to_string())?;
+    let mut c = controller.build(Some(&model), 0)?;
     let plan = c.begin_iteration(1);
     let period_ns = (plant.step_period_s * 1e9).round() as u64;
     let s = plan.samples;
     if s.count > 0 {
         let last = s.offset_ns(s.count - 1);
         if last >= period_ns {
-            return Err(format!(
+            return Err(Problem::from_message(format!(
                 "controller: its last sample at {} s falls outside the plant's iteration \
                  (plant.step_period_s = {} s); allowed: sample instants < step_period_s",
                 last as f64 * 1e-9,
                 plant.step_period_s
-            ));
+            )));
         }
     }
     if let Program::OnOff { toggles_s, .. } = &plan.program
         && let Some(&last) = toggles_s.last()
         && last >= plant.step_period_s
     {
-        return Err(format!(
+        return Err(Problem::from_message(format!(
             "controller: its first iteration switches at {last:?} s, beyond the plant's \
              iteration (plant.step_period_s = {:?} s); allowed: switching instants < \
              step_period_s",
             plant.step_period_s
-        ));
+        )));
     }
     if let Program::OnOff { toggles_s, .. } = &plan.program
         && toggles_s.len() > ipc_types::MAX_TOGGLES
     {
-        return Err(format!(
+        return Err(Problem::from_message(format!(
             "controller: one iteration's program needs {} switching instants; allowed: at most \
              {} (MAX_TOGGLES) — lower the drive frequency or the step duration",
             toggles_s.len(),
             ipc_types::MAX_TOGGLES
-        ));
+        )));
     }
     Ok(s)
 }

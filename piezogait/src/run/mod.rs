@@ -29,6 +29,7 @@ pub mod joint_plots;
 pub mod launch;
 pub mod live;
 pub mod overrides;
+pub mod problem;
 pub mod procs;
 pub mod reconverge;
 pub mod reference;

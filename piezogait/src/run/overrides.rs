@@ -2,6 +2,7 @@
 //! validated: the value in TOML syntax (or else taken as a string), `name.N.` indexing an
 //! array of tables (`joint_controller.1.saa.r`).
 
+use crate::run::problem::Problem;
 use crate::run::scenario::ScenarioError;
 
 /// The deepest key a scenario has is 5 parts (`joint_controller.1.saa.sensing_off.tolerance`);
@@ -20,9 +21,23 @@ pub fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError
     } else {
         shown
     };
-    let err = |message: String| ScenarioError::Set {
-        arg: shown.clone(),
-        message,
+    let (set_key, set_value) = match arg.split_once('=') {
+        Some((k, v)) if arg.len() <= MAX_SET_BYTES => (Some(k.trim()), Some(v.trim())),
+        _ => (None, None),
+    };
+    let err = |message: String| {
+        let allowed = (message.split_once("allowed: "))
+            .or_else(|| message.split_once("allowed index: "))
+            .map(|(_, a)| a.to_owned());
+        ScenarioError::Set {
+            arg: shown.clone(),
+            problem: Problem {
+                key: set_key.map(str::to_owned),
+                value: set_value.map(str::to_owned),
+                allowed,
+                message,
+            },
+        }
     };
     if arg.len() > MAX_SET_BYTES {
         return Err(err(format!(

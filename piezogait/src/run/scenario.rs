@@ -18,6 +18,7 @@ use crate::run::checks::{
 };
 use crate::run::external::{self, External};
 use crate::run::overrides::apply_set;
+use crate::run::problem::Problem;
 
 /// `[run]`: how the processes run (never what they compute, except `seed`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -153,16 +154,45 @@ pub struct Scenario {
     pub base_dir: Option<PathBuf>,
 }
 
+/// A scenario refused. [`Problem`] carries what the message says as data (its key, value and
+/// allowed range: [`ScenarioError::key`] and the like), the message reads as it always has.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     #[error("cannot read scenario {0}")]
     Read(InputError),
     #[error("scenario {path}: {message}")]
     Parse { path: String, message: String },
-    #[error("--set {arg}: {message}")]
-    Set { arg: String, message: String },
-    #[error("scenario {path}: {message}")]
-    Invalid { path: String, message: String },
+    #[error("--set {arg}: {}", problem.message)]
+    Set { arg: String, problem: Problem },
+    #[error("scenario {path}: {}", problem.message)]
+    Invalid { path: String, problem: Problem },
+}
+
+impl ScenarioError {
+    /// What the error is about as data, where it names a key (`--set` and validation).
+    pub fn problem(&self) -> Option<&Problem> {
+        match self {
+            ScenarioError::Set { problem, .. } | ScenarioError::Invalid { problem, .. } => {
+                Some(problem)
+            }
+            ScenarioError::Read(_) | ScenarioError::Parse { .. } => None,
+        }
+    }
+
+    /// The dotted key the error is about (`plant.iterations`), if it names one.
+    pub fn key(&self) -> Option<&str> {
+        self.problem()?.key.as_deref()
+    }
+
+    /// The value the key holds, as the message shows it.
+    pub fn value(&self) -> Option<&str> {
+        self.problem()?.value.as_deref()
+    }
+
+    /// What the key allows, as the message says it.
+    pub fn allowed(&self) -> Option<&str> {
+        self.problem()?.allowed.as_deref()
+    }
 }
 
 impl Scenario {
@@ -214,23 +244,22 @@ impl Scenario {
         }
         let resolved_toml = toml::to_string(&table).unwrap_or_default();
         let plant_section = table.get("plant").cloned();
-        let invalid = |message: String| ScenarioError::Invalid {
+        let invalid = |problem: Problem| ScenarioError::Invalid {
             path: path.to_owned(),
-            message,
+            problem,
         };
-        let file: ScenarioFile = serde_path_to_error::deserialize(toml::Value::Table(table))
-            .map_err(|e| invalid(keyed("", e)))?;
-        file.plant.validate().map_err(|e| invalid(e.to_string()))?;
-        file.monitor
-            .validate()
-            .map_err(|e| invalid(e.to_string()))?;
-        validate_run(&file.run).map_err(invalid)?;
+        let whole = toml::Value::Table(table);
+        let file: ScenarioFile = serde_path_to_error::deserialize(whole.clone())
+            .map_err(|e| invalid(keyed("", e, &whole)))?;
+        file.plant.validate().map_err(|e| invalid(e.into()))?;
+        file.monitor.validate().map_err(|e| invalid(e.into()))?;
+        validate_run(&file.run).map_err(|e| invalid(e.into()))?;
         crate::run::checks::inject_needs_a_body(&file.run, file.plant.is_robot())
-            .map_err(invalid)?;
+            .map_err(|e| invalid(e.into()))?;
         let controller: ControllerConfig =
             serde_path_to_error::deserialize(toml::Value::Table(file.controller.clone()))
-                .map_err(|e| invalid(keyed("controller", e)))?;
-        controller.validate().map_err(|e| invalid(e.to_string()))?;
+                .map_err(|e| invalid(keyed("controller", e, &whole)))?;
+        controller.validate().map_err(|e| invalid(e.into()))?;
         let default_plan = dry_run(&file.plant, &controller)
             .map_err(|e| invalid(said_if_default(e, &file.controller)))?;
         let mut warnings: Vec<String> = file.plant.late_disturbances();
@@ -250,34 +279,36 @@ impl Scenario {
         let spec = |c: &ControllerConfig| LatencySpec::from_s(c.latency_s, c.latency_jitter_s);
         let mut latency = vec![spec(&controller); file.plant.joints_per_leg()];
         for (j, t) in file.joint_controller.iter().enumerate() {
+            let at = format!("joint_controller[{j}]");
             let t = &with_link_keys(t, &file.controller);
             let c: ControllerConfig =
                 serde_path_to_error::deserialize(toml::Value::Table(t.clone()))
-                    .map_err(|e| invalid(keyed(&format!("joint_controller[{j}]"), e)))?;
+                    .map_err(|e| invalid(keyed(&at, e, &whole)))?;
             c.validate()
-                .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
-            let plan = dry_run(&file.plant, &c)
-                .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
+                .map_err(|e| invalid(Problem::from(e).under(&at)))?;
+            let plan = dry_run(&file.plant, &c).map_err(|e| invalid(e.under(&at)))?;
             plans.push(plan);
             if let Some(l) = latency.get_mut(j) {
                 *l = spec(&c);
             }
-            warnings.extend(unused_tables(&format!("joint_controller[{j}]"), t, &c));
+            warnings.extend(unused_tables(&at, t, &c));
             joint_controller_toml.push(toml::to_string(t).unwrap_or_default());
             joint_configs.push(c);
         }
         if joint_controller_toml.len() > file.plant.joints_per_leg() {
-            return Err(invalid(format!(
-                "joint_controller: {} entries; allowed: at most one per joint ({})",
-                joint_controller_toml.len(),
-                file.plant.joints_per_leg()
+            let (n, most) = (joint_controller_toml.len(), file.plant.joints_per_leg());
+            return Err(invalid(Problem::at(
+                "joint_controller",
+                Some(format!("{n} entries")),
+                Some(format!("at most one per joint ({most})")),
+                format!("joint_controller: {n} entries; allowed: at most one per joint ({most})"),
             )));
         }
         same_sensing_schedule(&plans, default_plan, file.plant.joints_per_leg())
-            .map_err(invalid)?;
+            .map_err(|e| invalid(e.into()))?;
         let external =
             external::of_scenario(&controller, &joint_configs, file.plant.joints_per_leg())
-                .map_err(invalid)?;
+                .map_err(|e| invalid(e.into()))?;
         Ok(Scenario {
             name: file.name.unwrap_or_else(|| default_name.to_owned()),
             description: file.description.unwrap_or_default(),
@@ -399,30 +430,37 @@ fn with_link_keys(t: &toml::Table, controller: &toml::Table) -> toml::Table {
 /// A target error about `controller.<kind>.r` when the scenario never set it: says that
 /// the value is the table's default (after `--set controller.kind=ha` on an SAA scenario,
 /// HA's default r is what fails, not anything the user wrote).
-fn said_if_default(e: String, controller: &toml::Table) -> String {
-    let Some(rest) = e.strip_prefix("controller.") else {
+fn said_if_default(e: Problem, controller: &toml::Table) -> Problem {
+    let Some(rest) = e.message.strip_prefix("controller.") else {
         return e;
     };
     let Some((kind, _)) = rest.split_once(".r = ") else {
         return e;
     };
-    let set = (controller.get(kind))
+    let kind = kind.to_owned();
+    let set = (controller.get(&kind))
         .and_then(toml::Value::as_table)
         .is_some_and(|t| t.contains_key("r"));
     if set {
         e
     } else {
-        format!(
-            "{e}; controller.{kind}.r is not set in this scenario, so this is its default: set \
-             one in range (--set controller.{kind}.r=…)"
-        )
+        e.reworded(|m| {
+            format!(
+                "{m}; controller.{kind}.r is not set in this scenario, so this is its default: \
+                 set one in range (--set controller.{kind}.r=…)"
+            )
+        })
     }
 }
 
 /// `key: message` for a deserialisation error at `path` under `prefix` (`controller`,
 /// `joint_controller[1]`, or nothing for the file's top level), never with an empty or
-/// doubled dot.
-fn keyed<E: std::fmt::Display>(prefix: &str, e: serde_path_to_error::Error<E>) -> String {
+/// doubled dot; the value is the one `whole` (the scenario's table) holds there.
+fn keyed<E: std::fmt::Display>(
+    prefix: &str,
+    e: serde_path_to_error::Error<E>,
+    whole: &toml::Value,
+) -> Problem {
     let p = e.path().to_string();
     let key = match (prefix.is_empty(), p == ".") {
         (true, true) => String::new(),
@@ -434,16 +472,36 @@ fn keyed<E: std::fmt::Display>(prefix: &str, e: serde_path_to_error::Error<E>) -
     // toml's own messages end with an "in `key`" line that repeats the path.
     let msg = msg.split("\nin `").next().unwrap_or_default().trim_end();
     if key.is_empty() {
-        return msg.to_owned();
+        return Problem::from_message(msg.to_owned());
     }
+    let value = value_at(whole, &key).map(|v| v.to_string());
     // A value of the wrong type (`nan` for an integer, a string for a number) never reaches
     // the range check, so the range is said here.
     match crate::run::reference::def_at(&key) {
         Some(d) if msg.starts_with("invalid type") || msg.starts_with("invalid value") => {
-            format!("{key}: {msg}; allowed: {}", d.allowed())
+            let allowed = d.allowed();
+            let message = format!("{key}: {msg}; allowed: {allowed}");
+            Problem::at(&key, value, Some(allowed), message)
         }
-        _ => format!("{key}: {msg}"),
+        _ => Problem::at(&key, value, None, format!("{key}: {msg}")),
     }
+}
+
+/// The value at dotted `key` of `whole` (`joint_controller[1].saa.r`, indices as
+/// `name[N]`), if there is one.
+fn value_at<'a>(whole: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
+    let mut v = whole;
+    for part in key.split('.') {
+        let (name, index) = match part.split_once('[') {
+            Some((n, i)) => (n, i.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part, None),
+        };
+        v = v.get(name)?;
+        if let Some(i) = index {
+            v = v.get(i)?;
+        }
+    }
+    Some(v)
 }
 
 #[cfg(test)]
@@ -493,6 +551,80 @@ mod tests {
             let key = set.split('=').next().unwrap();
             assert!(e.contains(key) && e.contains(range), "{set}: {e}");
         }
+    }
+
+    /// Issue 23 point 4: the key, the value and the allowed range are data beside the
+    /// message, from each validator (plant, monitor, run, controller, serde, a joint's
+    /// table, `--set`).
+    #[test]
+    fn errors_carry_key_value_and_range_as_data() {
+        let joints = "[[joint_controller]]\nkind = \"open-loop\"\n";
+        let robot = format!("{OK}\n{joints}{joints}")
+            .replace("[plant]", "[plant]\nmodel = \"robot\"\nlegs = 2");
+        for (text, set, key, value, allowed) in [
+            (
+                OK,
+                "plant.iterations=0",
+                "plant.iterations",
+                "0",
+                "1..=1000000",
+            ),
+            (
+                OK,
+                "run.timeout_s=-1",
+                "run.timeout_s",
+                "-1.0",
+                "(0.0, 86400.0]",
+            ),
+            (
+                OK,
+                "monitor.drive_voltage_v=-3",
+                "monitor.drive_voltage_v",
+                "-3",
+                "(0.0, 1000.0] V",
+            ),
+            (
+                OK,
+                "controller.latency_s=11",
+                "controller.latency_s",
+                "11.0",
+                "[0.0, 10.0]",
+            ),
+            (
+                OK,
+                "plant.noise_sigma=\"0.1\"",
+                "plant.noise_sigma",
+                "\"0.1\"",
+                "[0.0, 1000.0]",
+            ),
+            (
+                &robot,
+                "joint_controller.1.latency_s=11",
+                "joint_controller[1].latency_s",
+                "11.0",
+                "[0.0, 10.0]",
+            ),
+            (
+                OK,
+                "plant.x.y.z.a.b.c.d.e.f.g.h.i.j.k.l.m=1",
+                "plant.x.y.z.a.b.c.d.e.f.g.h.i.j.k.l.m",
+                "1",
+                "at most 16 (e.g. controller.saa.r)",
+            ),
+        ] {
+            let e = load(text, &[set]).unwrap_err();
+            let shown = e.to_string();
+            assert_eq!(e.key(), Some(key), "{set}: {shown}");
+            assert_eq!(e.value(), Some(value), "{set}: {shown}");
+            assert!(
+                e.allowed().is_some_and(|a| a.starts_with(allowed)),
+                "{set}: {:?} in {shown}",
+                e.allowed()
+            );
+            assert!(shown.contains(key.split('[').next().unwrap()), "{shown}");
+        }
+        let e = load(" \n", &[]).unwrap_err();
+        assert_eq!((e.key(), e.value(), e.allowed()), (None, None, None));
     }
 
     #[test]
