@@ -7,6 +7,8 @@
 //! offsets from the start of the current iteration: integer nanoseconds for rendezvous,
 //! `f64` seconds for switching instants (which may fall anywhere, not on a grid).
 
+use nalgebra::{DMatrix, DVector, RowDVector};
+
 /// What the plant applies to one joint from the rendezvous at which it is returned.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Program {
@@ -159,4 +161,17 @@ mod tests {
         assert_eq!(SamplePlan::NONE.shared_with(at(3)), Some(at(3)));
         assert_eq!(at(3).shared_with(at(2)), None);
     }
+}
+
+/// The nominal linear model of a joint (plain nalgebra values; no plant-proc types).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NominalModel {
+    /// n × n.
+    pub a: DMatrix<f64>,
+    /// n, for the normalized input u ∈ [0, 1].
+    pub b: DVector<f64>,
+    /// 1 × n.
+    pub c: RowDVector<f64>,
+    /// Supply voltage (V): u = 1 ↔ u_max.
+    pub u_max_v: f64,
 }

@@ -11,6 +11,8 @@
 //! Every error names the dotted field (`controller.<kind>.<field>`) and the allowed range.
 //! NaN is rejected everywhere.
 
+use models::keys::table::{n, row, v};
+use models::keys::{KeyDef, KeyDefault, Range};
 use serde::{Deserialize, Serialize};
 
 use crate::api::JointController;
@@ -71,6 +73,19 @@ pub struct ControllerConfig {
 /// plant's iteration ([`ControllerConfig::validate_within`]).
 pub const MAX_LATENCY_S: f64 = 10.0;
 
+/// The kinds `controller.kind` accepts, as scenarios spell them.
+pub const KINDS: &[&str] = &NAMES;
+
+/// `[controller]` (and each `[[joint_controller]]`).
+#[rustfmt::skip]
+pub const CONTROLLER: &[KeyDef] = &[
+    row("kind", "", KeyDefault::Required, Range::Choice(KINDS), "which controller the joint runs", ""),
+    row("latency_s", "s", v("0.0"), Range::Closed(n(0.0), n(MAX_LATENCY_S)),
+        "controller hardware latency from a measurement to its command (also < plant.step_period_s with the jitter)", ""),
+    row("latency_jitter_s", "s", v("0.0"), Range::Closed(n(0.0), n(MAX_LATENCY_S)),
+        "uniform jitter added to latency_s, its own seeded stream", ""),
+];
+
 /// The `[controller]` keys that describe the link to the controller, not its law: a
 /// `[[joint_controller]]` table that does not set one inherits it from `[controller]`.
 pub const LINK_KEYS: &[&str] = &["latency_s", "latency_jitter_s"];
@@ -125,6 +140,12 @@ pub fn every_table() -> Vec<&'static KindTable> {
     out
 }
 
+/// The table of `[controller.<sub>]` (`sub` as the scenario spells the table).
+pub fn table_of(sub: &str) -> Option<&'static [KeyDef]> {
+    let every = every_table();
+    every.into_iter().find(|t| t.name == sub).map(|t| t.rows)
+}
+
 impl ControllerKind {
     /// Its entry in the [`REGISTRY`].
     pub fn registered(self) -> &'static Registered {
@@ -152,7 +173,7 @@ impl ControllerConfig {
     /// Validates the link keys and the tables of the selected kind (and `lqg` for PWM).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let f = crate::fields::Fields("controller");
-        let t = crate::keys::CONTROLLER;
+        let t = CONTROLLER;
         f.fixed(t, "latency_s", self.latency_s)?;
         f.fixed(t, "latency_jitter_s", self.latency_jitter_s)?;
         self.params().validate()

@@ -1,22 +1,10 @@
-//! The key tables of `[controller]` and each `[controller.<kind>]` (see [`models::keys`]): the
-//! validators in this crate check their ranges from these rows, and `piezogait scenarios`
-//! prints them as the scenario reference. A range changed here changes both.
+//! The key tables of each `[controller.<kind>]` (see [`models::keys`]): the validators in this
+//! crate check their ranges from these rows, and `piezogait scenarios` prints them as the
+//! scenario reference. A range changed here changes both. `[controller]`'s own table, whose
+//! `kind` lists the registered kinds, is `config::CONTROLLER`.
 
 use models::keys::table::{key, n, row, v};
 use models::keys::{Bound, KeyDef, KeyDefault, Range};
-
-/// The kinds `controller.kind` accepts, as scenarios spell them.
-pub const KINDS: &[&str] = &crate::config::NAMES;
-
-/// `[controller]` (and each `[[joint_controller]]`).
-#[rustfmt::skip]
-pub const CONTROLLER: &[KeyDef] = &[
-    row("kind", "", KeyDefault::Required, Range::Choice(KINDS), "which controller the joint runs", ""),
-    row("latency_s", "s", v("0.0"), Range::Closed(n(0.0), n(crate::config::MAX_LATENCY_S)),
-        "controller hardware latency from a measurement to its command (also < plant.step_period_s with the jitter)", ""),
-    row("latency_jitter_s", "s", v("0.0"), Range::Closed(n(0.0), n(crate::config::MAX_LATENCY_S)),
-        "uniform jitter added to latency_s, its own seeded stream", ""),
-];
 
 /// `[controller.ha]`: the hybrid approach (§3.3).
 #[rustfmt::skip]
@@ -128,9 +116,3 @@ pub const EXTERNAL: &[KeyDef] = &[
         "the user's controller program (see Write your own controller)", ""),
     row("params", "", v("{}"), Range::Rule("any table"), "passed to the program unchanged, as JSON", ""),
 ];
-
-/// The table of `[controller.<sub>]` (`sub` as the scenario spells the table).
-pub fn table_of(sub: &str) -> Option<&'static [KeyDef]> {
-    let every = crate::config::every_table();
-    every.into_iter().find(|t| t.name == sub).map(|t| t.rows)
-}

@@ -1,38 +1,16 @@
 //! What describes one controller kind: its tables ([`KindDef`], static, for the scenario
 //! reference and the checks of what a kind reads) and the hooks on its parameters
 //! ([`ControllerParams`]: validation, target, schedule, build). Each kind implements both in
-//! its own module; [`crate::config::REGISTRY`] lists the kinds, and everything that needs to
+//! its own module; `config::REGISTRY` lists the kinds, and everything that needs to
 //! know every kind (the scenario loader, its checks, the reference printer, the JSON Schema's
 //! kind list by test) reads that one list.
 
-use models::keys::KeyDef;
-
 use crate::api::JointController;
+use crate::api::NominalModel;
 use crate::fields::ConfigError;
-use crate::lqg::NominalModel;
 use crate::sensing_off::SensingOffParams;
 
-/// A `[controller.<name>]` table: its rows (the validators check their ranges from them) and
-/// what the scenario reference says of it.
-#[derive(Debug)]
-pub struct KindTable {
-    /// As scenarios spell the table (`open_loop`).
-    pub name: &'static str,
-    pub rows: &'static [KeyDef],
-    /// Said after the table's header in the reference.
-    pub note: &'static str,
-    /// Its sub-tables (`sensing_off`).
-    pub children: &'static [&'static KindTable],
-}
-
-/// The static description of a kind.
-#[derive(Debug)]
-pub struct KindDef {
-    /// `controller.kind` as scenarios spell it (`open-loop`).
-    pub name: &'static str,
-    /// The tables it reads, in the reference's order (PWM reads `[controller.lqg]` too).
-    pub tables: &'static [&'static KindTable],
-}
+pub use crate::table::{KindDef, KindTable};
 
 /// How a controller can reach its target, for the check that the joint can reach it at all.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,7 +36,7 @@ pub struct Target {
 }
 
 /// The hooks of one kind on its parameters (a kind may read another's table: PWM's are
-/// [`crate::pwm::PwmWithLqg`]).
+/// `pwm::PwmWithLqg`).
 pub trait ControllerParams {
     /// Checks its tables, naming the dotted field and the allowed range.
     fn validate(&self) -> Result<(), ConfigError>;

@@ -30,3 +30,4 @@ pub mod riccati;
 pub mod saa;
 pub mod sensing_off;
 pub mod spsa;
+pub mod table;

@@ -25,18 +25,7 @@ use crate::fields::{ConfigError, Fields, ns_to_s, s_to_ns};
 use crate::kind::{ControllerParams, KindDef, KindTable, Reach, Target};
 use crate::riccati::{self, RiccatiError};
 
-/// The nominal linear model of a joint (plain nalgebra values; no plant-proc types).
-#[derive(Debug, Clone, PartialEq)]
-pub struct NominalModel {
-    /// n × n.
-    pub a: DMatrix<f64>,
-    /// n, for the normalized input u ∈ [0, 1].
-    pub b: DVector<f64>,
-    /// 1 × n.
-    pub c: RowDVector<f64>,
-    /// Supply voltage (V): u = 1 ↔ u_max.
-    pub u_max_v: f64,
-}
+pub use crate::api::NominalModel;
 
 /// Named weight sets (§5.2.1, §5.3.1, and the tuned ones). In SI units the paper's weights
 /// give a nearly open-loop, extremely slow closed loop (see the crate's test report): with

@@ -197,7 +197,7 @@ impl SensingOff {
 }
 
 /// `[controller.<kind>.sensing_off]` in the scenario reference.
-pub const TABLE: crate::kind::KindTable = crate::kind::KindTable {
+pub const TABLE: crate::table::KindTable = crate::table::KindTable {
     name: "sensing_off",
     rows: crate::keys::SENSING_OFF,
     note: "sensing off after convergence (§5.1)",

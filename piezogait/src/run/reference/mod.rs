@@ -150,7 +150,7 @@ fn controller_node(name: &'static str, kind: Option<&str>) -> Node {
     };
     Node {
         name,
-        rows: controllers::keys::CONTROLLER,
+        rows: controllers::config::CONTROLLER,
         children: tables.into_iter().map(kind_node).collect(),
         note: if name == "controller" {
             "the joints' controller; only the selected kind's table is read"

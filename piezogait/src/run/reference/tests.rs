@@ -59,7 +59,12 @@ fn walks() -> Vec<Walk> {
                 "plant.custom.u_max_v=20.0",
             ],
         ),
-        w("controller", c::CONTROLLER, "saa-mems", &[]),
+        w(
+            "controller",
+            controllers::config::CONTROLLER,
+            "saa-mems",
+            &[],
+        ),
         w("controller.ha", c::HA, "ha-macro", &[]),
         w("controller.ha.sensing_off", c::SENSING_OFF, "ha-macro", &[]),
         w(
