@@ -133,10 +133,20 @@ class Histogram:
         return self.max
 
 
+def peak_rss_kib():
+    """VmHWM of /proc/self/status, KiB (None if unreadable)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return None
+
+
 def write_report(out, p, legs):
     """``controller-<p>.json``: per-leg results and this process's peak memory."""
-    from .shell import peak_rss_kib
-
     path = os.path.join(out, f"controller-{p}.json")
     with open(path, "w") as f:
         json.dump({"legs": legs, "peak_rss_kib": peak_rss_kib()}, f, indent=2)

@@ -27,7 +27,7 @@ from typing import Any, Callable, Dict, List
 
 from . import messages as m
 from .api import Analog, IterationReport, Keep, NO_SAMPLES, OnOff
-from .report import IterationsCsv, Histogram, write_report
+from .report import IterationsCsv, Histogram, peak_rss_kib, write_report
 
 MAX_CONTROLLER_PROCS = 32
 # Buffer sizes of ipc_types::transport::iox::StreamShape.
@@ -414,18 +414,6 @@ class _LegState:
             "measurements_used": self.measurements_used,
             "compute_ns": {"p50": self.compute.quantile(0.5), "max": self.compute.max},
         }
-
-
-def peak_rss_kib():
-    """VmHWM of /proc/self/status, KiB (None if unreadable)."""
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmHWM:"):
-                    return int(line.split()[1])
-    except OSError:
-        pass
-    return None
 
 
 __all__ = ["JointContext", "ProtocolError", "serve", "peak_rss_kib", "os"]
