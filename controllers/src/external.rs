@@ -53,6 +53,9 @@ impl ControllerParams for ExternalParams {
             }),
         }
     }
+    fn built_here(&self) -> bool {
+        false
+    }
     /// Its instants are the program's: the plant checks every program it is sent; its
     /// target is the program's business (the scenario's params may hold anything).
     fn build(

@@ -57,6 +57,11 @@ pub trait ControllerParams {
     fn latest_instants(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }
+    /// Whether the kind is built here; false for a program of the user's, which plans at
+    /// run time in its own process (the plant checks every program it is sent).
+    fn built_here(&self) -> bool {
+        true
+    }
     /// Builds the controller. `model` (the joint preset's nominal model) is needed by the
     /// model-based kinds; `seed` seeds its random stream (ChaCha8).
     fn build(
@@ -81,6 +86,9 @@ impl<T: ControllerParams + ?Sized> ControllerParams for &T {
     }
     fn latest_instants(&self) -> Vec<(&'static str, f64)> {
         (**self).latest_instants()
+    }
+    fn built_here(&self) -> bool {
+        (**self).built_here()
     }
     fn build(
         &self,

@@ -6,10 +6,11 @@
 //!
 //! # Folders
 //!
-//! * [`run`]: one co-simulation, from a scenario ([`run::scenario`], [`run::shipped`]) to
-//!   `summary.json`: host configurations, processes and their supervision, the in-process
-//!   host, the summary merge, the live view, re-convergence, the merged `iterations.csv`,
-//!   robot plots; injecting disturbances and replaying runs.
+//! * [`run`]: one co-simulation, from a scenario to `summary.json`, in three folders:
+//!   [`run::scenario`] (loading, `--set`, checks, the scenario reference),
+//!   [`run::launch`] (host configurations, processes and their supervision, the in-process
+//!   host, the live view) and [`run::output`] (the summary merge, re-convergence, the merged
+//!   `iterations.csv`, plots); injecting disturbances and replaying runs.
 //! * [`analyze`]: what is computed from models and runs: Monte Carlo sweeps
 //!   ([`analyze::sweep`]), the Table 5.1/5.2 comparison ([`analyze::compare`]), the offline
 //!   analyses (error bounds, HA region, SAA local minima) and Chapter 4's rate and energy
@@ -30,9 +31,9 @@
 //! Run a scenario and read its summary:
 //!
 //! ```no_run
-//! use piezogait::run::{RunOptions, run, shipped};
+//! use piezogait::run::{RunOptions, run};
 //!
-//! let s = shipped::load("ha-macro", &["plant.iterations=20".to_owned()])?;
+//! let s = piezogait::run::scenario::load("ha-macro", &["plant.iterations=20".to_owned()])?;
 //! let r = run(&s, &RunOptions::into_dir("out/ha-macro".into()))?;
 //! assert_eq!(r.summary["lost_messages"], 0);
 //! println!("trajectory hash {}", r.trajectory_hash());

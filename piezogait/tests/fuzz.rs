@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use ipc_types::{Header, Inject, PROTOCOL_VERSION};
 use piezogait::run::replay::read_original;
 use piezogait::run::scenario::Scenario;
-use piezogait::run::shipped;
+use piezogait::run::scenario::shipped;
 use plant_proc::disturbance::{Disturbance, csv};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -228,7 +228,7 @@ fn set_overrides_never_panic() {
     );
     runner()
         .run(&strategy, |(name, sets)| {
-            let _ = shipped::load(name, &sets);
+            let _ = piezogait::run::scenario::load(name, &sets);
             Ok(())
         })
         .unwrap();

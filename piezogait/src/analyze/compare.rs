@@ -20,10 +20,9 @@ use clap::{Args, ValueEnum};
 use ipc_types::columns::OutputUnit;
 use serde::{Deserialize, Serialize};
 
-use crate::run::hosts::RunOptions;
+use crate::run::launch::hosts::RunOptions;
 use crate::run::launch::run;
-use crate::run::overrides::refuse_owned;
-use crate::run::shipped;
+use crate::run::scenario::overrides::refuse_owned;
 use crate::say::{say, sayln};
 use crate::staging::Staging;
 
@@ -141,13 +140,13 @@ fn first_sample_period_ms(dir: &Path) -> Result<f64> {
 fn one(scenario: &str, iterations: u64, sets: &[String], scratch: &Path) -> Result<Row> {
     let mut sets = sets.to_vec();
     sets.push(format!("plant.iterations={iterations}"));
-    let s = shipped::load(scenario, &sets)?;
+    let s = crate::run::scenario::load(scenario, &sets)?;
     let dir = scratch.join(scenario);
     let r = run(&s, &RunOptions::into_dir(dir.clone()))?;
     let sum = &r.summary;
     let leg = &sum["legs"][0];
     let p = &sum["power"]["components"];
-    let through = crate::run::summary::energy_series(&dir)?;
+    let through = crate::run::output::summary::energy_series(&dir)?;
     let energy = (through.get(&0))
         .and_then(|a| a.get(iterations as usize - 1))
         .map(|e| e.1)

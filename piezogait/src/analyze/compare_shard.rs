@@ -13,7 +13,6 @@ use super::compare::{Case, CompareArgs, ComparePlan, Row, plan, run_items};
 use crate::cluster::shard::{
     PlanKind, ShardFile, ShardRun, ShardSpec, require_total, results_in_item_order,
 };
-use crate::run::shipped;
 use crate::say::{say, sayln};
 use crate::staging::Staging;
 
@@ -24,7 +23,7 @@ fn plan_json(a: &CompareArgs, p: &ComparePlan) -> Result<Value> {
     sets.push(format!("plant.iterations={}", p.iterations));
     let mut hashes = Vec::new();
     for s in p.scenarios {
-        let sc = shipped::load(s, &sets)?;
+        let sc = crate::run::scenario::load(s, &sets)?;
         hashes.push(format!(
             "{:016x}",
             xxhash_rust::xxh3::xxh3_64(sc.resolved_toml.as_bytes())

@@ -32,11 +32,10 @@ use serde_json::json;
 
 use crate::analyze::args::{Planned, sayln};
 use crate::plot::lines::{LineChart, Series};
-use crate::run::hosts::RunOptions;
+use crate::run::launch::hosts::RunOptions;
 use crate::run::launch::run;
-use crate::run::reconverge::read_records;
+use crate::run::output::reconverge::read_records;
 use crate::run::scenario::Scenario;
-use crate::run::shipped;
 use crate::staging::{Staging, scratch_dir};
 
 /// The flags of `piezogait analyze rate`.
@@ -129,7 +128,7 @@ pub fn analyze(a: &RateArgs) -> Result<RateReport> {
         Planned::Ha => ("ha-macro", "ha"),
         Planned::Saa => ("saa-mems", "saa"),
     };
-    crate::run::overrides::refuse_owned(
+    crate::run::scenario::overrides::refuse_owned(
         "analyze rate",
         &a.sets,
         &[
@@ -147,7 +146,7 @@ pub fn analyze(a: &RateArgs) -> Result<RateReport> {
         format!("plant.iterations={}", a.iterations),
         format!("controller.{kind}.sensing_off.hold_iterations=0"),
     ]);
-    let s = shipped::load(name, &sets)?;
+    let s = crate::run::scenario::load(name, &sets)?;
     let reading = if a.as_printed {
         Reading::AsPrinted
     } else {

@@ -19,9 +19,8 @@ use ipc_types::transport::iox;
 use ipc_types::{Command, Header, Observation};
 use serde_json::json;
 
-use crate::run::hosts::RunOptions;
+use crate::run::launch::hosts::RunOptions;
 use crate::run::launch::run;
-use crate::run::shipped;
 use crate::say::{sayln, tellln};
 
 /// The flags of `piezogait bench ipc`.
@@ -154,7 +153,7 @@ impl Layout {
 pub fn command(a: &IpcArgs) -> Result<()> {
     parse_rounds(&a.rounds.to_string()).map_err(|e| anyhow::anyhow!("--rounds {e}"))?;
     // The inner runs' progress would interleave with the table.
-    crate::run::live::silence();
+    crate::run::launch::live::silence();
     let host = super::Host::start();
     if let Some(w) = host.load_warning() {
         tellln!("{w}");
@@ -280,7 +279,7 @@ fn lockstep(wait: &str, rounds: u64, layout: Layout) -> Result<Measured> {
     ]
     .into();
     sets.extend(layout.sets());
-    let s = shipped::load("open-loop-mems", &sets)?;
+    let s = crate::run::scenario::load("open-loop-mems", &sets)?;
     let out = crate::staging::scratch_dir("bench-ipc");
     let r = run(&s, &RunOptions::into_dir(out.clone()))?;
     let q = &r.summary["ipc_round_trip_us"];

@@ -27,9 +27,8 @@ use plant_proc::robot::fidelity::{self, FidelityCase};
 use plant_proc::robot::{RobotBody, params};
 use serde::Serialize;
 
-use crate::run::hosts::RunOptions;
+use crate::run::launch::hosts::RunOptions;
 use crate::run::launch::run;
-use crate::run::shipped;
 
 /// The flags of `piezogait bench robot`.
 #[derive(Debug, Args)]
@@ -95,7 +94,7 @@ pub fn command(a: &RobotArgs) -> Result<()> {
         );
     }
     // The inner runs' progress would interleave with the rows.
-    crate::run::live::silence();
+    crate::run::launch::live::silence();
     let host = super::Host::start();
     let mut rows = Vec::new();
     for &legs in &a.legs {
@@ -134,7 +133,7 @@ pub fn command(a: &RobotArgs) -> Result<()> {
 }
 
 fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
-    let probe = shipped::load(&a.scenario, &a.sets)?;
+    let probe = crate::run::scenario::load(&a.scenario, &a.sets)?;
     if !probe.plant.is_robot() {
         bail!(
             "--scenario {}: not a robot scenario (plant.model = \"robot\")",
@@ -147,7 +146,7 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
         format!("plant.legs={legs}"),
         format!("plant.iterations={iterations}"),
     ]);
-    let s = shipped::load(&a.scenario, &sets)?;
+    let s = crate::run::scenario::load(&a.scenario, &sets)?;
     let out = crate::staging::scratch_dir("bench-robot");
     let opts = RunOptions::into_dir(out.clone()).with_in_process(a.in_process);
     let r = run(&s, &opts);
@@ -204,7 +203,7 @@ fn measure(a: &RobotArgs, legs: usize) -> Result<Row> {
 fn frames_off_us_per_step(sets: &[String], a: &RobotArgs) -> Result<f64> {
     let mut sets = sets.to_vec();
     sets.push("run.frames_hz=0".to_owned());
-    let s = shipped::load(&a.scenario, &sets)?;
+    let s = crate::run::scenario::load(&a.scenario, &sets)?;
     let off = crate::staging::scratch_dir("bench-robot-noframes");
     let r = run(
         &s,

@@ -7,13 +7,14 @@ use clap::Args;
 
 use crate::say::{sayln, tellln};
 
-use crate::run::hosts::{OutDir, RunOptions};
+use crate::run::launch::hosts::{OutDir, RunOptions};
 use crate::run::launch::{RunResult, run, safe_component};
-use crate::run::reconverge;
-use crate::run::reference;
+use crate::run::output::reconverge;
 use crate::run::scenario::Scenario;
-use crate::run::shipped;
-use controllers::config::{ControllerConfig, ControllerKind};
+use crate::run::scenario::reference;
+use crate::run::scenario::shipped;
+use controllers::config::ControllerConfig;
+use controllers::kind::Reach;
 
 /// `piezogait run`.
 #[derive(Debug, Args)]
@@ -146,7 +147,7 @@ fn warn(s: &Scenario) {
 
 /// `piezogait run`: one co-simulation, its result printed.
 pub fn run_command(a: &RunArgs) -> Result<()> {
-    let s = shipped::load(&a.scenario, &a.sets)?;
+    let s = crate::run::scenario::load(&a.scenario, &a.sets)?;
     warn(&s);
     let out = match &a.out {
         Some(dir) => OutDir::Exactly(dir.clone()),
@@ -172,13 +173,13 @@ pub fn run_command(a: &RunArgs) -> Result<()> {
 
 /// `piezogait validate`: checks a scenario and says what it would run.
 pub fn validate(a: &ValidateArgs) -> Result<()> {
-    let s = shipped::load(&a.scenario, &a.sets)?;
+    let s = crate::run::scenario::load(&a.scenario, &a.sets)?;
     // The program `run` would start must exist (run looks it up the same way).
     if let Some(e) = &s.external
         && let Some(program) = e.command.first()
     {
-        let bin = crate::run::procs::bin_dir()?;
-        crate::run::external::resolve(program, s.base_dir.as_deref(), &bin)?;
+        let bin = crate::run::launch::procs::bin_dir()?;
+        crate::run::scenario::external::resolve(program, s.base_dir.as_deref(), &bin)?;
     }
     warn(&s);
     sayln!(
@@ -268,7 +269,7 @@ fn print_result(s: &Scenario, r: &RunResult, quiet: bool) {
     sayln!(
         "  wrote {}/: {}",
         r.dir.display(),
-        crate::run::written::listing(&r.dir).join(", ")
+        crate::run::output::written::listing(&r.dir).join(", ")
     );
 }
 
@@ -319,8 +320,8 @@ fn print_targets(s: &Scenario, unit: &str) {
 /// "target r = … at …; converged = …" for a controller that has a target.
 fn target_line(c: &ControllerConfig, unit: &str) -> Option<String> {
     let r = c.reference()?;
-    let at = match c.kind {
-        ControllerKind::Saa => format!(" at t_f = {} ms", c.saa.t_f_s * 1e3),
+    let at = match c.target().map(|t| t.reach) {
+        Some(Reach::Switching { t_f_s, .. }) => format!(" at t_f = {} ms", t_f_s * 1e3),
         _ => String::new(),
     };
     Some(match c.sensing_off() {

@@ -15,7 +15,7 @@ use clap::Args;
 use plant_proc::disturbance::{ScheduledDisturbance, csv};
 
 use crate::input::{self, MAX_RUN_FILE_BYTES, read_text};
-use crate::run::hosts::{OutDir, RunOptions};
+use crate::run::launch::hosts::{OutDir, RunOptions};
 use crate::run::launch::{RunResult, run_accepted};
 use crate::run::scenario::Scenario;
 use crate::say::sayln;
@@ -287,7 +287,7 @@ mod tests {
     }
 
     fn shipped(name: &str) -> &'static str {
-        crate::run::shipped::ALL
+        crate::run::scenario::shipped::ALL
             .iter()
             .find(|(n, _)| *n == name)
             .unwrap()
@@ -355,7 +355,7 @@ mod tests {
             Some(Path::new("/home/me/experiments"))
         );
         // The summary of the replay records the same directory again.
-        let recorded = crate::run::summary::scenario_dir(&o.scenario);
+        let recorded = crate::run::output::summary::scenario_dir(&o.scenario);
         assert_eq!(recorded.as_deref(), Some("/home/me/experiments"));
         let _ = std::fs::remove_dir_all(&dir);
     }

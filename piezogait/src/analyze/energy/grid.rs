@@ -8,10 +8,9 @@ use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 
-use crate::run::hosts::RunOptions;
+use crate::run::launch::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::scenario::Scenario;
-use crate::run::shipped;
 
 /// One setting of the grid.
 #[derive(Debug, Clone)]
@@ -64,7 +63,8 @@ pub fn ha_points(
             if drive_at_sample_rate {
                 sets.push(format!("controller.ha.f_d_hz={hz}"));
             }
-            let s = shipped::load(name, &sets).with_context(|| format!("--rates-hz {hz}"))?;
+            let s = crate::run::scenario::load(name, &sets)
+                .with_context(|| format!("--rates-hz {hz}"))?;
             Ok(GridPoint {
                 value: hz,
                 label: format!("{hz} Hz"),
@@ -91,7 +91,8 @@ pub fn saa_points(
                 horizon.to_owned(),
                 format!("controller.saa.tau_init_s=[{}]", list.join(", ")),
             ];
-            let s = shipped::load(name, &sets).with_context(|| format!("--switches {q}"))?;
+            let s = crate::run::scenario::load(name, &sets)
+                .with_context(|| format!("--switches {q}"))?;
             // An odd count leaves the input on at t_f, where SAA turns it off.
             let toggles = q + q % 2;
             Ok(GridPoint {
@@ -131,7 +132,7 @@ pub fn run_items(
 fn one_run(s: &Scenario, seed: u64, dir: &Path, in_process: bool) -> Result<SeedRun> {
     let opts = RunOptions::into_dir(dir.to_path_buf()).with_in_process(in_process);
     let r = run(&s.with_seed(seed)?, &opts)?;
-    let series = crate::run::summary::energy_series(&r.dir);
+    let series = crate::run::output::summary::energy_series(&r.dir);
     let _ = std::fs::remove_dir_all(dir);
     let leg = &r.summary["legs"][0];
     let curve: Vec<f64> = (series?.remove(&0))

@@ -39,7 +39,6 @@ use crate::analyze::args::{Planned, sayln};
 use crate::analyze::energy::grid::GridPoint;
 use crate::analyze::energy::settings::{Predictor, Setting, argmin};
 use crate::run::scenario::Scenario;
-use crate::run::shipped;
 use crate::staging::Staging;
 
 /// The flags of `piezogait analyze energy`.
@@ -157,7 +156,7 @@ pub fn plan(a: &EnergyArgs) -> Result<EnergyPlan> {
         .scenario
         .clone()
         .unwrap_or_else(|| default_scenario(a.controller).to_owned());
-    let base = shipped::load(&name, &[])?;
+    let base = crate::run::scenario::load(&name, &[])?;
     check_kind(&base, a.controller)?;
     let horizon = format!("plant.iterations={}", a.iterations);
     let grid: Vec<GridPoint> = match a.controller {

@@ -8,14 +8,11 @@ use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 
-use controllers::config::ControllerConfig;
-
 use crate::analyze::latency::verdict::{Cell, Measure};
-use crate::run::checks::dry_run;
-use crate::run::hosts::RunOptions;
+use crate::run::launch::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::scenario::Scenario;
-use crate::run::shipped;
+use crate::run::scenario::checks::dry_run;
 
 /// Iterative controllers' default grid past the rest between the last sample and the next
 /// iteration start, in fractions of the motion before that sample: a late program shifts the
@@ -48,11 +45,7 @@ pub struct Line {
 /// from its first iteration's sample plan.
 pub fn slack(base: &Scenario, measure: Measure) -> Result<(f64, f64)> {
     // A robot's joints share one sensing schedule: joint 0's controller gives it.
-    let joint0: Option<ControllerConfig> = match base.joint_controller_toml.first() {
-        Some(t) => Some(toml::from_str(t).context("joint_controller[0]")?),
-        None => None,
-    };
-    let c = joint0.as_ref().unwrap_or(&base.controller);
+    let c = base.joint_configs.first().unwrap_or(&base.controller);
     let plan = dry_run(&base.plant, c).map_err(anyhow::Error::msg)?;
     if plan.count == 0 {
         bail!(
@@ -90,7 +83,7 @@ fn round_ns(s: f64) -> f64 {
 /// The overrides giving every joint of `base` the latency `l`.
 fn latency_sets(base: &Scenario, l: f64) -> Vec<String> {
     let mut sets = vec![format!("controller.latency_s={l:e}")];
-    for j in 0..base.joint_controller_toml.len() {
+    for j in 0..base.joint_configs.len() {
         sets.push(format!("joint_controller.{j}.latency_s={l:e}"));
     }
     sets
@@ -98,7 +91,7 @@ fn latency_sets(base: &Scenario, l: f64) -> Vec<String> {
 
 /// A line over `latencies_s` (the default grid when empty), every scenario validated.
 pub fn line(label: &str, name: &str, measure: Measure, latencies_s: &[f64]) -> Result<Line> {
-    let base = shipped::load(name, &[])?;
+    let base = crate::run::scenario::load(name, &[])?;
     let (slack_s, motion_s) = slack(&base, measure)?;
     let mut grid = if latencies_s.is_empty() {
         default_grid(measure, slack_s, motion_s)
@@ -113,7 +106,7 @@ pub fn line(label: &str, name: &str, measure: Measure, latencies_s: &[f64]) -> R
     let scenarios = grid
         .iter()
         .map(|&l| {
-            shipped::load(name, &latency_sets(&base, l))
+            crate::run::scenario::load(name, &latency_sets(&base, l))
                 .with_context(|| format!("{label}: latency {l} s"))
         })
         .collect::<Result<Vec<_>>>()?;
@@ -201,7 +194,7 @@ fn one_run(line: &Line, s: &Scenario, seed: u64, dir: &Path, in_process: bool) -
     let opts = RunOptions::into_dir(dir.to_path_buf()).with_in_process(in_process);
     let r = run(&s, &opts)?;
     let sum = &r.summary;
-    let series = crate::run::summary::energy_series(&r.dir)?;
+    let series = crate::run::output::summary::energy_series(&r.dir)?;
     let legs = sum["legs"].as_array().context("summary has legs")?;
     let max_of = |key: &str| {
         legs.iter()

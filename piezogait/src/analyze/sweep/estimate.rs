@@ -10,12 +10,12 @@
 //! offline, so it takes no measurement and costs no sensing energy.
 
 use anyhow::{Context, Result};
-use controllers::config::ControllerKind;
+use controllers::kind::{Reach, Target};
 use models::joint::{TruePlant, simulate_on_off};
 use plant_proc::config::PlantModel;
 
 use crate::csv_columns::{Header, MissingColumn, cells};
-use crate::run::hosts::{RunOptions, hosts};
+use crate::run::launch::hosts::{RunOptions, hosts};
 use crate::run::scenario::Scenario;
 
 /// Where the error of each iteration's estimate is judged, and on which plants.
@@ -37,10 +37,18 @@ impl EstimateProbe {
     /// start every iteration from rest, with a truth probe to compare with.
     pub fn for_run(s: &Scenario) -> Result<Option<Self>> {
         let p = &s.plant;
-        let applicable = s.controller.kind == ControllerKind::Saa
-            && p.model == PlantModel::Joint
-            && p.reset_each_iteration
-            && s.joint_controller_toml.is_empty();
+        // A switching schedule driven to r at t_f (SAA): its estimate τ̂ is not the motion
+        // it applies (the perturbed one).
+        let Some(Target {
+            r,
+            reach: Reach::Switching { initial_on, .. },
+            ..
+        }) = s.controller.target()
+        else {
+            return Ok(None);
+        };
+        let applicable =
+            p.model == PlantModel::Joint && p.reset_each_iteration && s.joint_configs.is_empty();
         let (Some(at_s), true) = (p.truth_probe_s, applicable) else {
             return Ok(None);
         };
@@ -54,9 +62,9 @@ impl EstimateProbe {
         Ok(Some(EstimateProbe {
             plants,
             joints_per_leg: p.joints_per_leg(),
-            initial_on: s.controller.saa.initial_on,
+            initial_on,
             at_s,
-            r: s.controller.saa.r,
+            r,
         }))
     }
 
@@ -153,7 +161,7 @@ mod tests {
     #[test]
     fn offline_evaluation_reproduces_the_plants_truth_probe() {
         let dir = crate::staging::scratch_dir("estimate-test");
-        let s = crate::run::shipped::load(
+        let s = crate::run::scenario::load(
             "saa-mems",
             &[
                 "plant.iterations=12".into(),

@@ -32,11 +32,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::cluster::shard::{PlanKind, ShardFile, ShardRun, ShardSpec};
 use crate::csv_columns::{Header, cells};
-use crate::run::hosts::RunOptions;
+use crate::run::launch::hosts::RunOptions;
 use crate::run::launch::{run, safe_component};
-use crate::run::overrides::refuse_owned;
+use crate::run::scenario::overrides::refuse_owned;
 use crate::run::scenario::{MAX_SEED, Scenario};
-use crate::run::shipped;
 use crate::say::sayln;
 use crate::staging::Staging;
 
@@ -124,7 +123,7 @@ impl SweepArgs {
         Ok(match &self.out {
             Some(o) => o.clone(),
             None => {
-                let name = shipped::load(&self.scenario, &self.sets)?.name;
+                let name = crate::run::scenario::load(&self.scenario, &self.sets)?.name;
                 PathBuf::from("out").join(format!("sweep-{}", safe_component(&name)))
             }
         })
@@ -256,7 +255,7 @@ struct Prepared {
 
 fn prepare(a: &SweepArgs) -> Result<Prepared> {
     check(a)?;
-    let base = shipped::load(&a.scenario, &a.sets)?;
+    let base = crate::run::scenario::load(&a.scenario, &a.sets)?;
     if base.plant.is_robot() {
         // A robot leg has two joints with their own targets and tolerances; a sweep row is
         // one controller per leg and would mix them (joint 0's convergence, both joints'
@@ -419,7 +418,7 @@ pub fn command(a: &SweepArgs) -> Result<()> {
     check(a)?;
     // The scenario's warnings once, as `run` and `validate` print them (a load error is
     // reported by `prepare` below).
-    if let Ok(base) = shipped::load(&a.scenario, &a.sets) {
+    if let Ok(base) = crate::run::scenario::load(&a.scenario, &a.sets) {
         for w in base.warnings() {
             crate::say::tellln!("warning: {w}");
         }
@@ -456,7 +455,7 @@ fn one_seed(a: &SweepArgs, seed: u64, p: &Prepared, scratch: &Path) -> Result<Ve
     let (r, tol) = (p.reference, p.plan.tolerance);
     let mut sets = a.sets.clone();
     sets.push(format!("run.seed={seed}"));
-    let s: Scenario = shipped::load(&a.scenario, &sets)?;
+    let s: Scenario = crate::run::scenario::load(&a.scenario, &sets)?;
     let dir = scratch.join(format!("seed-{seed}"));
     let res = run(
         &s,

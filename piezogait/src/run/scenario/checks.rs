@@ -3,13 +3,13 @@
 //! the `[run]` ranges, and which `[controller.<kind>]` tables the selected kind leaves unused.
 
 use controllers::api::SamplePlan;
-use controllers::config::{ControllerConfig, ControllerKind, LINK_KEYS};
+use controllers::config::{ControllerConfig, LINK_KEYS};
 use controllers::kind::Reach;
 use plant_proc::config::PlantConfig;
 
-use crate::run::problem::Problem;
-use crate::run::reference::tables;
 use crate::run::scenario::RunSection;
+use crate::run::scenario::problem::Problem;
+use crate::run::scenario::reference::tables;
 
 /// Builds the controller and plans its first iteration, so a schedule that cannot fit the
 /// plant's iteration or a message is refused before anything starts.
@@ -53,7 +53,7 @@ fn describe_plan(p: SamplePlan) -> String {
 pub fn dry_run(plant: &PlantConfig, controller: &ControllerConfig) -> Result<SamplePlan, Problem> {
     use controllers::api::Program;
     // An external program plans at run time; the plant checks every program it is sent.
-    if controller.kind == ControllerKind::External {
+    if !controller.params().built_here() {
         return Ok(SamplePlan::NONE);
     }
     let p = plant.preset()?;
@@ -181,10 +181,14 @@ pub fn unused_tables(prefix: &str, table: &toml::Table, c: &ControllerConfig) ->
 /// inherits. `[controller.external]` of `kind = "external"` is exempt: its command is required
 /// to validate even when every joint names its own.
 pub fn shadowed_keys(table: &toml::Table, c: &ControllerConfig, joints: usize) -> Vec<String> {
-    let required = (c.kind == ControllerKind::External).then_some("external");
+    // A kind not built here reads its tables in every process that starts its program.
+    let required: Vec<&str> = match c.params().built_here() {
+        true => Vec::new(),
+        false => c.kind.def().tables.iter().map(|t| t.name).collect(),
+    };
     let mut keys = Vec::new();
     for (k, v) in table {
-        let read = k == "kind" || LINK_KEYS.contains(&k.as_str()) || Some(k.as_str()) == required;
+        let read = k == "kind" || LINK_KEYS.contains(&k.as_str()) || required.contains(&k.as_str());
         if !read {
             leaf_keys(k, v, &mut keys);
         }

@@ -15,9 +15,9 @@ use anyhow::{Context, Result, bail};
 use iceoryx2::prelude::ipc;
 use ipc_types::transport::iox;
 
-use crate::run::hosts::Hosts;
-use crate::run::live::Viewer;
-use crate::run::summary::ProcessInfo;
+use crate::run::launch::hosts::Hosts;
+use crate::run::launch::live::Viewer;
+use crate::run::output::summary::ProcessInfo;
 
 mod child;
 mod group;
@@ -295,7 +295,7 @@ pub fn run_processes(h: &Hosts, dir: &Path, stderr_limit: u64) -> Result<Vec<Pro
 }
 
 /// The external controller program (path, arguments), resolved (see
-/// [`crate::run::external::resolve`]), if the scenario has one.
+/// [`crate::run::scenario::external::resolve`]), if the scenario has one.
 fn external_program(h: &Hosts, bin: &Path) -> Result<Option<(PathBuf, Vec<String>)>> {
     let Some((command, base)) = &h.external else {
         return Ok(None);
@@ -303,7 +303,7 @@ fn external_program(h: &Hosts, bin: &Path) -> Result<Option<(PathBuf, Vec<String
     let (first, args) = command
         .split_first()
         .context("controller.external.command")?;
-    let path = crate::run::external::resolve(first, base.as_deref(), bin)?;
+    let path = crate::run::scenario::external::resolve(first, base.as_deref(), bin)?;
     Ok(Some((path, args.to_vec())))
 }
 

@@ -4,6 +4,8 @@
 //! checks and the placement's say them in the house's message form, `key: is value; allowed:
 //! range`, which [`Problem::from_message`] reads back.
 
+use crate::input::InputError;
+
 /// A scenario refused: the message as printed, and its key, value and allowed range where
 /// the message names them.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -143,6 +145,47 @@ fn value_and_allowed(rest: &str) -> (Option<String>, Option<String>) {
     };
     let value = value.strip_prefix("is ").unwrap_or(value);
     (Some(value.to_owned()), Some(allowed.to_owned()))
+}
+
+/// A scenario refused. [`Problem`] carries what the message says as data (its key, value and
+/// allowed range: [`ScenarioError::key`] and the like), the message reads as it always has.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read scenario {0}")]
+    Read(InputError),
+    #[error("scenario {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("--set {arg}: {}", problem.message)]
+    Set { arg: String, problem: Problem },
+    #[error("scenario {path}: {}", problem.message)]
+    Invalid { path: String, problem: Problem },
+}
+
+impl ScenarioError {
+    /// What the error is about as data, where it names a key (`--set` and validation).
+    pub fn problem(&self) -> Option<&Problem> {
+        match self {
+            ScenarioError::Set { problem, .. } | ScenarioError::Invalid { problem, .. } => {
+                Some(problem)
+            }
+            ScenarioError::Read(_) | ScenarioError::Parse { .. } => None,
+        }
+    }
+
+    /// The dotted key the error is about (`plant.iterations`), if it names one.
+    pub fn key(&self) -> Option<&str> {
+        self.problem()?.key.as_deref()
+    }
+
+    /// The value the key holds, as the message shows it.
+    pub fn value(&self) -> Option<&str> {
+        self.problem()?.value.as_deref()
+    }
+
+    /// What the key allows, as the message says it.
+    pub fn allowed(&self) -> Option<&str> {
+        self.problem()?.allowed.as_deref()
+    }
 }
 
 #[cfg(test)]

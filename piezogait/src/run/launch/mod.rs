@@ -6,14 +6,19 @@
 //! whose files reach the output directory only when every process succeeded and the result
 //! was accepted, and which is removed otherwise ([`Staging`]).
 
+pub mod hosts;
+pub mod inproc;
+pub mod live;
+pub mod procs;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 
-use crate::run::hosts::{OutDir, RunOptions, hosts};
+use crate::run::launch::hosts::{OutDir, RunOptions, hosts};
+use crate::run::output::{iterations, joint_plots, reconverge, robot_plots, summary};
 use crate::run::scenario::Scenario;
-use crate::run::{inproc, iterations, joint_plots, procs, reconverge, robot_plots, summary};
 use crate::staging::Staging;
 
 /// A finished run: where its results are and the summary written there.
@@ -97,9 +102,9 @@ fn scratch_file(n: &str) -> bool {
 /// Runs one scenario to completion and returns its summary.
 ///
 /// ```no_run
-/// use piezogait::run::{RunOptions, run, shipped};
+/// use piezogait::run::{RunOptions, run};
 ///
-/// let s = shipped::load("saa-mems", &["plant.iterations=20".to_owned()])?;
+/// let s = piezogait::run::scenario::load("saa-mems", &["plant.iterations=20".to_owned()])?;
 /// let r = run(&s, &RunOptions::into_dir("out/saa-mems".into()).with_in_process(true))?;
 /// println!("{} in {}", r.trajectory_hash(), r.dir.display());
 /// # Ok::<(), anyhow::Error>(())
@@ -117,7 +122,7 @@ pub fn run_accepted(
     accept: impl FnOnce(&serde_json::Value) -> Result<()>,
 ) -> Result<RunResult> {
     if opts.in_process {
-        crate::run::external::refuse_in_process(s.external.as_ref())?;
+        crate::run::scenario::external::refuse_in_process(s.external.as_ref())?;
     }
     let run_id = new_run_id(&s.name);
     let staging = match &opts.out {

@@ -22,8 +22,8 @@ use ipc_types::{Command, ControllerStatus, EndOfRun, Observation, PowerBatch};
 use monitor::shell::MonitorPorts;
 use plant_proc::ports::PlantPorts;
 
-use crate::run::hosts::Hosts;
-use crate::run::summary::ProcessInfo;
+use crate::run::launch::hosts::Hosts;
+use crate::run::output::summary::ProcessInfo;
 
 const LOCKSTEP: usize = 16;
 const BULK: usize = 512;

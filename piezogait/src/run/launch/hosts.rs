@@ -1,7 +1,7 @@
 //! What every process of a run is given: the run's options ([`RunOptions`]) and, from them
 //! and the scenario, the host configuration of the plant, each controller process and the
-//! monitor ([`Hosts`]). Both ways of running them, processes ([`crate::run::procs`]) and
-//! threads ([`crate::run::inproc`]), start from the same [`Hosts`].
+//! monitor ([`Hosts`]). Both ways of running them, processes ([`crate::run::launch::procs`]) and
+//! threads ([`crate::run::launch::inproc`]), start from the same [`Hosts`].
 
 use std::path::PathBuf;
 
@@ -99,7 +99,7 @@ pub fn hosts(s: &Scenario, run_id: &str, opts: &RunOptions) -> Hosts {
         allow_inject: s.run.allow_inject && !opts.in_process,
         frames_hz: s.run.frames_hz,
         view: opts.view,
-        placement: crate::run::checks::placement(&s.run),
+        placement: crate::run::scenario::checks::placement(&s.run),
         robot: s.plant.is_robot(),
         output_unit: s.output_unit(),
     };

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
-use controllers::config::{ControllerConfig, ControllerKind};
+use controllers::config::ControllerConfig;
 
 /// The external program of a scenario and what each joint passes to it.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,7 +36,7 @@ pub fn of_scenario(
             Some(c) => (c, format!("joint_controller[{j}]")),
             None => (controller, "controller".to_owned()),
         };
-        if cfg.kind != ControllerKind::External {
+        if cfg.params().built_here() {
             params.push(None);
             continue;
         }

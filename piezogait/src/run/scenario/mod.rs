@@ -5,106 +5,28 @@ use std::path::{Path, PathBuf};
 
 use controller_proc::host::NominalWire;
 use controllers::config::{ControllerConfig, LINK_KEYS};
-use ipc_types::transport::WaitMode;
 use monitor::config::PowerConfig;
 use plant_proc::barrier::latency::LatencySpec;
 use plant_proc::config::PlantConfig;
 use serde::Deserialize;
 
-use crate::input::{InputError, MAX_SCENARIO_BYTES, read_text};
-use crate::run::checks::{
+pub mod checks;
+pub mod external;
+pub mod overrides;
+pub mod problem;
+pub mod reference;
+pub mod section;
+pub mod shipped;
+
+use crate::input::{MAX_SCENARIO_BYTES, read_text};
+use crate::run::scenario::checks::{
     dry_run, robot_keys_on_joints, same_sensing_schedule, shadowed_keys, unused_tables,
     validate_run,
 };
-use crate::run::external::{self, External};
-use crate::run::overrides::apply_set;
-use crate::run::problem::Problem;
-
-/// `[run]`: how the processes run (never what they compute, except `seed`).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RunSection {
-    /// Root seed of every random stream (plant draws, noise, SPSA perturbations),
-    /// 0..=[`MAX_SEED`].
-    #[serde(deserialize_with = "seed_from_toml")]
-    pub seed: u64,
-    /// `"blocking"` (sleep on iceoryx2 events; default) or `"spin"` (lowest latency, one busy
-    /// core per process). Both give identical results.
-    pub wait: WaitMode,
-    /// A peer silent for longer than this (wall clock, s) fails the run. Default 10 s.
-    pub timeout_s: f64,
-    /// Legs hosted by one controller process (default 1: one process per leg).
-    pub legs_per_process: usize,
-    /// Whether `piezogait inject` may send disturbances into this run while it runs (multi-
-    /// process runs only). Default `false`: the plant then opens no injection service, so no
-    /// other process can change the run.
-    pub allow_inject: bool,
-    /// Robot runs: frames for viewers (`frames.csv`: body, links, joint angles and inputs,
-    /// foot contacts) per second of simulation time, 0..=100000; 0 = off (no frames, no
-    /// preview). Default 1000. Never part of the trajectory hash.
-    pub frames_hz: f64,
-    /// `[run.cpu_affinity]`: CPUs per role (`plant`, `controllers`, `monitor`; default any).
-    pub cpu_affinity: ipc_types::placement::CpuAffinity,
-    /// 0 (default) or 1..=99: SCHED_FIFO at that priority and mlockall, where permitted.
-    pub realtime_priority: u32,
-    /// The most of each process's stderr its `<role>.stderr` keeps (the first and the last
-    /// half, the bytes between counted), 4096..=2^30; default 1 MiB.
-    pub stderr_limit_bytes: u64,
-}
-
-/// The largest `run.seed`: TOML integers are 64-bit signed, so a scenario cannot spell a
-/// larger one (and `--set` takes values in TOML syntax).
-pub const MAX_SEED: u64 = i64::MAX as u64;
-
-fn seed_from_toml<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
-    use serde::de::{Error, Visitor};
-    struct Seed;
-    impl Visitor<'_> for Seed {
-        type Value = u64;
-        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-            write!(f, "an integer in 0..={MAX_SEED}")
-        }
-        fn visit_i64<E: Error>(self, v: i64) -> Result<u64, E> {
-            u64::try_from(v).map_err(|_| E::custom(format!("is {v}; allowed: 0..={MAX_SEED}")))
-        }
-        fn visit_u64<E: Error>(self, v: u64) -> Result<u64, E> {
-            if v <= MAX_SEED {
-                Ok(v)
-            } else {
-                Err(E::custom(format!("is {v}; allowed: 0..={MAX_SEED}")))
-            }
-        }
-        fn visit_str<E: Error>(self, v: &str) -> Result<u64, E> {
-            let shown: String = v.chars().take(40).collect();
-            if !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit()) {
-                Err(E::custom(format!(
-                    "is {shown}; allowed: 0..={MAX_SEED} (TOML integers are 64-bit signed)"
-                )))
-            } else {
-                Err(E::custom(format!(
-                    "is the string {shown:?}; allowed: an integer in 0..={MAX_SEED}"
-                )))
-            }
-        }
-    }
-    d.deserialize_any(Seed)
-}
-
-impl Default for RunSection {
-    fn default() -> Self {
-        RunSection {
-            seed: 1,
-            wait: WaitMode::Blocking,
-            timeout_s: 10.0,
-            legs_per_process: 1,
-            allow_inject: false,
-            frames_hz: 1000.0,
-            cpu_affinity: Default::default(),
-            realtime_priority: 0,
-            stderr_limit_bytes: 1 << 20,
-        }
-    }
-}
+use crate::run::scenario::external::External;
+use crate::run::scenario::overrides::apply_set;
+pub use crate::run::scenario::problem::{Problem, ScenarioError};
+pub use crate::run::scenario::section::{MAX_SEED, RunSection};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -135,9 +57,6 @@ pub struct Scenario {
     /// `[[joint_controller]]` tables, validated (joint j = entry j; `controller` for the
     /// joints beyond): what the controller processes are given.
     pub joint_configs: Vec<ControllerConfig>,
-    /// The same tables as TOML text, as the scenario spells them (with the link keys they
-    /// inherit), for the analyses that derive scenarios from them.
-    pub joint_controller_toml: Vec<String>,
     /// Controller latency per joint slot, for the plant (`controller.latency_s`, or the
     /// joint's `[[joint_controller]]`).
     pub latency: Vec<LatencySpec>,
@@ -152,47 +71,6 @@ pub struct Scenario {
     /// The scenario file's directory, which relative external commands start from (None:
     /// the current directory).
     pub base_dir: Option<PathBuf>,
-}
-
-/// A scenario refused. [`Problem`] carries what the message says as data (its key, value and
-/// allowed range: [`ScenarioError::key`] and the like), the message reads as it always has.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    #[error("cannot read scenario {0}")]
-    Read(InputError),
-    #[error("scenario {path}: {message}")]
-    Parse { path: String, message: String },
-    #[error("--set {arg}: {}", problem.message)]
-    Set { arg: String, problem: Problem },
-    #[error("scenario {path}: {}", problem.message)]
-    Invalid { path: String, problem: Problem },
-}
-
-impl ScenarioError {
-    /// What the error is about as data, where it names a key (`--set` and validation).
-    pub fn problem(&self) -> Option<&Problem> {
-        match self {
-            ScenarioError::Set { problem, .. } | ScenarioError::Invalid { problem, .. } => {
-                Some(problem)
-            }
-            ScenarioError::Read(_) | ScenarioError::Parse { .. } => None,
-        }
-    }
-
-    /// The dotted key the error is about (`plant.iterations`), if it names one.
-    pub fn key(&self) -> Option<&str> {
-        self.problem()?.key.as_deref()
-    }
-
-    /// The value the key holds, as the message shows it.
-    pub fn value(&self) -> Option<&str> {
-        self.problem()?.value.as_deref()
-    }
-
-    /// What the key allows, as the message says it.
-    pub fn allowed(&self) -> Option<&str> {
-        self.problem()?.allowed.as_deref()
-    }
 }
 
 impl Scenario {
@@ -254,7 +132,7 @@ impl Scenario {
         file.plant.validate().map_err(|e| invalid(e.into()))?;
         file.monitor.validate().map_err(|e| invalid(e.into()))?;
         validate_run(&file.run).map_err(|e| invalid(e.into()))?;
-        crate::run::checks::inject_needs_a_body(&file.run, file.plant.is_robot())
+        crate::run::scenario::checks::inject_needs_a_body(&file.run, file.plant.is_robot())
             .map_err(|e| invalid(e.into()))?;
         let controller: ControllerConfig =
             serde_path_to_error::deserialize(toml::Value::Table(file.controller.clone()))
@@ -274,7 +152,6 @@ impl Scenario {
             file.plant.is_robot(),
         ));
         let mut plans = Vec::new();
-        let mut joint_controller_toml = Vec::new();
         let mut joint_configs = Vec::new();
         let spec = |c: &ControllerConfig| LatencySpec::from_s(c.latency_s, c.latency_jitter_s);
         let mut latency = vec![spec(&controller); file.plant.joints_per_leg()];
@@ -292,11 +169,10 @@ impl Scenario {
                 *l = spec(&c);
             }
             warnings.extend(unused_tables(&at, t, &c));
-            joint_controller_toml.push(toml::to_string(t).unwrap_or_default());
             joint_configs.push(c);
         }
-        if joint_controller_toml.len() > file.plant.joints_per_leg() {
-            let (n, most) = (joint_controller_toml.len(), file.plant.joints_per_leg());
+        if joint_configs.len() > file.plant.joints_per_leg() {
+            let (n, most) = (joint_configs.len(), file.plant.joints_per_leg());
             return Err(invalid(Problem::at(
                 "joint_controller",
                 Some(format!("{n} entries")),
@@ -316,7 +192,6 @@ impl Scenario {
             plant: file.plant,
             controller,
             joint_configs,
-            joint_controller_toml,
             latency,
             monitor: file.monitor,
             resolved_toml,
@@ -415,6 +290,22 @@ impl Scenario {
     }
 }
 
+/// Loads a scenario file, or a shipped scenario by name.
+pub fn load(name_or_path: &str, sets: &[String]) -> anyhow::Result<Scenario> {
+    let path = Path::new(name_or_path);
+    if path.exists() {
+        return Ok(Scenario::load(path, sets)?);
+    }
+    if let Some((name, text)) = shipped::ALL.iter().find(|(n, _)| *n == name_or_path) {
+        return Ok(Scenario::from_str(text, name, name, sets)?);
+    }
+    let names: Vec<&str> = shipped::ALL.iter().map(|(n, _)| *n).collect();
+    anyhow::bail!(
+        "no scenario file {name_or_path:?} and no shipped scenario of that name; shipped: {}",
+        names.join(", ")
+    )
+}
+
 /// Joint table `t` with the `[controller]` link keys ([`LINK_KEYS`]: latency and its jitter)
 /// it does not set itself.
 fn with_link_keys(t: &toml::Table, controller: &toml::Table) -> toml::Table {
@@ -477,7 +368,7 @@ fn keyed<E: std::fmt::Display>(
     let value = value_at(whole, &key).map(|v| v.to_string());
     // A value of the wrong type (`nan` for an integer, a string for a number) never reaches
     // the range check, so the range is said here.
-    match crate::run::reference::def_at(&key) {
+    match crate::run::scenario::reference::def_at(&key) {
         Some(d) if msg.starts_with("invalid type") || msg.starts_with("invalid value") => {
             let allowed = d.allowed();
             let message = format!("{key}: {msg}; allowed: {allowed}");
@@ -507,6 +398,7 @@ fn value_at<'a>(whole: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ipc_types::transport::WaitMode;
 
     const OK: &str = r#"
         [plant]
@@ -679,12 +571,8 @@ mod tests {
         );
         let two = two.replace("[plant]", "[plant]\nmodel = \"robot\"\nlegs = 2");
         let s = load(&two, &["joint_controller.1.open_loop.toggles_s=[0.001]"]).unwrap();
-        assert!(
-            s.joint_controller_toml[1].contains("0.001"),
-            "{:?}",
-            s.joint_controller_toml
-        );
-        assert!(!s.joint_controller_toml[0].contains("0.001"));
+        assert_eq!(s.joint_configs[1].open_loop.toggles_s, vec![0.001]);
+        assert!(s.joint_configs[0].open_loop.toggles_s.is_empty());
         let e = load(&two, &["joint_controller.2.kind=\"ha\""])
             .unwrap_err()
             .to_string();
@@ -752,7 +640,9 @@ mod tests {
     }
 
     fn shipped_text(name: &str) -> &'static str {
-        let found = crate::run::shipped::ALL.iter().find(|(n, _)| *n == name);
+        let found = crate::run::scenario::shipped::ALL
+            .iter()
+            .find(|(n, _)| *n == name);
         found.expect("shipped").1
     }
 

@@ -13,7 +13,7 @@ use models::joint::{TruePlant, simulate_on_off};
 
 use crate::csv_columns::{Header, numbers};
 use crate::plot::lines::{LineChart, Series};
-use crate::run::hosts::{RunOptions, hosts};
+use crate::run::launch::hosts::{RunOptions, hosts};
 use crate::run::scenario::Scenario;
 
 /// One iteration of leg 0, joint 0: its index, switching instants (s from its start, with

@@ -6,7 +6,7 @@ use models::keys::{KeyDef, KeyDefault, Range};
 
 use super::*;
 use crate::run::scenario::Scenario;
-use crate::run::shipped;
+use crate::run::scenario::shipped;
 
 /// A table of the reference, the shipped scenario whose keys it is walked against, and the
 /// dotted prefix of its keys there.
@@ -305,7 +305,7 @@ fn every_shown_scenario_parses_back_to_the_same_scenario() {
 /// The README's "Scenario reference" is `piezogait scenarios --reference`, verbatim.
 #[test]
 fn the_readme_reference_is_the_tables_rendering() {
-    let readme = include_str!("../../../../README.md");
+    let readme = include_str!("../../../../../README.md");
     let block = format!("```toml\n{}```\n", reference());
     assert!(
         readme.contains(&block),
@@ -329,7 +329,7 @@ fn the_readme_reference_is_the_tables_rendering() {
 #[test]
 fn the_schemas_controller_kinds_are_the_registrys() {
     let schema: serde_json::Value =
-        serde_json::from_str(include_str!("../../../../schemas/summary.schema.json")).unwrap();
+        serde_json::from_str(include_str!("../../../../../schemas/summary.schema.json")).unwrap();
     let listed: Vec<&str> = (schema["properties"]["controller"]["enum"].as_array())
         .expect("properties.controller.enum")
         .iter()

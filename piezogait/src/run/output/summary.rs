@@ -15,7 +15,7 @@
 use std::path::Path;
 
 use crate::csv_columns::{Header, numbers};
-use crate::run::reconverge;
+use crate::run::output::reconverge;
 use anyhow::{Context, Result, bail};
 use controller_proc::host::{ControllerReport, LegResult};
 use ipc_types::run::RunParams;
@@ -191,7 +191,7 @@ pub fn cost_of_transport(energy_j: f64, g_m_s2: f64, mass_path_kg_m: f64) -> Opt
 /// `robot` {legs, distance_mm, speed_mm_s, heading_drift_deg, cost_of_transport, ...}; null
 /// for joint runs ([`cost_of_transport`] with gravity `g_m_s2`). `convergence`: every joint
 /// from the start; each disturbance carries its re-convergence (the slowest joint's
-/// iterations and measurements, and every joint's; see [`crate::run::reconverge`]).
+/// iterations and measurements, and every joint's; see [`crate::run::output::reconverge`]).
 fn robot_section(
     plant: &PlantSummary,
     power: &monitor::ledger::PowerReport,

@@ -1,5 +1,5 @@
 //! The key tables of the scenario's top level and `[run]` (see [`models::keys`]):
-//! [`crate::run::checks::validate_run`] checks the `[run]` ranges from these rows.
+//! [`crate::run::scenario::checks::validate_run`] checks the `[run]` ranges from these rows.
 
 use models::keys::table::{self, n, v};
 use models::keys::{KeyDef, KeyDefault, Range};

@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 
 use crate::csv_columns::{Header, numbers};
 use crate::plot::lines::{LineChart, Series};
-use crate::run::reconverge::Records;
+use crate::run::output::reconverge::Records;
 
 /// Writes the three plots into `dir` (a robot run's directory, `body.csv` in it);
 /// `tolerances` (label, rad) are drawn on the joint errors.
@@ -113,7 +113,7 @@ fn joint_errors(
 }
 
 fn power_per_leg(dir: &Path, _summary: &serde_json::Value, note: &str) -> Result<()> {
-    let series: Vec<Series> = crate::run::summary::energy_series(dir)?
+    let series: Vec<Series> = crate::run::output::summary::energy_series(dir)?
         .into_iter()
         .map(|(leg, points)| Series::line(format!("leg {leg}"), points))
         .collect();

@@ -2,8 +2,8 @@
 //! validated: the value in TOML syntax (or else taken as a string), `name.N.` indexing an
 //! array of tables (`joint_controller.1.saa.r`).
 
-use crate::run::problem::Problem;
 use crate::run::scenario::ScenarioError;
+use crate::run::scenario::problem::Problem;
 
 /// The deepest key a scenario has is 5 parts (`joint_controller.1.saa.sensing_off.tolerance`);
 /// a longer one cannot name anything, and the depth bounds the tables an override creates.
