@@ -8,9 +8,12 @@
 //! inputs give bit-identical outputs.
 //!
 //! - [`api`]: the trait, programs, sample plans and iteration reports.
-//! - [`config`]: the `[controller]` table, [`config::ControllerConfig::build`] and the
-//!   [`config::REGISTRY`] of kinds; [`kind`]: what describes one kind (its tables and
-//!   [`kind::ControllerParams`]), implemented in each kind's module.
+//! - [`config`]: the `[controller]` table (its key rows, [`config::CONTROLLER`]),
+//!   [`config::ControllerConfig::build`] and the [`config::REGISTRY`] of kinds; [`kind`]: the
+//!   hooks of one kind ([`kind::ControllerParams`]), implemented in each kind's module;
+//!   [`table`]: the static description of a kind's tables, whose rows are in [`keys`].
+//!   Modules import only downwards: `api`, `table` and `keys` at the bottom, the kinds above
+//!   them, `config` (the registry) on top.
 //! - [`ha`] (3.18)–(3.20); [`saa`] (3.40)–(3.46) with the SPSA update in [`spsa`];
 //!   [`lqg`] with the Riccati solver [`riccati`]; [`pwm`]; [`open_loop`];
 //!   [`sensing_off`], the §5.1 policy that stops measuring once converged; [`external`], a
