@@ -18,8 +18,6 @@
 pub mod args;
 pub mod bounds;
 pub mod compare;
-pub mod compare_bars;
-pub mod compare_shard;
 pub mod comparison;
 pub mod energy;
 pub mod ha_region;

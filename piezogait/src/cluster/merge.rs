@@ -248,7 +248,7 @@ pub fn command(a: &MergeArgs) -> Result<()> {
             sayln!("wrote {}/: {}", dir.display(), files.join(", "));
         }
         PlanKind::Energy => crate::analyze::energy::shard::merge(&shards, &out)?,
-        PlanKind::Compare => crate::analyze::compare_shard::merge(&shards, &out)?,
+        PlanKind::Compare => crate::analyze::compare::shard::merge(&shards, &out)?,
         PlanKind::Latency => crate::analyze::latency::shard::merge(&shards, &out)?,
     }
     Ok(())

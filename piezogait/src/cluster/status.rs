@@ -104,7 +104,7 @@ fn result_file(f: &shard::ShardFile) -> Option<String> {
     Some(match f.kind {
         PlanKind::Sweep => "sweep.json".to_owned(),
         PlanKind::Energy => "energy.json".to_owned(),
-        PlanKind::Compare => format!("{}.json", crate::analyze::compare_shard::stem(&f.plan)?),
+        PlanKind::Compare => format!("{}.json", crate::analyze::compare::shard::stem(&f.plan)?),
         PlanKind::Latency => "latency.json".to_owned(),
     })
 }

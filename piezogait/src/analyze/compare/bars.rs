@@ -6,7 +6,7 @@
 use anyhow::{Result, bail};
 use plotters::prelude::*;
 
-use crate::analyze::compare::Row;
+use crate::analyze::compare::row::Row;
 use crate::plot::{Area, FONT, Figure, pe, ticks};
 
 /// One column of the dissertation's table: µW per component, µJ through the last motion.

@@ -1,16 +1,4 @@
-//! `piezogait compare macro-testbed|mems-leg`: the analogue of Table 5.1 / 5.2 from real
-//! co-simulations of the LQG, PWM and on-off (HA or SAA) scenarios, with sensing off after
-//! convergence (§5.1). Every number comes from the runs and the power models.
-//!
-//! ```no_run
-//! use piezogait::analyze::compare::{Case, CompareArgs, compare};
-//!
-//! let table = compare(&CompareArgs::new(Case::MemsLeg))?;
-//! for r in &table.rows {
-//!     println!("{}: {:.1} µW, {:.1} µJ", r.controller, r.total_uw, r.energy_uj);
-//! }
-//! # Ok::<(), anyhow::Error>(())
-//! ```
+//! The plan of `piezogait compare`, its three co-simulations and the table's files.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -18,12 +6,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use ipc_types::columns::OutputUnit;
-use serde::{Deserialize, Serialize};
 
+pub use crate::analyze::compare::row::Row;
 use crate::run::launch::hosts::RunOptions;
 use crate::run::launch::run;
 use crate::run::scenario::overrides::refuse_owned;
-use crate::say::{say, sayln};
 use crate::staging::Staging;
 
 /// Which table.
@@ -90,42 +77,6 @@ pub struct CompareReport {
     pub iterations: u64,
     /// LQG, PWM, then the on-off controller.
     pub rows: Vec<Row>,
-}
-
-/// One column of the table. Its numbers may be NaN (a figure a run did not give), written
-/// as JSON null: read back (from a shard) as NaN, so a merge writes the same files.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Row {
-    pub controller: String,
-    pub scenario: String,
-    #[serde(deserialize_with = "nan_if_null")]
-    pub sample_period_ms: f64,
-    #[serde(deserialize_with = "nan_if_null")]
-    pub switches_per_iteration: f64,
-    #[serde(deserialize_with = "nan_if_null")]
-    pub position_error: f64,
-    #[serde(deserialize_with = "nan_if_null")]
-    pub sensing_uw: f64,
-    /// The sensing circuit's power while it runs at the controller's sample period (2.31):
-    /// what Tables 5.1/5.2 list as sensing power.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub sensing_while_on_uw: f64,
-    #[serde(deserialize_with = "nan_if_null")]
-    pub driving_uw: f64,
-    #[serde(deserialize_with = "nan_if_null")]
-    pub actuator_uw: f64,
-    #[serde(deserialize_with = "nan_if_null")]
-    pub total_uw: f64,
-    /// Energy through the last motion (the 20th or 100th), µJ.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub energy_uj: f64,
-    pub iterations: u64,
-    pub trajectory_hash: String,
-}
-
-/// A number, or NaN where JSON has null (how serde_json writes a NaN).
-fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// The first sample's period (ms) from `samples.csv`, NaN if the run took no sample.
@@ -282,7 +233,7 @@ impl CompareReport {
             &format!("{stem}.json"),
             &serde_json::to_vec_pretty(&self.rows)?,
         )?;
-        let bars = crate::analyze::compare_bars::Bars {
+        let bars = crate::analyze::compare::bars::Bars {
             name: self.name,
             table: self.table,
             iterations: self.iterations,
@@ -291,23 +242,6 @@ impl CompareReport {
         crate::plot::write(&bars, staging.dir(), &stem)?;
         Ok(stem)
     }
-}
-
-/// `piezogait compare`: the table printed, and written into `--out`.
-pub fn command(a: &CompareArgs) -> Result<()> {
-    if let Some(spec) = a.shard {
-        return super::compare_shard::command(a, spec);
-    }
-    // Staged before the runs, so an unwritable --out fails now, not after them.
-    let staging = Staging::beside(&a.out)?;
-    let stem = format!("compare-{}", plan(a)?.name);
-    staging.refuse_foreign(&["md", "csv", "json", "svg", "png"].map(|e| format!("{stem}.{e}")))?;
-    let report = compare(a)?;
-    say(&report.markdown());
-    report.write_staged(&staging)?;
-    let dir = staging.commit()?;
-    sayln!("wrote {}.{{md,csv,json,svg,png}}", dir.join(stem).display());
-    Ok(())
 }
 
 fn markdown(name: &str, table: &str, n: u64, rows: &[Row], unit: OutputUnit) -> String {

@@ -9,7 +9,10 @@ use anyhow::{Result, bail};
 use clap::ValueEnum;
 use serde_json::{Value, json};
 
-use super::compare::{Case, CompareArgs, ComparePlan, Row, plan, run_items};
+use crate::analyze::compare::row::Row;
+use crate::analyze::compare::table::{
+    Case, CompareArgs, ComparePlan, CompareReport, plan, run_items,
+};
 use crate::cluster::shard::{
     PlanKind, ShardFile, ShardRun, ShardSpec, require_total, results_in_item_order,
 };
@@ -96,7 +99,7 @@ pub fn command(a: &CompareArgs, spec: ShardSpec) -> Result<()> {
 }
 
 /// The one-machine table of checked compare shards.
-fn report(shards: &[(PathBuf, ShardFile)]) -> Result<super::compare::CompareReport> {
+fn report(shards: &[(PathBuf, ShardFile)]) -> Result<CompareReport> {
     let f0 = &shards[0].1;
     let a = args_of(&f0.plan)?;
     let p = plan(&a)?;
