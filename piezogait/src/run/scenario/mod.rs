@@ -5,105 +5,28 @@ use std::path::{Path, PathBuf};
 
 use controller_proc::host::NominalWire;
 use controllers::config::{ControllerConfig, LINK_KEYS};
-use ipc_types::transport::WaitMode;
 use monitor::config::PowerConfig;
 use plant_proc::barrier::latency::LatencySpec;
 use plant_proc::config::PlantConfig;
 use serde::Deserialize;
 
-use crate::input::{InputError, MAX_SCENARIO_BYTES, read_text};
-use crate::run::checks::{
+pub mod checks;
+pub mod external;
+pub mod overrides;
+pub mod problem;
+pub mod reference;
+pub mod section;
+pub mod shipped;
+
+use crate::input::{MAX_SCENARIO_BYTES, read_text};
+use crate::run::scenario::checks::{
     dry_run, robot_keys_on_joints, same_sensing_schedule, shadowed_keys, unused_tables,
     validate_run,
 };
-use crate::run::external::{self, External};
-use crate::run::overrides::apply_set;
-
-/// `[run]`: how the processes run (never what they compute, except `seed`).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RunSection {
-    /// Root seed of every random stream (plant draws, noise, SPSA perturbations),
-    /// 0..=[`MAX_SEED`].
-    #[serde(deserialize_with = "seed_from_toml")]
-    pub seed: u64,
-    /// `"blocking"` (sleep on iceoryx2 events; default) or `"spin"` (lowest latency, one busy
-    /// core per process). Both give identical results.
-    pub wait: WaitMode,
-    /// A peer silent for longer than this (wall clock, s) fails the run. Default 10 s.
-    pub timeout_s: f64,
-    /// Legs hosted by one controller process (default 1: one process per leg).
-    pub legs_per_process: usize,
-    /// Whether `piezogait inject` may send disturbances into this run while it runs (multi-
-    /// process runs only). Default `false`: the plant then opens no injection service, so no
-    /// other process can change the run.
-    pub allow_inject: bool,
-    /// Robot runs: frames for viewers (`frames.csv`: body, links, joint angles and inputs,
-    /// foot contacts) per second of simulation time, 0..=100000; 0 = off (no frames, no
-    /// preview). Default 1000. Never part of the trajectory hash.
-    pub frames_hz: f64,
-    /// `[run.cpu_affinity]`: CPUs per role (`plant`, `controllers`, `monitor`; default any).
-    pub cpu_affinity: ipc_types::placement::CpuAffinity,
-    /// 0 (default) or 1..=99: SCHED_FIFO at that priority and mlockall, where permitted.
-    pub realtime_priority: u32,
-    /// The most of each process's stderr its `<role>.stderr` keeps (the first and the last
-    /// half, the bytes between counted), 4096..=2^30; default 1 MiB.
-    pub stderr_limit_bytes: u64,
-}
-
-/// The largest `run.seed`: TOML integers are 64-bit signed, so a scenario cannot spell a
-/// larger one (and `--set` takes values in TOML syntax).
-pub const MAX_SEED: u64 = i64::MAX as u64;
-
-fn seed_from_toml<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
-    use serde::de::{Error, Visitor};
-    struct Seed;
-    impl Visitor<'_> for Seed {
-        type Value = u64;
-        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-            write!(f, "an integer in 0..={MAX_SEED}")
-        }
-        fn visit_i64<E: Error>(self, v: i64) -> Result<u64, E> {
-            u64::try_from(v).map_err(|_| E::custom(format!("is {v}; allowed: 0..={MAX_SEED}")))
-        }
-        fn visit_u64<E: Error>(self, v: u64) -> Result<u64, E> {
-            if v <= MAX_SEED {
-                Ok(v)
-            } else {
-                Err(E::custom(format!("is {v}; allowed: 0..={MAX_SEED}")))
-            }
-        }
-        fn visit_str<E: Error>(self, v: &str) -> Result<u64, E> {
-            let shown: String = v.chars().take(40).collect();
-            if !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit()) {
-                Err(E::custom(format!(
-                    "is {shown}; allowed: 0..={MAX_SEED} (TOML integers are 64-bit signed)"
-                )))
-            } else {
-                Err(E::custom(format!(
-                    "is the string {shown:?}; allowed: an integer in 0..={MAX_SEED}"
-                )))
-            }
-        }
-    }
-    d.deserialize_any(Seed)
-}
-
-impl Default for RunSection {
-    fn default() -> Self {
-        RunSection {
-            seed: 1,
-            wait: WaitMode::Blocking,
-            timeout_s: 10.0,
-            legs_per_process: 1,
-            allow_inject: false,
-            frames_hz: 1000.0,
-            cpu_affinity: Default::default(),
-            realtime_priority: 0,
-            stderr_limit_bytes: 1 << 20,
-        }
-    }
-}
+use crate::run::scenario::external::External;
+use crate::run::scenario::overrides::apply_set;
+pub use crate::run::scenario::problem::{Problem, ScenarioError};
+pub use crate::run::scenario::section::{MAX_SEED, RunSection};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -134,9 +57,6 @@ pub struct Scenario {
     /// `[[joint_controller]]` tables, validated (joint j = entry j; `controller` for the
     /// joints beyond): what the controller processes are given.
     pub joint_configs: Vec<ControllerConfig>,
-    /// The same tables as TOML text, as the scenario spells them (with the link keys they
-    /// inherit), for the analyses that derive scenarios from them.
-    pub joint_controller_toml: Vec<String>,
     /// Controller latency per joint slot, for the plant (`controller.latency_s`, or the
     /// joint's `[[joint_controller]]`).
     pub latency: Vec<LatencySpec>,
@@ -151,18 +71,6 @@ pub struct Scenario {
     /// The scenario file's directory, which relative external commands start from (None:
     /// the current directory).
     pub base_dir: Option<PathBuf>,
-}
-
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    #[error("cannot read scenario {0}")]
-    Read(InputError),
-    #[error("scenario {path}: {message}")]
-    Parse { path: String, message: String },
-    #[error("--set {arg}: {message}")]
-    Set { arg: String, message: String },
-    #[error("scenario {path}: {message}")]
-    Invalid { path: String, message: String },
 }
 
 impl Scenario {
@@ -214,23 +122,22 @@ impl Scenario {
         }
         let resolved_toml = toml::to_string(&table).unwrap_or_default();
         let plant_section = table.get("plant").cloned();
-        let invalid = |message: String| ScenarioError::Invalid {
+        let invalid = |problem: Problem| ScenarioError::Invalid {
             path: path.to_owned(),
-            message,
+            problem,
         };
-        let file: ScenarioFile = serde_path_to_error::deserialize(toml::Value::Table(table))
-            .map_err(|e| invalid(keyed("", e)))?;
-        file.plant.validate().map_err(|e| invalid(e.to_string()))?;
-        file.monitor
-            .validate()
-            .map_err(|e| invalid(e.to_string()))?;
-        validate_run(&file.run).map_err(invalid)?;
-        crate::run::checks::inject_needs_a_body(&file.run, file.plant.is_robot())
-            .map_err(invalid)?;
+        let whole = toml::Value::Table(table);
+        let file: ScenarioFile = serde_path_to_error::deserialize(whole.clone())
+            .map_err(|e| invalid(keyed("", e, &whole)))?;
+        file.plant.validate().map_err(|e| invalid(e.into()))?;
+        file.monitor.validate().map_err(|e| invalid(e.into()))?;
+        validate_run(&file.run).map_err(|e| invalid(e.into()))?;
+        crate::run::scenario::checks::inject_needs_a_body(&file.run, file.plant.is_robot())
+            .map_err(|e| invalid(e.into()))?;
         let controller: ControllerConfig =
             serde_path_to_error::deserialize(toml::Value::Table(file.controller.clone()))
-                .map_err(|e| invalid(keyed("controller", e)))?;
-        controller.validate().map_err(|e| invalid(e.to_string()))?;
+                .map_err(|e| invalid(keyed("controller", e, &whole)))?;
+        controller.validate().map_err(|e| invalid(e.into()))?;
         let default_plan = dry_run(&file.plant, &controller)
             .map_err(|e| invalid(said_if_default(e, &file.controller)))?;
         let mut warnings: Vec<String> = file.plant.late_disturbances();
@@ -245,39 +152,39 @@ impl Scenario {
             file.plant.is_robot(),
         ));
         let mut plans = Vec::new();
-        let mut joint_controller_toml = Vec::new();
         let mut joint_configs = Vec::new();
         let spec = |c: &ControllerConfig| LatencySpec::from_s(c.latency_s, c.latency_jitter_s);
         let mut latency = vec![spec(&controller); file.plant.joints_per_leg()];
         for (j, t) in file.joint_controller.iter().enumerate() {
+            let at = format!("joint_controller[{j}]");
             let t = &with_link_keys(t, &file.controller);
             let c: ControllerConfig =
                 serde_path_to_error::deserialize(toml::Value::Table(t.clone()))
-                    .map_err(|e| invalid(keyed(&format!("joint_controller[{j}]"), e)))?;
+                    .map_err(|e| invalid(keyed(&at, e, &whole)))?;
             c.validate()
-                .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
-            let plan = dry_run(&file.plant, &c)
-                .map_err(|e| invalid(format!("joint_controller[{j}]: {e}")))?;
+                .map_err(|e| invalid(Problem::from(e).under(&at)))?;
+            let plan = dry_run(&file.plant, &c).map_err(|e| invalid(e.under(&at)))?;
             plans.push(plan);
             if let Some(l) = latency.get_mut(j) {
                 *l = spec(&c);
             }
-            warnings.extend(unused_tables(&format!("joint_controller[{j}]"), t, &c));
-            joint_controller_toml.push(toml::to_string(t).unwrap_or_default());
+            warnings.extend(unused_tables(&at, t, &c));
             joint_configs.push(c);
         }
-        if joint_controller_toml.len() > file.plant.joints_per_leg() {
-            return Err(invalid(format!(
-                "joint_controller: {} entries; allowed: at most one per joint ({})",
-                joint_controller_toml.len(),
-                file.plant.joints_per_leg()
+        if joint_configs.len() > file.plant.joints_per_leg() {
+            let (n, most) = (joint_configs.len(), file.plant.joints_per_leg());
+            return Err(invalid(Problem::at(
+                "joint_controller",
+                Some(format!("{n} entries")),
+                Some(format!("at most one per joint ({most})")),
+                format!("joint_controller: {n} entries; allowed: at most one per joint ({most})"),
             )));
         }
         same_sensing_schedule(&plans, default_plan, file.plant.joints_per_leg())
-            .map_err(invalid)?;
+            .map_err(|e| invalid(e.into()))?;
         let external =
             external::of_scenario(&controller, &joint_configs, file.plant.joints_per_leg())
-                .map_err(invalid)?;
+                .map_err(|e| invalid(e.into()))?;
         Ok(Scenario {
             name: file.name.unwrap_or_else(|| default_name.to_owned()),
             description: file.description.unwrap_or_default(),
@@ -285,7 +192,6 @@ impl Scenario {
             plant: file.plant,
             controller,
             joint_configs,
-            joint_controller_toml,
             latency,
             monitor: file.monitor,
             resolved_toml,
@@ -384,6 +290,22 @@ impl Scenario {
     }
 }
 
+/// Loads a scenario file, or a shipped scenario by name.
+pub fn load(name_or_path: &str, sets: &[String]) -> anyhow::Result<Scenario> {
+    let path = Path::new(name_or_path);
+    if path.exists() {
+        return Ok(Scenario::load(path, sets)?);
+    }
+    if let Some((name, text)) = shipped::ALL.iter().find(|(n, _)| *n == name_or_path) {
+        return Ok(Scenario::from_str(text, name, name, sets)?);
+    }
+    let names: Vec<&str> = shipped::ALL.iter().map(|(n, _)| *n).collect();
+    anyhow::bail!(
+        "no scenario file {name_or_path:?} and no shipped scenario of that name; shipped: {}",
+        names.join(", ")
+    )
+}
+
 /// Joint table `t` with the `[controller]` link keys ([`LINK_KEYS`]: latency and its jitter)
 /// it does not set itself.
 fn with_link_keys(t: &toml::Table, controller: &toml::Table) -> toml::Table {
@@ -399,30 +321,37 @@ fn with_link_keys(t: &toml::Table, controller: &toml::Table) -> toml::Table {
 /// A target error about `controller.<kind>.r` when the scenario never set it: says that
 /// the value is the table's default (after `--set controller.kind=ha` on an SAA scenario,
 /// HA's default r is what fails, not anything the user wrote).
-fn said_if_default(e: String, controller: &toml::Table) -> String {
-    let Some(rest) = e.strip_prefix("controller.") else {
+fn said_if_default(e: Problem, controller: &toml::Table) -> Problem {
+    let Some(rest) = e.message.strip_prefix("controller.") else {
         return e;
     };
     let Some((kind, _)) = rest.split_once(".r = ") else {
         return e;
     };
-    let set = (controller.get(kind))
+    let kind = kind.to_owned();
+    let set = (controller.get(&kind))
         .and_then(toml::Value::as_table)
         .is_some_and(|t| t.contains_key("r"));
     if set {
         e
     } else {
-        format!(
-            "{e}; controller.{kind}.r is not set in this scenario, so this is its default: set \
-             one in range (--set controller.{kind}.r=…)"
-        )
+        e.reworded(|m| {
+            format!(
+                "{m}; controller.{kind}.r is not set in this scenario, so this is its default: \
+                 set one in range (--set controller.{kind}.r=…)"
+            )
+        })
     }
 }
 
 /// `key: message` for a deserialisation error at `path` under `prefix` (`controller`,
 /// `joint_controller[1]`, or nothing for the file's top level), never with an empty or
-/// doubled dot.
-fn keyed<E: std::fmt::Display>(prefix: &str, e: serde_path_to_error::Error<E>) -> String {
+/// doubled dot; the value is the one `whole` (the scenario's table) holds there.
+fn keyed<E: std::fmt::Display>(
+    prefix: &str,
+    e: serde_path_to_error::Error<E>,
+    whole: &toml::Value,
+) -> Problem {
     let p = e.path().to_string();
     let key = match (prefix.is_empty(), p == ".") {
         (true, true) => String::new(),
@@ -434,21 +363,42 @@ fn keyed<E: std::fmt::Display>(prefix: &str, e: serde_path_to_error::Error<E>) -
     // toml's own messages end with an "in `key`" line that repeats the path.
     let msg = msg.split("\nin `").next().unwrap_or_default().trim_end();
     if key.is_empty() {
-        return msg.to_owned();
+        return Problem::from_message(msg.to_owned());
     }
+    let value = value_at(whole, &key).map(|v| v.to_string());
     // A value of the wrong type (`nan` for an integer, a string for a number) never reaches
     // the range check, so the range is said here.
-    match crate::run::reference::def_at(&key) {
+    match crate::run::scenario::reference::def_at(&key) {
         Some(d) if msg.starts_with("invalid type") || msg.starts_with("invalid value") => {
-            format!("{key}: {msg}; allowed: {}", d.allowed())
+            let allowed = d.allowed();
+            let message = format!("{key}: {msg}; allowed: {allowed}");
+            Problem::at(&key, value, Some(allowed), message)
         }
-        _ => format!("{key}: {msg}"),
+        _ => Problem::at(&key, value, None, format!("{key}: {msg}")),
     }
+}
+
+/// The value at dotted `key` of `whole` (`joint_controller[1].saa.r`, indices as
+/// `name[N]`), if there is one.
+fn value_at<'a>(whole: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
+    let mut v = whole;
+    for part in key.split('.') {
+        let (name, index) = match part.split_once('[') {
+            Some((n, i)) => (n, i.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part, None),
+        };
+        v = v.get(name)?;
+        if let Some(i) = index {
+            v = v.get(i)?;
+        }
+    }
+    Some(v)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ipc_types::transport::WaitMode;
 
     const OK: &str = r#"
         [plant]
@@ -493,6 +443,74 @@ mod tests {
             let key = set.split('=').next().unwrap();
             assert!(e.contains(key) && e.contains(range), "{set}: {e}");
         }
+    }
+
+    /// Issue 23 point 4: the key, the value and the allowed range are data beside the
+    /// message, from each validator (plant, monitor, run, controller, serde, a joint's
+    /// table, `--set`).
+    #[test]
+    fn errors_carry_key_value_and_range_as_data() {
+        let joints = "[[joint_controller]]\nkind = \"open-loop\"\n";
+        let robot = format!("{OK}\n{joints}{joints}")
+            .replace("[plant]", "[plant]\nmodel = \"robot\"\nlegs = 2");
+        for (text, set, key, value, allowed) in [
+            (
+                OK,
+                "plant.iterations=0",
+                "plant.iterations",
+                "0",
+                "integers 1..=1000000",
+            ),
+            (OK, "run.timeout_s=-1", "run.timeout_s", "-1.0", "[0.1, "),
+            (
+                OK,
+                "monitor.drive_voltage_v=-3",
+                "monitor.drive_voltage_v",
+                "-3",
+                "(0.0, 1000.0]",
+            ),
+            (
+                OK,
+                "controller.latency_s=11",
+                "controller.latency_s",
+                "11.0",
+                "[0.0, 10.0]",
+            ),
+            (
+                OK,
+                "plant.noise_sigma=\"0.1\"",
+                "plant.noise_sigma",
+                "\"0.1\"",
+                "[0.0, 1000.0]",
+            ),
+            (
+                &robot,
+                "joint_controller.1.latency_s=11",
+                "joint_controller[1].latency_s",
+                "11.0",
+                "[0.0, 10.0]",
+            ),
+            (
+                OK,
+                "plant.x.y.z.a.b.c.d.e.f.g.h.i.j.k.l.m=1",
+                "plant.x.y.z.a.b.c.d.e.f.g.h.i.j.k.l.m",
+                "1",
+                "at most 16 (e.g. controller.saa.r)",
+            ),
+        ] {
+            let e = load(text, &[set]).unwrap_err();
+            let shown = e.to_string();
+            assert_eq!(e.key(), Some(key), "{set}: {shown}");
+            assert_eq!(e.value(), Some(value), "{set}: {shown}");
+            assert!(
+                e.allowed().is_some_and(|a| a.starts_with(allowed)),
+                "{set}: {:?} in {shown}",
+                e.allowed()
+            );
+            assert!(shown.contains(key.split('[').next().unwrap()), "{shown}");
+        }
+        let e = load(" \n", &[]).unwrap_err();
+        assert_eq!((e.key(), e.value(), e.allowed()), (None, None, None));
     }
 
     #[test]
@@ -547,12 +565,8 @@ mod tests {
         );
         let two = two.replace("[plant]", "[plant]\nmodel = \"robot\"\nlegs = 2");
         let s = load(&two, &["joint_controller.1.open_loop.toggles_s=[0.001]"]).unwrap();
-        assert!(
-            s.joint_controller_toml[1].contains("0.001"),
-            "{:?}",
-            s.joint_controller_toml
-        );
-        assert!(!s.joint_controller_toml[0].contains("0.001"));
+        assert_eq!(s.joint_configs[1].open_loop.toggles_s, vec![0.001]);
+        assert!(s.joint_configs[0].open_loop.toggles_s.is_empty());
         let e = load(&two, &["joint_controller.2.kind=\"ha\""])
             .unwrap_err()
             .to_string();
@@ -620,7 +634,9 @@ mod tests {
     }
 
     fn shipped_text(name: &str) -> &'static str {
-        let found = crate::run::shipped::ALL.iter().find(|(n, _)| *n == name);
+        let found = crate::run::scenario::shipped::ALL
+            .iter()
+            .find(|(n, _)| *n == name);
         found.expect("shipped").1
     }
 

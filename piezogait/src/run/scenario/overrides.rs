@@ -3,6 +3,7 @@
 //! array of tables (`joint_controller.1.saa.r`).
 
 use crate::run::scenario::ScenarioError;
+use crate::run::scenario::problem::Problem;
 
 /// The deepest key a scenario has is 5 parts (`joint_controller.1.saa.sensing_off.tolerance`);
 /// a longer one cannot name anything, and the depth bounds the tables an override creates.
@@ -20,9 +21,23 @@ pub fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError
     } else {
         shown
     };
-    let err = |message: String| ScenarioError::Set {
-        arg: shown.clone(),
-        message,
+    let (set_key, set_value) = match arg.split_once('=') {
+        Some((k, v)) if arg.len() <= MAX_SET_BYTES => (Some(k.trim()), Some(v.trim())),
+        _ => (None, None),
+    };
+    let err = |message: String| {
+        let allowed = (message.split_once("allowed: "))
+            .or_else(|| message.split_once("allowed index: "))
+            .map(|(_, a)| a.to_owned());
+        ScenarioError::Set {
+            arg: shown.clone(),
+            problem: Problem {
+                key: set_key.map(str::to_owned),
+                value: set_value.map(str::to_owned),
+                allowed,
+                message,
+            },
+        }
     };
     if arg.len() > MAX_SET_BYTES {
         return Err(err(format!(

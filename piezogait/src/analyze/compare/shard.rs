@@ -9,11 +9,13 @@ use anyhow::{Result, bail};
 use clap::ValueEnum;
 use serde_json::{Value, json};
 
-use super::compare::{Case, CompareArgs, ComparePlan, Row, plan, run_items};
+use crate::analyze::compare::row::Row;
+use crate::analyze::compare::table::{
+    Case, CompareArgs, ComparePlan, CompareReport, plan, run_items,
+};
 use crate::cluster::shard::{
     PlanKind, ShardFile, ShardRun, ShardSpec, require_total, results_in_item_order,
 };
-use crate::run::shipped;
 use crate::say::{say, sayln};
 use crate::staging::Staging;
 
@@ -24,7 +26,7 @@ fn plan_json(a: &CompareArgs, p: &ComparePlan) -> Result<Value> {
     sets.push(format!("plant.iterations={}", p.iterations));
     let mut hashes = Vec::new();
     for s in p.scenarios {
-        let sc = shipped::load(s, &sets)?;
+        let sc = crate::run::scenario::load(s, &sets)?;
         hashes.push(format!(
             "{:016x}",
             xxhash_rust::xxh3::xxh3_64(sc.resolved_toml.as_bytes())
@@ -97,7 +99,7 @@ pub fn command(a: &CompareArgs, spec: ShardSpec) -> Result<()> {
 }
 
 /// The one-machine table of checked compare shards.
-fn report(shards: &[(PathBuf, ShardFile)]) -> Result<super::compare::CompareReport> {
+fn report(shards: &[(PathBuf, ShardFile)]) -> Result<CompareReport> {
     let f0 = &shards[0].1;
     let a = args_of(&f0.plan)?;
     let p = plan(&a)?;
