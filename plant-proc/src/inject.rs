@@ -282,6 +282,9 @@ fn connect<S: Service>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::disturbance::kinds::friction::Friction;
+    use crate::disturbance::kinds::joint::Joint;
+    use crate::disturbance::kinds::payload::Payload;
     use iceoryx2::prelude::local;
 
     fn node(name: &str) -> Node<local::Service> {
@@ -316,16 +319,16 @@ mod tests {
                 .map(|i| {
                     s.spawn(move || {
                         let d = if i % 3 == 2 {
-                            Disturbance::Joint {
+                            Disturbance::Joint(Joint {
                                 leg: 9,
                                 joint: 0,
                                 stiffness: 1.0,
                                 gain: 1.0,
-                            }
+                            })
                         } else {
-                            Disturbance::Friction {
+                            Disturbance::Friction(Friction {
                                 value: 0.1 * i as f64,
-                            }
+                            })
                         };
                         let mut m = d.to_inject(100 + i);
                         m.header.protocol = PROTOCOL_VERSION;
@@ -369,7 +372,7 @@ mod tests {
         let mut p = ports(name, &plant, Some("does not allow injection"));
         std::thread::scope(|s| {
             let h = s.spawn(|| {
-                let mut m = Disturbance::Payload { value: 1e-5 }.to_inject(7);
+                let mut m = Disturbance::Payload(Payload { value: 1e-5 }).to_inject(7);
                 m.header.protocol = PROTOCOL_VERSION;
                 request(&node("inj"), name, m, WAITS)
             });
@@ -401,7 +404,7 @@ mod tests {
         let mut p = ports(name, &plant, None);
         std::thread::scope(|s| {
             let h = s.spawn(|| {
-                let mut m = Disturbance::Friction { value: 0.3 }.to_inject(1);
+                let mut m = Disturbance::Friction(Friction { value: 0.3 }).to_inject(1);
                 m.header.protocol = 1;
                 request(&node("inj"), name, m, WAITS)
             });
@@ -412,7 +415,7 @@ mod tests {
             let r = h.join().unwrap().unwrap();
             assert!(r.reason().contains("protocol version 1"), "{}", r.reason());
         });
-        let m = Disturbance::Friction { value: 0.3 }.to_inject(1);
+        let m = Disturbance::Friction(Friction { value: 0.3 }).to_inject(1);
         let e = request(&node("inj"), "piezogait/inject-unit-none/inject", m, WAITS);
         assert_eq!(e.unwrap_err(), InjectError::Absent(WAITS.appear));
     }

@@ -6,8 +6,9 @@
 //! - [`config`]: `[plant]` of a scenario ([`config::PlantConfig`]) and its validation;
 //!   [`config::joint`]: which joint model each leg runs against.
 //! - [`fields`]: scenario field errors and range checks.
-//! - [`disturbance`]: [`disturbance::Disturbance`] and its schedule, with the one codec each for
-//!   the wire `Inject` message and the `events.csv` row.
+//! - [`disturbance`]: [`disturbance::Disturbance`] and its schedule, each kind described once
+//!   (`disturbance/kinds/`), with the one codec each for the wire `Inject` message and the
+//!   `events.csv` row.
 //! - [`host`]: what the plant process is started with ([`host::PlantHost`]) and how the plant
 //!   of a run is built from it.
 //! - [`bank`]: the [`bank::PlantBody`] trait the lockstep advances, and the joint bank (one

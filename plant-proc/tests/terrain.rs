@@ -6,6 +6,8 @@ use ipc_types::JointProgram;
 use models::joint::preset;
 use plant_proc::bank::PlantBody;
 use plant_proc::disturbance::Disturbance;
+use plant_proc::disturbance::kinds::friction::Friction;
+use plant_proc::disturbance::kinds::terrain_patch::TerrainPatch;
 use plant_proc::drive::JointDrive;
 use plant_proc::robot::terrain::{FrictionPatch, Ground, StepObstacle};
 use plant_proc::robot::{
@@ -89,7 +91,7 @@ fn a_friction_disturbance_sets_the_effective_friction() {
     let p = slope(20.0, 0.8);
     assert!(slide_mm(&p, |_| {}).abs() < HOLDS_MM);
     let slid = slide_mm(&p, |b| {
-        let d = Disturbance::Friction { value: 0.3 };
+        let d = Disturbance::Friction(Friction { value: 0.3 });
         b.disturb(&d).unwrap();
     });
     println!("friction 0.8 → 0.3 on 20°: moved {slid:.3} mm in 0.2 s");
@@ -125,10 +127,10 @@ fn patch_friction_applies_where_the_feet_are() {
     let held = slide_mm(&with(0.2, vec![under(0.8)]), |_| {});
     // Appearing mid-run, as the disturbance does.
     let appeared = slide_mm(&with(0.8, vec![]), |b| {
-        let d = Disturbance::TerrainPatch {
+        let d = Disturbance::TerrainPatch(TerrainPatch {
             value: 0.2,
             rect_m: [-0.02, -0.02, 0.02, 0.02],
-        };
+        });
         b.disturb(&d).unwrap();
     });
     // A friction change overrides patches: 0.8 everywhere again.

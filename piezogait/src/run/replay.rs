@@ -257,6 +257,7 @@ fn resolve(p: &Path) -> PathBuf {
 mod tests {
     use super::*;
     use plant_proc::disturbance::Disturbance;
+    use plant_proc::disturbance::kinds::friction::Friction;
 
     /// A finished run's directory as replay reads it: `scenario` as its `scenario.toml`,
     /// `events` logged and applied, `summary_extra` added to its `summary.json`.
@@ -313,9 +314,9 @@ mod tests {
             .map(|k| {
                 (
                     1_000_000 * (k + 1),
-                    Disturbance::Friction {
+                    Disturbance::Friction(Friction {
                         value: 0.3 + (k % 7) as f64 * 0.01,
-                    },
+                    }),
                 )
             })
             .collect();

@@ -1,10 +1,16 @@
 //! The key tables of `[plant]` and its sub-tables (see [`models::keys`]): [`super::PlantConfig`]'s
 //! validation checks its ranges from these rows (the robot's in [`crate::robot::params`] and
-//! [`crate::robot::terrain`], the disturbances' in [`crate::disturbance`]), and `piezogait
+//! [`crate::robot::terrain`]; the disturbances' are their kinds', [`crate::disturbance::kinds`]), and `piezogait
 //! scenarios` prints them as the scenario reference. A range changed here changes both.
 
 use models::keys::table::{key, n, row, v};
 use models::keys::{Bound, KeyDef, KeyDefault, Range};
+
+use crate::disturbance::kinds::friction::FRICTION;
+use crate::disturbance::kinds::payload::PAYLOAD;
+/// `[[plant.disturbances]]`: the keys every kind has, and each kind's own (its module's, under
+/// [`crate::disturbance::kinds`]).
+pub use crate::disturbance::kinds::{DISTURBANCE, DISTURBANCE_KINDS};
 
 /// The largest `plant.iterations`.
 pub const MAX_ITERATIONS: f64 = 1e6;
@@ -70,15 +76,6 @@ pub const CUSTOM: &[KeyDef] = &[
     row("c", "", KeyDefault::Required, Range::Rule("M entries"), "output row C", "(3.1)"),
     row("u_max_v", "V", KeyDefault::Required, Range::Closed(n(1e-3), n(1e4)), "the 'on' voltage", ""),
 ];
-
-/// Coulomb friction, wherever a scenario sets it (`plant.robot.friction`, a patch, a friction
-/// disturbance): 0 (ice-like) up to 10, far above any dry pair (rubber on glass is ~2-3); the
-/// contact solver takes any value, so the cap only catches typos.
-const FRICTION: Range = Range::Closed(n(0.0), n(10.0));
-
-/// Payload (kg), in `plant.robot.payload_kg` and a payload disturbance (which replaces it):
-/// up to 100 mg, about twice the default robot's 45 mg.
-const PAYLOAD: Range = Range::Closed(n(0.0), n(1e-4));
 
 /// `[plant.robot]` (model = "robot"): the robot's geometry, masses, contact and solver
 /// ([`crate::robot::RobotParams`], SI units; defaults at the dissertation's scale, ~45 mg).
@@ -177,50 +174,6 @@ pub const STEP: &[KeyDef] = &[
     row("height_m", "m", KeyDefault::Required, Range::Closed(n(1e-6), n(1e-2)), "height of the top above y = 0; a mm robot cannot climb 10 mm", ""),
 ];
 
-/// `[[plant.disturbances]]`: the keys every kind has.
-#[rustfmt::skip]
-pub const DISTURBANCE: &[KeyDef] = &[
-    row("t_s", "s", KeyDefault::Required, Range::Closed(n(0.0), n(1e6)),
-        "simulation time from which it applies (at the first rendezvous at or after it); entries in time order", ""),
-    row("kind", "", KeyDefault::Required, Range::Choice(&crate::disturbance::Disturbance::KINDS),
-        "what changes; the kind's own keys sit beside it", ""),
-];
-
-/// The keys of each disturbance kind, in [`crate::disturbance::Disturbance::KINDS`] order: the
-/// kind, its rows, and what it does.
-#[rustfmt::skip]
-pub const DISTURBANCE_KINDS: [(&str, &[KeyDef], &str); 5] = [
-    ("friction", &[
-        row("value", "", KeyDefault::Required, FRICTION, "the friction of every ground contact from now on (it removes the patches)", ""),
-    ], "the ground's friction changes"),
-    ("payload", &[
-        row("value", "kg", KeyDefault::Required, PAYLOAD, "the payload on the body from now on, replacing plant.robot.payload_kg", ""),
-    ], "the payload changes"),
-    ("push", &[
-        row("impulse_n_s", "N·s", KeyDefault::Required, Range::Each(3, n(-1e-3), n(1e-3)),
-            "impulse on the body, [x, y, z] (y up); its norm at most mass × foot_radius_m / dt (1.16e-4 N·s, 2.5 m/s for the default robot: a step resolves no faster foot)", ""),
-    ], "an impulse on the body"),
-    ("joint", &[
-        row("leg", "", KeyDefault::Required, Range::Int(n(0.0), Bound::Plus { key: "plant.legs", add: -1.0 }), "the leg", ""),
-        row("joint", "", KeyDefault::Required, Range::Int(n(0.0), n(1.0)), "the joint: 0 = lift, 1 = swing", ""),
-        row("stiffness", "(factor)", KeyDefault::Required, Range::Closed(n(0.1), n(10.0)), "multiplies the joint's stiffness a1 (e.g. actuator ageing)", "(3.1)"),
-        row("gain", "(factor)", KeyDefault::Required, Range::Closed(n(0.1), n(10.0)), "multiplies the joint's gain b", "(3.1)"),
-    ], "a joint's stiffness and gain change"),
-    ("terrain-patch", &[
-        row("value", "", KeyDefault::Required, FRICTION, "the patch's friction", ""),
-        row("rect_m", "m", KeyDefault::Required, Range::Each(4, n(-100.0), n(100.0)),
-            "the ground-frame rectangle [x0, z0, x1, z1], x1 ≥ x0 and z1 ≥ z0", ""),
-    ], "a friction patch appears"),
-];
-
-/// The rows and description of disturbance kind `kind`.
-pub fn disturbance_kind(kind: &str) -> Option<(&'static [KeyDef], &'static str)> {
-    DISTURBANCE_KINDS
-        .iter()
-        .find(|(k, _, _)| *k == kind)
-        .map(|&(_, rows, note)| (rows, note))
-}
-
 /// The table of `[plant.<sub>]` (the robot's and the disturbances' are above, in their own
 /// shapes: a table with a sub-table, an array of tables by kind).
 pub fn table_of(sub: &str) -> Option<&'static [KeyDef]> {
@@ -232,16 +185,4 @@ pub fn table_of(sub: &str) -> Option<&'static [KeyDef]> {
         "robot" => ROBOT,
         _ => return None,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_disturbance_kind_has_its_table() {
-        let kinds: Vec<&str> = DISTURBANCE_KINDS.iter().map(|(k, _, _)| *k).collect();
-        assert_eq!(kinds, crate::disturbance::Disturbance::KINDS);
-        assert!(disturbance_kind("gust").is_none());
-    }
 }

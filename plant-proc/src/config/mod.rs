@@ -9,6 +9,9 @@ pub mod keys;
 
 pub use joint::{CustomModel, ExplicitDeviations, Parametric, UncertaintyKind};
 
+use crate::disturbance::Disturbance;
+use crate::disturbance::kinds::payload::Payload;
+use crate::disturbance::kinds::push::Push;
 use crate::fields::{FieldError, check_def, field_error};
 use models::joint as joint_model;
 
@@ -181,7 +184,7 @@ impl PlantConfig {
                     "disturbances need model = \"robot\"",
                 ));
             }
-            if let crate::disturbance::Disturbance::Push { impulse_n_s } = d.what {
+            if let Disturbance::Push(Push { impulse_n_s }) = d.what {
                 self.check_push(i, impulse_n_s)?;
             }
             if i > 0 && d.t_s < self.disturbances[i - 1].t_s {
@@ -198,10 +201,9 @@ impl PlantConfig {
     /// [`crate::robot::RobotParams::resolvable_speed_m_s`]), at the mass the robot has then
     /// (its payload as the disturbances before set it).
     fn check_push(&self, i: usize, impulse_n_s: [f64; 3]) -> Result<(), FieldError> {
-        use crate::disturbance::Disturbance;
         let mut p = self.robot_params();
         for d in &self.disturbances[..i] {
-            if let Disturbance::Payload { value } = d.what {
+            if let Disturbance::Payload(Payload { value }) = d.what {
                 p.payload_kg = value;
             }
         }

@@ -1,5 +1,6 @@
 //! The one codec between a disturbance as applied and a row of `events.csv`: the plant writes
-//! the rows ([`write_row`]), `piezogait replay` reads them back ([`parse_row`]).
+//! the rows ([`write_row`]), `piezogait replay` reads them back ([`parse_row`]). Which column
+//! each of a kind's numbers goes to is its [`KindDef`](super::kind::KindDef)'s ([`Column`]).
 //!
 //! Every row has every kind's columns; those a kind does not have hold their neutral values
 //! (μ and payload 0, impulse 0, leg and joint 0, stiffness and gain 1, rectangle 0).
@@ -14,7 +15,9 @@
 
 use std::io::Write;
 
-use super::{Disturbance, Flat};
+use super::Disturbance;
+use super::kind::{Column, MAX_NUMBERS};
+use super::kinds;
 
 /// The header line of `events.csv`.
 pub const HEADER: &str = "time_s,t_ns,kind,friction_mu,payload_kg,impulse_x_n_s,impulse_y_n_s,\
@@ -85,30 +88,20 @@ impl Layout {
 
 /// Writes the row (and its newline) of `d`, applied at the rendezvous `t_ns`.
 pub fn write_row(w: &mut impl Write, t_ns: u64, d: &Disturbance) -> std::io::Result<()> {
-    let f = d.flat();
-    let (p, r) = (f.impulse_n_s, f.rect_m);
-    // The one `value` of the flat form goes to the column of its unit.
-    let (mu, kg) = match d {
-        Disturbance::Payload { .. } => (0.0, f.value),
-        _ => (f.value, 0.0),
-    };
-    writeln!(
+    let mut columns = Column::ALL.map(Column::neutral);
+    for (n, v) in d.def().numbers.iter().zip(d.numbers()) {
+        columns[n.column as usize] = v;
+    }
+    write!(
         w,
-        "{},{t_ns},{},{mu},{kg},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{t_ns},{}",
         ipc_types::columns::seconds(t_ns),
-        d.kind(),
-        p[0],
-        p[1],
-        p[2],
-        f.leg,
-        f.joint,
-        f.stiffness,
-        f.gain,
-        r[0],
-        r[1],
-        r[2],
-        r[3]
-    )
+        d.kind()
+    )?;
+    for v in columns {
+        write!(w, ",{v}")?;
+    }
+    writeln!(w)
 }
 
 /// Why a line is not an `events.csv` row.
@@ -125,88 +118,85 @@ pub fn parse_row(line: &str) -> Result<(u64, Disturbance), CsvError> {
         line: line.to_owned(),
         problem,
     };
-    let mut c: Vec<&str> = line.split(',').collect();
-    let Some(layout) = Layout::of_columns(c.len()) else {
+    let cells: Vec<&str> = line.split(',').collect();
+    let Some(layout) = Layout::of_columns(cells.len()) else {
         return Err(bad(format!(
             "{} columns; allowed: 16 ({HEADER}), 15 (one value column), 14 (before time_s) \
              or 10 (before terrain patches)",
-            c.len()
+            cells.len()
         )));
     };
-    let time_s = matches!(layout, Layout::Current | Layout::WithValue).then(|| c.remove(0));
-    // From here on the 14-column layout: t_ns, kind, value (μ or kg), …, named as now.
-    let mut names = [
-        "t_ns",
-        "kind",
-        "value",
-        "impulse_x_n_s",
-        "impulse_y_n_s",
-        "impulse_z_n_s",
-        "leg",
-        "joint_index",
-        "stiffness",
-        "gain",
-        "x0_m",
-        "z0_m",
-        "x1_m",
-        "z1_m",
-    ];
-    if layout == Layout::Current {
-        let kg = c.remove(3);
-        names[2] = "friction_mu";
-        if c[1] == "payload" {
-            (c[2], names[2]) = (kg, "payload_kg");
-        }
-    }
-    let f64_at = |i: usize| {
-        c[i].parse::<f64>()
-            .map_err(|e| bad(format!("{} ({:?}): {e}", names[i], c[i])))
-    };
-    let usize_at = |i: usize| {
-        c[i].parse::<usize>()
-            .map_err(|e| bad(format!("{} ({:?}): {e}", names[i], c[i])))
-    };
-    let t_ns = c[0]
+    let header = layout.header();
+    let names: Vec<&str> = header.split(',').collect();
+    let at = |name: &str| names.iter().position(|n| *n == name).map(|i| cells[i]);
+    let t = at("t_ns").unwrap_or_default();
+    let t_ns = t
         .parse::<u64>()
-        .map_err(|e| bad(format!("t_ns {:?}: {e}", c[0])))?;
+        .map_err(|e| bad(format!("t_ns {t:?}: {e}")))?;
     // `time_s` is for people; the exact `t_ns` is the one read, and the two must agree.
     let exact = ipc_types::columns::seconds(t_ns).to_string();
-    if let Some(t) = time_s.filter(|t| *t != exact) {
+    if let Some(t) = at("time_s").filter(|t| *t != exact) {
         return Err(bad(format!(
             "time_s {t:?} is not t_ns {t_ns} in seconds ({exact})"
         )));
     }
-    let rect_m = if layout != Layout::BeforeTerrainPatches {
-        [f64_at(10)?, f64_at(11)?, f64_at(12)?, f64_at(13)?]
-    } else if c[1] == "terrain-patch" {
-        return Err(bad(
-            "a terrain-patch row needs the columns x0_m..z1_m".into()
-        ));
-    } else {
-        Flat::NEUTRAL.rect_m
+    // The cell of `c` in this layout, under its name then or now, and that name.
+    let cell = |c: Column| {
+        let name = if names.contains(&c.name()) {
+            c.name()
+        } else {
+            c.older_name().filter(|o| names.contains(o))?
+        };
+        Some((name, at(name)?))
     };
-    let flat = Flat {
-        value: f64_at(2)?,
-        impulse_n_s: [f64_at(3)?, f64_at(4)?, f64_at(5)?],
-        leg: usize_at(6)?,
-        joint: usize_at(7)?,
-        stiffness: f64_at(8)?,
-        gain: f64_at(9)?,
-        rect_m,
+    let number = |c: Column| -> Result<Option<f64>, CsvError> {
+        let Some((name, text)) = cell(c) else {
+            return Ok(None);
+        };
+        let e = |e: &dyn std::fmt::Display| bad(format!("{name} ({text:?}): {e}"));
+        Ok(Some(if c.whole() {
+            text.parse::<usize>().map_err(|x| e(&x))? as f64
+        } else {
+            text.parse::<f64>().map_err(|x| e(&x))?
+        }))
     };
-    let d = Disturbance::from_flat(c[1], &flat).ok_or_else(|| {
-        bad(format!(
-            "kind {:?}; allowed: {}",
-            c[1],
+    // Every number in the row parses, whichever kind reads it.
+    for c in Column::ALL {
+        number(c)?;
+    }
+    let kind = at("kind").unwrap_or_default();
+    let Some(def) = kinds::by_name(kind) else {
+        return Err(bad(format!(
+            "kind {kind:?}; allowed: {}",
             Disturbance::KINDS.join(", ")
-        ))
-    })?;
+        )));
+    };
+    let mut v = [0.0; MAX_NUMBERS];
+    let mut missing = Vec::new();
+    for (n, x) in def.numbers.iter().zip(&mut v) {
+        match number(n.column)? {
+            Some(parsed) => *x = parsed,
+            None => missing.push(n.column.name()),
+        }
+    }
+    if !missing.is_empty() {
+        return Err(bad(format!(
+            "a {kind} row needs the columns {}",
+            missing.join(", ")
+        )));
+    }
+    let d = Disturbance::from_numbers(def, &v).expect("every registered kind has its variant");
     Ok((t_ns, d))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::disturbance::kinds::friction::Friction;
+    use crate::disturbance::kinds::joint::Joint;
+    use crate::disturbance::kinds::payload::Payload;
+    use crate::disturbance::kinds::push::Push;
+    use crate::disturbance::kinds::terrain_patch::TerrainPatch;
 
     fn row(t_ns: u64, d: &Disturbance) -> String {
         let mut v = Vec::new();
@@ -219,33 +209,33 @@ mod tests {
     fn rows_are_the_recorded_ones_and_read_back() {
         let cases = [
             (
-                Disturbance::Friction { value: 0.3 },
+                Disturbance::Friction(Friction { value: 0.3 }),
                 "1.000000000,1000000000,friction,0.3,0,0,0,0,0,0,1,1,0,0,0,0\n",
             ),
             (
-                Disturbance::Payload { value: 2e-5 },
+                Disturbance::Payload(Payload { value: 2e-5 }),
                 "1.000000000,1000000000,payload,0,0.00002,0,0,0,0,0,1,1,0,0,0,0\n",
             ),
             (
-                Disturbance::Push {
+                Disturbance::Push(Push {
                     impulse_n_s: [0.0, -1e-7, 2e-7],
-                },
+                }),
                 "1.000000000,1000000000,push,0,0,0,-0.0000001,0.0000002,0,0,1,1,0,0,0,0\n",
             ),
             (
-                Disturbance::Joint {
+                Disturbance::Joint(Joint {
                     leg: 2,
                     joint: 1,
                     stiffness: 0.9,
                     gain: 0.95,
-                },
+                }),
                 "1.000000000,1000000000,joint,0,0,0,0,0,2,1,0.9,0.95,0,0,0,0\n",
             ),
             (
-                Disturbance::TerrainPatch {
+                Disturbance::TerrainPatch(TerrainPatch {
                     value: 0.9,
                     rect_m: [-0.01, -0.02, 0.05, 0.02],
-                },
+                }),
                 "1.000000000,1000000000,terrain-patch,0.9,0,0,0,0,0,0,1,1,-0.01,-0.02,0.05,0.02\n",
             ),
         ];
@@ -269,19 +259,22 @@ mod tests {
         let patch = "1.000000000,1000000000,terrain-patch,0.9,0,0,0,0,0,1,1,-0.01,-0.02,0.05,0.02";
         assert_eq!(
             parse_row(payload),
-            Ok((1_000_000_000, Disturbance::Payload { value: 2e-5 }))
+            Ok((1_000_000_000, Disturbance::Payload(Payload { value: 2e-5 })))
         );
         assert_eq!(
             parse_row(friction),
-            Ok((2_500_000_000, Disturbance::Friction { value: 0.3 }))
+            Ok((
+                2_500_000_000,
+                Disturbance::Friction(Friction { value: 0.3 })
+            ))
         );
         let (_, d) = parse_row(patch).unwrap();
         assert_eq!(
             d,
-            Disturbance::TerrainPatch {
+            Disturbance::TerrainPatch(TerrainPatch {
                 value: 0.9,
                 rect_m: [-0.01, -0.02, 0.05, 0.02]
-            }
+            })
         );
     }
 
@@ -293,23 +286,23 @@ mod tests {
             parse_row(push),
             Ok((
                 20_000_000,
-                Disturbance::Push {
+                Disturbance::Push(Push {
                     impulse_n_s: [0.0, -1e-7, 2e-7]
-                }
+                })
             ))
         );
         let payload = "20000000,payload,0.00002,0,0,0,0,0,1,1,0,0,0,0";
         assert_eq!(
             parse_row(payload),
-            Ok((20_000_000, Disturbance::Payload { value: 2e-5 }))
+            Ok((20_000_000, Disturbance::Payload(Payload { value: 2e-5 })))
         );
         let joint = "3000000000,joint,0,0,0,0,2,1,0.9,0.95";
-        let want = Disturbance::Joint {
+        let want = Disturbance::Joint(Joint {
             leg: 2,
             joint: 1,
             stiffness: 0.9,
             gain: 0.95,
-        };
+        });
         assert_eq!(parse_row(joint), Ok((3_000_000_000, want)));
     }
 
@@ -318,7 +311,7 @@ mod tests {
         let before_time_s = "20000000,friction,0.3,0,0,0,0,0,1,1,0,0,0,0";
         assert_eq!(
             parse_row(before_time_s),
-            Ok((20_000_000, Disturbance::Friction { value: 0.3 }))
+            Ok((20_000_000, Disturbance::Friction(Friction { value: 0.3 })))
         );
         let e = parse_row("1.5,1000000000,friction,0.3,0,0,0,0,0,0,1,1,0,0,0,0").unwrap_err();
         assert!(e.problem.contains("time_s"), "{e}");
@@ -327,7 +320,7 @@ mod tests {
         let old = "20000000,friction,0.3,0,0,0,0,0,1,1";
         assert_eq!(
             parse_row(old),
-            Ok((20_000_000, Disturbance::Friction { value: 0.3 }))
+            Ok((20_000_000, Disturbance::Friction(Friction { value: 0.3 })))
         );
         let e = parse_row("20000000,terrain-patch,0.3,0,0,0,0,0,1,1").unwrap_err();
         assert!(e.problem.contains("x0_m"), "{e}");

@@ -4,55 +4,42 @@
 //! each is applied at the first rendezvous at or after its time, logged with that rendezvous
 //! time, and enters the trajectory hash — so a run can be replayed from its log bit for bit.
 //!
-//! - this module: [`Disturbance`] (what changes, one variant per kind), its validation and the
-//!   words it adds to the trajectory hash.
+//! - [`kind`]: what describes a kind ([`kind::KindDef`], [`kind::Kind`]) and what it can
+//!   change on a body ([`kind::Target`]).
+//! - [`kinds`]: the kinds, one module each, and their registry, which makes [`Disturbance`]
+//!   (one variant per kind).
+//! - this module: the schedule, validation and the words a disturbance adds to the hash.
 //! - [`wire`]: the one codec to and from the wire message [`ipc_types::Inject`].
 //! - [`csv`]: the one codec to and from a row of `events.csv` (what `replay` replays).
+//!
+//! Nothing here imports the plant's configuration or its robot: `config` assembles the key
+//! tables from [`kinds`], and the robot body implements [`kind::Target`].
 
 pub mod csv;
+pub mod kind;
+pub mod kinds;
 pub mod wire;
 
 use serde::{Deserialize, Serialize};
 
-use models::keys::KeyDef;
+pub use kinds::Disturbance;
 
-use crate::config::keys::{DISTURBANCE, disturbance_kind};
 use crate::fields::{FieldError, check_field};
 
-/// `v` against row `key` of `rows` ([`crate::config::keys::DISTURBANCE_KINDS`]), the bound
+/// `v` against row `key` of `rows` (a kind's, or [`kinds::DISTURBANCE`]), the bound
 /// `plant.legs` being `legs`; the error names `field` and the row's range.
-fn check(rows: &[KeyDef], key: &str, field: &str, v: f64, legs: usize) -> Result<(), FieldError> {
+fn check(
+    rows: &[models::keys::KeyDef],
+    key: &str,
+    field: &str,
+    v: f64,
+    legs: usize,
+) -> Result<(), FieldError> {
     let at = |k: &str| match k {
         "plant.legs" => legs as f64,
         _ => f64::NAN,
     };
     check_field(field, rows, key, v, &at)
-}
-
-/// What a disturbance changes. In a scenario, `kind` names the variant (`kind = "friction"`)
-/// and the variant's fields sit beside it; another kind, a missing field or a field of another
-/// kind is refused when the scenario is read.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Disturbance {
-    /// `value`: the effective friction of every ground contact from now on, patches included
-    /// (which it removes).
-    Friction { value: f64 },
-    /// `value`: the payload on the body (kg), replacing `plant.robot.payload_kg`.
-    Payload { value: f64 },
-    /// An impulse on the body (N·s, x y z; y is up).
-    Push { impulse_n_s: [f64; 3] },
-    /// Multiplies the stiffness a1 and the gain b of joint `joint` (0 lift, 1 swing) of leg
-    /// `leg` by `stiffness` and `gain` (e.g. actuator ageing).
-    Joint {
-        leg: usize,
-        joint: usize,
-        stiffness: f64,
-        gain: f64,
-    },
-    /// A friction patch `value` appears over the ground-frame rectangle `rect_m` =
-    /// [x0, z0, x1, z1] (m).
-    TerrainPatch { value: f64, rect_m: [f64; 4] },
 }
 
 /// `[[plant.disturbances]]`: a disturbance and the simulation time (s) from which it applies.
@@ -69,114 +56,34 @@ impl ScheduledDisturbance {
     /// `plant.disturbances[i].<field>`.
     pub fn validate(&self, i: usize, legs: usize) -> Result<(), FieldError> {
         let prefix = format!("plant.disturbances[{i}].");
-        check(DISTURBANCE, "t_s", &format!("{prefix}t_s"), self.t_s, legs)?;
+        check(
+            kinds::DISTURBANCE,
+            "t_s",
+            &format!("{prefix}t_s"),
+            self.t_s,
+            legs,
+        )?;
         self.what.validate(&prefix, legs)
     }
 }
 
 impl Disturbance {
     /// The kinds, as scenarios and `events.csv` spell them.
-    pub const KINDS: [&'static str; 5] = ["friction", "payload", "push", "joint", "terrain-patch"];
+    pub const KINDS: [&'static str; kinds::REGISTRY.len()] = kinds::KINDS;
 
     /// The kind, as scenarios and `events.csv` spell it.
     pub fn kind(&self) -> &'static str {
-        match self {
-            Disturbance::Friction { .. } => "friction",
-            Disturbance::Payload { .. } => "payload",
-            Disturbance::Push { .. } => "push",
-            Disturbance::Joint { .. } => "joint",
-            Disturbance::TerrainPatch { .. } => "terrain-patch",
-        }
+        self.def().name
     }
 
     /// Checks the values for a run of `legs` legs; errors name `<prefix><field>` (the prefix
     /// is `plant.disturbances[i].` in a scenario, empty for a command line).
     pub fn validate(&self, prefix: &str, legs: usize) -> Result<(), FieldError> {
-        let f = |k: &str| format!("{prefix}{k}");
-        let (rows, _) = disturbance_kind(self.kind()).expect("every kind has its table");
-        let check = |key: &str, field: &str, v: f64| check(rows, key, field, v, legs);
-        match *self {
-            Disturbance::Friction { value } | Disturbance::Payload { value } => {
-                check("value", &f("value"), value)
-            }
-            Disturbance::Push { impulse_n_s } => {
-                for (i, v) in impulse_n_s.into_iter().enumerate() {
-                    check("impulse_n_s", &format!("{}[{i}]", f("impulse_n_s")), v)?;
-                }
-                Ok(())
-            }
-            Disturbance::Joint {
-                leg,
-                joint,
-                stiffness,
-                gain,
-            } => {
-                check("leg", &f("leg"), leg as f64)?;
-                check("joint", &f("joint"), joint as f64)?;
-                check("stiffness", &f("stiffness"), stiffness)?;
-                check("gain", &f("gain"), gain)
-            }
-            Disturbance::TerrainPatch { value, rect_m } => {
-                check("value", &f("value"), value)?;
-                let r = f("rect_m");
-                let names = ["x0", "z0", "x1", "z1"];
-                for (i, (v, name)) in rect_m.into_iter().zip(names).enumerate() {
-                    check("rect_m", &format!("{r}[{i}] ({name})"), v)?;
-                }
-                // The rule the row states in words: a rectangle, not an inverted one.
-                for (i, lo) in [(2, 0), (3, 1)] {
-                    if rect_m[i] < rect_m[lo] {
-                        return Err(crate::fields::field_error(
-                            &format!("{r}[{i}] ({})", names[i]),
-                            format!(
-                                "is {:?}; allowed: at least {} = {:?}",
-                                rect_m[i], names[lo], rect_m[lo]
-                            ),
-                        ));
-                    }
-                }
-                Ok(())
-            }
+        let def = self.def();
+        for (n, v) in def.numbers.iter().zip(self.numbers()) {
+            check(def.rows, n.key, &format!("{prefix}{}", n.field), v, legs)?;
         }
-    }
-
-    /// Every kind's fields side by side (see [`Flat`]).
-    fn flat(&self) -> Flat {
-        let mut f = Flat::NEUTRAL;
-        match *self {
-            Disturbance::Friction { value } | Disturbance::Payload { value } => f.value = value,
-            Disturbance::Push { impulse_n_s } => f.impulse_n_s = impulse_n_s,
-            Disturbance::Joint {
-                leg,
-                joint,
-                stiffness,
-                gain,
-            } => (f.leg, f.joint, f.stiffness, f.gain) = (leg, joint, stiffness, gain),
-            Disturbance::TerrainPatch { value, rect_m } => (f.value, f.rect_m) = (value, rect_m),
-        }
-        f
-    }
-
-    /// The disturbance of `kind` (one of [`Self::KINDS`]) with its fields taken from `f`.
-    fn from_flat(kind: &str, f: &Flat) -> Option<Self> {
-        Some(match kind {
-            "friction" => Disturbance::Friction { value: f.value },
-            "payload" => Disturbance::Payload { value: f.value },
-            "push" => Disturbance::Push {
-                impulse_n_s: f.impulse_n_s,
-            },
-            "joint" => Disturbance::Joint {
-                leg: f.leg,
-                joint: f.joint,
-                stiffness: f.stiffness,
-                gain: f.gain,
-            },
-            "terrain-patch" => Disturbance::TerrainPatch {
-                value: f.value,
-                rect_m: f.rect_m,
-            },
-            _ => return None,
-        })
+        self.rules(prefix)
     }
 
     /// The numbers that enter the hash, in a fixed order: a word for the kind, then the
@@ -198,56 +105,35 @@ impl Disturbance {
     }
 }
 
-/// Every kind's fields side by side, those a kind does not have at their neutral values:
-/// the flat form both codecs carry.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Flat {
-    value: f64,
-    impulse_n_s: [f64; 3],
-    leg: usize,
-    joint: usize,
-    stiffness: f64,
-    gain: f64,
-    rect_m: [f64; 4],
-}
-
-impl Flat {
-    /// Value 0, impulse 0, leg and joint 0, stiffness and gain 1 (unchanged), rectangle 0.
-    const NEUTRAL: Flat = Flat {
-        value: 0.0,
-        impulse_n_s: [0.0; 3],
-        leg: 0,
-        joint: 0,
-        stiffness: 1.0,
-        gain: 1.0,
-        rect_m: [0.0; 4],
-    };
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kinds::friction::Friction;
+    use kinds::joint::Joint;
+    use kinds::payload::Payload;
+    use kinds::push::Push;
+    use kinds::terrain_patch::TerrainPatch;
 
     fn patch() -> Disturbance {
-        Disturbance::TerrainPatch {
+        Disturbance::TerrainPatch(TerrainPatch {
             value: 0.2,
             rect_m: [-1e-3, -2e-3, 3e-3, 4e-3],
-        }
+        })
     }
 
     fn one_of_each() -> [Disturbance; 5] {
         [
-            Disturbance::Friction { value: 0.3 },
-            Disturbance::Payload { value: 2e-5 },
-            Disturbance::Push {
+            Disturbance::Friction(Friction { value: 0.3 }),
+            Disturbance::Payload(Payload { value: 2e-5 }),
+            Disturbance::Push(Push {
                 impulse_n_s: [1e-7, -2e-7, 3e-7],
-            },
-            Disturbance::Joint {
+            }),
+            Disturbance::Joint(Joint {
                 leg: 2,
                 joint: 1,
                 stiffness: 0.9,
                 gain: 0.95,
-            },
+            }),
             patch(),
         ]
     }
@@ -269,8 +155,9 @@ mod tests {
                 [129.0, 0.2, -1e-3, -2e-3, 3e-3, 0.0, 4e-3, 1.0],
             ]
         );
+        // The shipped kinds (a test build registers a throw-away one after them).
         let kinds: Vec<&str> = one_of_each().iter().map(Disturbance::kind).collect();
-        assert_eq!(kinds, Disturbance::KINDS);
+        assert_eq!(kinds, Disturbance::KINDS[..5]);
     }
 
     /// The same words as bits, computed from the code before issue 23's changes: what every
@@ -305,7 +192,7 @@ mod tests {
         assert_eq!(d[0].what, one_of_each()[0]);
         assert_eq!(
             (d[1].t_s, d[1].what),
-            (2.0, Disturbance::Payload { value: 20e-6 })
+            (2.0, Disturbance::Payload(Payload { value: 20e-6 }))
         );
         assert_eq!(d[2].what, patch());
         let text = serde_json::to_string(&d[0]).unwrap();
@@ -327,17 +214,17 @@ mod tests {
 
     #[test]
     fn errors_name_the_field() {
-        let e = Disturbance::TerrainPatch {
+        let e = Disturbance::TerrainPatch(TerrainPatch {
             value: 0.2,
             rect_m: [1e-3, 0.0, 0.0, 1e-3],
-        }
+        })
         .validate("plant.disturbances[2].", 6)
         .unwrap_err();
         assert_eq!(e.field, "plant.disturbances[2].rect_m[2] (x1)");
-        let e = Disturbance::TerrainPatch {
+        let e = Disturbance::TerrainPatch(TerrainPatch {
             value: f64::NAN,
             rect_m: [0.0; 4],
-        }
+        })
         .validate("plant.disturbances[0].", 6)
         .unwrap_err();
         assert_eq!(e.field, "plant.disturbances[0].value");
@@ -349,19 +236,19 @@ mod tests {
             late.validate(3, 6).unwrap_err().field,
             "plant.disturbances[3].t_s"
         );
-        let leg = Disturbance::Joint {
+        let leg = Disturbance::Joint(Joint {
             leg: 6,
             joint: 0,
             stiffness: 1.0,
             gain: 1.0,
-        };
+        });
         assert_eq!(
             leg.validate("", 6).unwrap_err().to_string(),
             "leg: is 6; allowed: integers 0..=5 (plant.legs − 1)"
         );
-        let push = Disturbance::Push {
+        let push = Disturbance::Push(Push {
             impulse_n_s: [0.0, 2e-3, 0.0],
-        };
+        });
         assert_eq!(
             push.validate("", 6).unwrap_err().to_string(),
             "impulse_n_s[1]: is 0.002; allowed: 3 numbers, each in [-0.001, 0.001] N·s"

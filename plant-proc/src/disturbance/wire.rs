@@ -1,21 +1,14 @@
 //! The one codec between a [`Disturbance`] and the fixed-size wire message [`Inject`] that
-//! `piezogait inject` sends to a running plant. Only this file knows the kind numbers and which
-//! wire field carries what.
-//!
-//! | kind | `kind` | fields used |
-//! |---|---|---|
-//! | friction | 1 | `value` |
-//! | payload | 2 | `value` (kg) |
-//! | push | 3 | `impulse_n_s` |
-//! | joint | 4 | `leg`, `joint`, `stiffness`, `gain` |
-//! | terrain-patch | 5 | `value` (μ); the rectangle: x0, z0, x1 in `impulse_n_s`, z1 in `stiffness` |
-//!
-//! Fields a kind does not use are sent at their neutral values (value 0, impulse 0, leg and
-//! joint 0, stiffness and gain 1) and ignored on receipt.
+//! `piezogait inject` sends to a running plant: a kind's number and the slot each of its
+//! numbers travels in are its [`KindDef`](super::kind::KindDef)'s ([`Slot`]). Slots a kind
+//! does not use are sent at their neutral values (value 0, impulse 0, leg and joint 0,
+//! stiffness and gain 1) and ignored on receipt.
 
 use ipc_types::{Header, Inject, PROTOCOL_VERSION};
 
 use super::Disturbance;
+use super::kind::{MAX_NUMBERS, Slot};
+use super::kinds;
 
 /// Why an [`Inject`] message is not a disturbance.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -26,32 +19,53 @@ pub enum WireError {
     UnknownKind(u32),
 }
 
+/// Slot `s` of `m`, a whole number as its `f64`.
+fn get(m: &Inject, s: Slot) -> f64 {
+    match s {
+        Slot::Value => m.value,
+        Slot::Impulse(i) => m.impulse_n_s[i],
+        Slot::Leg => f64::from(m.leg),
+        Slot::Joint => f64::from(m.joint),
+        Slot::Stiffness => m.stiffness,
+        Slot::Gain => m.gain,
+    }
+}
+
+/// Sets slot `s` of `m` to `v` (a whole number for [`Slot::whole`] slots).
+fn set(m: &mut Inject, s: Slot, v: f64) {
+    match s {
+        Slot::Value => m.value = v,
+        Slot::Impulse(i) => m.impulse_n_s[i] = v,
+        Slot::Leg => m.leg = v as u32,
+        Slot::Joint => m.joint = v as u32,
+        Slot::Stiffness => m.stiffness = v,
+        Slot::Gain => m.gain = v,
+    }
+}
+
 impl Disturbance {
     /// The message `piezogait inject` sends for this disturbance, as injection `id`.
     pub fn to_inject(&self, id: u64) -> Inject {
-        let f = self.flat();
-        let (kind, impulse_n_s, stiffness) = match *self {
-            Disturbance::Friction { .. } => (1, f.impulse_n_s, f.stiffness),
-            Disturbance::Payload { .. } => (2, f.impulse_n_s, f.stiffness),
-            Disturbance::Push { .. } => (3, f.impulse_n_s, f.stiffness),
-            Disturbance::Joint { .. } => (4, f.impulse_n_s, f.stiffness),
-            Disturbance::TerrainPatch {
-                rect_m: [x0, z0, x1, z1],
-                ..
-            } => (5, [x0, z0, x1], z1),
-        };
-        Inject {
+        let def = self.def();
+        let mut m = Inject {
             header: Header::at(0),
             id,
-            kind,
-            leg: f.leg as u32,
-            joint: f.joint as u32,
+            kind: def.wire,
+            leg: 0,
+            joint: 0,
             _reserved: 0,
-            value: f.value,
-            impulse_n_s,
-            stiffness,
-            gain: f.gain,
+            value: 0.0,
+            impulse_n_s: [0.0; 3],
+            stiffness: 0.0,
+            gain: 0.0,
+        };
+        for s in Slot::ALL {
+            set(&mut m, s, s.neutral());
         }
+        for (n, v) in def.numbers.iter().zip(self.numbers()) {
+            set(&mut m, n.slot, v);
+        }
+        m
     }
 
     /// The disturbance an injected message asks for (not yet validated for the run).
@@ -61,33 +75,23 @@ impl Disturbance {
                 theirs: m.header.protocol,
             });
         }
-        Ok(match m.kind {
-            1 => Disturbance::Friction { value: m.value },
-            2 => Disturbance::Payload { value: m.value },
-            3 => Disturbance::Push {
-                impulse_n_s: m.impulse_n_s,
-            },
-            4 => Disturbance::Joint {
-                leg: m.leg as usize,
-                joint: m.joint as usize,
-                stiffness: m.stiffness,
-                gain: m.gain,
-            },
-            5 => {
-                let [x0, z0, x1] = m.impulse_n_s;
-                Disturbance::TerrainPatch {
-                    value: m.value,
-                    rect_m: [x0, z0, x1, m.stiffness],
-                }
-            }
-            k => return Err(WireError::UnknownKind(k)),
-        })
+        let def = kinds::by_wire(m.kind).ok_or(WireError::UnknownKind(m.kind))?;
+        let mut v = [0.0; MAX_NUMBERS];
+        for (n, x) in def.numbers.iter().zip(&mut v) {
+            *x = get(m, n.slot);
+        }
+        Ok(Disturbance::from_numbers(def, &v).expect("every registered kind has its variant"))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::disturbance::kinds::friction::Friction;
+    use crate::disturbance::kinds::joint::Joint;
+    use crate::disturbance::kinds::payload::Payload;
+    use crate::disturbance::kinds::push::Push;
+    use crate::disturbance::kinds::terrain_patch::TerrainPatch;
 
     /// As the transport stamps it.
     fn sent(d: &Disturbance) -> Inject {
@@ -99,33 +103,33 @@ mod tests {
     #[test]
     fn every_kind_survives_the_message() {
         for d in [
-            Disturbance::Friction { value: 0.3 },
-            Disturbance::Payload { value: 2e-5 },
-            Disturbance::Push {
+            Disturbance::Friction(Friction { value: 0.3 }),
+            Disturbance::Payload(Payload { value: 2e-5 }),
+            Disturbance::Push(Push {
                 impulse_n_s: [0.0, -1e-7, 2e-7],
-            },
-            Disturbance::Joint {
+            }),
+            Disturbance::Joint(Joint {
                 leg: 5,
                 joint: 1,
                 stiffness: 0.9,
                 gain: 1.1,
-            },
-            Disturbance::TerrainPatch {
+            }),
+            Disturbance::TerrainPatch(TerrainPatch {
                 value: 0.2,
                 rect_m: [-1e-3, -2e-3, 3e-3, 4e-3],
-            },
+            }),
         ] {
             let m = sent(&d);
             let back = Disturbance::from_inject(&m).unwrap();
             assert_eq!(back, d);
             assert_eq!(back.hash_words(), d.hash_words());
         }
-        let m = sent(&Disturbance::Friction { value: 0.3 });
+        let m = sent(&Disturbance::Friction(Friction { value: 0.3 }));
         assert_eq!((m.kind, m.stiffness, m.gain), (1, 1.0, 1.0));
-        let m = sent(&Disturbance::TerrainPatch {
+        let m = sent(&Disturbance::TerrainPatch(TerrainPatch {
             value: 0.2,
             rect_m: [1.0, 2.0, 3.0, 4.0],
-        });
+        }));
         assert_eq!(
             (m.kind, m.impulse_n_s, m.stiffness),
             (5, [1.0, 2.0, 3.0], 4.0)
@@ -134,7 +138,7 @@ mod tests {
 
     #[test]
     fn foreign_messages_are_refused() {
-        let mut m = sent(&Disturbance::Friction { value: 0.3 });
+        let mut m = sent(&Disturbance::Friction(Friction { value: 0.3 }));
         m.kind = 9;
         assert_eq!(Disturbance::from_inject(&m), Err(WireError::UnknownKind(9)));
         m.header.protocol = PROTOCOL_VERSION + 1;

@@ -36,6 +36,7 @@ use rapier3d_f64::math::Vector;
 use rapier3d_f64::prelude::*;
 
 use crate::bank::PlantBody;
+use crate::disturbance::kind::Target;
 use crate::drive::{DriveEvent, JointDrive};
 
 use super::coupling::{CouplingKind, CouplingState, JointCoupling, MotorCommand, SolverPasses};
@@ -421,28 +422,7 @@ impl PlantBody for RobotBody {
     }
 
     fn disturb(&mut self, d: &crate::disturbance::Disturbance) -> Result<(), String> {
-        use crate::disturbance::Disturbance;
-        match *d {
-            Disturbance::Friction { value } => self.set_friction(value),
-            Disturbance::TerrainPatch {
-                value,
-                rect_m: [x0_m, z0_m, x1_m, z1_m],
-            } => self.add_friction_patch(FrictionPatch {
-                x0_m,
-                z0_m,
-                x1_m,
-                z1_m,
-                friction: value,
-            }),
-            Disturbance::Payload { value } => self.set_payload_kg(value),
-            Disturbance::Push { impulse_n_s } => self.apply_push(impulse_n_s),
-            Disturbance::Joint {
-                leg,
-                joint,
-                stiffness,
-                gain,
-            } => self.set_joint_scales(leg, joint, stiffness, gain),
-        }
+        d.apply(self);
         Ok(())
     }
 
@@ -469,6 +449,36 @@ impl PlantBody for RobotBody {
                 .map(|(_, b)| b.mass())
                 .sum(),
         )
+    }
+}
+
+/// What a disturbance changes, by its kind's own account ([`crate::disturbance::kinds`]).
+impl Target for RobotBody {
+    fn set_friction(&mut self, mu: f64) {
+        RobotBody::set_friction(self, mu);
+    }
+
+    fn add_friction_patch(&mut self, [x0_m, z0_m, x1_m, z1_m]: [f64; 4], mu: f64) {
+        let patch = FrictionPatch {
+            x0_m,
+            z0_m,
+            x1_m,
+            z1_m,
+            friction: mu,
+        };
+        RobotBody::add_friction_patch(self, patch);
+    }
+
+    fn set_payload_kg(&mut self, kg: f64) {
+        RobotBody::set_payload_kg(self, kg);
+    }
+
+    fn apply_push(&mut self, impulse_n_s: [f64; 3]) {
+        RobotBody::apply_push(self, impulse_n_s);
+    }
+
+    fn set_joint_scales(&mut self, leg: usize, joint: usize, stiffness: f64, gain: f64) {
+        RobotBody::set_joint_scales(self, leg, joint, stiffness, gain);
     }
 }
 
