@@ -241,7 +241,7 @@ mod tests {
         assert!(e.contains("unrecognized subcommand 'gust'"), "{e}");
         for k in REGISTRY {
             let example: Vec<&str> = k.cli.example.split(' ').collect();
-            let d = parsed(&[&[k.cli.name][..], &example].concat()).unwrap();
+            let d = parsed(&[&[k.cli.name][..], &example[..]].concat()).unwrap();
             assert_eq!(d.kind(), k.name);
             d.validate("", 6).unwrap();
         }
