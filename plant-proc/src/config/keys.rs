@@ -10,7 +10,7 @@ use crate::disturbance::kinds::friction::FRICTION;
 use crate::disturbance::kinds::payload::PAYLOAD;
 /// `[[plant.disturbances]]`: the keys every kind has, and each kind's own (its module's, under
 /// [`crate::disturbance::kinds`]).
-pub use crate::disturbance::kinds::{DISTURBANCE, DISTURBANCE_KINDS};
+pub use crate::disturbance::kinds::{DISTURBANCE, DISTURBANCE_KINDS, disturbance_kind};
 
 /// The largest `plant.iterations`.
 pub const MAX_ITERATIONS: f64 = 1e6;

@@ -121,6 +121,11 @@ pub fn by_wire(wire: u32) -> Option<&'static KindDef> {
     REGISTRY.iter().copied().find(|k| k.wire == wire)
 }
 
+/// The rows and description of the kind spelled `kind`.
+pub fn disturbance_kind(kind: &str) -> Option<(&'static [KeyDef], &'static str)> {
+    by_name(kind).map(|k| (k.rows, k.about))
+}
+
 /// `[[plant.disturbances]]`: the keys every kind has.
 #[rustfmt::skip]
 pub const DISTURBANCE: &[KeyDef] = &[
