@@ -287,7 +287,9 @@ mod tests {
         for r in REGISTRY {
             let c = parse(&format!("kind = \"{}\"", r.def.name));
             assert_eq!(c.kind, r.kind);
-            assert!(std::ptr::eq(c.kind.registered(), r));
+            // By name, not address: a `const` slice has no guaranteed single address (two
+            // uses may be two copies; debug builds made them so).
+            assert_eq!(c.kind.registered().def.name, r.def.name);
         }
         let tables: Vec<&str> = every_table().iter().map(|t| t.name).collect();
         assert_eq!(tables, ["ha", "saa", "lqg", "pwm", "open_loop", "external"]);

@@ -80,7 +80,7 @@ impl<S: Service> InjectServer for IoxInjectServer<S> {
             .receive()
             .map_err(|e| format!("receiving an injection: {e:?}"))?
         {
-            let reply = answer(&*request);
+            let reply = answer(&request);
             // An injector that left meanwhile misses its answer; the run goes on.
             let _ = request.send_copy(reply);
         }

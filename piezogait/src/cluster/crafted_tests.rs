@@ -71,6 +71,11 @@ fn merged(dir: &Path) -> anyhow::Result<SweepReport> {
     sweep_report(&shards)
 }
 
+/// A crafted case: its name, how it edits the shard directory, and what the refusal names.
+type EditCase<'a> = (&'a str, &'a dyn Fn(&Path), &'a str);
+/// A crafted case: its name, how it edits one shard's JSON, and what the refusal names.
+type ShapeCase = (&'static str, fn(&mut Value), &'static str);
+
 #[test]
 fn untouched_shards_merge_into_every_seed() {
     let d = scratch("untouched");
@@ -92,7 +97,7 @@ fn both_halved(v: &mut Value) {
 
 #[test]
 fn merge_refuses_shards_edited_to_another_item_count() {
-    let cases: [(&str, &dyn Fn(&Path), &str); 3] = [
+    let cases: [EditCase; 3] = [
         (
             "both",
             &|d| {
@@ -137,7 +142,7 @@ fn merge_refuses_a_total_of_2_pow_64_minus_1_without_panicking() {
 
 #[test]
 fn merge_refuses_items_of_the_wrong_shape() {
-    let cases: [(&str, fn(&mut Value), &str); 4] = [
+    let cases: [ShapeCase; 4] = [
         // Seed 3's list emptied: it was dropped.
         (
             "emptied",
